@@ -104,3 +104,97 @@ pub fn bench_relight(repeats: usize) -> BenchResult {
         std::hint::black_box(pl.image_8bit());
     })
 }
+
+/// The bundled scenes (scenes/*.scene.json), sorted by name.
+pub fn bundled_scenes() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    paths.retain(|p| p.to_string_lossy().ends_with(".scene.json"));
+    paths.sort();
+    paths
+}
+
+/// Every bundled scene with each of its presets (`None`: as saved).
+pub fn bundled_presets(
+) -> Result<Vec<(String, crate::scene::Scene)>, crate::scene::model::SceneError> {
+    let mut out = Vec::new();
+    for path in bundled_scenes() {
+        let scene = crate::scene::Scene::load(&path)?;
+        let stem = path
+            .file_name()
+            .map(|n| n.to_string_lossy().replace(".scene.json", ""))
+            .unwrap_or_default();
+        for preset in scene.document.presets.iter().map(|p| p.name.clone()).collect::<Vec<_>>() {
+            out.push((format!("{stem}/{preset}"), scene.with_preset(&preset)?));
+        }
+        out.push((stem, scene));
+    }
+    Ok(out)
+}
+
+/// `vitrine bench envmap`: rasterise every bundled scene and preset (with the bounce) at
+/// heights 128 and 256.
+pub fn bench_envmap(repeats: usize) -> Result<Vec<BenchResult>, crate::scene::model::SceneError> {
+    use crate::envmap::raster::{rasterise, RasterOptions};
+    let mut results = Vec::new();
+    for (name, scene) in bundled_presets()? {
+        for height in [128, 256] {
+            let opts = RasterOptions { height, ..RasterOptions::default() };
+            results.push(measure(
+                &format!("envmap-{name}-{height}"),
+                2 * height,
+                height,
+                repeats,
+                || {
+                    std::hint::black_box(rasterise(&scene, &opts));
+                },
+            ));
+        }
+    }
+    Ok(results)
+}
+
+/// The 1024×512 map the sampling benchmarks use: the sunny preset of the skylit room,
+/// with the bounce (so every texel in front has light).
+pub fn sample_workload() -> crate::envmap::LatLong {
+    use crate::envmap::raster::{rasterise, RasterOptions};
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/c-skylit-room.scene.json");
+    let scene = crate::scene::Scene::load(&path).and_then(|s| s.with_preset("sunny"));
+    match scene {
+        Ok(scene) => {
+            rasterise(&scene, &RasterOptions { height: 512, ..RasterOptions::default() }).0
+        }
+        // Without the bundled scene: a procedural sky with a sun.
+        Err(_) => crate::envmap::LatLong::from_fn(1024, 512, |d| {
+            let sun = glam::DVec3::new(0.3, 0.8, -0.5).normalize();
+            glam::DVec3::splat(d.y.max(0.0) + if d.dot(sun) > 0.9999 { 1e5 } else { 0.0 })
+        }),
+    }
+}
+
+/// `vitrine bench sample`: 64, 256 and 1024 lights from a 1024×512 map by each method, and
+/// the minimum-angle merge of the 1024 median-cut lights at 5°.
+pub fn bench_sample(repeats: usize) -> Vec<BenchResult> {
+    use crate::sampling::{
+        median_cut::median_cut, merge::merge_min_angle, sis::structured_importance,
+    };
+    let map = sample_workload();
+    let (w, h) = (map.width(), map.height());
+    let mut results = Vec::new();
+    for count in [64, 256, 1024] {
+        results.push(measure(&format!("sample-median-cut-{count}"), w, h, repeats, || {
+            std::hint::black_box(median_cut(&map, count));
+        }));
+        results.push(measure(&format!("sample-sis-{count}"), w, h, repeats, || {
+            std::hint::black_box(structured_importance(&map, count));
+        }));
+    }
+    let lights = median_cut(&map, 1024);
+    results.push(measure("merge-1024-at-5deg", w, h, repeats, || {
+        std::hint::black_box(merge_min_angle(lights.clone(), 5f64.to_radians()));
+    }));
+    results
+}

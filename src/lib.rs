@@ -5,6 +5,10 @@
 //!
 //! - [`rti`]: RTI files (PTM, HSH), captures (.lp), fitting, point-light evaluation,
 //!   synthetic captures.
+//! - [`envmap`]: environment maps at the artwork: lat-long and cube maps, .hdr/.exr,
+//!   rasterisation of scenes, spherical harmonics.
+//! - [`sampling`]: directional lights from a map: median cut, structured importance
+//!   sampling, the minimum-angle merge.
 //! - [`color`]: transfer functions shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
@@ -13,9 +17,11 @@
 
 pub mod bench;
 pub mod color;
+pub mod envmap;
 pub mod fsutil;
 pub mod imageio;
 pub mod info;
 pub mod quadrature;
 pub mod rti;
+pub mod sampling;
 pub mod scene;

@@ -9,11 +9,14 @@ use clap::{Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use vitrine::envmap::raster::{rasterise, RasterOptions};
+use vitrine::envmap::LatLong;
 use vitrine::rti::capture::Capture;
 use vitrine::rti::eval::{Decode, PointLight};
 use vitrine::rti::fit::{fit, fmt_condition, FitOptions, Model};
 use vitrine::rti::synth::{SynthCapture, SynthOptions};
 use vitrine::rti::{Encoding, RtiFile};
+use vitrine::sampling::Method;
 use vitrine::scene::lux::lux_report;
 use vitrine::scene::model::PresetChange;
 use vitrine::scene::Scene;
@@ -120,6 +123,68 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Rasterise a scene into a lat-long HDR map of the radiance seen from the artwork.
+    Envmap {
+        scene: PathBuf,
+        #[arg(long)]
+        preset: Option<String>,
+        /// Where to look from (world metres); the artwork's centre by default.
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_point)]
+        at: Option<glam::DVec3>,
+        /// Map height in texels (the width is twice it).
+        #[arg(long, default_value_t = vitrine::envmap::raster::DEFAULT_HEIGHT, value_parser = parse_height)]
+        size: usize,
+        /// Leave out the bounce off the room's surfaces (direct light only).
+        #[arg(long)]
+        no_bounce: bool,
+        /// Output map: .exr (32-bit float) or .hdr (Radiance RGBE).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Sample directional lights from a map (.exr, .hdr) or a scene (.json).
+    Sample {
+        input: PathBuf,
+        #[arg(long, default_value_t = 256)]
+        count: usize,
+        #[arg(long, value_enum, default_value_t = Method::MedianCut)]
+        method: Method,
+        /// Merge lights closer than this (degrees); default the capture light's angular
+        /// width where the scene or map states it, else no merge.
+        #[arg(long)]
+        min_angle: Option<f64>,
+        /// Normal of the plane for the illuminance figures; default the artwork's (−Z for a
+        /// bare map).
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_point)]
+        normal: Option<glam::DVec3>,
+        /// For scenes: the preset, map height and bounce of `vitrine envmap`.
+        #[arg(long)]
+        preset: Option<String>,
+        #[arg(long, default_value_t = vitrine::envmap::raster::DEFAULT_HEIGHT, value_parser = parse_height)]
+        size: usize,
+        #[arg(long)]
+        no_bounce: bool,
+        /// Output lights (.json).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also draw the map with the lights as dots (.png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Spherical-harmonic coefficients of a map (.exr, .hdr) or a scene (.json).
+    Sh {
+        input: PathBuf,
+        /// Number of bands: 3 (9 coefficients), 4 or 5.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=5))]
+        order: u8,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        preset: Option<String>,
+        #[arg(long, default_value_t = vitrine::envmap::raster::DEFAULT_HEIGHT, value_parser = parse_height)]
+        size: usize,
+        #[arg(long)]
+        no_bounce: bool,
+    },
     /// Measure a hot path and print JSON.
     Bench {
         #[arg(value_enum)]
@@ -136,6 +201,16 @@ enum Command {
 enum BenchKind {
     Fit,
     Relight,
+    /// Rasterise every preset of the bundled scenes at two sizes.
+    Envmap,
+    /// Sample 64, 256 and 1024 lights from a 1024×512 map, both methods.
+    Sample,
+}
+
+fn parse_height(s: &str) -> Result<usize, String> {
+    s.parse::<usize>().ok().filter(|n| (1..=8192).contains(n)).ok_or_else(|| {
+        format!("'{s}': the map height must be 1..8192 texels (the width is twice it)")
+    })
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
@@ -234,11 +309,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Lux { scene, preset, grid, json }) => {
-            let loaded = Scene::load(&scene)?;
-            let scene = match &preset {
-                Some(p) => loaded.with_preset(p)?,
-                None => loaded,
-            };
+            let scene = load_scene(&scene, preset.as_deref())?;
             print_report(&lux_report(&scene, preset.as_deref(), grid.0, grid.1), json)
         }
         Some(Command::Import { room, output, artwork_at, artwork_normal }) => {
@@ -274,19 +345,184 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Some(Command::Envmap { scene, preset, at, size, no_bounce, output }) => {
+            cmd_envmap(&scene, preset.as_deref(), at, size, !no_bounce, &output)
+        }
+        Some(Command::Sample {
+            input,
+            count,
+            method,
+            min_angle,
+            normal,
+            preset,
+            size,
+            no_bounce,
+            output,
+            plot,
+        }) => {
+            let map = load_environment(&input, preset.as_deref(), size, !no_bounce)?;
+            cmd_sample(&map, count, method, min_angle, normal, &output, plot.as_deref())
+        }
+        Some(Command::Sh { input, order, json, preset, size, no_bounce }) => {
+            let map = load_environment(&input, preset.as_deref(), size, !no_bounce)?;
+            let coefficients = vitrine::envmap::sh::project(&map, order as usize);
+            let report = ShReport { order: order as usize, coefficients };
+            print_report(&report, json)
+        }
         Some(Command::Bench { what, json, repeats }) => {
-            let result = match what {
-                BenchKind::Fit => bench::bench_fit(repeats.max(1)),
-                BenchKind::Relight => bench::bench_relight(repeats.max(1)),
+            let repeats = repeats.max(1);
+            let results = match what {
+                BenchKind::Fit => vec![bench::bench_fit(repeats)],
+                BenchKind::Relight => vec![bench::bench_relight(repeats)],
+                BenchKind::Envmap => bench::bench_envmap(repeats)?,
+                BenchKind::Sample => bench::bench_sample(repeats),
             };
-            if json {
-                println!("{}", serde_json::to_string(&result)?);
-            } else {
-                println!("{}", serde_json::to_string_pretty(&result)?);
+            for result in results {
+                if json {
+                    println!("{}", serde_json::to_string(&result)?);
+                } else {
+                    println!("{}", serde_json::to_string_pretty(&result)?);
+                }
             }
             Ok(())
         }
     }
+}
+
+/// `vitrine sh` output.
+#[derive(serde::Serialize)]
+struct ShReport {
+    order: usize,
+    coefficients: Vec<glam::DVec3>,
+}
+
+impl std::fmt::Display for ShReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "order {} ({} coefficients, RGB):", self.order, self.coefficients.len())?;
+        for l in 0..self.order {
+            for m in -(l as i64)..=(l as i64) {
+                let c = self.coefficients[((l * l + l) as i64 + m) as usize];
+                writeln!(f, "  Y{l}{m:<3} {:>12.5} {:>12.5} {:>12.5}", c.x, c.y, c.z)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A map from a file, or rasterised from a scene (`.json`).
+fn load_environment(
+    input: &Path,
+    preset: Option<&str>,
+    size: usize,
+    bounce: bool,
+) -> Result<LatLong> {
+    if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        let scene = load_scene(input, preset)?;
+        let opts = RasterOptions { height: size, bounce, ..RasterOptions::default() };
+        Ok(rasterise(&scene, &opts).0)
+    } else {
+        if preset.is_some() {
+            bail!("{}: --preset applies to scenes, not to maps", input.display());
+        }
+        Ok(vitrine::envmap::read_map(input)?)
+    }
+}
+
+fn load_scene(path: &Path, preset: Option<&str>) -> Result<Scene> {
+    let loaded = Scene::load(path)?;
+    Ok(match preset {
+        Some(p) => loaded.with_preset(p)?,
+        None => loaded,
+    })
+}
+
+fn cmd_envmap(
+    scene_path: &Path,
+    preset: Option<&str>,
+    at: Option<glam::DVec3>,
+    size: usize,
+    bounce: bool,
+    output: &Path,
+) -> Result<()> {
+    if vitrine::envmap::io::MapFormat::of(output).is_none() {
+        bail!("{}: write the map as .exr (32-bit float) or .hdr (Radiance RGBE)", output.display());
+    }
+    let scene = load_scene(scene_path, preset)?;
+    let (map, stats) =
+        rasterise(&scene, &RasterOptions { height: size, at, bounce, ..Default::default() });
+    vitrine::envmap::write_map(output, &map)?;
+    let n = scene.artwork.normal;
+    let lux = vitrine::envmap::luminance(map.illuminance(n));
+    let direct = vitrine::scene::lux::illuminance(&scene, at.unwrap_or(scene.artwork.center));
+    eprintln!(
+        "wrote {} ({}x{}): {:.1} lx on the artwork plane ({:.1} lx direct by `vitrine lux`{}), \
+         {} areas, {} point sources, {} of {} texels in front",
+        output.display(),
+        map.width(),
+        map.height(),
+        lux,
+        direct,
+        if stats.bounce_patches > 0 {
+            format!(", plus one bounce off {} patches", stats.bounce_patches)
+        } else {
+            String::new()
+        },
+        stats.areas,
+        stats.splats,
+        stats.texels_visited,
+        map.width() * map.height()
+    );
+    for s in &stats.skipped {
+        eprintln!("  skipped {}: {}", s.id, s.reason);
+    }
+    Ok(())
+}
+
+fn cmd_sample(
+    map: &LatLong,
+    count: usize,
+    method: Method,
+    min_angle_deg: Option<f64>,
+    normal: Option<glam::DVec3>,
+    output: &Path,
+    plot: Option<&Path>,
+) -> Result<()> {
+    if count == 0 {
+        bail!("--count 0: ask for at least one light");
+    }
+    let min_angle = match min_angle_deg {
+        Some(a) if a.is_finite() && (0.0..180.0).contains(&a) => a.to_radians(),
+        Some(a) => bail!("--min-angle {a}: must be 0..180 degrees"),
+        None => match map.meta.capture_width_rad {
+            Some(w) => w,
+            None => {
+                eprintln!("note: no --min-angle and no capture width known: lights are not merged");
+                0.0
+            }
+        },
+    };
+    let n = match normal {
+        Some(v) => v.try_normalize().context("--normal: must be a non-zero direction")?,
+        None => map.meta.artwork_normal.unwrap_or(glam::DVec3::NEG_Z),
+    };
+    let set = vitrine::sampling::sample(map, method, count, min_angle, n);
+    let mut bytes = serde_json::to_vec_pretty(&set)?;
+    bytes.push(b'\n');
+    vitrine::fsutil::write_atomic(output, &bytes)?;
+    if let Some(plot) = plot {
+        vitrine::sampling::plot::write_plot(plot, map, &set.lights)?;
+    }
+    eprintln!(
+        "wrote {} lights to {} ({}, {} asked, merged at {:.2}°): {:.2} lx from the lights, {:.2} lx from the map",
+        set.lights.len(),
+        output.display(),
+        method.name(),
+        count,
+        min_angle.to_degrees(),
+        set.lights_illuminance_lux,
+        set.map_illuminance_lux
+    );
+    Ok(())
 }
 
 /// `cargo run --release` with no arguments: relight the bundled artwork.

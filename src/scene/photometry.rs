@@ -124,9 +124,8 @@ pub fn polygon_irradiance(p: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
 }
 
 /// Illuminance at `p` (normal `n`) from a planar polygon whose luminance depends on the
-/// direction of view: `E = ∫ L(ω) (n·ω) dω`, integrated over the polygon's area with the
-/// Jacobian `cos β / r²` by Gauss–Legendre quadrature on the triangles of a fan (Duffy's
-/// collapse maps each to a square). Smooth integrands converge exponentially in `order`.
+/// direction of view: `E = ∫ L(ω) (n·ω) dω` over the part in front of the surface, by
+/// [`polygon_solid_integral`].
 pub fn polygon_integral(
     p: DVec3,
     n: DVec3,
@@ -135,14 +134,27 @@ pub fn polygon_integral(
     luminance: impl Fn(DVec3) -> f64,
 ) -> f64 {
     let clipped = clip_to_halfspace(polygon, p, n);
-    if clipped.len() < 3 {
+    polygon_solid_integral(p, &clipped, order, |omega| luminance(omega) * n.dot(omega).max(0.0))
+}
+
+/// `∫ f(ω) dω` over the directions from `p` through a planar polygon, integrated over its
+/// area with the Jacobian `cos β / r²` by Gauss–Legendre quadrature on the triangles of a
+/// fan (Duffy's collapse maps each to a square). Smooth integrands converge exponentially
+/// in `order`.
+pub fn polygon_solid_integral(
+    p: DVec3,
+    polygon: &[DVec3],
+    order: usize,
+    f: impl Fn(DVec3) -> f64,
+) -> f64 {
+    if polygon.len() < 3 {
         return 0.0;
     }
     let (x, w) = gauss_legendre(order);
     let mut total = 0.0;
-    let a = clipped[0];
-    for i in 1..clipped.len() - 1 {
-        let (b, c) = (clipped[i], clipped[i + 1]);
+    let a = polygon[0];
+    for i in 1..polygon.len() - 1 {
+        let (b, c) = (polygon[i], polygon[i + 1]);
         let normal2 = (b - a).cross(c - a);
         let area2 = normal2.length();
         if area2 < 1e-300 {
@@ -158,17 +170,32 @@ pub fn polygon_integral(
                 let d = q - p;
                 let r2 = d.length_squared();
                 let omega = d / r2.sqrt();
-                let cos_surface = n.dot(omega);
-                if cos_surface <= 0.0 {
-                    continue;
-                }
                 let cos_emitter = plane_n.dot(omega).abs();
                 let jac = area2 * u * 0.25;
-                total += wi * wj * jac * luminance(omega) * cos_surface * cos_emitter / r2;
+                total += wi * wj * jac * f(omega) * cos_emitter / r2;
             }
         }
     }
     total
+}
+
+/// Solid angle (sr) of a planar polygon seen from `p`: Van Oosterom & Strackee's triangle
+/// formula (IEEE Trans. Biomed. Eng. 30, 1983) summed over a fan, signed so that concave
+/// polygons come out right.
+pub fn polygon_solid_angle(p: DVec3, polygon: &[DVec3]) -> f64 {
+    if polygon.len() < 3 {
+        return 0.0;
+    }
+    let a = polygon[0] - p;
+    let mut total = 0.0;
+    for i in 1..polygon.len() - 1 {
+        let (b, c) = (polygon[i] - p, polygon[i + 1] - p);
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let num = a.dot(b.cross(c));
+        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+        total += 2.0 * num.atan2(den);
+    }
+    total.abs()
 }
 
 /// Sky luminance relative to the zenith, for a view direction `omega` (world, +Y up) and,
@@ -277,6 +304,18 @@ mod tests {
         let exact = polygon_irradiance(p, n, &poly);
         let quad = polygon_integral(p, n, &poly, 24, |_| 1.0);
         assert!((exact - quad).abs() < 1e-10 * exact, "{exact} vs {quad}");
+        // And the solid angle by quadrature against Van Oosterom–Strackee.
+        let omega = polygon_solid_angle(p, &poly);
+        let quad = polygon_solid_integral(p, &poly, 24, |_| 1.0);
+        assert!((omega - quad).abs() < 1e-10 * omega, "{omega} vs {quad}");
+        // A cube face seen from the centre: 4π/6.
+        let face = [
+            DVec3::new(-1.0, -1.0, 1.0),
+            DVec3::new(1.0, -1.0, 1.0),
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(-1.0, 1.0, 1.0),
+        ];
+        assert!((polygon_solid_angle(p, &face) - 4.0 * PI / 6.0).abs() < 1e-12);
     }
 
     #[test]

@@ -1,0 +1,534 @@
+//! Rasterising a scene into the lat-long map of radiance seen from the artwork.
+//!
+//! What each fixture becomes (world directions, luminance in cd/m²):
+//! - **area lights and skylight openings**: their polygon, with its luminance (uniform, or
+//!   the sky's seen through the opening, CIE models of [`crate::scene::photometry`]);
+//! - **track lights**: the disc of their aperture, with the luminance `I(θ, φ) / A⊥` that
+//!   yields their intensity toward the artwork;
+//! - **the sun, distant lights and track lights without an aperture**: sources smaller than
+//!   a texel, splatted bilinearly with their exact `∫ L dω`.
+//!
+//! Polygons and discs are supersampled (4×4 to 16×16 per texel by their size) and then
+//! scaled so that each one's `∫ L dω` equals its exact value (Van Oosterom–Strackee's solid
+//! angle for uniform emitters, Gauss–Legendre quadrature for skies): energy is conserved
+//! to rounding whatever the resolution, and the illuminance on the artwork converges to
+//! the direct computation of [`crate::scene::lux`] as the map grows.
+//!
+//! Work a scene does not need is left out: texels behind the artwork's plane are never
+//! visited, fixtures off, dimmed to zero, facing away or wholly behind the plane are
+//! skipped (and listed in [`RasterStats::skipped`]), and the bounce runs only where a
+//! surface has reflectance. The bounce is one bounce of the direct light: each surface is
+//! cut into patches of about [`RasterOptions::patch_m`], each patch Lambertian with
+//! luminance `ρ E / π` from the direct illuminance at its centre, drawn behind the
+//! fixtures.
+
+use std::f64::consts::{PI, TAU};
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::latlong::{luminance, LatLong, MapMeta};
+use crate::scene::lux::{c_plane_frame, fixture_illuminance};
+use crate::scene::model::{Fixture, Light, Scene, Surface};
+use crate::scene::photometry::{
+    clip_to_halfspace, polygon_solid_angle, polygon_solid_integral, SkyShape,
+};
+
+/// The default map height (texels; the width is twice it).
+pub const DEFAULT_HEIGHT: usize = 256;
+
+/// Quadrature order per fan triangle for a sky's `∫ L dω` over an opening.
+const SKY_ORDER: usize = 32;
+
+#[derive(Debug, Clone)]
+pub struct RasterOptions {
+    /// Map height in texels; the width is twice it.
+    pub height: usize,
+    /// Where the map is seen from; the artwork's centre if `None`. The artwork's plane
+    /// (through this point, with the artwork's normal) bounds what is seen.
+    pub at: Option<DVec3>,
+    /// Add one bounce of the direct light off the room's surfaces.
+    pub bounce: bool,
+    /// Side of a bounce patch, metres.
+    pub patch_m: f64,
+}
+
+impl Default for RasterOptions {
+    fn default() -> Self {
+        Self { height: DEFAULT_HEIGHT, at: None, bounce: true, patch_m: 0.25 }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Skipped {
+    pub id: String,
+    pub reason: &'static str,
+}
+
+/// What the rasteriser did, for the CLI and for tests that check work was left out.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RasterStats {
+    pub width: usize,
+    pub height: usize,
+    /// Texels in front of the artwork's plane (the only ones visited).
+    pub texels_visited: usize,
+    /// Fixtures drawn as polygons or discs.
+    pub areas: usize,
+    /// Sources splatted as smaller than a texel.
+    pub splats: usize,
+    pub skipped: Vec<Skipped>,
+    /// Patches of the bounce (0 when it did not run).
+    pub bounce_patches: usize,
+    /// Exact `∫ L dω` of the direct light, RGB: what the map's direct part sums to.
+    pub direct_integral_rgb: DVec3,
+}
+
+/// A flat emitter: a polygon in its plane, or a disc.
+enum Shape {
+    Polygon { origin: DVec3, u: DVec3, v: DVec3, normal: DVec3, pts: Vec<DVec2> },
+    Disc { center: DVec3, normal: DVec3, radius2: f64 },
+}
+
+impl Shape {
+    fn polygon(vertices: &[DVec3], normal: DVec3) -> Self {
+        let origin = vertices[0];
+        let (u, _) = c_plane_frame(normal);
+        let v = normal.cross(u);
+        let pts = vertices
+            .iter()
+            .map(|q| DVec2::new((*q - origin).dot(u), (*q - origin).dot(v)))
+            .collect();
+        Self::Polygon { origin, u, v, normal, pts }
+    }
+
+    /// Whether the ray `p + t ω`, t > 0, meets the shape.
+    fn hit(&self, p: DVec3, omega: DVec3) -> bool {
+        let (point, normal) = match self {
+            Self::Polygon { origin, normal, .. } => (*origin, *normal),
+            Self::Disc { center, normal, .. } => (*center, *normal),
+        };
+        let denom = normal.dot(omega);
+        if denom.abs() < 1e-300 {
+            return false;
+        }
+        let t = normal.dot(point - p) / denom;
+        if t <= 0.0 {
+            return false;
+        }
+        let q = p + omega * t;
+        match self {
+            Self::Polygon { origin, u, v, pts, .. } => {
+                point_in_polygon(DVec2::new((q - *origin).dot(*u), (q - *origin).dot(*v)), pts)
+            }
+            Self::Disc { center, radius2, .. } => (q - *center).length_squared() <= *radius2,
+        }
+    }
+}
+
+/// Even–odd crossing test (any simple polygon, convex or not).
+fn point_in_polygon(q: DVec2, pts: &[DVec2]) -> bool {
+    let mut inside = false;
+    let mut j = pts.len() - 1;
+    for i in 0..pts.len() {
+        let (a, b) = (pts[i], pts[j]);
+        if (a.y > q.y) != (b.y > q.y) && q.x < (b.x - a.x) * (q.y - a.y) / (b.y - a.y) + a.x {
+            inside = !inside;
+        }
+        j = i;
+    }
+    inside
+}
+
+/// An emitter with an extent: its shape, how its luminance varies, its exact `∫ L dω`,
+/// and the directions (from the artwork) of its visible outline for bounding.
+struct Area {
+    shape: Shape,
+    sky: Option<SkyShape>,
+    target: DVec3,
+    outline: Vec<DVec3>,
+}
+
+struct Emitters {
+    areas: Vec<Area>,
+    points: Vec<(DVec3, DVec3)>,
+    skipped: Vec<Skipped>,
+}
+
+fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
+    let mut e = Emitters { areas: Vec::new(), points: Vec::new(), skipped: Vec::new() };
+    let dirs = |poly: &[DVec3]| -> Vec<DVec3> {
+        poly.iter().filter_map(|q| (*q - p).try_normalize()).collect()
+    };
+    for f in &scene.fixtures {
+        let skip = |reason| Skipped { id: f.id.clone(), reason };
+        if !f.on {
+            e.skipped.push(skip("off"));
+            continue;
+        }
+        if f.output() <= 0.0 {
+            e.skipped.push(skip("dimmed to 0"));
+            continue;
+        }
+        let out = f.output() * f.color;
+        match &f.light {
+            Light::Track { position, aim, aperture_diameter_m, photometry, intensity_scale } => {
+                let v = p - *position;
+                let d2 = v.length_squared();
+                let Some(toward_art) = v.try_normalize() else {
+                    e.skipped.push(skip("at the artwork's centre"));
+                    continue;
+                };
+                if n.dot(-toward_art) <= 0.0 {
+                    e.skipped.push(skip("behind the artwork's plane"));
+                    continue;
+                }
+                let cos_theta = aim.dot(toward_art).clamp(-1.0, 1.0);
+                let (c0, c90) = c_plane_frame(*aim);
+                let phi = toward_art.dot(c90).atan2(toward_art.dot(c0));
+                let intensity = intensity_scale * photometry.intensity_cd(cos_theta.acos(), phi);
+                if intensity <= 0.0 {
+                    e.skipped.push(skip("sends no light toward the artwork"));
+                    continue;
+                }
+                let target = out * (intensity / d2);
+                let radius = 0.5 * aperture_diameter_m;
+                if radius > 0.0 && cos_theta > 0.05 {
+                    let rim = crate::scene::model::disc_polygon(
+                        *position,
+                        *aim,
+                        c_plane_frame(*aim).0,
+                        radius,
+                    );
+                    let clipped = clip_to_halfspace(&rim, p, n);
+                    e.areas.push(Area {
+                        shape: Shape::Disc {
+                            center: *position,
+                            normal: *aim,
+                            radius2: radius * radius,
+                        },
+                        sky: None,
+                        target,
+                        outline: dirs(&clipped),
+                    });
+                } else {
+                    e.points.push((-toward_art, target));
+                }
+            }
+            Light::Area { polygon, normal, luminance_nits, two_sided } => {
+                if normal.dot(p - polygon[0]) <= 0.0 && !two_sided {
+                    e.skipped.push(skip("faces away from the artwork"));
+                    continue;
+                }
+                let clipped = clip_to_halfspace(polygon, p, n);
+                if clipped.len() < 3 {
+                    e.skipped.push(skip("behind the artwork's plane"));
+                    continue;
+                }
+                e.areas.push(Area {
+                    shape: Shape::polygon(polygon, *normal),
+                    sky: None,
+                    target: out * (luminance_nits * polygon_solid_angle(p, &clipped)),
+                    outline: dirs(&clipped),
+                });
+            }
+            Light::Distant { direction, illuminance_lux } => {
+                if n.dot(-*direction) <= 0.0 {
+                    e.skipped.push(skip("behind the artwork's plane"));
+                    continue;
+                }
+                e.points.push((-*direction, out * *illuminance_lux));
+            }
+            Light::Skylight(s) => {
+                if s.normal.dot(p - s.polygon[0]) <= 0.0 {
+                    e.skipped.push(skip("the artwork is not below it"));
+                    continue;
+                }
+                let clipped = clip_to_halfspace(&s.polygon, p, n);
+                if clipped.len() < 3 {
+                    e.skipped.push(skip("behind the artwork's plane"));
+                    continue;
+                }
+                let shape = Shape::polygon(&s.polygon, s.normal);
+                let outline = dirs(&clipped);
+                if s.diffusing {
+                    let l = s.transmittance * s.horizontal_lux() / PI;
+                    let target = out * (l * polygon_solid_angle(p, &clipped));
+                    e.areas.push(Area { shape, sky: None, target, outline });
+                    continue;
+                }
+                let rel =
+                    polygon_solid_integral(p, &clipped, SKY_ORDER, |w| s.sky.relative_luminance(w));
+                let target = out * (s.transmittance * s.zenith_nits * rel);
+                e.areas.push(Area { shape, sky: Some(s.sky), target, outline });
+                if let Some((sun, e_sun)) = s.sun {
+                    let through = Shape::polygon(&s.polygon, s.normal).hit(p, sun);
+                    if sun.y > 0.0 && n.dot(sun) > 0.0 && through {
+                        e.points.push((sun, out * (s.transmittance * e_sun)));
+                    }
+                }
+            }
+        }
+    }
+    e
+}
+
+/// The texel rectangle (rows, and columns possibly wrapping) that can meet a cap of
+/// angular radius `r` around unit `c`; `None` columns means all of them.
+fn cap_texels(map: &LatLong, c: DVec3, r: f64) -> (std::ops::Range<usize>, Option<(isize, isize)>) {
+    let (w, h) = (map.width() as f64, map.height() as f64);
+    let theta = c.y.clamp(-1.0, 1.0).acos();
+    let row = |t: f64| ((t / PI * h).floor().clamp(0.0, h - 1.0)) as usize;
+    let rows = row(theta - r)..row(theta + r) + 1;
+    if theta - r <= 0.0 || theta + r >= PI || r >= 0.5 * PI {
+        return (rows, None);
+    }
+    let half = (r.sin() / theta.sin()).min(1.0).asin();
+    let phi = (-c.x).atan2(c.z);
+    let col = |a: f64| (a / TAU * w).floor() as isize;
+    let (lo, hi) = (col(phi - half), col(phi + half));
+    if hi - lo + 1 >= map.width() as isize {
+        return (rows, None);
+    }
+    (rows, Some((lo, hi)))
+}
+
+/// Supersample one emitter over the texels of its bounding cap: `(texel, covered sr,
+/// ∫ relative luminance dω)` for every texel it touches.
+fn rasterise_area(map: &LatLong, area: &Area, p: DVec3, n: DVec3) -> Vec<(usize, f64, f64)> {
+    let Some(c) = area.outline.iter().sum::<DVec3>().try_normalize() else { return Vec::new() };
+    let r = area.outline.iter().map(|d| d.dot(c).clamp(-1.0, 1.0).acos()).fold(0.0, f64::max);
+    let texel = PI / map.height() as f64;
+    let r = r + texel; // outlines are great-arc polygons; one texel of margin for the rest
+    let k = if r < 3.0 * texel {
+        16
+    } else if r < 10.0 * texel {
+        8
+    } else {
+        4
+    };
+    let (rows, cols) = cap_texels(map, c, r);
+    let w = map.width();
+    let cols: Vec<usize> = match cols {
+        None => (0..w).collect(),
+        Some((lo, hi)) => (lo..=hi).map(|i| i.rem_euclid(w as isize) as usize).collect(),
+    };
+    rows.into_par_iter()
+        .flat_map_iter(|j| {
+            let (t0, t1) = map.row_theta(j);
+            let dphi = TAU / w as f64 / k as f64;
+            let subrows: Vec<(f64, f64)> = (0..k)
+                .map(|b| {
+                    let ta = t0 + (t1 - t0) * b as f64 / k as f64;
+                    let tb = t0 + (t1 - t0) * (b + 1) as f64 / k as f64;
+                    (0.5 * (ta + tb), dphi * (ta.cos() - tb.cos()))
+                })
+                .collect();
+            let mut out = Vec::new();
+            for &i in &cols {
+                if !in_front(map, i, j, n) {
+                    continue;
+                }
+                let (mut covered, mut weighted) = (0.0, 0.0);
+                for &(theta, sub_omega) in &subrows {
+                    for a in 0..k {
+                        let phi = (i as f64 + (a as f64 + 0.5) / k as f64) * TAU / w as f64;
+                        let omega = super::latlong::direction(phi / TAU, theta / PI);
+                        if n.dot(omega) <= 0.0 || !area.shape.hit(p, omega) {
+                            continue;
+                        }
+                        covered += sub_omega;
+                        weighted +=
+                            sub_omega * area.sky.map_or(1.0, |s| s.relative_luminance(omega));
+                    }
+                }
+                if covered > 0.0 {
+                    out.push((j * w + i, covered, weighted));
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Whether any of texel `(i, j)` can lie in front of the plane with normal `n`: its
+/// centre is within its half-diagonal of the horizon.
+fn in_front(map: &LatLong, i: usize, j: usize, n: DVec3) -> bool {
+    n.dot(map.texel_direction(i, j)) > -(1.5 * PI / map.height() as f64).sin()
+}
+
+/// Rasterise `scene` into a lat-long map seen from its artwork (or `opts.at`).
+pub fn rasterise(scene: &Scene, opts: &RasterOptions) -> (LatLong, RasterStats) {
+    let (w, h) = (2 * opts.height.max(1), opts.height.max(1));
+    let n = scene.artwork.normal;
+    let p = opts.at.unwrap_or(scene.artwork.center);
+    let mut map = LatLong::new(w, h);
+    let emitters = gather(scene, p, n);
+    let mut acc = vec![DVec3::ZERO; w * h];
+    let mut cover = vec![0.0f64; w * h];
+    let mut stats =
+        RasterStats { width: w, height: h, skipped: emitters.skipped, ..Default::default() };
+    stats.texels_visited =
+        (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum();
+    let mut points = emitters.points;
+    for area in &emitters.areas {
+        let cells = rasterise_area(&map, area, p, n);
+        let total: f64 = cells.iter().map(|c| c.2).sum();
+        if total <= 0.0 {
+            // Thinner than the supersampling: a point at its outline's centre.
+            if let Some(c) = area.outline.iter().sum::<DVec3>().try_normalize() {
+                points.push((c, area.target));
+            }
+            continue;
+        }
+        stats.areas += 1;
+        let scale = area.target / total;
+        for (k, covered, weighted) in cells {
+            let omega = map.texel_solid_angle(k / w);
+            acc[k] += scale * (weighted / omega);
+            cover[k] += covered / omega;
+        }
+        stats.direct_integral_rgb += area.target;
+    }
+    for (dir, rgb) in &points {
+        for (k, wgt) in map.bilinear(*dir) {
+            acc[k] += *rgb * (wgt / map.texel_solid_angle(k / w));
+        }
+        stats.direct_integral_rgb += *rgb;
+        stats.splats += 1;
+    }
+    if opts.bounce && scene.room.iter().any(|s| s.reflectance > 0.0) {
+        stats.bounce_patches = bounce(scene, &map, p, n, opts.patch_m, &cover, &mut acc);
+    }
+    for (t, a) in map.texels_mut().iter_mut().zip(&acc) {
+        *t = a.as_vec3();
+    }
+    map.meta = MapMeta {
+        artwork_normal: Some(n),
+        capture_width_rad: scene.artwork.capture_angular_width_rad,
+    };
+    (map, stats)
+}
+
+/// A surface cut into patches with their bounce luminance (RGB, cd/m²).
+struct Patches<'a> {
+    surface: &'a Surface,
+    normal: DVec3,
+    nu: usize,
+    nv: usize,
+    luminance: Vec<DVec3>,
+}
+
+fn bounce(
+    scene: &Scene,
+    map: &LatLong,
+    p: DVec3,
+    n: DVec3,
+    patch_m: f64,
+    cover: &[f64],
+    acc: &mut [DVec3],
+) -> usize {
+    let lit: Vec<&Fixture> = scene.fixtures.iter().filter(|f| f.output() > 0.0).collect();
+    let count = |edge: DVec3| ((edge.length() / patch_m.max(1e-3)).ceil() as usize).clamp(1, 64);
+    let surfaces: Vec<Patches> = scene
+        .room
+        .iter()
+        .filter_map(|s| {
+            let normal = s.edge_u.cross(s.edge_v).try_normalize()?;
+            let (nu, nv) = (count(s.edge_u), count(s.edge_v));
+            let luminance = if s.reflectance > 0.0 && normal.dot(p - s.corner) > 0.0 {
+                (0..nu * nv)
+                    .into_par_iter()
+                    .map(|k| {
+                        let (a, b) = ((k % nu) as f64 + 0.5, (k / nu) as f64 + 0.5);
+                        let c = s.corner + s.edge_u * (a / nu as f64) + s.edge_v * (b / nv as f64);
+                        let e: DVec3 =
+                            lit.iter().map(|f| f.color * fixture_illuminance(f, c, normal)).sum();
+                        e * (s.reflectance / PI)
+                    })
+                    .collect()
+            } else {
+                vec![DVec3::ZERO; nu * nv]
+            };
+            Some(Patches { surface: s, normal, nu, nv, luminance })
+        })
+        .collect();
+    let patches = surfaces
+        .iter()
+        .filter(|s| s.luminance.iter().any(|l| *l != DVec3::ZERO))
+        .map(|s| s.nu * s.nv)
+        .sum();
+    if patches == 0 {
+        return 0;
+    }
+    let w = map.width();
+    const K: usize = 2;
+    let rows: Vec<Vec<DVec3>> = (0..map.height())
+        .into_par_iter()
+        .map(|j| {
+            let (t0, t1) = map.row_theta(j);
+            let omega_texel = map.texel_solid_angle(j);
+            (0..w)
+                .map(|i| {
+                    let free = (1.0 - cover[j * w + i]).max(0.0);
+                    if free == 0.0 || !in_front(map, i, j, n) {
+                        return DVec3::ZERO;
+                    }
+                    let mut sum = DVec3::ZERO;
+                    for b in 0..K {
+                        let ta = t0 + (t1 - t0) * b as f64 / K as f64;
+                        let tb = t0 + (t1 - t0) * (b + 1) as f64 / K as f64;
+                        let sub = TAU / (w * K) as f64 * (ta.cos() - tb.cos());
+                        for a in 0..K {
+                            let u = (i as f64 + (a as f64 + 0.5) / K as f64) / w as f64;
+                            let omega = super::latlong::direction(u, 0.5 * (ta + tb) / PI);
+                            if n.dot(omega) > 0.0 {
+                                sum += nearest_patch(&surfaces, p, omega) * sub;
+                            }
+                        }
+                    }
+                    sum * (free / omega_texel)
+                })
+                .collect()
+        })
+        .collect();
+    for (j, row) in rows.into_iter().enumerate() {
+        for (i, v) in row.into_iter().enumerate() {
+            acc[j * w + i] += v;
+        }
+    }
+    patches
+}
+
+/// The luminance of the nearest surface patch along `p + t ω` (zero if none is hit).
+fn nearest_patch(surfaces: &[Patches], p: DVec3, omega: DVec3) -> DVec3 {
+    let mut best = (f64::INFINITY, DVec3::ZERO);
+    for s in surfaces {
+        let denom = s.normal.dot(omega);
+        if denom.abs() < 1e-300 {
+            continue;
+        }
+        let t = s.normal.dot(s.surface.corner - p) / denom;
+        if t <= 0.0 || t >= best.0 {
+            continue;
+        }
+        let q = p + omega * t - s.surface.corner;
+        let a = q.dot(s.surface.edge_u) / s.surface.edge_u.length_squared();
+        let b = q.dot(s.surface.edge_v) / s.surface.edge_v.length_squared();
+        if !(0.0..=1.0).contains(&a) || !(0.0..=1.0).contains(&b) {
+            continue;
+        }
+        let (iu, iv) = (
+            ((a * s.nu as f64) as usize).min(s.nu - 1),
+            ((b * s.nv as f64) as usize).min(s.nv - 1),
+        );
+        best = (t, s.luminance[iv * s.nu + iu]);
+    }
+    best.1
+}
+
+/// Rec. 709 luminance of the map's illuminance on the artwork plane: lux for maps from
+/// scenes.
+pub fn illuminance_lux(map: &LatLong, n: DVec3) -> f64 {
+    luminance(map.illuminance(n))
+}

@@ -1,0 +1,158 @@
+//! Median cut: Debevec, "A median cut algorithm for light probe sampling" (SIGGRAPH 2005
+//! poster / technical report).
+//!
+//! Energy per texel is luminance × exact solid angle, held in a summed-area table (f64).
+//! Each region is cut across its longest side, the width measured in radians along the
+//! latitude (`Δφ sin θ` at the region's middle row) and the height as `Δθ`, at the energy
+//! median. Every level cuts all regions that have energy and more than one texel along the
+//! chosen side; when a full level would overshoot the count asked for, only the regions
+//! with the most energy are cut. Each region gives one light ([`super::RegionSums`]).
+
+use std::f64::consts::{PI, TAU};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::{DirLight, RegionSums};
+use crate::envmap::{luminance, LatLong};
+
+/// A summed-area table of texel energy (`Y · ω`): `s[(j)(w+1) + i]` sums rows `< j`,
+/// columns `< i`.
+struct Sat {
+    w: usize,
+    s: Vec<f64>,
+}
+
+impl Sat {
+    fn new(map: &LatLong) -> Self {
+        let (w, h) = (map.width(), map.height());
+        let mut s = vec![0.0; (w + 1) * (h + 1)];
+        for j in 0..h {
+            let omega = map.texel_solid_angle(j);
+            let mut row = 0.0;
+            for i in 0..w {
+                row += luminance(map.get(i, j).as_dvec3()) * omega;
+                s[(j + 1) * (w + 1) + i + 1] = s[j * (w + 1) + i + 1] + row;
+            }
+        }
+        Self { w, s }
+    }
+
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.s[j * (self.w + 1) + i]
+    }
+
+    fn sum(&self, r: &Rect) -> f64 {
+        (self.at(r.x1, r.y1) - self.at(r.x0, r.y1) - self.at(r.x1, r.y0) + self.at(r.x0, r.y0))
+            .max(0.0)
+    }
+}
+
+/// Texel rectangle `[x0, x1) × [y0, y1)`.
+#[derive(Debug, Clone, Copy)]
+struct Rect {
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+}
+
+/// Cut `r` at its energy median across its longest side; `None` if it cannot be cut.
+fn cut(sat: &Sat, map: &LatLong, r: &Rect) -> Option<(Rect, Rect)> {
+    let (w, h) = (map.width() as f64, map.height() as f64);
+    let mid_theta = PI * 0.5 * (r.y0 + r.y1) as f64 / h;
+    let width_rad = (r.x1 - r.x0) as f64 * TAU / w * mid_theta.sin();
+    let height_rad = (r.y1 - r.y0) as f64 * PI / h;
+    let can_x = r.x1 - r.x0 > 1;
+    let can_y = r.y1 - r.y0 > 1;
+    let along_x = match (can_x, can_y) {
+        (false, false) => return None,
+        (true, false) => true,
+        (false, true) => false,
+        (true, true) => width_rad >= height_rad,
+    };
+    let total = sat.sum(r);
+    let half = 0.5 * total;
+    // The first cut whose lower part holds at least half, then the nearer of it and its
+    // predecessor (energy is monotone in the cut, so binary search).
+    let (lo, hi) = if along_x { (r.x0 + 1, r.x1 - 1) } else { (r.y0 + 1, r.y1 - 1) };
+    let lower = |c: usize| {
+        let part = if along_x { Rect { x1: c, ..*r } } else { Rect { y1: c, ..*r } };
+        sat.sum(&part)
+    };
+    let (mut a, mut b) = (lo, hi);
+    while a < b {
+        let m = (a + b) / 2;
+        if lower(m) >= half {
+            b = m;
+        } else {
+            a = m + 1;
+        }
+    }
+    let mut c = a;
+    if c > lo && (half - lower(c - 1)).abs() <= (lower(c) - half).abs() {
+        c -= 1;
+    }
+    Some(if along_x {
+        (Rect { x1: c, ..*r }, Rect { x0: c, ..*r })
+    } else {
+        (Rect { y1: c, ..*r }, Rect { y0: c, ..*r })
+    })
+}
+
+/// At most `count` lights by median cut (fewer where the map has fewer texels with energy).
+pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
+    let sat = Sat::new(map);
+    let mut regions = vec![Rect { x0: 0, y0: 0, x1: map.width(), y1: map.height() }];
+    let count = count.max(1);
+    while regions.len() < count {
+        // Regions that can be cut, the most energetic first.
+        let mut order: Vec<(usize, f64)> = regions
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (k, sat.sum(r)))
+            .filter(|(k, e)| *e > 0.0 && cut(&sat, map, &regions[*k]).is_some())
+            .collect();
+        if order.is_empty() {
+            break;
+        }
+        order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        order.truncate(count - regions.len());
+        let mut cut_set = vec![false; regions.len()];
+        for (k, _) in &order {
+            cut_set[*k] = true;
+        }
+        let mut next = Vec::with_capacity(regions.len() + order.len());
+        for (k, r) in regions.iter().enumerate() {
+            match cut_set[k].then(|| cut(&sat, map, r)).flatten() {
+                Some((a, b)) => {
+                    next.push(a);
+                    next.push(b);
+                }
+                None => next.push(*r),
+            }
+        }
+        regions = next;
+    }
+    regions
+        .par_iter()
+        .filter_map(|r| {
+            let mut sums = RegionSums::default();
+            for j in r.y0..r.y1 {
+                for i in r.x0..r.x1 {
+                    sums.add(map, i, j);
+                }
+            }
+            let centre = crate::envmap::latlong::direction(
+                0.5 * (r.x0 + r.x1) as f64 / map.width() as f64,
+                0.5 * (r.y0 + r.y1) as f64 / map.height() as f64,
+            );
+            sums.light(centre)
+        })
+        .collect()
+}
+
+/// The lights' summed `rgb` (for checks).
+pub fn total(lights: &[DirLight]) -> DVec3 {
+    lights.iter().map(|l| l.rgb).sum()
+}

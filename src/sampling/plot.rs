@@ -1,0 +1,64 @@
+//! The plot of Ludwig & Meyer's Fig. 1: the tone-mapped lat-long map with each light
+//! drawn as a red dot.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::DirLight;
+use crate::envmap::latlong::uv_of;
+use crate::envmap::{luminance, LatLong};
+use crate::imageio::{self, ImageWriteError};
+
+/// Tone-map (Reinhard's global operator keyed to 0.18 at the log-average luminance, then
+/// sRGB), enlarged to at least 1024 texels across, with the lights as dots.
+pub fn plot_rgb(map: &LatLong, lights: &[DirLight]) -> (usize, usize, Vec<u8>) {
+    let lit: Vec<f64> =
+        map.texels().iter().map(|t| luminance(t.as_dvec3())).filter(|y| *y > 0.0).collect();
+    let log_avg = if lit.is_empty() {
+        1.0
+    } else {
+        (lit.iter().map(|y| y.ln()).sum::<f64>() / lit.len() as f64).exp()
+    };
+    let key = 0.18 / log_avg;
+    let scale = (1024 / map.width()).max(1);
+    let (w, h) = (map.width() * scale, map.height() * scale);
+    let mut rgb = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            let l = map.get(x / scale, y / scale).as_dvec3() * key;
+            let yl = luminance(l);
+            let mapped = if yl > 0.0 { l * (1.0 / (1.0 + yl)) } else { DVec3::ZERO };
+            let k = (y * w + x) * 3;
+            for (c, v) in [mapped.x, mapped.y, mapped.z].iter().enumerate() {
+                rgb[k + c] = crate::color::to_byte(255.0 * crate::color::linear_to_srgb(*v as f32));
+            }
+        }
+    }
+    let radius = (w as f64 / 256.0).max(2.5);
+    for light in lights {
+        let (u, v) = uv_of(light.direction);
+        let (cx, cy) = (u * w as f64, v * h as f64);
+        let reach = radius + 1.5;
+        for y in ((cy - reach).floor().max(0.0) as usize)..((cy + reach).ceil() as usize).min(h) {
+            for dx in -(reach.ceil() as i64)..=(reach.ceil() as i64) {
+                // Dots wrap across the φ seam.
+                let x = ((cx.floor() as i64 + dx).rem_euclid(w as i64)) as usize;
+                let (px, py) = (cx.floor() + dx as f64 + 0.5, y as f64 + 0.5);
+                let d = ((px - cx).powi(2) + (py - cy).powi(2)).sqrt();
+                let k = (y * w + x) * 3;
+                if d <= radius {
+                    rgb[k..k + 3].copy_from_slice(&[255, 0, 0]);
+                } else if d <= reach {
+                    rgb[k..k + 3].copy_from_slice(&[0, 0, 0]);
+                }
+            }
+        }
+    }
+    (w, h, rgb)
+}
+
+pub fn write_plot(path: &Path, map: &LatLong, lights: &[DirLight]) -> Result<(), ImageWriteError> {
+    let (w, h, rgb) = plot_rgb(map, lights);
+    imageio::write_png(path, w, h, &rgb)
+}
