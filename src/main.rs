@@ -150,7 +150,7 @@ enum Command {
         method: Method,
         /// Merge lights closer than this (degrees); default the capture light's angular
         /// width where the scene or map states it, else no merge.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         min_angle: Option<f64>,
         /// Normal of the plane for the illuminance figures; default the artwork's (−Z for a
         /// bare map).

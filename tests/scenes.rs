@@ -8,62 +8,10 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use vitrine::scene::document::*;
+use common::{fixture, scene_with, scenes_dir, spot};
 use vitrine::scene::lux::{fixture_illuminance, lux_report};
 use vitrine::scene::model::document_bytes;
 use vitrine::scene::Scene;
-
-fn scenes_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
-}
-
-/// A scene with the artwork at the origin facing +Z and the given fixtures.
-fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
-    let doc = SceneFile {
-        name: "test".into(),
-        description: None,
-        room: None,
-        artwork: ArtworkFile {
-            center: [0.0, 0.0, 0.0],
-            normal: [0.0, 0.0, 1.0],
-            up: [0.0, 1.0, 0.0],
-            width_m: 1.0,
-            height_m: 1.0,
-            rti: None,
-            capture: CaptureFile::default(),
-            conservation: Conservation::Medium,
-            display_hours_per_year: 1000.0,
-        },
-        fixtures,
-        presets: vec![],
-    };
-    Scene::from_document(&scenes_dir().join("test.scene.json"), doc).unwrap()
-}
-
-fn fixture(light: LightFile) -> FixtureFile {
-    FixtureFile {
-        id: "f".into(),
-        name: "f".into(),
-        on: true,
-        dimming: 1.0,
-        color: None,
-        power_w: None,
-        light,
-    }
-}
-
-fn spot(position: [f64; 3], aim: [f64; 3], peak: f64) -> FixtureFile {
-    fixture(LightFile::Track(TrackFile {
-        position,
-        aim: AimFile::Point(aim),
-        aperture_diameter_m: 0.05,
-        photometry: PhotometryFile::Beam(BeamFile {
-            peak_cd: peak,
-            beam_angle_deg: 24.0,
-            field_angle_deg: 40.0,
-        }),
-        intensity_scale: 1.0,
-    }))
-}
 
 fn centre_lux(s: &Scene) -> f64 {
     fixture_illuminance(&s.fixtures[0], s.artwork.center, s.artwork.normal)

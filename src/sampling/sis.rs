@@ -69,6 +69,18 @@ pub fn structured_importance(map: &LatLong, count: usize) -> Vec<DirLight> {
         .map(|(g, d)| (1.0 - AREA_SHARE) * g / g_sum + AREA_SHARE * d / dw_sum)
         .collect();
     let counts = allocate(&weight, count, &layers);
+    // Fewer samples than layers: a layer left without one joins the nearest layer that has
+    // one, so that its energy still reaches a light.
+    let mut layers = layers;
+    for k in 0..layers.len() {
+        if counts[k] == 0 {
+            let to = (0..layers.len()).filter(|&o| counts[o] > 0).min_by_key(|&o| o.abs_diff(k));
+            if let Some(to) = to {
+                let moved = std::mem::take(&mut layers[k]);
+                layers[to].extend(moved);
+            }
+        }
+    }
     let mut lights = Vec::with_capacity(count);
     for (layer, n) in layers.iter().zip(counts) {
         if n == 0 {

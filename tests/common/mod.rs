@@ -3,6 +3,9 @@
 
 use std::path::PathBuf;
 
+use vitrine::scene::document::*;
+use vitrine::scene::Scene;
+
 /// `../shared/data/<rel>` from the project root, or `None` (after saying why) when the
 /// shared data folder is absent, so tests that need real files skip instead of failing.
 pub fn shared_data(rel: &str) -> Option<PathBuf> {
@@ -47,3 +50,57 @@ pub fn run_vitrine(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+pub fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// A scene with the artwork at the origin facing +Z and the given fixtures.
+pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
+    let doc = SceneFile {
+        name: "test".into(),
+        description: None,
+        room: None,
+        artwork: ArtworkFile {
+            center: [0.0, 0.0, 0.0],
+            normal: [0.0, 0.0, 1.0],
+            up: [0.0, 1.0, 0.0],
+            width_m: 1.0,
+            height_m: 1.0,
+            rti: None,
+            capture: CaptureFile::default(),
+            conservation: Conservation::Medium,
+            display_hours_per_year: 1000.0,
+        },
+        fixtures,
+        presets: vec![],
+    };
+    Scene::from_document(&scenes_dir().join("test.scene.json"), doc).unwrap()
+}
+
+pub fn fixture(light: LightFile) -> FixtureFile {
+    FixtureFile {
+        id: "f".into(),
+        name: "f".into(),
+        on: true,
+        dimming: 1.0,
+        color: None,
+        power_w: None,
+        light,
+    }
+}
+
+pub fn spot(position: [f64; 3], aim: [f64; 3], peak: f64) -> FixtureFile {
+    fixture(LightFile::Track(TrackFile {
+        position,
+        aim: AimFile::Point(aim),
+        aperture_diameter_m: 0.05,
+        photometry: PhotometryFile::Beam(BeamFile {
+            peak_cd: peak,
+            beam_angle_deg: 24.0,
+            field_angle_deg: 40.0,
+        }),
+        intensity_scale: 1.0,
+    }))
+}
+
