@@ -93,7 +93,10 @@ fn both_poles() {
         assert_eq!(map.texel_of(pole).1, row);
         let mut splat = LatLong::new(w, h);
         let shares = splat.splat(pole, DVec3::new(1.0, 2.0, 3.0));
-        assert!(shares.iter().filter(|s| s.1 != DVec3::ZERO).all(|s| s.0 / w == row), "splat left the polar row");
+        assert!(
+            shares.iter().filter(|s| s.1 != DVec3::ZERO).all(|s| s.0 / w == row),
+            "splat left the polar row"
+        );
         assert!(rel3(splat.integral(), DVec3::new(1.0, 2.0, 3.0)) < 1e-6);
         assert!(splat.texels().iter().all(|t| t.is_finite()));
         let mut cap = LatLong::new(w, h);
@@ -113,7 +116,11 @@ fn both_poles() {
 fn cube_edges_and_corners() {
     for size in [1, 2, 7, 64] {
         let cube = CubeMap::new(size);
-        let total: f64 = (0..size).flat_map(|j| (0..size).map(move |i| (i, j))).map(|(i, j)| cube.texel_solid_angle(i, j)).sum::<f64>() * 6.0;
+        let total: f64 = (0..size)
+            .flat_map(|j| (0..size).map(move |i| (i, j)))
+            .map(|(i, j)| cube.texel_solid_angle(i, j))
+            .sum::<f64>()
+            * 6.0;
         assert!(rel(total, 4.0 * PI) < 1e-12, "size {size}: {total}");
     }
     let cube = CubeMap::new(16);
@@ -188,8 +195,10 @@ fn cube_round_trip_of_smooth_maps() {
 #[test]
 fn exr_and_hdr_round_trip_with_metadata() {
     let dir = tempfile::tempdir().unwrap();
-    let mut map = LatLong::from_fn(64, 32, |d| DVec3::new(1e-3 + d.y.max(0.0) * 7e4, 2.0 + d.x, 0.5));
-    map.meta = MapMeta { artwork_normal: Some(DVec3::new(0.0, 0.6, 0.8)), capture_width_rad: Some(0.05) };
+    let mut map =
+        LatLong::from_fn(64, 32, |d| DVec3::new(1e-3 + d.y.max(0.0) * 7e4, 2.0 + d.x, 0.5));
+    map.meta =
+        MapMeta { artwork_normal: Some(DVec3::new(0.0, 0.6, 0.8)), capture_width_rad: Some(0.05) };
     let exr = dir.path().join("m.exr");
     write_map(&exr, &map).unwrap();
     let back = read_map(&exr).unwrap();
@@ -231,7 +240,8 @@ fn bad_maps_are_one_line_errors_naming_the_file() {
     assert!(e.contains("cut.hdr") && !e.contains('\n'), "{e}");
     // A huge header on a tiny file is refused before allocating.
     let huge = dir.path().join("huge.hdr");
-    std::fs::write(&huge, b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 30000 +X 60000\n\x02\x02").unwrap();
+    std::fs::write(&huge, b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 30000 +X 60000\n\x02\x02")
+        .unwrap();
     let e = read_map(&huge).unwrap_err().to_string();
     assert!(e.contains("huge.hdr"), "{e}");
     let e = read_map(&dir.path().join("x.png")).unwrap_err().to_string();
@@ -281,11 +291,21 @@ fn rasterised_scenes_match_the_direct_lux_computation() {
             let err = rel(got, expect);
             errors.push(err);
             worst[k] = worst[k].max(err);
-            assert!(rel3(map.integral(), stats.direct_integral_rgb) < 1e-5, "{name} at {height}: energy");
+            assert!(
+                rel3(map.integral(), stats.direct_integral_rgb) < 1e-5,
+                "{name} at {height}: energy"
+            );
         }
-        assert!(errors[2] < 0.005, "{name}: {:.4} % at the default size ({expect} lx)", errors[2] * 100.0);
+        assert!(
+            errors[2] < 0.005,
+            "{name}: {:.4} % at the default size ({expect} lx)",
+            errors[2] * 100.0
+        );
         assert!(errors[0] < 0.03 && errors[1] < 0.01, "{name}: {errors:?}");
-        eprintln!("{name}: {expect:.2} lx, errors {:?} %", errors.iter().map(|e| e * 100.0).collect::<Vec<_>>());
+        eprintln!(
+            "{name}: {expect:.2} lx, errors {:?} %",
+            errors.iter().map(|e| e * 100.0).collect::<Vec<_>>()
+        );
     }
     // Converging: the worst error over all presets does not grow with the size.
     assert!(worst[2] <= worst[1] + 1e-4 && worst[1] <= worst[0] + 1e-4, "{worst:?}");
@@ -308,10 +328,15 @@ fn rasteriser_leaves_out_what_the_scene_does_not_need() {
         spot("behind", true, 1.0, -2.0),
     ]);
     let (map, stats) = rasterise(&scene, &RasterOptions::default());
-    let reasons: Vec<(String, &str)> = stats.skipped.iter().map(|s| (s.id.clone(), s.reason)).collect();
+    let reasons: Vec<(String, &str)> =
+        stats.skipped.iter().map(|s| (s.id.clone(), s.reason)).collect();
     assert_eq!(
         reasons,
-        vec![("off".into(), "off"), ("zero".into(), "dimmed to 0"), ("behind".into(), "behind the artwork's plane")]
+        vec![
+            ("off".into(), "off"),
+            ("zero".into(), "dimmed to 0"),
+            ("behind".into(), "behind the artwork's plane")
+        ]
     );
     assert_eq!(stats.areas, 1);
     assert_eq!(stats.bounce_patches, 0, "no room, no bounce");
@@ -353,7 +378,9 @@ fn bounce_off_a_floor_matches_lamberts_formula() {
         reflectance: 0.5,
     };
     doc.room = Some(RoomFile::Surfaces(vec![floor]));
-    let scene = vitrine::scene::Scene::from_document(&common::scenes_dir().join("t.scene.json"), doc).unwrap();
+    let scene =
+        vitrine::scene::Scene::from_document(&common::scenes_dir().join("t.scene.json"), doc)
+            .unwrap();
     let (with, stats) = rasterise(&scene, &RasterOptions::default());
     let (without, _) = rasterise(&scene, &direct(DEFAULT_HEIGHT));
     assert!(stats.bounce_patches > 0);
@@ -437,7 +464,10 @@ fn sh_of_a_real_probe_and_its_rotation() {
         let rotated = sh::rotate(&sh::project(&map, order), r);
         let direct = sh::project(&shifted, order);
         for (a, b) in rotated.iter().zip(&direct) {
-            assert!((*a - *b).abs().max_element() < 1e-6 * direct[0].max_element(), "order {order}: {a} vs {b}");
+            assert!(
+                (*a - *b).abs().max_element() < 1e-6 * direct[0].max_element(),
+                "order {order}: {a} vs {b}"
+            );
         }
     }
     // Irradiance from order 3 against the map's own: Ramamoorthi & Hanrahan bound the
@@ -476,20 +506,47 @@ fn envmap_command_writes_maps_and_refuses_bad_arguments() {
     let dir = tempfile::tempdir().unwrap();
     let scene = common::scenes_dir().join("c-skylit-room.scene.json");
     let out = dir.path().join("c.exr");
-    let (code, _, err) =
-        run_vitrine(&["envmap", scene.to_str().unwrap(), "--preset", "sunny", "--size", "64", "-o", out.to_str().unwrap()]);
+    let (code, _, err) = run_vitrine(&[
+        "envmap",
+        scene.to_str().unwrap(),
+        "--preset",
+        "sunny",
+        "--size",
+        "64",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("lx on the artwork plane"), "{err}");
     let map = read_map(&out).unwrap();
     assert_eq!((map.width(), map.height()), (128, 64));
     assert_eq!(map.meta.artwork_normal, Some(DVec3::Z));
-    let (code, _, err) = run_vitrine(&["envmap", scene.to_str().unwrap(), "-o", dir.path().join("c.png").to_str().unwrap()]);
+    let (code, _, err) = run_vitrine(&[
+        "envmap",
+        scene.to_str().unwrap(),
+        "-o",
+        dir.path().join("c.png").to_str().unwrap(),
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("c.png") && err.contains(".exr"), "{err}");
-    let (code, _, err) = run_vitrine(&["envmap", scene.to_str().unwrap(), "--size", "0", "-o", out.to_str().unwrap()]);
+    let (code, _, err) = run_vitrine(&[
+        "envmap",
+        scene.to_str().unwrap(),
+        "--size",
+        "0",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("height"), "{err}");
-    let (code, _, err) = run_vitrine(&["envmap", scene.to_str().unwrap(), "--preset", "nope", "-o", out.to_str().unwrap()]);
+    let (code, _, err) = run_vitrine(&[
+        "envmap",
+        scene.to_str().unwrap(),
+        "--preset",
+        "nope",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("nope"), "{err}");
 }

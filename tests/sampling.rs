@@ -26,7 +26,14 @@ fn lights_sum(set: &LightSet) -> DVec3 {
 
 /// The contract on one map: rgb sums to ∫L dω to 1e-6, cosine-weighted sum within `tol`
 /// of the map's illuminance on `n`, every light finite with a unit direction.
-fn check_contract(name: &str, map: &LatLong, n: DVec3, count: usize, min_angle: f64, tol: f64) -> [f64; 2] {
+fn check_contract(
+    name: &str,
+    map: &LatLong,
+    n: DVec3,
+    count: usize,
+    min_angle: f64,
+    tol: f64,
+) -> [f64; 2] {
     let mut errors = [0.0; 2];
     for (k, method) in METHODS.into_iter().enumerate() {
         let set = sample(map, method, count, min_angle, n);
@@ -34,7 +41,12 @@ fn check_contract(name: &str, map: &LatLong, n: DVec3, count: usize, min_angle: 
         let total = map.integral();
         let sum = lights_sum(&set);
         for c in 0..3 {
-            assert!(rel(sum[c], total[c]) < 1e-6, "{name} {method:?}: channel {c}: {} vs {}", sum[c], total[c]);
+            assert!(
+                rel(sum[c], total[c]) < 1e-6,
+                "{name} {method:?}: channel {c}: {} vs {}",
+                sum[c],
+                total[c]
+            );
         }
         for l in &set.lights {
             assert!(l.rgb.is_finite() && l.rgb.min_element() >= 0.0, "{name}: {l:?}");
@@ -43,7 +55,12 @@ fn check_contract(name: &str, map: &LatLong, n: DVec3, count: usize, min_angle: 
         }
         let e = luminance(set.lights_illuminance_rgb);
         let err = rel(e, set.map_illuminance_lux);
-        assert!(err < tol, "{name} {method:?}: lights give {e}, the map {} ({:.3} %)", set.map_illuminance_lux, 100.0 * err);
+        assert!(
+            err < tol,
+            "{name} {method:?}: lights give {e}, the map {} ({:.3} %)",
+            set.map_illuminance_lux,
+            100.0 * err
+        );
         errors[k] = err;
     }
     errors
@@ -55,7 +72,11 @@ fn real_probes_keep_energy_and_illuminance() {
     for name in ["uffizi", "grace", "pisa", "ennis", "wells"] {
         let map = read_map(&dir.join(format!("{name}.hdr"))).unwrap();
         let e = check_contract(name, &map, DVec3::NEG_Z, 256, 0.0, 0.01);
-        eprintln!("{name}: −Z illuminance error at 256 lights: median cut {:.3} %, SIS {:.3} %", e[0] * 100.0, e[1] * 100.0);
+        eprintln!(
+            "{name}: −Z illuminance error at 256 lights: median cut {:.3} %, SIS {:.3} %",
+            e[0] * 100.0,
+            e[1] * 100.0
+        );
         // Merged at a 3° capture light, energy still exact (illuminance then looser).
         let merged = sample(&map, Method::MedianCut, 256, 3f64.to_radians(), DVec3::NEG_Z);
         assert!(rel(luminance(lights_sum(&merged)), luminance(map.integral())) < 1e-6);
@@ -101,7 +122,11 @@ fn merge_keeps_power_and_spaces_lights() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let cloud: Vec<DirLight> = (0..500)
         .map(|_| {
-            let d = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let d = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
             light(d.try_normalize().unwrap_or(DVec3::Y), rng.random_range(0.0..5.0))
         })
         .collect();
@@ -129,7 +154,9 @@ fn sun_a_hundred_thousand_times_the_sky_gives_bounded_lights() {
             let sum = lights_sum(&set).x;
             assert!(rel(sum, total) < 1e-6, "{method:?} {count}");
             for l in &set.lights {
-                assert!(l.rgb.is_finite() && l.rgb.x <= total * (1.0 + 1e-9) && l.direction.is_finite());
+                assert!(
+                    l.rgb.is_finite() && l.rgb.x <= total * (1.0 + 1e-9) && l.direction.is_finite()
+                );
             }
             let brightest = set.lights.iter().max_by(|a, b| a.rgb.x.total_cmp(&b.rgb.x)).unwrap();
             assert!(brightest.rgb.x >= 1e5 * sky * (1.0 - 1e-6), "{method:?} {count}");
@@ -159,7 +186,10 @@ fn median_cut_of_a_uniform_map_gives_equal_lights() {
     let map = LatLong::from_fn(512, 256, |_| DVec3::ONE);
     let set = sample(&map, Method::MedianCut, 64, 0.0, DVec3::NEG_Z);
     assert_eq!(set.lights.len(), 64);
-    let (lo, hi) = set.lights.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), l| (lo.min(l.rgb.x), hi.max(l.rgb.x)));
+    let (lo, hi) = set
+        .lights
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), l| (lo.min(l.rgb.x), hi.max(l.rgb.x)));
     assert!(hi / lo < 1.05, "energies {lo}..{hi}");
     assert!(rel(set.map_illuminance_lux, std::f64::consts::PI) < 1e-9);
 }
@@ -174,7 +204,11 @@ fn random_maps_keep_their_energy() {
         let mut map = LatLong::new(w, h);
         for t in map.texels_mut() {
             if rng.random_bool(0.7) {
-                *t = Vec3::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+                *t = Vec3::new(
+                    rng.random_range(0.0..1.0),
+                    rng.random_range(0.0..1.0),
+                    rng.random_range(0.0..1.0),
+                );
             }
         }
         let hot = rng.random_range(0..w * h);
@@ -183,7 +217,11 @@ fn random_maps_keep_their_energy() {
         for method in METHODS {
             let set = sample(&map, method, count, rng.random_range(0.0..0.3), DVec3::Y);
             let sum = lights_sum(&set);
-            assert!((sum - map.integral()).abs().max_element() <= 1e-9 * map.integral().max_element(), "round {round} {method:?} {w}x{h} count {count}: {sum} vs {}", map.integral());
+            assert!(
+                (sum - map.integral()).abs().max_element() <= 1e-9 * map.integral().max_element(),
+                "round {round} {method:?} {w}x{h} count {count}: {sum} vs {}",
+                map.integral()
+            );
         }
     }
 }

@@ -6,9 +6,9 @@ mod common;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
+use common::{fixture, scene_with, scenes_dir, spot};
 use glam::DVec3;
 use vitrine::scene::document::*;
-use common::{fixture, scene_with, scenes_dir, spot};
 use vitrine::scene::lux::{fixture_illuminance, lux_report};
 use vitrine::scene::model::document_bytes;
 use vitrine::scene::Scene;

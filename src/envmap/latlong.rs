@@ -69,7 +69,59 @@ pub fn uv_of(dir: DVec3) -> (f64, f64) {
     (u, v)
 }
 
+/// The texels' solid angles and exact first moments as per-row and per-column factors,
+/// so hot loops over a map need no trigonometry: `moment(i, j) = (−a_j Δcos_i, b_j Δφ,
+/// a_j Δsin_i)` with the row integrals `a = ∫ sin²θ dθ`, `b = ∫ cos θ sin θ dθ`.
+#[derive(Debug, Clone)]
+pub struct Geometry {
+    /// Per row: (solid angle of a texel, a, b).
+    rows: Vec<[f64; 3]>,
+    /// Per column: (cos φ₀ − cos φ₁, sin φ₁ − sin φ₀).
+    cols: Vec<[f64; 2]>,
+    dphi: f64,
+}
+
+impl Geometry {
+    pub fn new(width: usize, height: usize) -> Self {
+        let dphi = TAU / width as f64;
+        let rows = (0..height)
+            .map(|j| {
+                let (t0, t1) = (PI * j as f64 / height as f64, PI * (j + 1) as f64 / height as f64);
+                let a = 0.5 * (t1 - t0) - 0.25 * ((2.0 * t1).sin() - (2.0 * t0).sin());
+                let b = 0.5 * (t1.sin().powi(2) - t0.sin().powi(2));
+                [dphi * (t0.cos() - t1.cos()), a, b]
+            })
+            .collect();
+        let cols = (0..width)
+            .map(|i| {
+                let (p0, p1) = (dphi * i as f64, dphi * (i + 1) as f64);
+                [p0.cos() - p1.cos(), p1.sin() - p0.sin()]
+            })
+            .collect();
+        Self { rows, cols, dphi }
+    }
+
+    /// Solid angle (sr) of each texel of row `j`.
+    #[inline]
+    pub fn solid_angle(&self, j: usize) -> f64 {
+        self.rows[j][0]
+    }
+
+    /// `∫ ω dω` over texel `(i, j)`.
+    #[inline]
+    pub fn moment(&self, i: usize, j: usize) -> DVec3 {
+        let [_, a, b] = self.rows[j];
+        let [dc, ds] = self.cols[i];
+        DVec3::new(-a * dc, b * self.dphi, a * ds)
+    }
+}
+
 impl LatLong {
+    /// The map's [`Geometry`] table.
+    pub fn geometry(&self) -> Geometry {
+        Geometry::new(self.width, self.height)
+    }
+
     /// A black map of `width × height` texels.
     pub fn new(width: usize, height: usize) -> Self {
         Self { width, height, texels: vec![Vec3::ZERO; width * height], meta: MapMeta::default() }
@@ -209,11 +261,12 @@ impl LatLong {
     /// `∫ L max(0, n·ω) dω`: the illuminance (RGB; Y in lux for maps from scenes) on a
     /// plane with unit normal `n`, using each texel's exact first moment.
     pub fn illuminance(&self, n: DVec3) -> DVec3 {
+        let g = self.geometry();
         (0..self.height)
             .map(|j| {
                 (0..self.width)
                     .map(|i| {
-                        let cos_omega = n.dot(self.texel_moment(i, j));
+                        let cos_omega = n.dot(g.moment(i, j));
                         if cos_omega > 0.0 {
                             self.get(i, j).as_dvec3() * cos_omega
                         } else {

@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::latlong::{luminance, LatLong, MapMeta};
-use crate::scene::lux::{c_plane_frame, fixture_illuminance};
+use crate::scene::lux::{c_plane_frame, fixture_illuminance_with};
 use crate::scene::model::{Fixture, Light, Scene, Surface};
 use crate::scene::photometry::{
     clip_to_halfspace, polygon_solid_angle, polygon_solid_integral, SkyShape,
@@ -40,6 +40,10 @@ pub const DEFAULT_HEIGHT: usize = 256;
 
 /// Quadrature order per fan triangle for a sky's `∫ L dω` over an opening.
 const SKY_ORDER: usize = 32;
+
+/// The same for the direct light on a bounce patch: patches are coarse already, and 8²
+/// nodes per triangle hold a smooth sky to well under 1 %.
+const BOUNCE_SKY_ORDER: usize = 8;
 
 #[derive(Debug, Clone)]
 pub struct RasterOptions {
@@ -442,8 +446,12 @@ fn bounce(
                     .map(|k| {
                         let (a, b) = ((k % nu) as f64 + 0.5, (k / nu) as f64 + 0.5);
                         let c = s.corner + s.edge_u * (a / nu as f64) + s.edge_v * (b / nv as f64);
-                        let e: DVec3 =
-                            lit.iter().map(|f| f.color * fixture_illuminance(f, c, normal)).sum();
+                        let e: DVec3 = lit
+                            .iter()
+                            .map(|f| {
+                                f.color * fixture_illuminance_with(f, c, normal, BOUNCE_SKY_ORDER)
+                            })
+                            .sum();
                         e * (s.reflectance / PI)
                     })
                     .collect()

@@ -134,13 +134,14 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
         }
         regions = next;
     }
+    let geometry = map.geometry();
     regions
         .par_iter()
         .filter_map(|r| {
             let mut sums = RegionSums::default();
             for j in r.y0..r.y1 {
                 for i in r.x0..r.x1 {
-                    sums.add(map, i, j);
+                    sums.add(map, &geometry, i, j);
                 }
             }
             let centre = crate::envmap::latlong::direction(

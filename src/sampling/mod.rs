@@ -24,6 +24,7 @@ pub mod sis;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::envmap::latlong::Geometry;
 use crate::envmap::{luminance, LatLong};
 
 /// One directional light.
@@ -60,13 +61,13 @@ pub(crate) struct RegionSums {
 }
 
 impl RegionSums {
-    pub fn add(&mut self, map: &LatLong, i: usize, j: usize) {
+    pub fn add(&mut self, map: &LatLong, geometry: &Geometry, i: usize, j: usize) {
         let l = map.get(i, j).as_dvec3();
-        let omega = map.texel_solid_angle(j);
+        let omega = geometry.solid_angle(j);
         self.solid_angle += omega;
         if l != DVec3::ZERO {
             self.rgb += l * omega;
-            self.moment += map.texel_moment(i, j) * luminance(l);
+            self.moment += geometry.moment(i, j) * luminance(l);
         }
     }
 

@@ -33,7 +33,8 @@ pub const AREA_SHARE: f64 = 0.25;
 pub fn structured_importance(map: &LatLong, count: usize) -> Vec<DirLight> {
     let (w, h) = (map.width(), map.height());
     let lum: Vec<f64> = map.texels().iter().map(|t| luminance(t.as_dvec3())).collect();
-    let omega = |k: usize| map.texel_solid_angle(k / w);
+    let geometry = map.geometry();
+    let omega = |k: usize| geometry.solid_angle(k / w);
     let lit: Vec<usize> = (0..w * h).filter(|&k| lum[k] > 0.0).collect();
     if lit.is_empty() || count == 0 {
         return Vec::new();
@@ -71,7 +72,6 @@ pub fn structured_importance(map: &LatLong, count: usize) -> Vec<DirLight> {
     let counts = allocate(&weight, count, &layers);
     // Fewer samples than layers: a layer left without one joins the nearest layer that has
     // one, so that its energy still reaches a light.
-    let mut layers = layers;
     for k in 0..layers.len() {
         if counts[k] == 0 {
             let to = (0..layers.len()).filter(|&o| counts[o] > 0).min_by_key(|&o| o.abs_diff(k));
@@ -89,7 +89,7 @@ pub fn structured_importance(map: &LatLong, count: usize) -> Vec<DirLight> {
         let owner = farthest_point(map, &lum, layer, n);
         let mut sums = vec![RegionSums::default(); n];
         for (&k, &o) in layer.iter().zip(&owner) {
-            sums[o].add(map, k % w, k / w);
+            sums[o].add(map, &geometry, k % w, k / w);
         }
         lights.extend(sums.iter().filter_map(|s| s.light(glam::DVec3::Y)));
     }

@@ -30,6 +30,12 @@ pub fn c_plane_frame(aim: DVec3) -> (DVec3, DVec3) {
 /// Illuminance (lux) at point `p` on a surface with unit normal `n` from one fixture,
 /// including its on/off state and dimming.
 pub fn fixture_illuminance(f: &Fixture, p: DVec3, n: DVec3) -> f64 {
+    fixture_illuminance_with(f, p, n, SKY_ORDER)
+}
+
+/// [`fixture_illuminance`] with the quadrature order for clear skies given: the bounce of
+/// [`crate::envmap::raster`] lights coarse patches and needs far fewer nodes.
+pub fn fixture_illuminance_with(f: &Fixture, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
     let out = f.output();
     if out == 0.0 {
         return 0.0;
@@ -58,11 +64,11 @@ pub fn fixture_illuminance(f: &Fixture, p: DVec3, n: DVec3) -> f64 {
         Light::Distant { direction, illuminance_lux } => {
             illuminance_lux * (-n.dot(*direction)).max(0.0)
         }
-        Light::Skylight(s) => skylight_illuminance(s, p, n),
+        Light::Skylight(s) => skylight_illuminance(s, p, n, sky_order),
     }
 }
 
-fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3) -> f64 {
+fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
     if s.normal.dot(p - s.polygon[0]) <= 0.0 {
         return 0.0; // outside the room
     }
@@ -74,7 +80,7 @@ fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3) -> f64 {
     let sky = match s.sky {
         SkyShape::Uniform => polygon_irradiance(p, n, &s.polygon),
         shape => {
-            polygon_integral(p, n, &s.polygon, SKY_ORDER, |omega| shape.relative_luminance(omega))
+            polygon_integral(p, n, &s.polygon, sky_order, |omega| shape.relative_luminance(omega))
         }
     };
     let sun = s.sun.map_or(0.0, |(dir, e)| {

@@ -103,4 +103,3 @@ pub fn spot(position: [f64; 3], aim: [f64; 3], peak: f64) -> FixtureFile {
         intensity_scale: 1.0,
     }))
 }
-
