@@ -4,7 +4,7 @@
 mod common;
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::{fixture, scene_with, scenes_dir, spot};
 use glam::DVec3;
