@@ -550,3 +550,79 @@ fn envmap_command_writes_maps_and_refuses_bad_arguments() {
     assert_ne!(code, 0);
     assert!(err.contains("nope"), "{err}");
 }
+
+/// What a texel shows: inside a panel its luminance; inside a track light's aperture the
+/// luminance `I / (π r² cos θ)` that yields its intensity toward the artwork.
+#[test]
+fn texels_show_the_luminance_of_panels_and_apertures() {
+    let panel = fixture(LightFile::Area(AreaFile {
+        shape: AreaShape::Rectangle { width_m: 1.0, height_m: 0.6 },
+        center: [0.3, 0.4, 1.5],
+        normal: [0.0, 0.0, -1.0],
+        up: [0.0, 1.0, 0.0],
+        emission: EmissionFile::LuminanceNits(1500.0),
+        two_sided: false,
+    }));
+    let scene = scene_with(vec![panel]);
+    let (map, _) = rasterise(&scene, &RasterOptions::default());
+    let centre = DVec3::new(0.3, 0.4, 1.5).normalize();
+    let (i, j) = map.texel_of(centre);
+    let y = luminance(map.get(i, j).as_dvec3());
+    assert!(rel(y, 1500.0) < 0.01, "panel texel {y} cd/m²");
+    // A 20 cm aperture 0.8 m away, aimed 30° off the line to the artwork.
+    let position = DVec3::new(0.0, 0.4, 0.7);
+    let toward_art = -position.normalize();
+    let aim = DMat3::from_axis_angle(DVec3::X, 30f64.to_radians()) * toward_art;
+    let aim_point = position + aim;
+    let mut spot = common::spot(position.to_array(), aim_point.to_array(), 8000.0);
+    if let LightFile::Track(t) = &mut spot.light {
+        t.aperture_diameter_m = 0.2;
+    }
+    let scene = scene_with(vec![spot]);
+    let (map, stats) =
+        rasterise(&scene, &RasterOptions { height: 512, ..RasterOptions::default() });
+    assert_eq!(stats.areas, 1);
+    let f = &scene.fixtures[0];
+    let vitrine::scene::model::Light::Track { photometry, .. } = &f.light else { panic!() };
+    let intensity = photometry.intensity_cd(30f64.to_radians(), 0.0);
+    let expect = intensity / (PI * 0.01 * 30f64.to_radians().cos());
+    let (i, j) = map.texel_of(position.normalize());
+    let y = luminance(map.get(i, j).as_dvec3());
+    assert!(rel(y, expect) < 0.02, "aperture texel {y} vs {expect} cd/m²");
+    assert!(rel(luminance(map.integral()), intensity / position.length_squared()) < 1e-5);
+}
+
+/// The sun through a clear skylight from the artwork: one splat, and the map's
+/// illuminance still equals the direct computation.
+#[test]
+fn sun_seen_through_an_opening_is_splatted_and_matches_lux() {
+    let through = DVec3::new(0.4, 2.0, 1.5).normalize();
+    let sky = |sun: DVec3| {
+        scene_with(vec![fixture(LightFile::Skylight(SkylightFile {
+            center: [0.4, 2.0, 1.5],
+            normal: [0.0, -1.0, 0.0],
+            up: [0.0, 0.0, 1.0],
+            width_m: 1.2,
+            height_m: 0.8,
+            sky: SkyFile {
+                model: SkyModel::CieClear,
+                level: SkyLevel::ZenithNits(2000.0),
+                sun: Some(SunFile {
+                    direction: Some(sun.to_array()),
+                    position: None,
+                    normal_illuminance_lux: 80_000.0,
+                }),
+            },
+            transmittance: 0.7,
+            diffusing: false,
+        }))])
+    };
+    for (sun, splats) in [(through, 1), (DVec3::new(-through.x, through.y, -through.z), 0)] {
+        let scene = sky(sun);
+        let (map, stats) = rasterise(&scene, &direct(DEFAULT_HEIGHT));
+        assert_eq!(stats.splats, splats);
+        let expect = illuminance(&scene, DVec3::ZERO);
+        let got = luminance(map.illuminance(DVec3::Z));
+        assert!(rel(got, expect) < 0.005, "{got} vs {expect}");
+    }
+}

@@ -5,7 +5,7 @@
 //! (v3f) and `vitrineCaptureWidthDeg` (float). Radiance's `EXPOSURE` is honoured on read
 //! (values are divided by it).
 
-use std::io::{BufReader, Cursor};
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
@@ -49,9 +49,18 @@ impl MapFormat {
 /// Read a lat-long map (`.hdr` or `.exr`), checking that it is twice as wide as high and
 /// that every value is finite and non-negative.
 pub fn read_map(path: &Path) -> Result<LatLong, MapIoError> {
+    if MapFormat::of(path).is_none() {
+        return Err(format_err(path, "unknown map type: give a Radiance .hdr or an OpenEXR .exr"));
+    }
+    decode_map(path, &fsutil::read(path)?)
+}
+
+/// [`read_map`] on the bytes of a file; `path` gives the type (by extension) and names the
+/// file in errors.
+pub fn decode_map(path: &Path, bytes: &[u8]) -> Result<LatLong, MapIoError> {
     let map = match MapFormat::of(path) {
-        Some(MapFormat::Hdr) => read_hdr(path)?,
-        Some(MapFormat::Exr) => read_exr(path)?,
+        Some(MapFormat::Hdr) => read_hdr(path, bytes)?,
+        Some(MapFormat::Exr) => read_exr(path, bytes)?,
         None => {
             return Err(format_err(
                 path,
@@ -102,21 +111,26 @@ fn check_size(
     Ok(())
 }
 
-fn read_hdr(path: &Path) -> Result<LatLong, MapIoError> {
+fn read_hdr(path: &Path, bytes: &[u8]) -> Result<LatLong, MapIoError> {
     use image::codecs::hdr::HdrDecoder;
     use image::ImageDecoder;
-    let file = std::fs::File::open(path).map_err(|e| FileError::new(path, e))?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let decoder = HdrDecoder::new(BufReader::new(file))
-        .map_err(|e| format_err(path, format!("not a readable Radiance RGBE file: {e}")))?;
+    let len = bytes.len() as u64;
+    // Strict first (it checks the `#?RADIANCE` signature and every header line); files
+    // from older writers (`#?RGBE`, `#?AUTOPANO`) are read leniently.
+    let decoder = match HdrDecoder::new(Cursor::new(bytes)) {
+        Ok(d) => d,
+        Err(_) if bytes.starts_with(b"#?") => HdrDecoder::new_nonstrict(Cursor::new(bytes))
+            .map_err(|e| format_err(path, format!("not a readable Radiance RGBE file: {e}")))?,
+        Err(e) => return Err(format_err(path, format!("not a readable Radiance RGBE file: {e}"))),
+    };
     let meta = decoder.metadata();
     let (w, h) = (meta.width as usize, meta.height as usize);
     // Run-length encoding packs a flat scanline channel into 2 bytes per 128 pixels.
     check_size(path, w, h, len, 4.0 / 64.0)?;
-    let mut bytes = vec![0u8; w * h * 12];
-    decoder.read_image(&mut bytes).map_err(|e| format_err(path, format!("pixel data: {e}")))?;
+    let mut pixels = vec![0u8; w * h * 12];
+    decoder.read_image(&mut pixels).map_err(|e| format_err(path, format!("pixel data: {e}")))?;
     let exposure = meta.exposure.filter(|e| e.is_finite() && *e > 0.0).unwrap_or(1.0);
-    let texels = bytes
+    let texels = pixels
         .chunks_exact(12)
         .map(|c| {
             let f = |k: usize| f32::from_le_bytes([c[k], c[k + 1], c[k + 2], c[k + 3]]);
@@ -150,11 +164,11 @@ fn parse_vec3(s: &str) -> Option<DVec3> {
     }
 }
 
-fn read_exr(path: &Path) -> Result<LatLong, MapIoError> {
+fn read_exr(path: &Path, bytes: &[u8]) -> Result<LatLong, MapIoError> {
     use exr::prelude::*;
-    let len = std::fs::metadata(path).map_err(|e| FileError::new(path, e))?.len();
+    let len = bytes.len() as u64;
     // Check the header's size before the reader allocates the pixels.
-    let header = MetaData::read_from_file(path, false)
+    let header = MetaData::read_from_buffered(Cursor::new(bytes), false)
         .map_err(|e| format_err(path, format!("not a readable OpenEXR file: {e}")))?;
     let size = header.headers.first().map(|h| h.layer_size).unwrap_or(Vec2(0, 0));
     // Compressed EXR can be small; 1/64 byte per pixel is beyond any codec on real data.
