@@ -9,6 +9,8 @@
 //!   rasterisation of scenes, spherical harmonics.
 //! - [`sampling`]: directional lights from a map: median cut, structured importance
 //!   sampling, the minimum-angle merge.
+//! - [`relight`]: the RTI lit by its environment: Eq. 3's sums by exact moments or
+//!   sampled lights, per-light evaluation, the HSH pipelines, light across the artwork.
 //! - [`color`]: transfer functions shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
@@ -22,6 +24,7 @@ pub mod fsutil;
 pub mod imageio;
 pub mod info;
 pub mod quadrature;
+pub mod relight;
 pub mod rti;
 pub mod sampling;
 pub mod scene;

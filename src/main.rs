@@ -52,22 +52,9 @@ enum Command {
         linear: bool,
     },
     /// Relight an RTI with one distant point light.
-    Relight {
-        /// A .ptm or .rti file.
-        artwork: PathBuf,
-        /// Direction toward the light, image frame: x right, y up, z toward the viewer.
-        #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3)]
-        light: Vec3,
-        /// Output: .png (8-bit, as RTIViewer shows it) or .exr (linear light, 1.0 = full).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Override the sidecar's statement of how the values are encoded.
-        #[arg(long, value_enum)]
-        encoding: Option<Encoding>,
-        /// Decode of the PNG: RTIViewer's integer truncation (default) or exact floats.
-        #[arg(long, value_enum, default_value_t = Decode::Viewer)]
-        decode: Decode,
-    },
+    /// Relight an RTI: by one point light (--light), an environment map (--env), a light
+    /// list (--lights) or a scene (--scene).
+    Relight(Box<RelightArgs>),
     /// Describe a file Vitrine reads (.ptm, .rti, .lp).
     Info {
         file: PathBuf,
@@ -197,6 +184,75 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct RelightArgs {
+    /// A .ptm or .rti file.
+    artwork: PathBuf,
+    /// One distant point light: the direction toward it, image frame (x right, y up, z
+    /// toward the viewer).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3)]
+    light: Option<Vec3>,
+    /// An environment map (.exr, .hdr); the artwork faces its centre (−Z) unless --normal.
+    #[arg(long)]
+    env: Option<PathBuf>,
+    /// Directional lights (LIGHTS.json of `vitrine sample`).
+    #[arg(long)]
+    lights: Option<PathBuf>,
+    /// A scene: maps rasterised at a grid of points over its artwork.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    #[arg(long)]
+    preset: Option<String>,
+    /// How the environment reaches the pixels (default: moments for PTMs, hsh-direct for
+    /// HSH, lights for a light list).
+    #[arg(long, value_enum)]
+    method: Option<vitrine::relight::Method>,
+    /// Lights to sample for the lights and per-light methods.
+    #[arg(long, default_value_t = 256)]
+    count: usize,
+    #[arg(long, value_enum, default_value_t = Method::MedianCut)]
+    sampler: Method,
+    /// Merge sampled lights closer than this (degrees); default the capture light's
+    /// measured angular width where the scene or map states it, else no merge.
+    #[arg(long, allow_hyphen_values = true)]
+    min_angle: Option<f64>,
+    /// Turn the environment about world +Y (degrees).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
+    rotate: f64,
+    /// The artwork's normal in the map's world (--env, --lights); default −Z, the
+    /// panorama's centre.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_point)]
+    normal: Option<glam::DVec3>,
+    /// PNG exposure: this illuminance (lux) shows as the capture did. A fixed value makes
+    /// presets comparable; by default each image is exposed for its own centre.
+    #[arg(long, conflicts_with = "exposure_ev")]
+    exposure_lux: Option<f64>,
+    /// PNG exposure in stops relative to the automatic one (+1 is twice as bright).
+    #[arg(long, allow_hyphen_values = true)]
+    exposure_ev: Option<f64>,
+    /// The capture light's illuminance at normal incidence, in the environment's units
+    /// (default: the scene's capture settings, else 1).
+    #[arg(long)]
+    capture_lux: Option<f64>,
+    /// Grid of environments over the artwork (K for K×K; scenes only; default 3 when a
+    /// fixture is nearer than five artwork diagonals, else 1).
+    #[arg(long)]
+    grid: Option<usize>,
+    /// Height of the maps rasterised from a scene.
+    #[arg(long, default_value_t = vitrine::envmap::raster::DEFAULT_HEIGHT, value_parser = parse_height)]
+    size: usize,
+    /// Output: .png (display: exposure, filmic curve, sRGB) or .exr (linear light,
+    /// 1.0 = full scale under the capture light, before exposure).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Override the sidecar's statement of how the values are encoded.
+    #[arg(long, value_enum)]
+    encoding: Option<Encoding>,
+    /// Point light PNG only: RTIViewer's integer truncation (default) or exact floats.
+    #[arg(long, value_enum, default_value_t = Decode::Viewer)]
+    decode: Decode,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum BenchKind {
     Fit,
@@ -294,9 +350,15 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Fit { capture, model, output, ridge, linear }) => {
             cmd_fit(&capture, model, &output, ridge, linear)
         }
-        Some(Command::Relight { artwork, light, output, encoding, decode }) => {
-            cmd_relight(&artwork, light, &output, encoding, decode)
-        }
+        Some(Command::Relight(args)) => match args.light {
+            Some(light) => {
+                if args.env.is_some() || args.lights.is_some() || args.scene.is_some() {
+                    bail!("--light is one point light: leave out --env, --lights and --scene");
+                }
+                cmd_relight(&args.artwork, light, &args.output, args.encoding, args.decode)
+            }
+            None => cmd_relight_environment(&args),
+        },
         Some(Command::Info { file, json }) => print_report(&info::describe(&file)?, json),
         Some(Command::Synth { output, lights, size, seed }) => {
             if lights == 0 {
@@ -521,6 +583,120 @@ fn cmd_sample(
         min_angle.to_degrees(),
         set.lights_illuminance_lux,
         set.map_illuminance_lux
+    );
+    Ok(())
+}
+
+fn cmd_relight_environment(a: &RelightArgs) -> Result<()> {
+    use vitrine::relight::{self, frame::ArtworkFrame, Environment, Exposure};
+    let sources =
+        [a.env.is_some(), a.lights.is_some(), a.scene.is_some()].iter().filter(|b| **b).count();
+    if sources != 1 {
+        bail!("relight needs exactly one of --light, --env, --lights or --scene");
+    }
+    let ext = a.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png" | "exr")) {
+        bail!("{}: write .png (display) or .exr (linear float)", a.output.display());
+    }
+    if a.preset.is_some() && a.scene.is_none() {
+        bail!("--preset applies to --scene");
+    }
+    if a.grid.is_some() && a.scene.is_none() {
+        bail!("--grid applies to --scene: a map or light list is one point");
+    }
+    let file = RtiFile::load(&a.artwork)?;
+    let encoding = a.encoding.unwrap_or(file.sidecar.encoding);
+    let mut capture_width = None;
+    let mut capture_lux = None;
+    let (envs, frame) = if let Some(path) = &a.scene {
+        let scene = load_scene(path, a.preset.as_deref())?;
+        capture_width = scene.artwork.capture_angular_width_rad;
+        capture_lux = scene.artwork.capture_illuminance_lux;
+        let k = match a.grid {
+            Some(k) if (1..=9).contains(&k) => k,
+            Some(k) => bail!("--grid {k}: must be 1..9"),
+            None => relight::default_grid(&scene),
+        };
+        let raster = RasterOptions { height: a.size, ..RasterOptions::default() };
+        (relight::scene_environments(&scene, k, &raster), ArtworkFrame::of(&scene.artwork))
+    } else {
+        let normal = a.normal.unwrap_or(glam::DVec3::NEG_Z);
+        let frame = ArtworkFrame::facing(normal, glam::DVec3::Y)
+            .or_else(|| ArtworkFrame::facing(normal, glam::DVec3::NEG_Z))
+            .context("--normal: must be a non-zero direction")?;
+        let env = match (&a.env, &a.lights) {
+            (Some(path), _) => {
+                let map = vitrine::envmap::read_map(path)?;
+                capture_width = map.meta.capture_width_rad;
+                Environment::Map(map)
+            }
+            (None, Some(path)) => {
+                let bytes = vitrine::fsutil::read(path)?;
+                let set: vitrine::sampling::LightSet = serde_json::from_slice(&bytes)
+                    .with_context(|| {
+                        format!("{}: not a LIGHTS.json of `vitrine sample`", path.display())
+                    })?;
+                Environment::Lights(set.lights)
+            }
+            (None, None) => {
+                bail!("relight needs exactly one of --light, --env, --lights or --scene")
+            }
+        };
+        (vec![env], frame)
+    };
+    let method = a.method.unwrap_or(match (&envs[0], &file.rti) {
+        (Environment::Lights(_), _) => relight::Method::Lights,
+        (_, vitrine::rti::Rti::Hsh(_)) => relight::Method::HshDirect,
+        _ => relight::Method::Moments,
+    });
+    let min_angle = match a.min_angle {
+        Some(d) if d.is_finite() && (0.0..=180.0).contains(&d) => d.to_radians(),
+        Some(d) => bail!("--min-angle {d}: must be 0..180 degrees"),
+        None => capture_width.unwrap_or(0.0),
+    };
+    let capture_lux = match a.capture_lux {
+        Some(v) if v.is_finite() && v > 0.0 => v,
+        Some(v) => bail!("--capture-lux {v}: must be a positive illuminance"),
+        None => capture_lux.unwrap_or(1.0),
+    };
+    if a.count == 0 {
+        bail!("--count 0: sample at least one light");
+    }
+    let exposure = match (a.exposure_lux, a.exposure_ev) {
+        (Some(l), _) if l.is_finite() && l > 0.0 => Exposure::Lux(l),
+        (Some(l), _) => bail!("--exposure-lux {l}: must be a positive illuminance"),
+        (None, Some(ev)) if ev.is_finite() => Exposure::Auto { ev },
+        (None, Some(ev)) => bail!("--exposure-ev {ev}: must be a finite number of stops"),
+        (None, None) => Exposure::Auto { ev: 0.0 },
+    };
+    let opts = relight::Options {
+        method,
+        count: a.count,
+        sampler: a.sampler,
+        min_angle_rad: min_angle,
+        encoding,
+        capture_lux,
+        rotate_rad: a.rotate.to_radians(),
+    };
+    let relit = relight::relight(&file.rti, &envs, &frame, &opts)?;
+    let (w, h) = (relit.width, relit.height);
+    if ext.as_deref() == Some("exr") {
+        imageio::write_exr(&a.output, w, h, &relit.linear)?;
+    } else {
+        let rgba = relit.display(exposure, capture_lux);
+        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        imageio::write_png(&a.output, w, h, &rgb)?;
+    }
+    let k = (envs.len() as f64).sqrt().round() as usize;
+    eprintln!(
+        "wrote {} ({w}x{h}, {}, {}x{} grid{}): centre {:.2} x the capture's illuminance, exposure x{:.3}",
+        a.output.display(),
+        method.name(),
+        k,
+        k,
+        if relit.lights_per_node > 0 { format!(", {} lights", relit.lights_per_node) } else { String::new() },
+        relit.centre_ratio,
+        relit.exposure_factor(exposure, capture_lux)
     );
     Ok(())
 }

@@ -69,15 +69,17 @@ pub fn uv_of(dir: DVec3) -> (f64, f64) {
     (u, v)
 }
 
-/// The texels' solid angles and exact first moments as per-row and per-column factors,
-/// so hot loops over a map need no trigonometry: `moment(i, j) = (−a_j Δcos_i, b_j Δφ,
-/// a_j Δsin_i)` with the row integrals `a = ∫ sin²θ dθ`, `b = ∫ cos θ sin θ dθ`.
+/// The texels' solid angles and exact first and second moments as per-row and per-column
+/// factors, so hot loops over a map need no trigonometry: `moment(i, j) = (−a_j Δcos_i,
+/// b_j Δφ, a_j Δsin_i)` with the row integrals `a = ∫ sin²θ dθ`, `b = ∫ cos θ sin θ dθ`,
+/// and likewise `∫ ω ωᵀ dω` from `∫ sin³θ`, `∫ cos²θ sin θ`, `∫ sin²θ cos θ` and the
+/// column integrals of `sin²φ`, `cos²φ`, `sin φ cos φ`.
 #[derive(Debug, Clone)]
 pub struct Geometry {
-    /// Per row: (solid angle of a texel, a, b).
-    rows: Vec<[f64; 3]>,
-    /// Per column: (cos φ₀ − cos φ₁, sin φ₁ − sin φ₀).
-    cols: Vec<[f64; 2]>,
+    /// Per row: (solid angle of a texel, a, b, ∫ sin³θ, ∫ cos²θ sin θ, ∫ sin²θ cos θ).
+    rows: Vec<[f64; 6]>,
+    /// Per column: (cos φ₀ − cos φ₁, sin φ₁ − sin φ₀, ∫ sin²φ, ∫ cos²φ, ∫ sin φ cos φ).
+    cols: Vec<[f64; 5]>,
     dphi: f64,
 }
 
@@ -89,13 +91,32 @@ impl Geometry {
                 let (t0, t1) = (PI * j as f64 / height as f64, PI * (j + 1) as f64 / height as f64);
                 let a = 0.5 * (t1 - t0) - 0.25 * ((2.0 * t1).sin() - (2.0 * t0).sin());
                 let b = 0.5 * (t1.sin().powi(2) - t0.sin().powi(2));
-                [dphi * (t0.cos() - t1.cos()), a, b]
+                let s3 = |t: f64| -t.cos() + t.cos().powi(3) / 3.0;
+                let c2s = |t: f64| -t.cos().powi(3) / 3.0;
+                let s2c = |t: f64| t.sin().powi(3) / 3.0;
+                [
+                    dphi * (t0.cos() - t1.cos()),
+                    a,
+                    b,
+                    s3(t1) - s3(t0),
+                    c2s(t1) - c2s(t0),
+                    s2c(t1) - s2c(t0),
+                ]
             })
             .collect();
         let cols = (0..width)
             .map(|i| {
                 let (p0, p1) = (dphi * i as f64, dphi * (i + 1) as f64);
-                [p0.cos() - p1.cos(), p1.sin() - p0.sin()]
+                let ss = |p: f64| 0.5 * p - 0.25 * (2.0 * p).sin();
+                let cc = |p: f64| 0.5 * p + 0.25 * (2.0 * p).sin();
+                let sc = |p: f64| 0.5 * p.sin().powi(2);
+                [
+                    p0.cos() - p1.cos(),
+                    p1.sin() - p0.sin(),
+                    ss(p1) - ss(p0),
+                    cc(p1) - cc(p0),
+                    sc(p1) - sc(p0),
+                ]
             })
             .collect();
         Self { rows, cols, dphi }
@@ -110,9 +131,17 @@ impl Geometry {
     /// `∫ ω dω` over texel `(i, j)`.
     #[inline]
     pub fn moment(&self, i: usize, j: usize) -> DVec3 {
-        let [_, a, b] = self.rows[j];
-        let [dc, ds] = self.cols[i];
+        let [_, a, b, ..] = self.rows[j];
+        let [dc, ds, ..] = self.cols[i];
         DVec3::new(-a * dc, b * self.dphi, a * ds)
+    }
+
+    /// `∫ ω ωᵀ dω` over texel `(i, j)`, as `(xx, yy, zz, xy, xz, yz)`.
+    #[inline]
+    pub fn second_moment(&self, i: usize, j: usize) -> [f64; 6] {
+        let [_, _, _, s3, c2s, s2c] = self.rows[j];
+        let [dc, ds, ss, cc, sc] = self.cols[i];
+        [s3 * ss, c2s * self.dphi, s3 * cc, -s2c * dc, -s3 * sc, s2c * ds]
     }
 }
 
@@ -341,5 +370,39 @@ mod tests {
             "{q} vs {}",
             map.texel_moment(i, j)
         );
+    }
+
+    #[test]
+    fn geometry_table_matches_brute_force() {
+        let (w, h) = (36, 18);
+        let g = Geometry::new(w, h);
+        let map = LatLong::new(w, h);
+        let (i, j) = (7, 4);
+        assert!((g.moment(i, j) - map.texel_moment(i, j)).length() < 1e-15);
+        assert!((g.solid_angle(j) - map.texel_solid_angle(j)).abs() < 1e-15);
+        let n = 300;
+        let mut q2 = [0.0; 6];
+        for a in 0..n {
+            for b in 0..n {
+                let u = (i as f64 + (a as f64 + 0.5) / n as f64) / w as f64;
+                let v = (j as f64 + (b as f64 + 0.5) / n as f64) / h as f64;
+                let d = direction(u, v);
+                let wt = (PI * v).sin() * (TAU / w as f64 / n as f64) * (PI / h as f64 / n as f64);
+                let p = [d.x * d.x, d.y * d.y, d.z * d.z, d.x * d.y, d.x * d.z, d.y * d.z];
+                for k in 0..6 {
+                    q2[k] += p[k] * wt;
+                }
+            }
+        }
+        let m2 = g.second_moment(i, j);
+        for k in 0..6 {
+            assert!((q2[k] - m2[k]).abs() < 1e-7 * g.solid_angle(j), "{k}: {} vs {}", q2[k], m2[k]);
+        }
+        assert!((m2[0] + m2[1] + m2[2] - g.solid_angle(j)).abs() < 1e-15);
+        let xx: f64 = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .map(|(i, j)| g.second_moment(i, j)[0])
+            .sum();
+        assert!((xx - 4.0 * PI / 3.0).abs() < 1e-12);
     }
 }

@@ -1,0 +1,350 @@
+//! Relighting an RTI in its environment (Ludwig & Meyer §III).
+//!
+//! Units: the relit image is in the units of the point-light EXR — 1.0 is the full scale
+//! of the file under one light of the capture's illuminance `E_c` at normal incidence —
+//! because every light enters as `E_k / E_c`. The display image then maps the artwork
+//! centre's illuminance to the capture's exposure (or a fixed exposure; see
+//! [`Exposure`]), applies a filmic tone curve and the sRGB transfer.
+//!
+//! Methods ([`Method`]): `moments` (exact texel integrals, no sampling), `lights` (sampled
+//! lights, the paper's), `per-light` (each light decoded before summing), `hsh-sh` and
+//! `hsh-direct` (the paper's HSH pipeline and its exact variant), `reference` (every
+//! texel a light through `per-light`).
+
+pub mod frame;
+pub mod render;
+pub mod sums;
+pub mod tone;
+
+use glam::{DMat3, DVec3};
+use serde::Serialize;
+
+use crate::envmap::{luminance, sh, LatLong};
+use crate::rti::{Encoding, Rti};
+use crate::sampling::{self, DirLight};
+use frame::ArtworkFrame;
+use render::SumGrid;
+use sums::Sums;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Eq. 3's sums integrated exactly over every texel of the map (PTM): no sampling.
+    Moments,
+    /// Eq. 3's sums over N sampled lights (median cut or SIS, optional merge).
+    Lights,
+    /// Every sampled light evaluated per pixel, clamped and decoded before weighting.
+    PerLight,
+    /// HSH: order-3 SH of the map, rotated, through Gautron's SH→HSH change of basis.
+    HshSh,
+    /// HSH: the map projected straight onto the HSH basis over the upper hemisphere.
+    HshDirect,
+    /// Every texel of the map as its own light through `per-light`: the model's truth.
+    Reference,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Moments => "moments",
+            Self::Lights => "lights",
+            Self::PerLight => "per-light",
+            Self::HshSh => "hsh-sh",
+            Self::HshDirect => "hsh-direct",
+            Self::Reference => "reference",
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RelightError {
+    /// `moments needs a map (give --env or --scene), not lights`
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// What lights the artwork at one point.
+#[derive(Debug, Clone)]
+pub enum Environment {
+    Map(LatLong),
+    Lights(Vec<DirLight>),
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub method: Method,
+    /// Lights sampled for `lights` and `per-light` from a map.
+    pub count: usize,
+    pub sampler: sampling::Method,
+    /// Merge sampled lights closer than this (0: no merge).
+    pub min_angle_rad: f64,
+    pub encoding: Encoding,
+    /// `E_c`, in the environment's units (lux for scenes).
+    pub capture_lux: f64,
+    /// Turn the environment about world +Y by this angle (radians).
+    pub rotate_rad: f64,
+}
+
+/// How bright the display image is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// The artwork centre's illuminance shows as the capture's (`E_c / E_centre`), shifted
+    /// by `ev` stops: every preset looks correctly exposed.
+    Auto { ev: f64 },
+    /// A fixed illuminance shows as the capture's (`E_c / lux`): presets keep their
+    /// differences, so they can be compared.
+    Lux(f64),
+}
+
+/// A relit artwork.
+#[derive(Debug, Clone)]
+pub struct Relit {
+    pub width: usize,
+    pub height: usize,
+    /// Linear RGB, rows top-down, 1.0 = full scale under `E_c`.
+    pub linear: Vec<f32>,
+    /// The artwork centre's illuminance over `E_c` (luminance).
+    pub centre_ratio: f64,
+    /// Lights used per grid node (0 for methods that sample none).
+    pub lights_per_node: usize,
+    pub method: Method,
+}
+
+impl Relit {
+    /// The multiplier the exposure applies to the linear image.
+    pub fn exposure_factor(&self, exposure: Exposure, capture_lux: f64) -> f64 {
+        let f = match exposure {
+            Exposure::Auto { ev } => {
+                let base = if self.centre_ratio > 0.0 { 1.0 / self.centre_ratio } else { 1.0 };
+                base * 2f64.powf(ev)
+            }
+            Exposure::Lux(lux) => capture_lux / lux,
+        };
+        if f.is_finite() && f > 0.0 {
+            f
+        } else {
+            1.0
+        }
+    }
+
+    /// RGBA8 for display.
+    pub fn display(&self, exposure: Exposure, capture_lux: f64) -> Vec<u8> {
+        render::display_from_linear(&self.linear, self.exposure_factor(exposure, capture_lux))
+    }
+}
+
+/// The frame turned so that an environment rotated by `rotate_rad` about world +Y is seen
+/// as the unrotated one: `to_artwork(R d) = (Rᵀ frame) · d`.
+fn rotated_frame(frame: &ArtworkFrame, rotate_rad: f64) -> ArtworkFrame {
+    if rotate_rad == 0.0 {
+        return *frame;
+    }
+    let inv = DMat3::from_rotation_y(-rotate_rad);
+    ArtworkFrame { right: inv * frame.right, up: inv * frame.up, normal: inv * frame.normal }
+}
+
+/// The sampled (and merged) lights of an environment.
+fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLight> {
+    match env {
+        Environment::Lights(l) if opts.min_angle_rad > 0.0 => {
+            sampling::merge::merge_min_angle(l.clone(), opts.min_angle_rad)
+        }
+        Environment::Lights(l) => l.clone(),
+        Environment::Map(m) => {
+            sampling::sample(m, opts.sampler, opts.count, opts.min_angle_rad, normal).lights
+        }
+    }
+}
+
+/// Every front texel of a map (parts of straddling texels) as a light.
+fn texel_lights(map: &LatLong, normal: DVec3) -> Vec<DirLight> {
+    let g = map.geometry();
+    let mut out = Vec::new();
+    for j in 0..map.height() {
+        for i in 0..map.width() {
+            let l = map.get(i, j).as_dvec3();
+            if l == DVec3::ZERO {
+                continue;
+            }
+            let d = map.texel_direction(i, j);
+            if normal.dot(d) <= -(std::f64::consts::PI / map.height() as f64) {
+                continue;
+            }
+            out.push(DirLight {
+                direction: d,
+                rgb: l * g.solid_angle(j),
+                solid_angle_sr: g.solid_angle(j),
+                angular_width_deg: 0.0,
+            });
+        }
+    }
+    out
+}
+
+fn need_map(env: &Environment, method: Method) -> Result<&LatLong, RelightError> {
+    match env {
+        Environment::Map(m) => Ok(m),
+        Environment::Lights(_) => Err(RelightError::Unsupported(format!(
+            "--method {} needs a map (give --env or --scene), not a light list",
+            method.name()
+        ))),
+    }
+}
+
+/// The sums of one environment for the sum-based methods.
+pub fn sums_of(
+    rti: &Rti,
+    env: &Environment,
+    frame: &ArtworkFrame,
+    opts: &Options,
+) -> Result<(Sums, usize), RelightError> {
+    let frame = rotated_frame(frame, opts.rotate_rad);
+    let e_c = opts.capture_lux;
+    let hsh_terms = match rti {
+        Rti::Hsh(h) => Some(h.terms),
+        Rti::Ptm(_) => None,
+    };
+    match opts.method {
+        Method::Moments => {
+            if hsh_terms.is_some() {
+                return Err(RelightError::Unsupported(
+                    "--method moments is for PTMs; for HSH use hsh-direct (exact) or hsh-sh".into(),
+                ));
+            }
+            Ok((Sums::ptm_moments(need_map(env, opts.method)?, &frame, e_c), 0))
+        }
+        Method::Lights => {
+            let lights = lights_of(env, frame.normal, opts);
+            Ok((Sums::from_lights(&lights, &frame, rti.basis(), e_c), lights.len()))
+        }
+        Method::HshSh | Method::HshDirect => {
+            let Some(terms) = hsh_terms else {
+                return Err(RelightError::Unsupported(format!(
+                    "--method {} is for HSH files (.rti); for PTMs use moments or lights",
+                    opts.method.name()
+                )));
+            };
+            let map = need_map(env, opts.method)?;
+            Ok(if opts.method == Method::HshSh {
+                (Sums::hsh_from_sh(&sh::project(map, 3), &frame, terms, e_c), 0)
+            } else {
+                (Sums::from_texels(map, &frame, rti.basis(), e_c), 0)
+            })
+        }
+        Method::PerLight | Method::Reference => {
+            Err(RelightError::Unsupported("per-light methods have no sums".into()))
+        }
+    }
+}
+
+/// Relight `rti` by environments at a K × K grid over the artwork (`envs.len()` = K²,
+/// rows from the top; one for the paper's single point).
+pub fn relight(
+    rti: &Rti,
+    envs: &[Environment],
+    frame: &ArtworkFrame,
+    opts: &Options,
+) -> Result<Relit, RelightError> {
+    let k = (envs.len() as f64).sqrt().round() as usize;
+    debug_assert_eq!(k * k, envs.len());
+    let centre = if k % 2 == 1 { (k / 2) * k + k / 2 } else { 0 };
+    let (w, h) = (rti.width(), rti.height());
+    let rframe = rotated_frame(frame, opts.rotate_rad);
+    let e_c = opts.capture_lux;
+    match opts.method {
+        Method::PerLight | Method::Reference => {
+            if k != 1 {
+                return Err(RelightError::Unsupported(format!(
+                    "--method {} evaluates one environment; use --grid 1",
+                    opts.method.name()
+                )));
+            }
+            let lights = if opts.method == Method::Reference {
+                texel_lights(need_map(&envs[0], opts.method)?, rframe.normal)
+            } else {
+                lights_of(&envs[0], rframe.normal, opts)
+            };
+            let in_art: Vec<(DVec3, DVec3)> =
+                lights.iter().map(|l| (rframe.to_artwork(l.direction), l.rgb / e_c)).collect();
+            let centre_ratio = luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum());
+            Ok(Relit {
+                width: w,
+                height: h,
+                linear: render::per_light_image(rti, &in_art, opts.encoding),
+                centre_ratio,
+                lights_per_node: lights.len(),
+                method: opts.method,
+            })
+        }
+        _ => {
+            let mut nodes = Vec::with_capacity(envs.len());
+            let mut count = 0;
+            for env in envs {
+                let (s, n) = sums_of(rti, env, frame, opts)?;
+                nodes.push(s);
+                count = n;
+            }
+            let centre_ratio = if k % 2 == 1 {
+                nodes[centre].illuminance_ratio()
+            } else {
+                nodes.iter().map(Sums::illuminance_ratio).sum::<f64>() / nodes.len() as f64
+            };
+            let grid = SumGrid { k, nodes };
+            Ok(Relit {
+                width: w,
+                height: h,
+                linear: render::linear_image(rti, &grid, opts.encoding),
+                centre_ratio,
+                lights_per_node: count,
+                method: opts.method,
+            })
+        }
+    }
+}
+
+/// Fixtures nearer than this many artwork diagonals make the light vary across it.
+pub const NEAR_DIAGONALS: f64 = 5.0;
+
+/// The grid a scene needs: 3 × 3 when a fixture is nearer than [`NEAR_DIAGONALS`] artwork
+/// diagonals to its centre (falloff across the artwork shows), else 1 × 1 (the paper's
+/// single point).
+pub fn default_grid(scene: &crate::scene::Scene) -> usize {
+    use crate::scene::model::Light;
+    let a = &scene.artwork;
+    let reach = NEAR_DIAGONALS * (a.width_m * a.width_m + a.height_m * a.height_m).sqrt();
+    let centroid = |p: &[DVec3]| p.iter().sum::<DVec3>() / p.len().max(1) as f64;
+    let near = scene.fixtures.iter().filter(|f| f.output() > 0.0).any(|f| {
+        let at = match &f.light {
+            Light::Track { position, .. } => Some(*position),
+            Light::Area { polygon, .. } => Some(centroid(polygon)),
+            Light::Skylight(s) => Some(centroid(&s.polygon)),
+            Light::Distant { .. } => None,
+        };
+        at.is_some_and(|p| p.distance(a.center) < reach)
+    });
+    if near {
+        3
+    } else {
+        1
+    }
+}
+
+/// Maps of a scene rasterised at the nodes of a `k × k` grid over its artwork (rows from
+/// the top, [`SumGrid::node_position`]).
+pub fn scene_environments(
+    scene: &crate::scene::Scene,
+    k: usize,
+    raster: &crate::envmap::RasterOptions,
+) -> Vec<Environment> {
+    let k = k.max(1);
+    (0..k * k)
+        .map(|n| {
+            let (s, t) = SumGrid::node_position(k, n / k, n % k);
+            let opts = crate::envmap::RasterOptions {
+                at: Some(scene.artwork.point(s, t)),
+                ..raster.clone()
+            };
+            Environment::Map(crate::envmap::rasterise(scene, &opts).0)
+        })
+        .collect()
+}

@@ -1,0 +1,93 @@
+//! From linear relit values to display bytes: exposure, a filmic tone curve, the sRGB
+//! transfer function — folded into lookup tables so the per-pixel cost is one square root
+//! and one load per channel.
+
+use crate::color;
+
+/// Narkowicz's fit of the ACES filmic curve (2015), applied to `0.6 x` as he suggests so
+/// that exposure 1 keeps mid-tones near their linear value:
+/// `f(x) = x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)`, clamped to [0, 1].
+pub fn filmic(x: f64) -> f64 {
+    let x = 0.6 * x.max(0.0);
+    (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+/// The linear value at which [`filmic`] reaches white (1.0).
+pub fn filmic_white() -> f64 {
+    // Root of 0.08 x² − 0.56 x − 0.14 = 0, undone for the 0.6 pre-scale.
+    (0.56 + (0.56f64 * 0.56 + 4.0 * 0.08 * 0.14).sqrt()) / 0.16 / 0.6
+}
+
+/// Entries per channel table; indexed by `√(t / t_max)` so dark tones get fine steps.
+pub const LUT_SIZE: usize = 4096;
+
+/// A display table over `t ∈ [0, t_max]`: `byte = table[round(√(t/t_max)·(N−1))]`.
+#[derive(Debug, Clone)]
+pub struct DisplayLut {
+    pub table: Vec<u8>,
+    /// `(N − 1)² / t_max`, so the index is `√(t · inv)`.
+    pub inv: f32,
+}
+
+impl DisplayLut {
+    /// A table for a channel whose linear value is `linear(t)`, increasing, reaching
+    /// `lin_white` (the value that tone-maps to white after `exposure`) at `t_max`.
+    pub fn new(t_max: f64, exposure: f64, linear: impl Fn(f64) -> f64) -> Self {
+        let n = LUT_SIZE;
+        let t_max = if t_max.is_finite() && t_max > 0.0 { t_max } else { 1.0 };
+        let table = (0..n)
+            .map(|k| {
+                let f = k as f64 / (n - 1) as f64;
+                let lin = linear(f * f * t_max);
+                color::to_byte_f64(
+                    255.0 * color::linear_to_srgb(filmic(exposure * lin) as f32) as f64,
+                )
+            })
+            .collect();
+        Self { table, inv: (((n - 1) * (n - 1)) as f64 / t_max) as f32 }
+    }
+
+    /// The byte for `t` (negative and NaN give black, past `t_max` white's entry).
+    #[inline(always)]
+    pub fn get(&self, t: f32) -> u8 {
+        let k = (t.max(0.0) * self.inv).sqrt() as usize;
+        self.table[k.min(LUT_SIZE - 1)]
+    }
+}
+
+/// The table for linear relit values themselves (`t = lin`), for paths that produce
+/// linear floats first.
+pub fn linear_lut(exposure: f64) -> DisplayLut {
+    let e = if exposure > 0.0 && exposure.is_finite() { exposure } else { 1.0 };
+    DisplayLut::new(filmic_white() / e, e, |t| t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn filmic_is_monotone_and_reaches_white() {
+        let mut last = -1.0;
+        for k in 0..1000 {
+            let v = filmic(k as f64 * 0.02);
+            assert!(v >= last);
+            last = v;
+        }
+        assert_eq!(filmic(0.0), 0.0);
+        assert!((filmic(filmic_white()) - 1.0).abs() < 1e-9);
+        assert!(filmic(filmic_white() * 0.99) < 1.0);
+    }
+
+    #[test]
+    fn lut_matches_the_direct_curve() {
+        let lut = linear_lut(1.0);
+        for x in [0.0f64, 1e-4, 0.01, 0.18, 0.5, 1.0, 3.0, 20.0] {
+            let direct = color::to_byte_f64(255.0 * color::linear_to_srgb(filmic(x) as f32) as f64);
+            let got = lut.get(x as f32);
+            assert!((got as i32 - direct as i32).abs() <= 1, "{x}: {got} vs {direct}");
+        }
+        assert_eq!(lut.get(f32::NAN), 0);
+        assert_eq!(lut.get(-1.0), 0);
+    }
+}
