@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::rti::eval::{Decode, PointLight};
@@ -94,15 +95,129 @@ pub fn bench_fit(repeats: usize) -> BenchResult {
     })
 }
 
-/// `vitrine bench relight`: relight a 4096×4096 LRGB PTM for one point light to 8-bit RGB.
-pub fn bench_relight(repeats: usize) -> BenchResult {
+/// `vitrine bench relight`: figures of the relight hot paths on one 4096×4096 LRGB PTM.
+#[derive(Debug, Clone, Serialize)]
+pub struct RelightBench {
+    pub bench: String,
+    /// The `moments` relight into 8-bit RGBA display pixels (exposure and tone curve
+    /// included): median, nanoseconds per pixel.
+    pub ns_per_px: f64,
+    pub width: usize,
+    pub height: usize,
+    pub threads: usize,
+    pub repeats: usize,
+    pub times_ms: Vec<f64>,
+    /// A bare streaming pass over the same bytes (9 read, 4 written per pixel).
+    pub streaming_ns_per_px: f64,
+    /// `ns_per_px / streaming_ns_per_px` (the target is at most 1.5).
+    pub ratio_to_streaming: f64,
+    /// The same sums into linear RGB floats (the EXR path).
+    pub linear_ns_per_px: f64,
+    /// One point light to 8-bit RGB, RTIViewer's decode.
+    pub point_light_ns_per_px: f64,
+    /// New lights: the sums, pixel weights and display tables for 1024 lights, µs.
+    pub light_update_us_1024: f64,
+    /// New map: the exact moments of a 512×256 map, µs.
+    pub moments_update_us_512x256: f64,
+}
+
+/// The bare streaming pass of [`RelightBench::streaming_ns_per_px`]: reads every
+/// coefficient and colour byte, writes RGBA.
+pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
+    let Rti::Ptm(p) = rti else { return };
+    let w = p.width;
+    out.par_chunks_mut(w * 4).enumerate().for_each(|(y, dst)| {
+        let (dst, _) = dst.as_chunks_mut::<4>();
+        let (c, _) = p.coeffs[y * w * 6..(y + 1) * w * 6].as_chunks::<6>();
+        let (rgb, _) = p.rgb[y * w * 3..(y + 1) * w * 3].as_chunks::<3>();
+        for ((d, a), c3) in dst.iter_mut().zip(c).zip(rgb) {
+            *d = [c3[0] ^ a[0], c3[1] ^ a[1], c3[2] ^ a[2], a[3] ^ a[4] ^ a[5]];
+        }
+    });
+}
+
+pub fn bench_relight(repeats: usize) -> RelightBench {
+    use crate::relight::frame::ArtworkFrame;
+    use crate::relight::render::{display_image_into, linear_image, SumGrid, Weights};
+    use crate::relight::sums::Sums;
     let (w, h) = (4096, 4096);
     let rti = relight_workload(w, h);
+    let map = sample_workload_small();
+    let frame = ArtworkFrame::facing(glam::DVec3::NEG_Z, glam::DVec3::Y).unwrap_or(ArtworkFrame {
+        right: glam::DVec3::NEG_X,
+        up: glam::DVec3::Y,
+        normal: glam::DVec3::NEG_Z,
+    });
+    let sums = Sums::ptm_moments(&map, &frame, 1.0);
+    let weights = Weights::new(&rti, &sums, crate::rti::Encoding::Srgb);
+    let exposure = 1.0 / sums.illuminance_ratio().max(1e-12);
+    // Both passes write into one reused buffer, as a live preview does each frame.
+    let mut out = vec![0u8; w * h * 4];
+    let main = measure("relight-moments-lrgb-rgba8", w, h, repeats, || {
+        display_image_into(&rti, &weights, exposure, &mut out);
+        std::hint::black_box(&out);
+    });
+    let stream = measure("stream", w, h, repeats, || {
+        streaming_pass(&rti, &mut out);
+        std::hint::black_box(&out);
+    });
+    let grid = SumGrid::single(sums.clone());
+    let linear = measure("linear", w, h, repeats.min(3), || {
+        std::hint::black_box(linear_image(&rti, &grid, crate::rti::Encoding::Srgb));
+    });
     let light = Vec3::new(-0.5, 0.2, 0.8).normalize();
-    measure("relight-point-lrgb", w, h, repeats, || {
+    let point = measure("relight-point-lrgb", w, h, repeats.min(3), || {
         let pl = PointLight::new(&rti, light, Decode::Viewer);
         std::hint::black_box(pl.image_8bit());
-    })
+    });
+    let lights = crate::sampling::median_cut::median_cut(&map, 1024);
+    let time_us = |f: &mut dyn FnMut()| {
+        let mut t: Vec<f64> = (0..repeats.max(3))
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        median(&mut t)
+    };
+    let light_update = time_us(&mut || {
+        let s = Sums::from_lights(&lights, &frame, crate::rti::basis::Basis::Ptm, 1.0);
+        let wt = Weights::new(&rti, &s, crate::rti::Encoding::Srgb);
+        std::hint::black_box(wt.display_luts(1.0));
+    });
+    let moments_update = time_us(&mut || {
+        std::hint::black_box(Sums::ptm_moments(&map, &frame, 1.0));
+    });
+    RelightBench {
+        bench: main.bench,
+        ns_per_px: main.ns_per_px,
+        width: w,
+        height: h,
+        threads: main.threads,
+        repeats,
+        times_ms: main.times_ms,
+        streaming_ns_per_px: stream.ns_per_px,
+        ratio_to_streaming: main.ns_per_px / stream.ns_per_px,
+        linear_ns_per_px: linear.ns_per_px,
+        point_light_ns_per_px: point.ns_per_px,
+        light_update_us_1024: light_update,
+        moments_update_us_512x256: moments_update,
+    }
+}
+
+/// A 512×256 map for the relight benchmark: the skylit room's sunny preset, or a
+/// procedural sky without the bundled scene.
+fn sample_workload_small() -> crate::envmap::LatLong {
+    use crate::envmap::raster::{rasterise, RasterOptions};
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/c-skylit-room.scene.json");
+    match crate::scene::Scene::load(&path).and_then(|s| s.with_preset("sunny")) {
+        Ok(scene) => rasterise(&scene, &RasterOptions::default()).0,
+        Err(_) => {
+            crate::envmap::LatLong::from_fn(512, 256, |d| glam::DVec3::splat(d.y.max(0.0) + 0.1))
+        }
+    }
 }
 
 /// The bundled scenes (scenes/*.scene.json), sorted by name.

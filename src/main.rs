@@ -434,10 +434,16 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench { what, json, repeats }) => {
             let repeats = repeats.max(1);
             let results = match what {
-                BenchKind::Fit => vec![bench::bench_fit(repeats)],
-                BenchKind::Relight => vec![bench::bench_relight(repeats)],
-                BenchKind::Envmap => bench::bench_envmap(repeats)?,
-                BenchKind::Sample => bench::bench_sample(repeats),
+                BenchKind::Fit => vec![serde_json::to_value(bench::bench_fit(repeats))?],
+                BenchKind::Relight => vec![serde_json::to_value(bench::bench_relight(repeats))?],
+                BenchKind::Envmap => bench::bench_envmap(repeats)?
+                    .into_iter()
+                    .map(serde_json::to_value)
+                    .collect::<Result<_, _>>()?,
+                BenchKind::Sample => bench::bench_sample(repeats)
+                    .into_iter()
+                    .map(serde_json::to_value)
+                    .collect::<Result<_, _>>()?,
             };
             for result in results {
                 if json {

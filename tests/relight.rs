@@ -529,3 +529,32 @@ fn relight_command_from_maps_lights_and_scenes() {
         assert!(err.contains(needle) && err.lines().count() == 1, "{needle}: {err}");
     }
 }
+
+/// The fused display kernel (LRGB fast path, SIMD where the CPU has it) against the
+/// general path (linear image, then exposure, tone curve and sRGB), odd widths included.
+#[test]
+fn display_kernel_matches_the_general_path() {
+    use vitrine::relight::render::{
+        display_from_linear, display_image, linear_image, SumGrid, Weights,
+    };
+    let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
+    let map =
+        LatLong::from_fn(64, 32, |d| DVec3::new(1.0 + d.y.max(0.0) * 3.0, 1.2, 0.8 + d.x.abs()));
+    for (w, h) in [(13, 5), (1, 3), (2, 2), (64, 3)] {
+        let rti = random_ptm(w, h, PtmFormat::Lrgb, w as u64);
+        for encoding in [Encoding::Linear, Encoding::Srgb] {
+            let sums = vitrine::relight::sums::Sums::ptm_moments(&map, &frame, 1.0);
+            let wt = Weights::new(&rti, &sums, encoding);
+            let exposure = 0.7 / sums.illuminance_ratio();
+            let fast = display_image(&rti, &wt, exposure);
+            let slow = display_from_linear(
+                &linear_image(&rti, &SumGrid::single(sums.clone()), encoding),
+                exposure,
+            );
+            let worst =
+                fast.iter().zip(&slow).map(|(a, b)| (*a as i32 - *b as i32).abs()).max().unwrap();
+            assert!(worst <= 2, "{w}x{h} {encoding:?}: {worst} levels");
+            assert!(fast.chunks(4).all(|p| p[3] == 255));
+        }
+    }
+}

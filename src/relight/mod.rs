@@ -11,6 +11,7 @@
 //! `hsh-direct` (the paper's HSH pipeline and its exact variant), `reference` (every
 //! texel a light through `per-light`).
 
+pub mod fast;
 pub mod frame;
 pub mod render;
 pub mod sums;

@@ -253,16 +253,36 @@ pub fn linear_image(rti: &Rti, grid: &SumGrid, encoding: Encoding) -> Vec<f32> {
 /// The display image (RGBA8, rows top-down) for one set of weights: the sum, the linear
 /// value, exposure, tone curve and sRGB all in one pass through per-channel tables.
 pub fn display_image(rti: &Rti, wt: &Weights, exposure: f64) -> Vec<u8> {
+    let mut out = vec![0u8; rti.width() * rti.height() * 4];
+    display_image_into(rti, wt, exposure, &mut out);
+    out
+}
+
+/// [`display_image`] into a caller's buffer (`width × height × 4` bytes), as a live
+/// preview reuses one per frame.
+pub fn display_image_into(rti: &Rti, wt: &Weights, exposure: f64, out: &mut [u8]) {
     let (w, h) = (rti.width(), rti.height());
+    debug_assert_eq!(out.len(), w * h * 4);
     let luts = wt.display_luts(exposure);
-    let mut out = vec![255u8; w * h * 4];
-    out.par_chunks_mut(w * 4).enumerate().for_each(|(y, dst)| {
+    if let Rti::Ptm(p) = rti {
+        if p.format.has_rgb() && p.coeffs_per_pixel() == 6 {
+            if let Some(kernel) = super::fast::LrgbKernel::new(wt, &luts) {
+                out.par_chunks_mut(w * 4).enumerate().for_each(|(y, dst)| {
+                    let (dst, _) = dst.as_chunks_mut::<4>();
+                    let coeffs = &p.coeffs[y * w * 6..(y + 1) * w * 6];
+                    let rgb = &p.rgb[y * w * 3..(y + 1) * w * 3];
+                    super::fast::display_row(&kernel, coeffs, rgb, dst);
+                });
+                return;
+            }
+        }
+    }
+    out.par_chunks_mut(w * 4).take(h).enumerate().for_each(|(y, dst)| {
         let (dst, _) = dst.as_chunks_mut::<4>();
         for_each_sum(rti, wt, y, 0..w, |x, t| {
             dst[x] = [luts[0].get(t[0]), luts[1].get(t[1]), luts[2].get(t[2]), 255];
         });
     });
-    out
 }
 
 /// Linear floats (RGB) to display RGBA8 with `exposure`, the tone curve and sRGB.
