@@ -119,6 +119,12 @@ pub struct RelightBench {
     pub light_update_us_1024: f64,
     /// New map: the exact moments of a 512×256 map, µs.
     pub moments_update_us_512x256: f64,
+    /// The same display image by the wgpu compute pass (upload of weights and tables,
+    /// dispatch, read-back), where an adapter exists.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_ns_per_px: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_adapter: Option<String>,
 }
 
 /// The bare streaming pass of [`RelightBench::streaming_ns_per_px`]: reads every
@@ -189,7 +195,10 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
     let moments_update = time_us(&mut || {
         std::hint::black_box(Sums::ptm_moments(&map, &frame, 1.0));
     });
+    let (gpu_ns_per_px, gpu_adapter) = bench_gpu(&rti, &weights, exposure, repeats);
     RelightBench {
+        gpu_ns_per_px,
+        gpu_adapter,
         bench: main.bench,
         ns_per_px: main.ns_per_px,
         width: w,
@@ -204,6 +213,37 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
         light_update_us_1024: light_update,
         moments_update_us_512x256: moments_update,
     }
+}
+
+#[cfg(feature = "gpu")]
+fn bench_gpu(
+    rti: &Rti,
+    weights: &crate::relight::render::Weights,
+    exposure: f64,
+    repeats: usize,
+) -> (Option<f64>, Option<String>) {
+    let Rti::Ptm(p) = rti else { return (None, None) };
+    let Ok(ctx) = crate::gpu::GpuContext::new() else { return (None, None) };
+    let Ok(gpu) = crate::gpu::GpuRelighter::new(ctx, p) else { return (None, None) };
+    let Some(kernel) =
+        crate::relight::fast::LrgbKernel::new(weights, &weights.display_luts(exposure))
+    else {
+        return (None, None);
+    };
+    let r = measure("gpu", p.width, p.height, repeats.min(3), || {
+        std::hint::black_box(gpu.render(&kernel).ok());
+    });
+    (Some(r.ns_per_px), Some(gpu.adapter().to_string()))
+}
+
+#[cfg(not(feature = "gpu"))]
+fn bench_gpu(
+    _: &Rti,
+    _: &crate::relight::render::Weights,
+    _: f64,
+    _: usize,
+) -> (Option<f64>, Option<String>) {
+    (None, None)
 }
 
 /// A 512×256 map for the relight benchmark: the skylit room's sunny preset, or a

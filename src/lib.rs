@@ -11,6 +11,7 @@
 //!   sampling, the minimum-angle merge.
 //! - [`relight`]: the RTI lit by its environment: Eq. 3's sums by exact moments or
 //!   sampled lights, per-light evaluation, the HSH pipelines, light across the artwork.
+//! - `gpu` (feature `gpu`): the wgpu compute relighter; WGSL in `shaders/`.
 //! - [`color`]: transfer functions shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
@@ -21,6 +22,8 @@ pub mod bench;
 pub mod color;
 pub mod envmap;
 pub mod fsutil;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod imageio;
 pub mod info;
 pub mod quadrature;

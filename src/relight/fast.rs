@@ -19,10 +19,11 @@ use super::tone::{DisplayLut, LUT_SIZE};
 pub struct LrgbKernel {
     tab: [[[f32; 4]; 256]; 6],
     /// Per channel the six weights in eight lanes (two zero), and the offsets.
-    w8: [[f32; 8]; 3],
-    c0: [f32; 4],
-    inv: [f32; 4],
-    lut: [[u8; LUT_SIZE]; 3],
+    pub(crate) w8: [[f32; 8]; 3],
+    pub(crate) c0: [f32; 4],
+    /// Per channel the display-table scale, the colour byte's 1/255 included.
+    pub(crate) inv: [f32; 4],
+    pub(crate) lut: [[u8; LUT_SIZE]; 3],
 }
 
 impl LrgbKernel {
@@ -57,6 +58,25 @@ impl LrgbKernel {
 #[inline(always)]
 fn index(t: f32, inv: f32) -> usize {
     ((t.max(0.0) * inv).sqrt().min((LUT_SIZE - 1) as f32) as i32) as usize & (LUT_SIZE - 1)
+}
+
+/// Twin of WGSL `lut_index` (shaders/relight.wgsl).
+#[inline(always)]
+pub fn lut_index(t: f32, inv: f32) -> usize {
+    (t.max(0.0) * inv).sqrt().min((LUT_SIZE - 1) as f32) as usize
+}
+
+/// Twin of WGSL `relight_pixel` (shaders/relight.wgsl): the reference for the GPU path,
+/// in the shader's order of operations (`c0` first, then the terms in order).
+pub fn relight_pixel(k: &LrgbKernel, a: &[u8; 6], colour: &[u8; 3]) -> [u8; 4] {
+    let mut t = [k.c0[0], k.c0[1], k.c0[2]];
+    for (j, aj) in a.iter().enumerate() {
+        for (ch, tc) in t.iter_mut().enumerate() {
+            *tc += *aj as f32 * k.w8[ch][j];
+        }
+    }
+    let px = |ch: usize| k.lut[ch][lut_index(t[ch] * colour[ch] as f32, k.inv[ch])];
+    [px(0), px(1), px(2), 255]
 }
 
 #[inline(always)]

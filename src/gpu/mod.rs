@@ -1,0 +1,8 @@
+//! The GPU paths (feature `gpu`, wgpu): the one module that names wgpu types. Shaders live
+//! in `shaders/` and are loaded only by [`shaders`]; every WGSL function has a Rust twin
+//! that is its reference (shaders/README.md).
+
+pub mod relight;
+pub mod shaders;
+
+pub use relight::{GpuContext, GpuError, GpuRelighter};

@@ -1,0 +1,233 @@
+//! The GPU relighter: the LRGB display kernel as a wgpu compute pass (shaders/relight.wgsl),
+//! the coefficient bytes uploaded once per artwork, the weights and display tables per
+//! frame.
+
+use std::borrow::Cow;
+
+use wgpu::util::DeviceExt;
+
+use crate::relight::fast::LrgbKernel;
+use crate::relight::tone::LUT_SIZE;
+use crate::rti::Ptm;
+
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// `no GPU adapter (…): the GPU path needs Vulkan, Metal, DX12 or GL; on Linux install
+    /// mesa-vulkan-drivers`
+    #[error("no GPU adapter ({0}): install a Vulkan or GL driver (on Linux: mesa-vulkan-drivers)")]
+    NoAdapter(String),
+    #[error("GPU device: {0}")]
+    Device(String),
+    #[error("GPU relight needs an LRGB PTM of at most {0} MiB of coefficients on this adapter")]
+    TooLarge(u64),
+    #[error("GPU read-back: {0}")]
+    Readback(String),
+}
+
+/// An adapter, its device and queue.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// "name (backend)".
+    pub adapter: String,
+}
+
+impl GpuContext {
+    /// The first adapter wgpu finds (`WGPU_BACKEND` chooses among them).
+    pub fn new() -> Result<Self, GpuError> {
+        let instance = wgpu::Instance::default();
+        let adapter =
+            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+                .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("vitrine"),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        Ok(Self { device, queue, adapter: format!("{} ({:?})", info.name, info.backend) })
+    }
+}
+
+/// The uniform block of relight.wgsl (`Params`): 144 bytes, its layout checked against
+/// naga's in tests/gpu.rs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ParamsGpu {
+    pub w: [[f32; 4]; 6],
+    pub c0: [f32; 4],
+    pub inv: [f32; 4],
+    pub width: u32,
+    pub height: u32,
+    pub pad: [u32; 2],
+}
+
+impl ParamsGpu {
+    pub const SIZE: usize = 144;
+
+    fn bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(Self::SIZE);
+        for v in self.w.iter().flatten().chain(&self.c0).chain(&self.inv) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [self.width, self.height, self.pad[0], self.pad[1]] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+}
+
+/// Bytes padded to whole u32 words.
+fn words(bytes: &[u8]) -> Vec<u8> {
+    let mut v = bytes.to_vec();
+    v.resize(bytes.len().div_ceil(4).max(1) * 4, 0);
+    v
+}
+
+pub struct GpuRelighter {
+    ctx: GpuContext,
+    pipeline: wgpu::ComputePipeline,
+    params: wgpu::Buffer,
+    tables: wgpu::Buffer,
+    pixels: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    width: usize,
+    height: usize,
+}
+
+impl GpuRelighter {
+    /// Upload an LRGB PTM's bytes and build the pipeline.
+    pub fn new(ctx: GpuContext, ptm: &Ptm) -> Result<Self, GpuError> {
+        let d = &ctx.device;
+        let max = d.limits().max_storage_buffer_binding_size;
+        let (w, h) = (ptm.width, ptm.height);
+        if !ptm.format.has_rgb() || ptm.coeffs.len() as u64 > max || (w * h * 4) as u64 > max {
+            return Err(GpuError::TooLarge(max / (1 << 20)));
+        }
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("relight.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(super::shaders::RELIGHT)),
+        });
+        let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("relight"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let storage = |label: &str, bytes: &[u8]| {
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &words(bytes),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            })
+        };
+        let coeffs = storage("coeffs", &ptm.coeffs);
+        let colours = storage("colours", &ptm.rgb);
+        let tables = storage("tables", &vec![0u8; 3 * LUT_SIZE]);
+        let params = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: ParamsGpu::SIZE as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let out_size = (w * h * 4) as u64;
+        let pixels = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("pixels"),
+            size: out_size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: out_size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = pipeline.get_bind_group_layout(0);
+        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
+        }
+        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relight"),
+            layout: &layout,
+            entries: &[
+                entry(0, &params),
+                entry(1, &coeffs),
+                entry(2, &colours),
+                entry(3, &tables),
+                entry(4, &pixels),
+            ],
+        });
+        Ok(Self {
+            ctx,
+            pipeline,
+            params,
+            tables,
+            pixels,
+            readback,
+            bind_group,
+            width: w,
+            height: h,
+        })
+    }
+
+    pub fn adapter(&self) -> &str {
+        &self.ctx.adapter
+    }
+
+    /// Relight with the kernel's weights and tables; RGBA8, rows top-down.
+    pub fn render(&self, k: &LrgbKernel) -> Result<Vec<u8>, GpuError> {
+        let mut p = ParamsGpu {
+            width: self.width as u32,
+            height: self.height as u32,
+            ..Default::default()
+        };
+        for j in 0..6 {
+            p.w[j] = [k.w8[0][j], k.w8[1][j], k.w8[2][j], 0.0];
+        }
+        p.c0 = k.c0;
+        p.inv = k.inv;
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.params, 0, &p.bytes());
+        q.write_buffer(&self.tables, 0, &k.lut.concat());
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relight") });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("relight"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.dispatch_workgroups((self.width as u32).div_ceil(64), self.height as u32, 1);
+        }
+        let size = (self.width * self.height * 4) as u64;
+        encoder.copy_buffer_to_buffer(&self.pixels, 0, &self.readback, 0, size);
+        q.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let out = self
+            .readback
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .to_vec();
+        self.readback.unmap();
+        Ok(out)
+    }
+}
