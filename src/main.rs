@@ -26,6 +26,10 @@ use vitrine::{bench, imageio, info};
 const SAMPLE_ARTWORK: &str =
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/artworks/gilded-icon.ptm");
 
+/// The default scene: the sample artwork in a small gallery lit by two spots.
+const DEFAULT_SCENE: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/a-small-gallery.scene.json");
+
 #[derive(Parser)]
 #[command(name = "vitrine", version, about = "Gallery lighting design for RTI artworks")]
 struct Cli {
@@ -579,6 +583,7 @@ fn cmd_sample(
     vitrine::fsutil::write_atomic(output, &bytes)?;
     if let Some(plot) = plot {
         vitrine::sampling::plot::write_plot(plot, map, &set.lights)?;
+        eprintln!("wrote the plot to {}", plot.display());
     }
     eprintln!(
         "wrote {} lights to {} ({}, {} asked, merged at {:.2}°): {:.2} lx from the lights, {:.2} lx from the map",
@@ -660,6 +665,7 @@ fn cmd_relight_environment(a: &RelightArgs) -> Result<()> {
         Some(d) => bail!("--min-angle {d}: must be 0..180 degrees"),
         None => capture_width.unwrap_or(0.0),
     };
+    let capture_known = a.capture_lux.is_some() || capture_lux.is_some();
     let capture_lux = match a.capture_lux {
         Some(v) if v.is_finite() && v > 0.0 => v,
         Some(v) => bail!("--capture-lux {v}: must be a positive illuminance"),
@@ -695,26 +701,51 @@ fn cmd_relight_environment(a: &RelightArgs) -> Result<()> {
     }
     let k = (envs.len() as f64).sqrt().round() as usize;
     eprintln!(
-        "wrote {} ({w}x{h}, {}, {}x{} grid{}): centre {:.2} x the capture's illuminance, exposure x{:.3}",
+        "wrote {} ({w}x{h}, {}, {}x{} grid{}): {:.2} on the artwork's centre against {} for the capture{}, exposure x{:.4}",
         a.output.display(),
         method.name(),
         k,
         k,
         if relit.lights_per_node > 0 { format!(", {} lights", relit.lights_per_node) } else { String::new() },
-        relit.centre_ratio,
+        relit.centre_ratio * capture_lux,
+        capture_lux,
+        if capture_known { "" } else { " (unknown: set capture.illuminance_lux or --capture-lux)" },
         relit.exposure_factor(exposure, capture_lux)
     );
     Ok(())
 }
 
-/// `cargo run --release` with no arguments: relight the bundled artwork.
+/// `cargo run --release` with no arguments: the bundled artwork in the default scene —
+/// its environment map, its lights (with the plot) and the relit artwork — each through
+/// the command a user would type.
 fn default_job() -> Result<()> {
-    let out = PathBuf::from("out/gilded-icon-relit.png");
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all("out").context("creating out/")?;
+    let scene = DEFAULT_SCENE;
+    let jobs: [&[&str]; 3] = [
+        &["envmap", scene, "-o", "out/a-small-gallery.exr"],
+        &[
+            "sample",
+            "out/a-small-gallery.exr",
+            "--count",
+            "256",
+            "-o",
+            "out/a-small-gallery-lights.json",
+            "--plot",
+            "out/a-small-gallery-lights.png",
+        ],
+        &[
+            "relight",
+            SAMPLE_ARTWORK,
+            "--scene",
+            scene,
+            "-o",
+            "out/gilded-icon-in-a-small-gallery.png",
+        ],
+    ];
+    for args in jobs {
+        run(Cli::try_parse_from(std::iter::once("vitrine").chain(args.iter().copied()))?)?;
     }
-    let light = Vec3::new(-0.5, 0.5, 0.707).normalize();
-    cmd_relight(Path::new(SAMPLE_ARTWORK), light, &out, None, Decode::Viewer)
+    Ok(())
 }
 
 fn cmd_fit(

@@ -246,17 +246,33 @@ fn synth_fit_info_relight_round_trip() {
     assert_eq!(v["image_width"], 40);
 }
 
-/// `cargo run --release` with no arguments relights the bundled artwork and says where.
+/// `cargo run --release` with no arguments puts the bundled artwork in the default scene:
+/// its map, its lights and the relit artwork, and says where each went.
 #[test]
-fn default_job_writes_the_preview() {
+fn default_job_relights_the_artwork_in_the_default_scene() {
     let dir = tempfile::tempdir().unwrap();
     let out =
         std::process::Command::new(common::vitrine_bin()).current_dir(dir.path()).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("out/gilded-icon-relit.png"), "{err}");
-    let img = image::open(dir.path().join("out/gilded-icon-relit.png")).unwrap();
-    assert!(img.width() > 300 && img.height() > 300);
+    for file in [
+        "a-small-gallery.exr",
+        "a-small-gallery-lights.json",
+        "a-small-gallery-lights.png",
+        "gilded-icon-in-a-small-gallery.png",
+    ] {
+        assert!(err.contains(&format!("out/{file}")), "{file}: {err}");
+    }
+    let img = image::open(dir.path().join("out/gilded-icon-in-a-small-gallery.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (402, 395));
+    // Exposed for the centre: neither black nor blown out.
+    let mean = img
+        .to_rgb8()
+        .pixels()
+        .map(|p| p.0.iter().map(|v| *v as f64).sum::<f64>() / 3.0)
+        .sum::<f64>()
+        / (402.0 * 395.0);
+    assert!((30.0..220.0).contains(&mean), "mean level {mean}");
 }
 
 #[test]
