@@ -10,7 +10,6 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::DVec3;
 use rayon::prelude::*;
 
 use super::{DirLight, RegionSums};
@@ -106,25 +105,27 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
     let mut regions = vec![Rect { x0: 0, y0: 0, x1: map.width(), y1: map.height() }];
     let count = count.max(1);
     while regions.len() < count {
-        // Regions that can be cut, the most energetic first.
-        let mut order: Vec<(usize, f64)> = regions
+        // Regions that can be cut, the most energetic first, each with its cut.
+        let mut order: Vec<(usize, f64, (Rect, Rect))> = regions
             .iter()
             .enumerate()
-            .map(|(k, r)| (k, sat.sum(r)))
-            .filter(|(k, e)| *e > 0.0 && cut(&sat, map, &regions[*k]).is_some())
+            .filter_map(|(k, r)| {
+                let e = sat.sum(r);
+                (e > 0.0).then(|| cut(&sat, map, r)).flatten().map(|halves| (k, e, halves))
+            })
             .collect();
         if order.is_empty() {
             break;
         }
         order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
         order.truncate(count - regions.len());
-        let mut cut_set = vec![false; regions.len()];
-        for (k, _) in &order {
-            cut_set[*k] = true;
+        let mut cuts: Vec<Option<(Rect, Rect)>> = vec![None; regions.len()];
+        for (k, _, halves) in order {
+            cuts[k] = Some(halves);
         }
-        let mut next = Vec::with_capacity(regions.len() + order.len());
-        for (k, r) in regions.iter().enumerate() {
-            match cut_set[k].then(|| cut(&sat, map, r)).flatten() {
+        let mut next = Vec::with_capacity(2 * regions.len());
+        for (r, c) in regions.iter().zip(cuts) {
+            match c {
                 Some((a, b)) => {
                     next.push(a);
                     next.push(b);
@@ -151,9 +152,4 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
             sums.light(centre)
         })
         .collect()
-}
-
-/// The lights' summed `rgb` (for checks).
-pub fn total(lights: &[DirLight]) -> DVec3 {
-    lights.iter().map(|l| l.rgb).sum()
 }
