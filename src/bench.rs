@@ -107,9 +107,15 @@ pub struct RelightBench {
     pub threads: usize,
     pub repeats: usize,
     pub times_ms: Vec<f64>,
-    /// A bare streaming pass over the same bytes (9 read, 4 written per pixel).
+    /// A bare streaming pass over the same bytes (9 read, 4 written per pixel): the
+    /// faster of the two below.
     pub streaming_ns_per_px: f64,
-    /// `ns_per_px / streaming_ns_per_px` (the target is at most 1.5).
+    /// Over the file's interleaved bytes.
+    pub streaming_file_ns_per_px: f64,
+    /// Over the kernel's planes ([`crate::relight::fast::LrgbPlanes`]).
+    pub streaming_planes_ns_per_px: Option<f64>,
+    /// The kernel's time over the faster streaming pass's, the median over rounds that
+    /// run the three passes in turn (the target is at most 1.5).
     pub ratio_to_streaming: f64,
     /// The same sums into linear RGB floats (the EXR path).
     pub linear_ns_per_px: f64,
@@ -125,6 +131,51 @@ pub struct RelightBench {
     pub gpu_ns_per_px: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_adapter: Option<String>,
+    /// The kernel build `ns_per_px` ran (see [`crate::relight::fast::Build`]).
+    pub build: String,
+    /// Each build this CPU runs on one thread over one 4096-pixel row held in cache: the
+    /// kernel's arithmetic without the memory traffic.
+    pub in_cache_ns_per_px: Vec<BuildFigure>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BuildFigure {
+    pub build: String,
+    pub ns_per_px: f64,
+}
+
+/// [`RelightBench::in_cache_ns_per_px`]: the median of nine rounds of 200 frames of one
+/// 4096 × 2 image on a one-thread pool.
+fn bench_builds(weights: &crate::relight::render::Weights, exposure: f64) -> Vec<BuildFigure> {
+    use crate::relight::fast::{Build, LrgbKernel, LrgbPlanes};
+    let (w, h) = (4096, 2);
+    let rti = relight_workload(w, h);
+    let (Some(planes), Some(k), Ok(pool)) = (
+        LrgbPlanes::new(&rti),
+        LrgbKernel::new(weights, &weights.display_luts(exposure)),
+        rayon::ThreadPoolBuilder::new().num_threads(1).build(),
+    ) else {
+        return Vec::new();
+    };
+    let mut out = vec![0u8; w * h * 4];
+    pool.install(|| {
+        Build::available()
+            .into_iter()
+            .map(|build| {
+                let mut rounds: Vec<f64> = (0..9)
+                    .map(|_| {
+                        let t = Instant::now();
+                        for _ in 0..200 {
+                            planes.display_with(build, &k, &mut out);
+                            std::hint::black_box(&out);
+                        }
+                        t.elapsed().as_secs_f64() * 1e9 / (200 * w * h) as f64
+                    })
+                    .collect();
+                BuildFigure { build: format!("{build:?}"), ns_per_px: median(&mut rounds) }
+            })
+            .collect()
+    })
 }
 
 /// The bare streaming pass of [`RelightBench::streaming_ns_per_px`]: reads every
@@ -143,6 +194,7 @@ pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
 }
 
 pub fn bench_relight(repeats: usize) -> RelightBench {
+    use crate::relight::fast::{LrgbKernel, LrgbPlanes};
     use crate::relight::frame::ArtworkFrame;
     use crate::relight::render::{display_image_into, linear_image, SumGrid, Weights};
     use crate::relight::sums::Sums;
@@ -157,16 +209,54 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
     let sums = Sums::ptm_moments(&map, &frame, 1.0);
     let weights = Weights::new(&rti, &sums, crate::rti::Encoding::Srgb);
     let exposure = 1.0 / sums.illuminance_ratio().max(1e-12);
-    // Both passes write into one reused buffer, as a live preview does each frame.
+    // The artwork's bytes laid out once, as a live preview (and the GPU upload) does; both
+    // passes write into one reused buffer, as a preview does each frame. Each frame builds
+    // its kernel (display tables included) from the weights.
+    let planes = LrgbPlanes::new(&rti);
     let mut out = vec![0u8; w * h * 4];
-    let main = measure("relight-moments-lrgb-rgba8", w, h, repeats, || {
-        display_image_into(&rti, &weights, exposure, &mut out);
+    // Three passes, interleaved round by round so that the noise of a shared machine hits
+    // them alike: the kernel, and the floor, a bare pass over the file's interleaved bytes
+    // and one over the kernel's planes (the faster of the two counts).
+    let mut pass = |which: usize| {
+        match (which, &planes) {
+            (0, Some(p)) => match LrgbKernel::new(&weights, &weights.display_luts(exposure)) {
+                Some(k) => p.display_into(&k, &mut out),
+                None => display_image_into(&rti, &weights, exposure, &mut out),
+            },
+            (0, None) => display_image_into(&rti, &weights, exposure, &mut out),
+            (1, _) => streaming_pass(&rti, &mut out),
+            (_, Some(p)) => p.stream_into(&mut out),
+            (_, None) => streaming_pass(&rti, &mut out),
+        }
         std::hint::black_box(&out);
-    });
-    let stream = measure("stream", w, h, repeats, || {
-        streaming_pass(&rti, &mut out);
-        std::hint::black_box(&out);
-    });
+    };
+    let rounds: Vec<[f64; 3]> = (0..=repeats.max(1))
+        .map(|_| {
+            std::array::from_fn(|which| {
+                let t = Instant::now();
+                pass(which);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+        })
+        .skip(1) // warm-up
+        .collect();
+    let per_px = |ms: f64| ms * 1e6 / (w * h) as f64;
+    let column = |k: usize| {
+        let mut v: Vec<f64> = rounds.iter().map(|r| r[k]).collect();
+        per_px(median(&mut v))
+    };
+    let mut ratios: Vec<f64> = rounds.iter().map(|r| r[0] / r[1].min(r[2])).collect();
+    let ratio = median(&mut ratios);
+    let main = BenchResult {
+        bench: "relight-moments-lrgb-rgba8".into(),
+        ns_per_px: column(0),
+        width: w,
+        height: h,
+        threads: rayon::current_num_threads(),
+        repeats,
+        times_ms: rounds.iter().map(|r| r[0]).collect(),
+    };
+    let (stream_file, stream_planes) = (column(1), column(2));
     let grid = SumGrid::single(sums.clone());
     let linear = measure("linear", w, h, repeats.min(3), || {
         std::hint::black_box(linear_image(&rti, &grid, crate::rti::Encoding::Srgb));
@@ -199,6 +289,8 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
     RelightBench {
         gpu_ns_per_px,
         gpu_adapter,
+        build: format!("{:?}", crate::relight::fast::Build::best()),
+        in_cache_ns_per_px: bench_builds(&weights, exposure),
         bench: main.bench,
         ns_per_px: main.ns_per_px,
         width: w,
@@ -206,8 +298,10 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
         threads: main.threads,
         repeats,
         times_ms: main.times_ms,
-        streaming_ns_per_px: stream.ns_per_px,
-        ratio_to_streaming: main.ns_per_px / stream.ns_per_px,
+        streaming_ns_per_px: stream_file.min(stream_planes),
+        streaming_file_ns_per_px: stream_file,
+        streaming_planes_ns_per_px: planes.as_ref().map(|_| stream_planes),
+        ratio_to_streaming: ratio,
         linear_ns_per_px: linear.ns_per_px,
         point_light_ns_per_px: point.ns_per_px,
         light_update_us_1024: light_update,
@@ -248,7 +342,7 @@ fn bench_gpu(
 
 /// A 512×256 map for the relight benchmark: the skylit room's sunny preset, or a
 /// procedural sky without the bundled scene.
-fn sample_workload_small() -> crate::envmap::LatLong {
+pub fn sample_workload_small() -> crate::envmap::LatLong {
     use crate::envmap::raster::{rasterise, RasterOptions};
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/c-skylit-room.scene.json");

@@ -530,6 +530,118 @@ fn relight_command_from_maps_lights_and_scenes() {
     }
 }
 
+/// Every build of the display kernel this CPU runs (AVX-512 with integer sums and cubic
+/// tone pieces, AVX2 with integer sums and table gathers, portable floats and tables)
+/// against the display tables applied to an f64 sum per pixel: within one level
+/// everywhere and exact for nearly all channels, at widths around the SIMD steps, for both
+/// encodings, under a dim, a mid and an overexposed setting, with coloured light.
+#[test]
+fn every_kernel_build_agrees_with_the_tables() {
+    use vitrine::relight::fast::{Build, LrgbKernel, LrgbPlanes};
+    use vitrine::relight::render::Weights;
+    let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
+    let map =
+        LatLong::from_fn(64, 32, |d| DVec3::new(1.0 + d.y.max(0.0) * 3.0, 1.2, 0.8 + d.x.abs()));
+    let sums = vitrine::relight::sums::Sums::ptm_moments(&map, &frame, 1.0);
+    let builds = Build::available();
+    eprintln!("builds here: {builds:?}");
+    let mut tallies = std::collections::BTreeMap::new();
+    for (w, h) in [(1, 2), (15, 3), (16, 2), (17, 3), (33, 2), (100, 3)] {
+        let rti = random_ptm(w, h, PtmFormat::Lrgb, 7 + w as u64);
+        let Rti::Ptm(p) = &rti else { unreachable!() };
+        let planes = LrgbPlanes::new(&rti).unwrap();
+        for encoding in [Encoding::Linear, Encoding::Srgb] {
+            let wt = Weights::new(&rti, &sums, encoding);
+            for gain in [0.05, 0.7, 20.0] {
+                let exposure = gain / sums.illuminance_ratio();
+                let luts = wt.display_luts(exposure);
+                let k = LrgbKernel::new(&wt, &luts).unwrap();
+                // The truth: the f64 sum, through the same tables.
+                let truth: Vec<u8> = (0..w * h)
+                    .flat_map(|i| {
+                        let a = &p.coeffs[i * 6..i * 6 + 6];
+                        let rgb = &p.rgb[i * 3..i * 3 + 3];
+                        let mut px = [0u8, 0, 0, 255];
+                        for c in 0..3 {
+                            let t: f64 = wt.c0[c] as f64
+                                + (0..6).map(|j| a[j] as f64 * wt.w[c][j] as f64).sum::<f64>();
+                            px[c] = luts[c].get((t * rgb[c] as f64 / 255.0) as f32);
+                        }
+                        px
+                    })
+                    .collect();
+                for build in &builds {
+                    let mut out = vec![7u8; w * h * 4];
+                    planes.display_with(*build, &k, &mut out);
+                    let diff: Vec<i32> = out
+                        .iter()
+                        .zip(&truth)
+                        .map(|(a, b)| (*a as i32 - *b as i32).abs())
+                        .collect();
+                    let worst = diff.iter().max().copied().unwrap_or(0);
+                    let off = diff.iter().filter(|d| **d > 0).count();
+                    assert!(worst <= 1, "{build:?} {w}x{h} {encoding:?} ×{gain}: {worst} levels");
+                    assert!(out.chunks(4).all(|px| px[3] == 255), "{build:?}: alpha");
+                    let tally = tallies.entry(format!("{build:?}")).or_insert((0, 0));
+                    tally.0 += off;
+                    tally.1 += w * h * 3;
+                }
+            }
+        }
+    }
+    // Off by one: the tables' own rounding, plus for AVX-512 the cubic pieces (a quarter
+    // level at worst: measured 5 % of channels on this set, the others under 0.1 %).
+    for (build, (off, total)) in tallies {
+        let share = off as f64 / total as f64;
+        eprintln!("{build}: {off} of {total} channels off by one ({:.2} %)", 100.0 * share);
+        let bound = if build == "Avx512" { 0.08 } else { 0.01 };
+        assert!(share <= bound, "{build}: {:.2} % off by one", 100.0 * share);
+    }
+}
+
+/// Extreme weights through every build: all zero (black), enormous (white where the
+/// polynomial is positive, black where negative), and negative everywhere — no build
+/// writes anything but the table's ends, and none leaves a pixel unwritten.
+#[test]
+fn kernel_builds_hold_on_extreme_weights() {
+    use vitrine::relight::fast::{Build, LrgbKernel, LrgbPlanes};
+    use vitrine::relight::render::Weights;
+    let rti = random_ptm(37, 5, PtmFormat::Lrgb, 11);
+    let planes = LrgbPlanes::new(&rti).unwrap();
+    let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
+    let map = LatLong::from_fn(32, 16, |_| DVec3::ONE);
+    let sums = vitrine::relight::sums::Sums::ptm_moments(&map, &frame, 1.0);
+    let base = Weights::new(&rti, &sums, Encoding::Linear);
+    for (name, f, expect) in
+        [("zero", 0.0f32, Some(0u8)), ("huge", 1e30, None), ("negative", -1e6, None)]
+    {
+        let mut wt = base.clone();
+        for c in 0..3 {
+            for v in wt.w[c].iter_mut() {
+                *v = if name == "negative" { -v.abs() * 1e6 } else { *v * f };
+            }
+            wt.c0[c] = if name == "negative" { -1e6 } else { wt.c0[c] * f };
+        }
+        let k = LrgbKernel::new(&wt, &wt.display_luts(1.0)).unwrap();
+        for build in Build::available() {
+            let mut out = vec![7u8; 37 * 5 * 4];
+            planes.display_with(build, &k, &mut out);
+            for px in out.chunks(4) {
+                for c in 0..3 {
+                    match expect {
+                        Some(e) => assert_eq!(px[c], e, "{name} {build:?}"),
+                        None => assert!(px[c] == 0 || px[c] == 255, "{name} {build:?}: {px:?}"),
+                    }
+                }
+                if name == "negative" {
+                    assert_eq!(&px[..3], &[0, 0, 0], "{build:?}");
+                }
+                assert_eq!(px[3], 255);
+            }
+        }
+    }
+}
+
 /// The fused display kernel (LRGB fast path, SIMD where the CPU has it) against the
 /// general path (linear image, then exposure, tone curve and sRGB), odd widths included.
 #[test]

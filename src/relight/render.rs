@@ -264,17 +264,12 @@ pub fn display_image_into(rti: &Rti, wt: &Weights, exposure: f64, out: &mut [u8]
     let (w, h) = (rti.width(), rti.height());
     debug_assert_eq!(out.len(), w * h * 4);
     let luts = wt.display_luts(exposure);
-    if let Rti::Ptm(p) = rti {
-        if p.format.has_rgb() && p.coeffs_per_pixel() == 6 {
-            if let Some(kernel) = super::fast::LrgbKernel::new(wt, &luts) {
-                out.par_chunks_mut(w * 4).enumerate().for_each(|(y, dst)| {
-                    let (dst, _) = dst.as_chunks_mut::<4>();
-                    let coeffs = &p.coeffs[y * w * 6..(y + 1) * w * 6];
-                    let rgb = &p.rgb[y * w * 3..(y + 1) * w * 3];
-                    super::fast::display_row(&kernel, coeffs, rgb, dst);
-                });
-                return;
-            }
+    // LRGB PTMs: the fused kernel, on planes laid out for this call (a live preview keeps
+    // its `LrgbPlanes` from frame to frame).
+    if let Some(kernel) = super::fast::LrgbKernel::new(wt, &luts) {
+        if let Some(planes) = super::fast::LrgbPlanes::new(rti) {
+            planes.display_into(&kernel, out);
+            return;
         }
     }
     out.par_chunks_mut(w * 4).take(h).enumerate().for_each(|(y, dst)| {

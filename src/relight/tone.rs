@@ -25,6 +25,8 @@ pub const LUT_SIZE: usize = 4096;
 #[derive(Debug, Clone)]
 pub struct DisplayLut {
     pub table: Vec<u8>,
+    /// The same levels before rounding (0 ..= 255), for kernels that fit a curve to them.
+    pub levels: Vec<f32>,
     /// `(N − 1)² / t_max`, so the index is `√(t · inv)`.
     pub inv: f32,
 }
@@ -35,16 +37,15 @@ impl DisplayLut {
     pub fn new(t_max: f64, exposure: f64, linear: impl Fn(f64) -> f64) -> Self {
         let n = LUT_SIZE;
         let t_max = if t_max.is_finite() && t_max > 0.0 { t_max } else { 1.0 };
-        let table = (0..n)
+        let levels: Vec<f32> = (0..n)
             .map(|k| {
                 let f = k as f64 / (n - 1) as f64;
                 let lin = linear(f * f * t_max);
-                color::to_byte_f64(
-                    255.0 * color::linear_to_srgb(filmic(exposure * lin) as f32) as f64,
-                )
+                255.0 * color::linear_to_srgb(filmic(exposure * lin) as f32)
             })
             .collect();
-        Self { table, inv: (((n - 1) * (n - 1)) as f64 / t_max) as f32 }
+        let table = levels.iter().map(|v| color::to_byte_f64(*v as f64)).collect();
+        Self { table, levels, inv: (((n - 1) * (n - 1)) as f64 / t_max) as f32 }
     }
 
     /// The byte for `t` (negative and NaN give black, past `t_max` white's entry).
