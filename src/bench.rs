@@ -123,6 +123,10 @@ pub struct RelightBench {
     pub point_light_ns_per_px: f64,
     /// New lights: the sums, pixel weights and display tables for 1024 lights, µs.
     pub light_update_us_1024: f64,
+    /// Of which the sums alone (Eq. 3's six per channel), µs.
+    pub sums_update_us_1024: f64,
+    /// And the kernel for new weights and tables (integer weights, tone pieces), µs.
+    pub kernel_update_us: f64,
     /// New map: the exact moments of a 512×256 map, µs.
     pub moments_update_us_512x256: f64,
     /// The same display image by the wgpu compute pass (upload of weights and tables,
@@ -282,6 +286,18 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
         let wt = Weights::new(&rti, &s, crate::rti::Encoding::Srgb);
         std::hint::black_box(wt.display_luts(1.0));
     });
+    let sums_update = time_us(&mut || {
+        std::hint::black_box(Sums::from_lights(
+            &lights,
+            &frame,
+            crate::rti::basis::Basis::Ptm,
+            1.0,
+        ));
+    });
+    let luts = weights.display_luts(exposure);
+    let kernel_update = time_us(&mut || {
+        std::hint::black_box(LrgbKernel::new(&weights, &luts));
+    });
     let moments_update = time_us(&mut || {
         std::hint::black_box(Sums::ptm_moments(&map, &frame, 1.0));
     });
@@ -305,6 +321,8 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
         linear_ns_per_px: linear.ns_per_px,
         point_light_ns_per_px: point.ns_per_px,
         light_update_us_1024: light_update,
+        sums_update_us_1024: sums_update,
+        kernel_update_us: kernel_update,
         moments_update_us_512x256: moments_update,
     }
 }

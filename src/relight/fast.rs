@@ -362,6 +362,7 @@ fn row_portable(k: &LrgbKernel, row: &[u8], stride: usize, dst: &mut [[u8; 4]]) 
                 + a[3] * w[3]
                 + a[4] * w[4]
                 + a[5] * w[5];
+            // max(…, 0) maps NaN to 0; the minimum clamps +∞ to the last entry.
             let i = (t * rgb[c][x] as f32).max(0.0).sqrt().min((LUT_SIZE - 1) as f32) as usize;
             px[c] = k.lut[c][i & (LUT_SIZE - 1)];
         }

@@ -34,10 +34,15 @@ pub struct DisplayLut {
 impl DisplayLut {
     /// A table for a channel whose linear value is `linear(t)`, increasing, reaching
     /// `lin_white` (the value that tone-maps to white after `exposure`) at `t_max`.
-    pub fn new(t_max: f64, exposure: f64, linear: impl Fn(f64) -> f64) -> Self {
+    pub fn new(t_max: f64, exposure: f64, linear: impl Fn(f64) -> f64 + Sync) -> Self {
+        use rayon::prelude::*;
         let n = LUT_SIZE;
         let t_max = if t_max.is_finite() && t_max > 0.0 { t_max } else { 1.0 };
+        // Two powers per entry make this a tenth of a millisecond per channel: on all
+        // cores, since a live preview rebuilds the tables whenever the light changes.
         let levels: Vec<f32> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
             .map(|k| {
                 let f = k as f64 / (n - 1) as f64;
                 let lin = linear(f * f * t_max);
