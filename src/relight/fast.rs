@@ -7,8 +7,10 @@
 //! that a SIMD step loads each plane's bytes for its pixels without shuffles. Three
 //! builds, chosen at run time ([`Build`]):
 //! - AVX-512 (F, BW, VNNI), sixteen pixels per step: the sums as 16-bit integer dot
-//!   products (`vpdpwssd`, two terms per instruction), the tone curve as cubic pieces
-//!   selected by vector permutes (table gathers cost more than all the arithmetic);
+//!   products (`vpdpwssd`, two terms per instruction, the offset riding in the
+//!   accumulator and a power-of-two scale, so no float rescaling), the tone curve as cubic
+//!   pieces selected by vector permutes (table gathers cost more than all the
+//!   arithmetic);
 //! - AVX2 + FMA, eight pixels per step: the same integer sums (`vpmaddwd`) and the display
 //!   tables by gathers;
 //! - portable: float sums and the display tables, per pixel.
@@ -17,10 +19,11 @@
 //! error of at most `6·255/2 / 32767` of that weight, far below a display level. All
 //! builds agree with the tables to one level (tested).
 //!
-//! Measured (`vitrine bench relight`, 4096² on the 2-core Xeon of this project, three
-//! runs): 0.70–0.77 ns per pixel against 0.50–0.56 for a bare pass over the same planes
-//! (ratio 1.30–1.43; a bare pass over the file's interleaved bytes takes 0.85–0.99). On
-//! one thread in cache: AVX-512 1.0–1.3, AVX2 1.4–1.8, portable 16–19 ns per pixel.
+//! Measured (`vitrine bench relight`, 4096² on the 2-core Xeon of this project, five
+//! runs): 0.72–0.76 ns per pixel against 0.53–0.57 for a bare pass over the same planes
+//! (median ratio per run 1.26–1.38; a bare pass over the file's interleaved bytes takes
+//! 0.91–1.03). On one thread in cache: AVX-512 0.8–1.3, AVX2 1.6–2.1, portable 14–20 ns
+//! per pixel.
 
 use rayon::prelude::*;
 
@@ -92,15 +95,19 @@ pub struct LrgbKernel {
     /// index is `√(max(0, t·rgb))`.
     wi: [[f32; 6]; 3],
     ci: [f32; 3],
-    /// The SIMD builds' integer weights, per channel three pairs `(w_2k, w_2k+1)` of 16
+    /// The AVX2 build's integer weights, per channel three pairs `(w_2k, w_2k+1)` of 16
     /// bits packed as one i32 (the low half first, as `vpmaddwd` reads them), and the
-    /// factor from the integer sum to the table-index form (`wi`, AVX2) and to the
-    /// pieces' form (`t·rgb` = 1 at white, AVX-512).
+    /// factor from the integer sum to the table-index form (`wi`).
     wp: [[i32; 3]; 3],
     to_index: [f32; 3],
-    to_unit: [f32; 3],
-    cu: [f32; 3],
     gather: [GatherLut; 3],
+    /// The AVX-512 build's: pairs of weights scaled by `2^K / white` and the offset in the
+    /// same units (so `(sum + offset)·rgb` is `2^K` at white and needs no float scaling:
+    /// the power of two only moves the octaves), `K` per channel, and the pieces with
+    /// their slots turned by `K`.
+    wq: [[i32; 3]; 3],
+    cq: [i32; 3],
+    kq: [i32; 3],
     pieces: [Pieces; 3],
 }
 
@@ -116,9 +123,10 @@ impl LrgbKernel {
             ci: [0.0; 3],
             wp: [[0; 3]; 3],
             to_index: [0.0; 3],
-            to_unit: [0.0; 3],
-            cu: [0.0; 3],
             gather: [[0; LUT_SIZE + 4]; 3],
+            wq: [[0; 3]; 3],
+            cq: [0; 3],
+            kq: [0; 3],
             pieces: [[[0.0; PIECES]; 4]; 3],
         });
         // The table index runs to N − 1 = √((N − 1)² · t/t_max): white is (N − 1)².
@@ -134,16 +142,28 @@ impl LrgbKernel {
             // 16-bit weights, scaled so the largest is ±32767 (all zero: any scale).
             let big = w.iter().fold(0f32, |m, v| if v.is_finite() { m.max(v.abs()) } else { m });
             let scale = if big > 0.0 { 32767.0 / big } else { 1.0 };
-            let q = w.map(|v| (v * scale).clamp(-32767.0, 32767.0).round() as i16);
-            for pair in 0..3 {
-                k.wp[c][pair] =
-                    (q[2 * pair] as u16 as u32 | (q[2 * pair + 1] as u16 as u32) << 16) as i32;
-            }
+            k.wp[c] = pairs(w.map(|v| v * scale));
             k.to_index[c] = k.inv[c] / scale;
-            k.to_unit[c] = k.to_index[c] * unit;
-            k.cu[c] = k.ci[c] * unit;
             k.gather[c][..LUT_SIZE].copy_from_slice(table);
-            k.pieces[c] = fit_pieces(lut.levels.get(..LUT_SIZE)?);
+            // The same with a power-of-two scale over the unit form: the largest weight
+            // between 16384 and 32767 (K kept where 2^(K − 16) and 2^K are normal floats).
+            let to_unit = k.inv[c] as f64 * unit as f64;
+            let big_unit = big as f64 * to_unit;
+            let kq = if big_unit > 0.0 && big_unit.is_finite() {
+                (32767.0 / big_unit).log2().floor().clamp(-100.0, 100.0) as i32
+            } else {
+                0
+            };
+            let sigma = to_unit * 2f64.powi(kq);
+            k.wq[c] = pairs(w.map(|v| (v as f64 * sigma) as f32));
+            k.cq[c] = (weights.c0[c] as f64 * sigma).clamp(-1e9, 1e9).round() as i32;
+            k.kq[c] = kq;
+            let pieces = fit_pieces(lut.levels.get(..LUT_SIZE)?);
+            for (turned, piece) in k.pieces[c].iter_mut().zip(&pieces) {
+                for (s, v) in piece.iter().enumerate() {
+                    turned[(s as i32 + kq).rem_euclid(PIECES as i32) as usize] = *v;
+                }
+            }
         }
         Some(k)
     }
@@ -153,6 +173,13 @@ impl LrgbKernel {
 /// the float's biased exponent `127 + e`, which the kernel takes as the permute index.
 fn slot(piece: usize) -> usize {
     (127 + piece - PIECES) % PIECES
+}
+
+/// Six weights rounded to 16 bits (saturating) as three pairs packed in i32, the low
+/// half first.
+fn pairs(w: [f32; 6]) -> [i32; 3] {
+    let q = w.map(|v| v.clamp(-32767.0, 32767.0).round() as i16);
+    std::array::from_fn(|p| (q[2 * p] as u16 as u32 | (q[2 * p + 1] as u16 as u32) << 16) as i32)
 }
 
 /// Least-squares cubics in `m` over each octave, through the levels at `v` (the table's
@@ -439,12 +466,11 @@ fn row_avx512(k: &LrgbKernel, row: &[u8], stride: usize, dst: &mut [[u8; 4]]) {
     use std::arch::x86_64::*;
     let n = dst.len();
     assert!(n <= stride && row.len() >= 9 * stride, "plane row too short");
-    let wv: [[__m512i; 3]; 3] = k.wp.map(|c| c.map(|w| _mm512_set1_epi32(w)));
-    let to_unit = k.to_unit.map(|f| _mm512_set1_ps(f));
-    let cu = k.cu.map(|c| _mm512_set1_ps(c));
-    let floor = _mm512_set1_ps(2f32.powi(-(PIECES as i32)));
-    let ceil = _mm512_set1_ps(1.0 - f32::EPSILON);
-    let zero = _mm512_setzero_si512();
+    let wv: [[__m512i; 3]; 3] = k.wq.map(|c| c.map(|w| _mm512_set1_epi32(w)));
+    let cv = k.cq.map(|c| _mm512_set1_epi32(c));
+    // Per channel the sixteen octaves below white, which is 2^K.
+    let floor = k.kq.map(|q| _mm512_set1_ps(2f32.powi(q - PIECES as i32)));
+    let ceil = k.kq.map(|q| _mm512_set1_ps(2f32.powi(q) * (1.0 - f32::EPSILON)));
     let alpha = _mm512_set1_epi32(255);
     let interleave =
         _mm512_broadcast_i32x4(_mm_setr_epi8(0, 4, 8, 12, 1, 5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15));
@@ -469,14 +495,14 @@ fn row_avx512(k: &LrgbKernel, row: &[u8], stride: usize, dst: &mut [[u8; 4]]) {
         let a = [pair(0), pair(1), pair(2)];
         let channel = |c: usize| {
             let w = &wv[c];
-            let s = _mm512_dpwssd_epi32(zero, a[0], w[0]);
+            let s = _mm512_dpwssd_epi32(cv[c], a[0], w[0]);
             let s = _mm512_dpwssd_epi32(s, a[1], w[1]);
             let s = _mm512_dpwssd_epi32(s, a[2], w[2]);
-            let t = _mm512_fmadd_ps(_mm512_cvtepi32_ps(s), to_unit[c], cu[c]);
             // v clamped to the sixteen octaves below white (max maps NaN and negatives to
             // the bottom one), then its biased exponent (whose low four bits pick the
-            // piece: see `slot`) and its mantissa.
-            let v = _mm512_min_ps(_mm512_max_ps(_mm512_mul_ps(t, colour(c)), floor), ceil);
+            // piece: see `slot`, turned by K) and its mantissa.
+            let v = _mm512_mul_ps(_mm512_cvtepi32_ps(s), colour(c));
+            let v = _mm512_min_ps(_mm512_max_ps(v, floor[c]), ceil[c]);
             let piece = _mm512_srli_epi32::<23>(_mm512_castps_si512(v));
             let m = _mm512_getmant_ps::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_SRC>(v);
             let p = &pv[c];
