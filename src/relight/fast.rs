@@ -15,9 +15,10 @@
 //!   tables by gathers;
 //! - portable: float sums and the display tables, per pixel.
 //!
-//! The integer sums quantise each channel's six weights to 16 bits of its largest: an
-//! error of at most `6·255/2 / 32767` of that weight, far below a display level. All
-//! builds agree with the tables to one level (tested).
+//! The integer sums quantise each channel's six weights to 16 bits of its largest (15 to
+//! 16 for AVX-512's power-of-two scale): an error of at most `6·255/2 / 16384` of that
+//! weight, far below a display level. All builds agree with the tables to one level
+//! (tested).
 //!
 //! Measured (`vitrine bench relight`, 4096² on the 2-core Xeon of this project, five
 //! runs): 0.72–0.76 ns per pixel against 0.53–0.57 for a bare pass over the same planes
