@@ -98,15 +98,10 @@ pub fn bench_fit(repeats: usize) -> BenchResult {
 /// `vitrine bench relight`: figures of the relight hot paths on one 4096×4096 LRGB PTM.
 #[derive(Debug, Clone, Serialize)]
 pub struct RelightBench {
-    pub bench: String,
     /// The `moments` relight into 8-bit RGBA display pixels (exposure and tone curve
-    /// included): median, nanoseconds per pixel.
-    pub ns_per_px: f64,
-    pub width: usize,
-    pub height: usize,
-    pub threads: usize,
-    pub repeats: usize,
-    pub times_ms: Vec<f64>,
+    /// included), its fields at the top level of the JSON line.
+    #[serde(flatten)]
+    pub main: BenchResult,
     /// A bare streaming pass over the same bytes (9 read, 4 written per pixel): the
     /// faster of the two below.
     pub streaming_ns_per_px: f64,
@@ -307,13 +302,7 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
         gpu_adapter,
         build: format!("{:?}", crate::relight::fast::Build::best()),
         in_cache_ns_per_px: bench_builds(&weights, exposure),
-        bench: main.bench,
-        ns_per_px: main.ns_per_px,
-        width: w,
-        height: h,
-        threads: main.threads,
-        repeats,
-        times_ms: main.times_ms,
+        main,
         streaming_ns_per_px: stream_file.min(stream_planes),
         streaming_file_ns_per_px: stream_file,
         streaming_planes_ns_per_px: planes.as_ref().map(|_| stream_planes),

@@ -266,8 +266,8 @@ pub fn display_image_into(rti: &Rti, wt: &Weights, exposure: f64, out: &mut [u8]
     let luts = wt.display_luts(exposure);
     // LRGB PTMs: the fused kernel, on planes laid out for this call (a live preview keeps
     // its `LrgbPlanes` from frame to frame).
-    if let Some(kernel) = super::fast::LrgbKernel::new(wt, &luts) {
-        if let Some(planes) = super::fast::LrgbPlanes::new(rti) {
+    if let Some(planes) = super::fast::LrgbPlanes::new(rti) {
+        if let Some(kernel) = super::fast::LrgbKernel::new(wt, &luts) {
             planes.display_into(&kernel, out);
             return;
         }
