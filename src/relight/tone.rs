@@ -38,7 +38,7 @@ impl DisplayLut {
         use rayon::prelude::*;
         let n = LUT_SIZE;
         let t_max = if t_max.is_finite() && t_max > 0.0 { t_max } else { 1.0 };
-        // Two powers per entry make this a tenth of a millisecond per channel: on all
+        // Two powers per entry make this about 0.2 ms per channel on one core: on all
         // cores, since a live preview rebuilds the tables whenever the light changes.
         let levels: Vec<f32> = (0..n)
             .into_par_iter()
