@@ -28,6 +28,7 @@ pub mod imageio;
 pub mod info;
 pub mod quadrature;
 pub mod relight;
+pub mod report;
 pub mod rti;
 pub mod sampling;
 pub mod scene;

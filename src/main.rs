@@ -176,6 +176,10 @@ enum Command {
         #[arg(long)]
         no_bounce: bool,
     },
+    /// Error against run time of every relighting method and setting, against `reference`,
+    /// under maps and scenes; the HSH claim, the model error, the stiff cases: CSV, JSON,
+    /// plots and a markdown summary in DIR.
+    Report(Box<ReportArgs>),
     /// Measure a hot path and print JSON.
     Bench {
         #[arg(value_enum)]
@@ -220,6 +224,9 @@ struct RelightArgs {
     /// measured angular width where the scene or map states it, else no merge.
     #[arg(long, allow_hyphen_values = true)]
     min_angle: Option<f64>,
+    /// Bands of the map's SH for --method hsh-sh (the paper's 3; up to 8).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=8))]
+    sh_order: u8,
     /// Turn the environment about world +Y (degrees).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
     rotate: f64,
@@ -255,6 +262,39 @@ struct RelightArgs {
     /// Point light PNG only: RTIViewer's integer truncation (default) or exact floats.
     #[arg(long, value_enum, default_value_t = Decode::Viewer)]
     decode: Decode,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// A .ptm or .rti file.
+    artwork: PathBuf,
+    /// Environment maps (.exr, .hdr); repeat --env, or give several.
+    #[arg(long, num_args = 1..)]
+    env: Vec<PathBuf>,
+    /// Scenes; each with every preset and as saved, unless --preset.
+    #[arg(long, num_args = 1..)]
+    scene: Vec<PathBuf>,
+    #[arg(long)]
+    preset: Option<String>,
+    /// Pixels on the longer side of the evaluation grid over the artwork.
+    #[arg(long, default_value_t = 32)]
+    pixels: usize,
+    /// Timing repeats per setting (fewer where one run takes over 0.25 s).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// The capture light's angular width for the merge (degrees; default the scene's or
+    /// map's, else 3).
+    #[arg(long)]
+    capture_width: Option<f64>,
+    /// Height of the maps scenes are rasterised at: the sweep's largest map (width twice).
+    #[arg(long, default_value_t = vitrine::report::SCENE_MAP_HEIGHT, value_parser = parse_height)]
+    map_height: usize,
+    /// Leave out the stiff cases.
+    #[arg(long)]
+    no_stiff: bool,
+    /// Output folder.
+    #[arg(short, long)]
+    output: PathBuf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -435,6 +475,7 @@ fn run(cli: Cli) -> Result<()> {
             let report = ShReport { order: order as usize, coefficients };
             print_report(&report, json)
         }
+        Some(Command::Report(args)) => cmd_report(&args),
         Some(Command::Bench { what, json, repeats }) => {
             let repeats = repeats.max(1);
             let results = match what {
@@ -689,6 +730,7 @@ fn cmd_relight_environment(a: &RelightArgs) -> Result<()> {
         encoding,
         capture_lux,
         rotate_rad: a.rotate.to_radians(),
+        sh_order: a.sh_order as usize,
     };
     let relit = relight::relight(&file.rti, &envs, &frame, &opts)?;
     let (w, h) = (relit.width, relit.height);
@@ -712,6 +754,102 @@ fn cmd_relight_environment(a: &RelightArgs) -> Result<()> {
         if capture_known { "" } else { " (unknown: set capture.illuminance_lux or --capture-lux)" },
         relit.exposure_factor(exposure, capture_lux)
     );
+    Ok(())
+}
+
+fn cmd_report(a: &ReportArgs) -> Result<()> {
+    use vitrine::report::{Source, SourceKind};
+    if a.env.is_empty() && a.scene.is_empty() {
+        bail!("report needs at least one --env MAP or --scene SCENE");
+    }
+    if a.pixels < 4 || a.pixels > 1024 {
+        bail!("--pixels {}: give 4..1024 pixels for the evaluation grid's longer side", a.pixels);
+    }
+    let capture_width_rad = match a.capture_width {
+        Some(d) if d.is_finite() && (0.0..180.0).contains(&d) => Some(d.to_radians()),
+        Some(d) => bail!("--capture-width {d}: must be 0..180 degrees"),
+        None => None,
+    };
+    let file = RtiFile::load(&a.artwork)?;
+    let mut sources = Vec::new();
+    for path in &a.env {
+        let map = vitrine::envmap::read_map(path)?;
+        let name = path.file_stem().map_or("map".into(), |s| s.to_string_lossy().into_owned());
+        sources.push(Source { name, kind: SourceKind::Map(map) });
+    }
+    for path in &a.scene {
+        let scene = Scene::load(path)?;
+        let stem = path.file_name().map_or("scene".into(), |n| {
+            n.to_string_lossy().replace(".scene.json", "").replace(".json", "")
+        });
+        let presets: Vec<Option<String>> = match &a.preset {
+            Some(p) => vec![Some(p.clone())],
+            None => std::iter::once(None)
+                .chain(scene.document.presets.iter().map(|p| Some(p.name.clone())))
+                .collect(),
+        };
+        for p in presets {
+            let (name, s) = match &p {
+                Some(p) => (format!("{stem}/{p}"), scene.with_preset(p)?),
+                None => (stem.clone(), scene.clone()),
+            };
+            sources.push(Source { name, kind: SourceKind::Scene(Box::new(s)) });
+        }
+    }
+    // The capture's light directions, where the sidecar names a capture that is there.
+    let capture_lights: Vec<glam::Vec3> = file
+        .sidecar
+        .fit
+        .as_ref()
+        .and_then(|f| {
+            let p = PathBuf::from(&f.capture);
+            let beside = a.artwork.parent().map(|d| d.join(&p));
+            [Some(p), beside].into_iter().flatten().find(|c| c.is_file())
+        })
+        .and_then(|lp| Capture::read_lp(&lp).ok())
+        .map(|entries| entries.iter().map(|e| e.dir).collect())
+        .unwrap_or_default();
+    let opts = vitrine::report::ReportOptions {
+        side: a.pixels,
+        repeats: a.repeats.max(1),
+        capture_width_rad,
+        synthetic: true,
+        stiff: !a.no_stiff,
+        map_height: a.map_height,
+    };
+    let bar = ProgressBar::new(1).with_style(
+        ProgressStyle::with_template("{msg:40} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
+    let name = a.artwork.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
+    let report = vitrine::report::run(
+        &name,
+        &file.rti,
+        file.sidecar.encoding,
+        &capture_lights,
+        &sources,
+        &opts,
+        &|done, total, what| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+            bar.set_message(what.to_string());
+        },
+    )?;
+    bar.finish_and_clear();
+    let written = vitrine::report::output::write(&report, &a.output)?;
+    let failed: Vec<&str> =
+        report.stiff.iter().filter(|c| !c.holds()).map(|c| c.name.as_str()).collect();
+    eprintln!(
+        "wrote {} files to {} in {:.1} s ({} environments); default setting: {}",
+        written.len(),
+        a.output.display(),
+        report.total_s,
+        report.environments.len(),
+        report.recommendation.setting.as_deref().unwrap_or("none")
+    );
+    if !failed.is_empty() {
+        bail!("stiff cases over their bound: {}", failed.join(", "));
+    }
     Ok(())
 }
 

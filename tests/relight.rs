@@ -28,6 +28,7 @@ fn opts(method: Method) -> Options {
         encoding: Encoding::Linear,
         capture_lux: 1.0,
         rotate_rad: 0.0,
+        sh_order: 3,
     }
 }
 

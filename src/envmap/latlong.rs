@@ -174,6 +174,27 @@ impl LatLong {
         map
     }
 
+    /// The map at half the resolution (each texel the solid-angle-weighted mean of its
+    /// 2 × 2 children), so that `∫ L dω` is kept exactly; `None` for an odd size.
+    pub fn halved(&self) -> Option<Self> {
+        if self.width % 2 == 1 || self.height % 2 == 1 || self.height < 2 {
+            return None;
+        }
+        let (w, h) = (self.width / 2, self.height / 2);
+        let mut out = Self::new(w, h);
+        for j in 0..h {
+            let (wa, wb) = (self.texel_solid_angle(2 * j), self.texel_solid_angle(2 * j + 1));
+            let total = 2.0 * (wa + wb);
+            for i in 0..w {
+                let sum = (self.get(2 * i, 2 * j) + self.get(2 * i + 1, 2 * j)).as_dvec3() * wa
+                    + (self.get(2 * i, 2 * j + 1) + self.get(2 * i + 1, 2 * j + 1)).as_dvec3() * wb;
+                out.texels[j * w + i] = (sum / total).as_vec3();
+            }
+        }
+        out.meta = self.meta.clone();
+        Some(out)
+    }
+
     pub fn width(&self) -> usize {
         self.width
     }

@@ -56,11 +56,15 @@ pub struct RasterOptions {
     pub bounce: bool,
     /// Side of a bounce patch, metres.
     pub patch_m: f64,
+    /// Visit every texel and keep emitters behind the artwork's plane: the work
+    /// `rasterise` leaves out, done anyway, so that the report can measure what leaving it
+    /// out saves. The map's front half is the same either way.
+    pub whole_sphere: bool,
 }
 
 impl Default for RasterOptions {
     fn default() -> Self {
-        Self { height: DEFAULT_HEIGHT, at: None, bounce: true, patch_m: 0.25 }
+        Self { height: DEFAULT_HEIGHT, at: None, bounce: true, patch_m: 0.25, whole_sphere: false }
     }
 }
 
@@ -159,8 +163,13 @@ struct Emitters {
     skipped: Vec<Skipped>,
 }
 
+/// The emitters seen from `p` in front of the plane with normal `n` (`n` zero: the whole
+/// sphere, nothing behind a plane is left out).
 fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
     let mut e = Emitters { areas: Vec::new(), points: Vec::new(), skipped: Vec::new() };
+    let whole = n == DVec3::ZERO;
+    let behind = |cos: f64| !whole && cos <= 0.0;
+    let clip = |poly: &[DVec3]| if whole { poly.to_vec() } else { clip_to_halfspace(poly, p, n) };
     let dirs = |poly: &[DVec3]| -> Vec<DVec3> {
         poly.iter().filter_map(|q| (*q - p).try_normalize()).collect()
     };
@@ -183,7 +192,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                     e.skipped.push(skip("at the artwork's centre"));
                     continue;
                 };
-                if n.dot(-toward_art) <= 0.0 {
+                if behind(n.dot(-toward_art)) {
                     e.skipped.push(skip("behind the artwork's plane"));
                     continue;
                 }
@@ -204,7 +213,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                         c_plane_frame(*aim).0,
                         radius,
                     );
-                    let clipped = clip_to_halfspace(&rim, p, n);
+                    let clipped = clip(&rim);
                     e.areas.push(Area {
                         shape: Shape::Disc {
                             center: *position,
@@ -224,7 +233,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                     e.skipped.push(skip("faces away from the artwork"));
                     continue;
                 }
-                let clipped = clip_to_halfspace(polygon, p, n);
+                let clipped = clip(polygon);
                 if clipped.len() < 3 {
                     e.skipped.push(skip("behind the artwork's plane"));
                     continue;
@@ -237,7 +246,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                 });
             }
             Light::Distant { direction, illuminance_lux } => {
-                if n.dot(-*direction) <= 0.0 {
+                if behind(n.dot(-*direction)) {
                     e.skipped.push(skip("behind the artwork's plane"));
                     continue;
                 }
@@ -248,7 +257,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                     e.skipped.push(skip("the artwork is not below it"));
                     continue;
                 }
-                let clipped = clip_to_halfspace(&s.polygon, p, n);
+                let clipped = clip(&s.polygon);
                 if clipped.len() < 3 {
                     e.skipped.push(skip("behind the artwork's plane"));
                     continue;
@@ -267,7 +276,7 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                 e.areas.push(Area { shape, sky: Some(s.sky), target, outline });
                 if let Some((sun, e_sun)) = s.sun {
                     let through = Shape::polygon(&s.polygon, s.normal).hit(p, sun);
-                    if sun.y > 0.0 && n.dot(sun) > 0.0 && through {
+                    if sun.y > 0.0 && !behind(n.dot(sun)) && through {
                         e.points.push((sun, out * (s.transmittance * e_sun)));
                     }
                 }
@@ -338,7 +347,7 @@ fn rasterise_area(map: &LatLong, area: &Area, p: DVec3, n: DVec3) -> Vec<(usize,
                     for a in 0..k {
                         let phi = (i as f64 + (a as f64 + 0.5) / k as f64) * TAU / w as f64;
                         let omega = super::latlong::direction(phi / TAU, theta / PI);
-                        if n.dot(omega) <= 0.0 || !area.shape.hit(p, omega) {
+                        if (n != DVec3::ZERO && n.dot(omega) <= 0.0) || !area.shape.hit(p, omega) {
                             continue;
                         }
                         covered += sub_omega;
@@ -356,7 +365,7 @@ fn rasterise_area(map: &LatLong, area: &Area, p: DVec3, n: DVec3) -> Vec<(usize,
 }
 
 /// Whether any of texel `(i, j)` can lie in front of the plane with normal `n`: its
-/// centre is within its half-diagonal of the horizon.
+/// centre is within its half-diagonal of the horizon (always, for `n` zero).
 fn in_front(map: &LatLong, i: usize, j: usize, n: DVec3) -> bool {
     n.dot(map.texel_direction(i, j)) > -(1.5 * PI / map.height() as f64).sin()
 }
@@ -364,7 +373,8 @@ fn in_front(map: &LatLong, i: usize, j: usize, n: DVec3) -> bool {
 /// Rasterise `scene` into a lat-long map seen from its artwork (or `opts.at`).
 pub fn rasterise(scene: &Scene, opts: &RasterOptions) -> (LatLong, RasterStats) {
     let (w, h) = (2 * opts.height.max(1), opts.height.max(1));
-    let n = scene.artwork.normal;
+    let normal = scene.artwork.normal;
+    let n = if opts.whole_sphere { DVec3::ZERO } else { normal };
     let p = opts.at.unwrap_or(scene.artwork.center);
     let mut map = LatLong::new(w, h);
     let emitters = gather(scene, p, n);
@@ -408,7 +418,7 @@ pub fn rasterise(scene: &Scene, opts: &RasterOptions) -> (LatLong, RasterStats) 
         *t = a.as_vec3();
     }
     map.meta = MapMeta {
-        artwork_normal: Some(n),
+        artwork_normal: Some(normal),
         capture_width_rad: scene.artwork.capture_angular_width_rad,
     };
     (map, stats)
@@ -490,7 +500,7 @@ fn bounce(
                         for a in 0..K {
                             let u = (i as f64 + (a as f64 + 0.5) / K as f64) / w as f64;
                             let omega = super::latlong::direction(u, 0.5 * (ta + tb) / PI);
-                            if n.dot(omega) > 0.0 {
+                            if n == DVec3::ZERO || n.dot(omega) > 0.0 {
                                 sum += nearest_patch(&surfaces, p, omega) * sub;
                             }
                         }

@@ -36,11 +36,13 @@ pub enum Method {
     Lights,
     /// Every sampled light evaluated per pixel, clamped and decoded before weighting.
     PerLight,
-    /// HSH: order-3 SH of the map, rotated, through Gautron's SH→HSH change of basis.
+    /// HSH: SH of the map (order 3 unless asked), rotated, through Gautron's SH→HSH
+    /// change of basis.
     HshSh,
     /// HSH: the map projected straight onto the HSH basis over the upper hemisphere.
     HshDirect,
-    /// Every texel of the map as its own light through `per-light`: the model's truth.
+    /// Every texel of the map as lights (a 2 × 2 Gauss rule, horizon texels cut) through
+    /// `per-light`: the model's truth.
     Reference,
 }
 
@@ -84,6 +86,8 @@ pub struct Options {
     pub capture_lux: f64,
     /// Turn the environment about world +Y by this angle (radians).
     pub rotate_rad: f64,
+    /// Bands of the SH projection for `hsh-sh` (the paper's 3; up to 8).
+    pub sh_order: usize,
 }
 
 /// How bright the display image is.
@@ -145,7 +149,7 @@ fn rotated_frame(frame: &ArtworkFrame, rotate_rad: f64) -> ArtworkFrame {
 }
 
 /// The sampled (and merged) lights of an environment.
-fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLight> {
+pub fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLight> {
     match env {
         Environment::Lights(l) if opts.min_angle_rad > 0.0 => {
             sampling::merge::merge_min_angle(l.clone(), opts.min_angle_rad)
@@ -157,26 +161,65 @@ fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLight> 
     }
 }
 
-/// Every front texel of a map (parts of straddling texels) as a light.
-fn texel_lights(map: &LatLong, normal: DVec3) -> Vec<DirLight> {
+/// Every front texel of a map as lights, for `reference`: four lights at the nodes of a
+/// 2 × 2 Gauss–Legendre rule in (θ, φ) (weights scaled to the texel's exact solid angle),
+/// so a smooth reflectance is integrated over each texel to fourth order, as `moments` does
+/// exactly for a PTM; texels straddling the horizon are cut into 4 × 4 parts at their
+/// centres and only the parts in front are kept.
+pub fn texel_lights(map: &LatLong, normal: DVec3) -> Vec<DirLight> {
+    use crate::envmap::latlong::direction;
+    let (w, h) = (map.width(), map.height());
     let g = map.geometry();
+    let margin = (1.5 * std::f64::consts::PI / h as f64).sin();
+    let gauss = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
     let mut out = Vec::new();
-    for j in 0..map.height() {
-        for i in 0..map.width() {
+    let mut push = |d: DVec3, l: DVec3, omega: f64| {
+        out.push(DirLight {
+            direction: d,
+            rgb: l * omega,
+            solid_angle_sr: omega,
+            angular_width_deg: 0.0,
+        });
+    };
+    for j in 0..h {
+        let (t0, t1) = map.row_theta(j);
+        let omega = g.solid_angle(j);
+        for i in 0..w {
             let l = map.get(i, j).as_dvec3();
             if l == DVec3::ZERO {
                 continue;
             }
-            let d = map.texel_direction(i, j);
-            if normal.dot(d) <= -(std::f64::consts::PI / map.height() as f64) {
+            let c = normal.dot(map.texel_direction(i, j));
+            if c <= -margin {
                 continue;
             }
-            out.push(DirLight {
-                direction: d,
-                rgb: l * g.solid_angle(j),
-                solid_angle_sr: g.solid_angle(j),
-                angular_width_deg: 0.0,
-            });
+            let at =
+                |a: f64, b: f64| direction((i as f64 + a) / w as f64, (j as f64 + b) / h as f64);
+            if c < margin {
+                // Straddling the horizon: 4 × 4 parts, each its exact share of the row.
+                let n = 4;
+                for b in 0..n {
+                    let (ta, tb) = (
+                        t0 + (t1 - t0) * b as f64 / n as f64,
+                        t0 + (t1 - t0) * (b + 1) as f64 / n as f64,
+                    );
+                    let part = std::f64::consts::TAU / (w * n) as f64 * (ta.cos() - tb.cos());
+                    for a in 0..n {
+                        let d = at((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+                        if normal.dot(d) > 0.0 {
+                            push(d, l, part);
+                        }
+                    }
+                }
+                continue;
+            }
+            let weights: Vec<f64> = gauss.iter().map(|&b| (t0 + (t1 - t0) * b).sin()).collect();
+            let total: f64 = 2.0 * weights.iter().sum::<f64>();
+            for (bi, &b) in gauss.iter().enumerate() {
+                for &a in &gauss {
+                    push(at(a, b), l, omega * weights[bi] / total);
+                }
+            }
         }
     }
     out
@@ -227,7 +270,15 @@ pub fn sums_of(
             };
             let map = need_map(env, opts.method)?;
             Ok(if opts.method == Method::HshSh {
-                (Sums::hsh_from_sh(&sh::project(map, 3), &frame, terms, e_c), 0)
+                (
+                    Sums::hsh_from_sh(
+                        &sh::project(map, opts.sh_order.clamp(1, 8)),
+                        &frame,
+                        terms,
+                        e_c,
+                    ),
+                    0,
+                )
             } else {
                 (Sums::from_texels(map, &frame, rti.basis(), e_c), 0)
             })

@@ -10,13 +10,12 @@
 //! agree, where decoding a plain sum would brighten every mix of lights. The per-light
 //! path decodes each light before adding (the reference for both).
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use rayon::prelude::*;
 
 use super::sums::Sums;
 use super::tone::DisplayLut;
 use crate::color;
-use crate::rti::eval::{Decode, PointLight};
 use crate::rti::{Encoding, PtmFormat, Rti};
 
 /// Per-channel weights of the pixel dot product for one set of sums.
@@ -291,32 +290,150 @@ pub fn display_from_linear(linear: &[f32], exposure: f64) -> Vec<u8> {
 }
 
 /// Every light evaluated per pixel (exact decode), clamped at 0, decoded from sRGB where
-/// the file is encoded, weighted by `rgb / E_c` and summed: linear RGB, rows top-down.
-/// `lights` are `(direction in the artwork frame, rgb / E_c)`; lights behind the artwork
-/// (z ≤ 0) are left out.
+/// the file is encoded, weighted by `rgb / E_c` and summed (in f64): linear RGB, rows
+/// top-down. `lights` are `(direction in the artwork frame, rgb / E_c)`; lights behind the
+/// artwork (z ≤ 0) are left out. Each light's basis is evaluated once and each pixel's
+/// coefficients dequantised once, so the cost is a dot product per light per pixel (no
+/// per-light tables: `reference` passes ~10⁵ lights).
 pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding) -> Vec<f32> {
+    let srgb = encoding == Encoding::Srgb;
+    match rti.basis().terms() {
+        4 => per_light_terms::<4>(rti, lights, srgb),
+        9 => per_light_terms::<9>(rti, lights, srgb),
+        16 => per_light_terms::<16>(rti, lights, srgb),
+        _ => per_light_terms::<6>(rti, lights, srgb),
+    }
+}
+
+/// [`per_light_image`] for a basis of `T` terms.
+fn per_light_terms<const T: usize>(rti: &Rti, lights: &[(DVec3, DVec3)], srgb: bool) -> Vec<f32> {
     let (w, h) = (rti.width(), rti.height());
-    let front: Vec<(PointLight, Vec3)> = lights
+    let basis = rti.basis();
+    let front: Vec<([f32; T], [f32; 3])> = lights
         .iter()
         .filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO)
-        .map(|(d, rgb)| (PointLight::new(rti, d.as_vec3(), Decode::Exact), rgb.as_vec3()))
+        .map(|(d, rgb)| {
+            let mut phi = [0f64; T];
+            basis.eval(d.as_vec3(), &mut phi);
+            (phi.map(|v| v as f32), rgb.as_vec3().to_array())
+        })
         .collect();
+    let decode = SrgbDecode::new();
     let mut out = vec![0f32; w * h * 3];
     out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
-        let mut row = vec![0f32; w * 3];
-        for (pl, rgb) in &front {
-            pl.row(y, &mut row);
-            for (d, v) in dst.chunks_exact_mut(3).zip(row.chunks_exact(3)) {
-                for c in 0..3 {
-                    let x = v[c].max(0.0) / 255.0;
-                    let lin = match encoding {
-                        Encoding::Linear => x,
-                        Encoding::Srgb => color::srgb_to_linear(x),
-                    };
-                    d[c] += lin * rgb[c];
+        for x in 0..w {
+            // Per channel: coefficients (on the 0..255 scale) and a colour factor.
+            let mut coef = [[0f32; T]; 3];
+            let mut colour = [1f32; 3];
+            let mut shared = false;
+            match rti {
+                Rti::Ptm(p) => {
+                    let polys = p.format.polynomials();
+                    for (c, row) in coef.iter_mut().enumerate().take(polys) {
+                        for (v, a) in row.iter_mut().zip(p.coefficients(x, y, c)) {
+                            *v = a;
+                        }
+                    }
+                    if polys == 1 {
+                        shared = true;
+                        if !p.rgb.is_empty() {
+                            let k = (y * w + x) * 3;
+                            colour = std::array::from_fn(|c| p.rgb[k + c] as f32 / 255.0);
+                        }
+                    }
                 }
+                Rti::Hsh(hs) => {
+                    for (c, row) in coef.iter_mut().enumerate() {
+                        for (k, v) in row.iter_mut().enumerate() {
+                            *v = 255.0 * hs.coefficient(x, y, c, k);
+                        }
+                    }
+                }
+            }
+            let acc = match (shared, srgb) {
+                (true, true) => accumulate::<T, true>(&front, &coef, colour, |v| decode.get(v)),
+                (true, false) => accumulate::<T, true>(&front, &coef, colour, |v| v),
+                (false, true) => accumulate::<T, false>(&front, &coef, colour, |v| decode.get(v)),
+                (false, false) => accumulate::<T, false>(&front, &coef, colour, |v| v),
+            };
+            for c in 0..3 {
+                dst[x * 3 + c] = acc[c] as f32;
             }
         }
     });
     out
+}
+
+/// One pixel's sum over the lights: `Σ_k rgb_k · decode(max(0, a · φ_k) / 255)` per channel
+/// (one shared polynomial times the colour when `SHARED`), accumulated in f64.
+#[inline(always)]
+fn accumulate<const T: usize, const SHARED: bool>(
+    front: &[([f32; T], [f32; 3])],
+    coef: &[[f32; T]; 3],
+    colour: [f32; 3],
+    decode: impl Fn(f32) -> f32,
+) -> [f64; 3] {
+    let dot = |a: &[f32; T], phi: &[f32; T]| -> f32 {
+        let mut s = 0.0;
+        for k in 0..T {
+            s += a[k] * phi[k];
+        }
+        s
+    };
+    let mut acc = [0f64; 3];
+    for (phi, rgb) in front {
+        if SHARED {
+            let l = dot(&coef[0], phi).max(0.0) * (1.0 / 255.0);
+            for c in 0..3 {
+                acc[c] += (decode(colour[c] * l) * rgb[c]) as f64;
+            }
+        } else {
+            for c in 0..3 {
+                acc[c] += (decode(dot(&coef[c], phi).max(0.0) * (1.0 / 255.0)) * rgb[c]) as f64;
+            }
+        }
+    }
+    acc
+}
+
+/// The sRGB decode of [`color::srgb_to_linear`] on 0..1 by a table of 4096 intervals with
+/// linear interpolation (within 3e-8 of the formula: the curve's second derivative is
+/// below 3), the formula above 1; a power per channel per light per pixel was most of
+/// `per-light`'s time.
+struct SrgbDecode {
+    table: Vec<f32>,
+}
+
+impl SrgbDecode {
+    const STEPS: usize = 4096;
+
+    fn new() -> Self {
+        let n = Self::STEPS;
+        Self { table: (0..=n).map(|i| color::srgb_to_linear(i as f32 / n as f32)).collect() }
+    }
+
+    #[inline(always)]
+    fn get(&self, x: f32) -> f32 {
+        if x >= 1.0 {
+            return color::srgb_to_linear(x);
+        }
+        let f = x.max(0.0) * Self::STEPS as f32;
+        let i = (f as usize).min(Self::STEPS - 1);
+        // In bounds: i ≤ STEPS − 1 and the table has STEPS + 1 entries.
+        let (a, b) = (self.table[i], self.table[i + 1]);
+        a + (b - a) * (f - i as f32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_decode_table_follows_the_formula() {
+        let d = super::SrgbDecode::new();
+        for i in 0..=100_000 {
+            let x = i as f32 / 100_000.0 * 1.2;
+            let exact = crate::color::srgb_to_linear(x);
+            assert!((d.get(x) - exact).abs() <= 3e-8 + 2.0 * f32::EPSILON * exact, "{x}");
+        }
+    }
 }

@@ -58,6 +58,8 @@ pub struct SynthCapture {
     pub heights: Vec<f32>,
     /// The glossy patch as (x0, y0, x1, y1) in pixels, rows from the top.
     pub glossy_rect: [usize; 4],
+    max_h: f32,
+    max_slope: f32,
 }
 
 /// Dome light directions: a Fibonacci spiral over elevations 15°..80°, rotated by the seed.
@@ -129,9 +131,6 @@ impl SynthCapture {
             })
             .collect();
         let glossy_rect = [w / 2, h / 8, w / 2 + w / 3, h / 8 + h / 3];
-        let in_gloss = |x: usize, y: usize| {
-            x >= glossy_rect[0] && x < glossy_rect[2] && y >= glossy_rect[1] && y < glossy_rect[3]
-        };
         let max_h = heights.iter().copied().fold(0.0, f32::max);
         // Lipschitz bound of the height field (max |∇h|), for the shadow march's safe steps.
         let max_slope = normals
@@ -140,30 +139,26 @@ impl SynthCapture {
             .fold(0.0, f32::max)
             * 1.05
             + 1e-3;
-        let images = lights
+        let mut synth = Self {
+            options: options.clone(),
+            lights,
+            images: Vec::new(),
+            normals,
+            albedo,
+            heights,
+            glossy_rect,
+            max_h,
+            max_slope,
+        };
+        synth.images = synth
+            .lights
             .par_iter()
             .map(|l| {
-                let half = (*l + Vec3::Z).normalize_or(Vec3::Z);
                 let mut img = vec![0u8; w * h * 3];
                 for y in 0..h {
                     for x in 0..w {
+                        let radiance = synth.radiance(x, y, *l) * EXPOSURE;
                         let i = y * w + x;
-                        let n = normals[i];
-                        let ndl = n.dot(*l).max(0.0);
-                        let vis = if ndl > 0.0 && lit(&heights, w, h, x, y, *l, max_h, max_slope) {
-                            1.0
-                        } else {
-                            0.0
-                        };
-                        let spec = if in_gloss(x, y) {
-                            GLOSS_KS * n.dot(half).max(0.0).powf(GLOSS_EXPONENT)
-                        } else {
-                            0.0
-                        };
-                        let radiance = (albedo[i] * ndl
-                            + Vec3::splat(spec) * (ndl > 0.0) as u8 as f32)
-                            * vis
-                            * EXPOSURE;
                         for c in 0..3 {
                             img[i * 3 + c] =
                                 color::to_byte(255.0 * color::linear_to_srgb(radiance[c]));
@@ -173,7 +168,33 @@ impl SynthCapture {
                 img
             })
             .collect();
-        Self { options: options.clone(), lights, images, normals, albedo, heights, glossy_rect }
+        synth
+    }
+
+    /// The surface's true radiance at pixel (x, y, rows from the top) under a distant light
+    /// of unit irradiance at normal incidence from the unit direction `l` (image frame),
+    /// before the camera's exposure: `visible · (albedo · max(0, n·l) + k_s · max(0, n·h)^e)`.
+    pub fn radiance(&self, x: usize, y: usize, l: Vec3) -> Vec3 {
+        let (w, h) = (self.options.width.max(1), self.options.height.max(1));
+        let i = y * w + x;
+        let n = self.normals[i];
+        let ndl = n.dot(l).max(0.0);
+        if ndl <= 0.0 || !lit(&self.heights, w, h, x, y, l, self.max_h, self.max_slope) {
+            return Vec3::ZERO;
+        }
+        let r = self.glossy_rect;
+        let spec = if x >= r[0] && x < r[2] && y >= r[1] && y < r[3] {
+            let half = (l + Vec3::Z).normalize_or(Vec3::Z);
+            GLOSS_KS * n.dot(half).max(0.0).powf(GLOSS_EXPONENT)
+        } else {
+            0.0
+        };
+        self.albedo[i] * ndl + Vec3::splat(spec)
+    }
+
+    /// The camera's exposure: linear radiance × this is the image value (1.0 = 255).
+    pub fn exposure(&self) -> f32 {
+        EXPOSURE
     }
 
     /// The capture as the fitter sees it, without touching disk.

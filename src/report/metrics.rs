@@ -1,0 +1,143 @@
+//! How far one relit image is from another: in linear light (relative RMSE, maximum) and
+//! as the eye sees the display image (CIEDE2000 through `palette`, brightness and colour
+//! shift in CIELAB).
+
+use palette::color_difference::Ciede2000;
+use palette::{IntoColor, Lab, Srgb};
+use serde::Serialize;
+
+use crate::envmap::luminance;
+use crate::relight::render::display_from_linear;
+
+/// A reference image prepared once for many comparisons.
+pub struct Reference {
+    pub linear: Vec<f32>,
+    /// The multiplier every compared image is displayed with (one fixed exposure).
+    pub exposure: f64,
+    lab: Vec<Lab>,
+    sum_sq: f64,
+    peak: f64,
+    luminance_sum: f64,
+}
+
+/// The differences of one image from a [`Reference`].
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Errors {
+    /// `‖x − r‖₂ / ‖r‖₂` over every channel of every pixel (linear light).
+    pub rel_rmse: f64,
+    /// `max |x − r| / max r` (linear light).
+    pub max_error: f64,
+    /// 95th percentile of CIEDE2000 between the display images (below 1: invisible).
+    pub de95: f64,
+    pub de_mean: f64,
+    /// Mean luminance of the image over the reference's (1: as bright).
+    pub brightness_ratio: f64,
+    /// Mean Δa*, Δb* of the display images (image − reference): the colour shift.
+    pub da: f64,
+    pub db: f64,
+    /// Every value finite.
+    pub finite: bool,
+}
+
+/// CIELAB (D65) of RGBA8 display pixels.
+pub fn lab_of_display(rgba: &[u8]) -> Vec<Lab> {
+    rgba.chunks_exact(4)
+        .map(|p| Srgb::new(p[0], p[1], p[2]).into_format::<f32>().into_color())
+        .collect()
+}
+
+fn image_luminance(linear: &[f32]) -> f64 {
+    linear
+        .chunks_exact(3)
+        .map(|p| luminance(glam::DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)))
+        .sum()
+}
+
+/// The `q` quantile (0..1) of `v` by the nearest rank; 0 for an empty slice.
+pub fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+impl Reference {
+    /// `exposure` multiplies the linear image before the display curve.
+    pub fn new(linear: Vec<f32>, exposure: f64) -> Self {
+        let lab = lab_of_display(&display_from_linear(&linear, exposure));
+        let sum_sq = linear.iter().map(|v| (*v as f64).powi(2)).sum();
+        let peak = linear.iter().fold(0.0f64, |m, v| m.max(*v as f64));
+        let luminance_sum = image_luminance(&linear);
+        Self { linear, exposure, lab, sum_sq, peak, luminance_sum }
+    }
+
+    pub fn compare(&self, image: &[f32]) -> Errors {
+        let finite = image.iter().all(|v| v.is_finite());
+        if !finite || image.len() != self.linear.len() {
+            return Errors { finite: false, ..Errors::default() };
+        }
+        let (mut sq, mut max) = (0.0f64, 0.0f64);
+        for (x, r) in image.iter().zip(&self.linear) {
+            let d = (*x as f64 - *r as f64).abs();
+            sq += d * d;
+            max = max.max(d);
+        }
+        let lab = lab_of_display(&display_from_linear(image, self.exposure));
+        let mut de: Vec<f64> =
+            lab.iter().zip(&self.lab).map(|(a, b)| a.difference(*b) as f64).collect();
+        let n = de.len().max(1) as f64;
+        let de_mean = de.iter().sum::<f64>() / n;
+        let (da, db) = lab.iter().zip(&self.lab).fold((0.0, 0.0), |(sa, sb), (a, b)| {
+            (sa + (a.a - b.a) as f64, sb + (a.b - b.b) as f64)
+        });
+        let ratio = |num: f64, den: f64| if den > 0.0 { num / den } else { 0.0 };
+        Errors {
+            rel_rmse: if self.sum_sq > 0.0 { (sq / self.sum_sq).sqrt() } else { sq.sqrt() },
+            max_error: ratio(max, self.peak),
+            de95: quantile(&mut de, 0.95),
+            de_mean,
+            brightness_ratio: ratio(image_luminance(image), self.luminance_sum),
+            da: da / n,
+            db: db / n,
+            finite,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_image_matches_itself_and_a_brighter_one_does_not() {
+        let img: Vec<f32> = (0..300).map(|i| 0.1 + (i % 7) as f32 * 0.05).collect();
+        let r = Reference::new(img.clone(), 1.0);
+        let same = r.compare(&img);
+        assert_eq!((same.rel_rmse, same.de95, same.max_error), (0.0, 0.0, 0.0));
+        assert!((same.brightness_ratio - 1.0).abs() < 1e-12);
+        let brighter: Vec<f32> = img.iter().map(|v| v * 1.1).collect();
+        let e = r.compare(&brighter);
+        assert!((e.rel_rmse - 0.1).abs() < 1e-6, "{e:?}");
+        assert!((e.brightness_ratio - 1.1).abs() < 1e-6);
+        assert!(e.de95 > 1.0, "10 % brighter is visible: {e:?}");
+        let nan = vec![f32::NAN; 300];
+        assert!(!r.compare(&nan).finite);
+    }
+
+    #[test]
+    fn ciede2000_matches_sharma_pair_one() {
+        // Sharma, Wu & Dalal (2005), test pair 1: ΔE00 = 2.0425.
+        let a = Lab::new(50.0, 2.6772, -79.7751);
+        let b = Lab::new(50.0, 0.0, -82.7485);
+        assert!((a.difference(b) - 2.0425).abs() < 1e-3);
+    }
+
+    #[test]
+    fn quantile_by_nearest_rank() {
+        let mut v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(&mut v, 0.95), 95.0);
+        assert_eq!(quantile(&mut [], 0.95), 0.0);
+    }
+}

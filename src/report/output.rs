@@ -1,0 +1,376 @@
+//! Writing a [`Report`]: `report.json`, `rows.csv` (one row per environment × method ×
+//! setting), `stiff.csv`, one log-log plot of error against frame time per environment
+//! (`plots/NAME.png` and `.svg`, plotters) and `summary.md`. Every file is written
+//! atomically.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::{EnvReport, Report, Row, INVISIBLE_DE};
+use crate::fsutil::{self, FileError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("{path}: drawing the plot failed ({why})")]
+    Plot { path: PathBuf, why: String },
+    #[error("{0}")]
+    Encode(String),
+}
+
+/// A file-name-safe form of an environment's name.
+pub fn slug(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '-' })
+        .collect();
+    s.split('-').filter(|p| !p.is_empty()).collect::<Vec<_>>().join("-")
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+pub const CSV_HEADER: &str = "environment,model,method,curve,setting,map,lights,grid,prep_ms,pixel_ns,frame_ms,rel_rmse,max_error,de95,de_mean,brightness_ratio,da,db,finite";
+
+pub fn rows_csv(report: &Report) -> String {
+    let mut out = String::from(CSV_HEADER);
+    out.push('\n');
+    for e in &report.environments {
+        for r in &e.rows {
+            let x = &r.errors;
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{:.4},{:.3},{:.4},{:.6e},{:.6e},{:.4},{:.4},{:.6},{:.4},{:.4},{}",
+                csv_field(&r.environment),
+                r.model,
+                r.method,
+                csv_field(&r.curve),
+                csv_field(&r.setting),
+                r.map,
+                r.lights,
+                r.grid,
+                r.prep_ms,
+                r.pixel_ns,
+                r.frame_ms,
+                x.rel_rmse,
+                x.max_error,
+                x.de95,
+                x.de_mean,
+                x.brightness_ratio,
+                x.da,
+                x.db,
+                x.finite
+            );
+        }
+    }
+    out
+}
+
+fn stiff_csv(report: &Report) -> String {
+    let mut out = String::from("case,finite,error,bound,holds,what\n");
+    for c in &report.stiff {
+        let _ = writeln!(
+            out,
+            "{},{},{:.3e},{:.3e},{},{}",
+            csv_field(&c.name),
+            c.finite,
+            c.error,
+            c.bound,
+            c.holds(),
+            csv_field(&c.what)
+        );
+    }
+    out
+}
+
+const FONT: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // Ubuntu Light, as bundled with egui (Ubuntu Font Licence); it always parses.
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
+    });
+}
+
+/// Curves of one environment: `(label, points (frame ms, rel RMSE))`, points by time.
+fn curves(rows: &[Row]) -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in rows {
+        let label =
+            if r.model == "ptm" { r.curve.clone() } else { format!("{} (HSH twin)", r.curve) };
+        let p = (r.frame_ms.max(1e-4), r.errors.rel_rmse.max(1e-7));
+        match out.iter_mut().find(|c| c.0 == label) {
+            Some(c) => c.1.push(p),
+            None => out.push((label, vec![p])),
+        }
+    }
+    for c in &mut out {
+        c.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    out
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    env: &EnvReport,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let cs = curves(&env.rows);
+    let all = cs.iter().flat_map(|c| c.1.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (1e-3, 1.0, 1e-6, 1.0);
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{}: error against frame time", env.name), (FONT, 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("frame time, ms (light preparation + per-pixel work over the whole artwork)")
+        .y_desc("relative RMSE against reference")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, (label, pts)) in cs.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 15))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The plot of one environment as PNG bytes (RGB) and SVG text.
+pub fn plot(env: &EnvReport) -> Result<(Vec<u8>, String), String> {
+    register_font();
+    let (w, h) = (1400u32, 900u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    draw(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(), env)?;
+    let mut svg = String::new();
+    draw(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), env)?;
+    let png = crate::imageio::png_bytes(w as usize, h as usize, &rgb).map_err(|e| e.to_string())?;
+    Ok((png, svg))
+}
+
+fn f2(x: f64) -> String {
+    if x.is_nan() {
+        "–".into()
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+/// The markdown summary.
+pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Vitrine report: {}\n", report.artwork);
+    let _ = writeln!(
+        s,
+        "Artwork {}×{} px ({:?} encoding), errors measured on an evaluation grid of {}×{} px; \
+         every method against `reference` (every texel of the map a light through `per-light`) \
+         at one exposure (the reference's centre shown at the capture's level). Times: medians \
+         on {}; frame time = light preparation + the per-pixel work scaled to the whole artwork. \
+         ΔE95 is the 95th percentile of CIEDE2000 on the display image; below {INVISIBLE_DE} the \
+         difference is invisible. Report took {:.1} s.\n",
+        report.artwork_size[0],
+        report.artwork_size[1],
+        report.encoding,
+        report.evaluated_size[0],
+        report.evaluated_size[1],
+        report.machine,
+        report.total_s
+    );
+    let r = &report.recommendation;
+    let _ = writeln!(s, "## The setting the app should default to\n");
+    let _ = writeln!(s, "**{}**: {}.\n", r.setting.as_deref().unwrap_or("none"), r.why);
+    let _ = writeln!(s, "## Fastest invisible setting per environment\n");
+    let _ = writeln!(s, "| environment | fastest with ΔE95 < 1 | its frame ms | its ΔE95 | reference ms |\n|---|---|---|---|---|");
+    for e in &report.environments {
+        let best = e.fastest_invisible.as_deref().and_then(|b| {
+            e.rows.iter().find(|r| format!("{} {}", r.method, r.setting) == b && r.model == "ptm")
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.0} |",
+            e.name,
+            e.fastest_invisible.as_deref().unwrap_or("none"),
+            best.map_or("–".into(), |b| format!("{:.2}", b.frame_ms)),
+            best.map_or("–".into(), |b| f2(b.errors.de95)),
+            e.reference_ms
+        );
+    }
+    let _ = writeln!(s, "\n## The paper's HSH claim\n");
+    let _ = writeln!(
+        s,
+        "Ludwig & Meyer report that HSH performs poorly under environment maps (too bright, wrong colour). \
+         The artwork is a PTM; its HSH twin has {} terms fitted to the PTM's renderings at {} light directions ({}), \
+         condition number {:.1}, RMS {:.2} levels. Each row is against its own model's reference.\n",
+        report.twin.terms, report.twin.lights, report.twin.lights_from, report.twin.condition_number, report.twin.rms_error_levels
+    );
+    for e in &report.environments {
+        let _ = writeln!(s, "### {}\n", e.name);
+        let _ = writeln!(
+            s,
+            "| method | brightness ratio | mean Δa* | mean Δb* | ΔE95 |\n|---|---|---|---|---|"
+        );
+        for c in &e.claim {
+            let x = &c.errors;
+            let _ = writeln!(
+                s,
+                "| {} | {:.3} | {:+.2} | {:+.2} | {} |",
+                c.label,
+                x.brightness_ratio,
+                x.da,
+                x.db,
+                f2(x.de95)
+            );
+        }
+        if let Some(d) = &e.hsh {
+            let _ = writeln!(s, "\n{}\n", d.verdict);
+        }
+    }
+    let _ = writeln!(s, "## Model error: the synthetic capture\n");
+    let _ = writeln!(
+        s,
+        "A synthetic capture (`vitrine synth`, {n}×{n} px, 48 dome lights 15–80°, a glossy patch and cast shadows) \
+         fitted as PTM and HSH, relit under each map (halved to {mh} texels high) and compared with the surface's true \
+         rendering under the same map. `reference` against the truth is all model error (what the fit loses); a \
+         method against `reference` is what the method loses.\n",
+        n = super::twin::SYNTH_SIDE,
+        mh = super::twin::SYNTH_MAP_HEIGHT
+    );
+    let _ = writeln!(s, "| environment | model | method | rel. RMSE vs truth | ΔE95 vs truth | rel. RMSE vs reference | ΔE95 vs reference |\n|---|---|---|---|---|---|---|");
+    for e in &report.environments {
+        for r in &e.synthetic {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.4} | {} | {:.2e} | {} |",
+                e.name,
+                r.model,
+                r.method,
+                r.vs_truth.rel_rmse,
+                f2(r.vs_truth.de95),
+                r.vs_reference.rel_rmse,
+                f2(r.vs_reference.de95)
+            );
+        }
+    }
+    let _ = writeln!(s, "\n## Stiff and extreme cases\n");
+    let _ = writeln!(
+        s,
+        "| case | finite | error | bound | holds | measured as |\n|---|---|---|---|---|---|"
+    );
+    for c in &report.stiff {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2e} | {:.0e} | {} | {} |",
+            c.name,
+            c.finite,
+            c.error,
+            c.bound,
+            if c.holds() { "yes" } else { "**no**" },
+            c.what
+        );
+    }
+    let _ = writeln!(s, "\n## What each scene let the pipeline leave out\n");
+    let _ = writeln!(
+        s,
+        "| scene | texels visited | raster ms (whole sphere) | fixtures skipped | bounce patches (ms without) | grid needed | grid prep 3×3 / 1×1 ms |\n|---|---|---|---|---|---|---|"
+    );
+    for e in &report.environments {
+        if let Some(k) = &e.skipped {
+            let _ = writeln!(
+                s,
+                "| {} | {} of {} | {:.1} ({:.1}) | {} | {} ({:.1}) | {}×{} | {:.1} / {:.1} |",
+                e.name,
+                k.texels_visited,
+                k.texels_total,
+                k.raster_ms,
+                k.raster_whole_sphere_ms,
+                if k.fixtures_skipped.is_empty() {
+                    "none".into()
+                } else {
+                    k.fixtures_skipped.join(", ")
+                },
+                k.bounce_patches,
+                k.raster_no_bounce_ms,
+                k.grid_needed,
+                k.grid_needed,
+                k.grid3_prep_ms,
+                k.grid1_prep_ms
+            );
+        }
+    }
+    let _ = writeln!(s, "\n## Plots\n");
+    for (name, file) in plots {
+        let _ = writeln!(s, "- [{name}]({file})");
+    }
+    let _ = writeln!(s, "\nAll rows: `rows.csv`; everything: `report.json`.");
+    s
+}
+
+/// Write every file of the report into `dir`; returns the paths written.
+pub fn write(report: &Report, dir: &Path) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(dir.join("plots")).map_err(|e| FileError::new(dir, e))?;
+    let mut written = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<(), OutputError> {
+        let p = dir.join(name);
+        fsutil::write_atomic(&p, bytes)?;
+        written.push(p);
+        Ok(())
+    };
+    let json = serde_json::to_vec_pretty(report).map_err(|e| OutputError::Encode(e.to_string()))?;
+    put("report.json", &json)?;
+    put("rows.csv", rows_csv(report).as_bytes())?;
+    put("stiff.csv", stiff_csv(report).as_bytes())?;
+    let mut plots = Vec::new();
+    for e in &report.environments {
+        let base = format!("plots/{}", slug(&e.name));
+        let (png, svg) = plot(e)
+            .map_err(|why| OutputError::Plot { path: dir.join(format!("{base}.png")), why })?;
+        put(&format!("{base}.png"), &png)?;
+        put(&format!("{base}.svg"), svg.as_bytes())?;
+        plots.push((e.name.clone(), format!("{base}.png")));
+    }
+    put("summary.md", summary(report, &plots).as_bytes())?;
+    Ok(written)
+}

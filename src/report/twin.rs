@@ -1,0 +1,188 @@
+//! The models the report compares beside the artwork itself.
+//!
+//! - The **HSH twin**: the paper's claim is about HSH, the bundled artwork is a PTM. The
+//!   twin is an HSH (9 terms, RTIBuilder's default) fitted to the PTM's own renderings at
+//!   its capture's light directions, so it is the same surface, constrained where the
+//!   capture was and free elsewhere, as a real HSH fit is.
+//! - The **synthetic capture** of [`crate::rti::synth`]: PTM and HSH fitted to its
+//!   photographs, relit under the map, and compared with the surface's true rendering under
+//!   that map (its reflectance integrated over every texel, shadows included), so the report
+//!   separates what the fit loses from what the method loses.
+
+use glam::Vec3;
+use rand::SeedableRng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::metrics::Reference;
+use super::{illuminance_ratio, in_artwork, SynthRow};
+use crate::envmap::LatLong;
+use crate::relight::frame::ArtworkFrame;
+use crate::relight::render::{linear_image, per_light_image, SumGrid};
+use crate::relight::{self, Environment, Method, Options, RelightError};
+use crate::rti::capture::Capture;
+use crate::rti::eval::{Decode, PointLight};
+use crate::rti::fit::{fit, FitOptions, Model};
+use crate::rti::synth::{dome_lights, SynthCapture, SynthOptions};
+use crate::rti::{Encoding, Rti};
+
+/// How the twin was made.
+#[derive(Debug, Clone, Serialize)]
+pub struct TwinInfo {
+    pub terms: usize,
+    pub lights: usize,
+    /// `capture` (the artwork's own capture directions) or `dome` (72 dome lights, 15–80°).
+    pub lights_from: &'static str,
+    pub condition_number: f64,
+    /// RMS of the twin against the PTM's renderings at those lights (8-bit levels).
+    pub rms_error_levels: f64,
+}
+
+fn fit_err(e: crate::rti::RtiError) -> RelightError {
+    RelightError::Unsupported(format!("fitting the report's models: {e}"))
+}
+
+/// The capture of `rti` rendered at `lights` (exact decode, clamped to the 8-bit range).
+fn rendered_capture(rti: &Rti, lights: &[Vec3]) -> Capture {
+    let (w, h) = (rti.width(), rti.height());
+    let images = lights
+        .par_iter()
+        .map(|l| {
+            let pl = PointLight::new(rti, *l, Decode::Exact);
+            let mut img = vec![0u16; w * h * 3];
+            let mut row = vec![0f32; w * 3];
+            for y in 0..h {
+                pl.row(y, &mut row);
+                for (d, v) in img[y * w * 3..(y + 1) * w * 3].iter_mut().zip(&row) {
+                    *d = (v.clamp(0.0, 255.0) / 255.0 * 65535.0).round() as u16;
+                }
+            }
+            img
+        })
+        .collect();
+    Capture {
+        lp_path: "rendered.lp".into(),
+        width: w,
+        height: h,
+        lights: lights.to_vec(),
+        images,
+        bit_depth: 16,
+    }
+}
+
+/// The HSH twin of a PTM (and, for an HSH artwork, a copy of it).
+pub fn hsh_twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), RelightError> {
+    let (lights, from) = if capture_lights.len() >= 9 {
+        (capture_lights.to_vec(), "capture")
+    } else {
+        (dome_lights(72, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)), "dome")
+    };
+    if let Rti::Hsh(h) = rti {
+        let info = TwinInfo {
+            terms: h.terms,
+            lights: 0,
+            lights_from: "the artwork itself",
+            condition_number: 1.0,
+            rms_error_levels: 0.0,
+        };
+        return Ok((rti.clone(), info));
+    }
+    let cap = rendered_capture(rti, &lights);
+    let (file, report) =
+        fit(&cap, &FitOptions { model: Model::Hsh9, ridge: None, linear: false }, &|_| {})
+            .map_err(fit_err)?;
+    let info = TwinInfo {
+        terms: 9,
+        lights: lights.len(),
+        lights_from: from,
+        condition_number: report.condition_number,
+        rms_error_levels: report.rms_error_levels,
+    };
+    Ok((file.rti, info))
+}
+
+/// Size of the synthetic capture and of the map it is lit by (the truth marches a shadow
+/// ray per pixel per texel).
+pub const SYNTH_SIDE: usize = 32;
+pub const SYNTH_MAP_HEIGHT: usize = 16;
+
+/// The synthetic capture's fits under `base` (halved to [`SYNTH_MAP_HEIGHT`]) against the
+/// surface's true rendering.
+pub fn synthetic(
+    base: &LatLong,
+    frame: &ArtworkFrame,
+    e_c: f64,
+) -> Result<Vec<SynthRow>, RelightError> {
+    let mut map = base.clone();
+    while map.height() > SYNTH_MAP_HEIGHT {
+        match map.halved() {
+            Some(m) => map = m,
+            None => break,
+        }
+    }
+    let synth = SynthCapture::render(&SynthOptions {
+        width: SYNTH_SIDE,
+        height: SYNTH_SIDE,
+        lights: 48,
+        seed: 1,
+    });
+    let cap = synth.to_capture();
+    let lights = in_artwork(&relight::texel_lights(&map, frame.normal), frame, e_c);
+    let front: Vec<(Vec3, Vec3)> = lights
+        .iter()
+        .filter(|(d, _)| d.z > 0.0)
+        .map(|(d, rgb)| (d.as_vec3(), rgb.as_vec3()))
+        .collect();
+    let k = synth.exposure();
+    let truth: Vec<f32> = (0..SYNTH_SIDE * SYNTH_SIDE)
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            let (x, y) = (i % SYNTH_SIDE, i / SYNTH_SIDE);
+            let sum: Vec3 = front.iter().map(|(d, rgb)| *rgb * synth.radiance(x, y, *d)).sum();
+            (sum * k).to_array()
+        })
+        .collect();
+    let ratio = illuminance_ratio(&lights);
+    let exposure = if ratio > 0.0 { 1.0 / ratio } else { 1.0 };
+    let truth = Reference::new(truth, exposure);
+    let env = Environment::Map(map.clone());
+    let mut rows = Vec::new();
+    for (model, fit_model, methods) in [
+        ("ptm-lrgb", Model::PtmLrgb, &[Method::Moments, Method::Lights][..]),
+        ("hsh9", Model::Hsh9, &[Method::HshSh, Method::HshDirect][..]),
+    ] {
+        let (file, _) =
+            fit(&cap, &FitOptions { model: fit_model, ridge: None, linear: false }, &|_| {})
+                .map_err(fit_err)?;
+        let rti = &file.rti;
+        let reference = per_light_image(rti, &lights, Encoding::Srgb);
+        let fit_ref = Reference::new(reference.clone(), exposure);
+        rows.push(SynthRow {
+            model,
+            method: "reference",
+            vs_truth: truth.compare(&reference),
+            vs_reference: fit_ref.compare(&reference),
+        });
+        for &method in methods {
+            let opts = Options {
+                method,
+                count: 256,
+                sampler: crate::sampling::Method::MedianCut,
+                min_angle_rad: 0.0,
+                encoding: Encoding::Srgb,
+                capture_lux: e_c,
+                rotate_rad: 0.0,
+                sh_order: 3,
+            };
+            let (sums, _) = relight::sums_of(rti, &env, frame, &opts)?;
+            let img = linear_image(rti, &SumGrid::single(sums), Encoding::Srgb);
+            rows.push(SynthRow {
+                model,
+                method: method.name(),
+                vs_truth: truth.compare(&img),
+                vs_reference: fit_ref.compare(&img),
+            });
+        }
+    }
+    Ok(rows)
+}
