@@ -840,11 +840,12 @@ fn cmd_report(a: &ReportArgs) -> Result<()> {
     let failed: Vec<&str> =
         report.stiff.iter().filter(|c| !c.holds()).map(|c| c.name.as_str()).collect();
     eprintln!(
-        "wrote {} files to {} in {:.1} s ({} environments); default setting: {}",
+        "wrote {} files to {} in {:.1} s ({} environments); live preview: {}; stills: {}",
         written.len(),
         a.output.display(),
         report.total_s,
         report.environments.len(),
+        report.live.setting.as_deref().unwrap_or("none"),
         report.recommendation.setting.as_deref().unwrap_or("none")
     );
     if !failed.is_empty() {

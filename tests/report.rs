@@ -1,6 +1,7 @@
 //! The report: errors behave as they must (against `reference`, itself checked against an
 //! f64 sum written here), the synthetic capture's model error, the stiff cases' bounds,
 //! and the files a run writes.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 mod common;
 

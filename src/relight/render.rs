@@ -321,43 +321,55 @@ fn per_light_terms<const T: usize>(rti: &Rti, lights: &[(DVec3, DVec3)], srgb: b
     let decode = SrgbDecode::new();
     let mut out = vec![0f32; w * h * 3];
     out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
-        for x in 0..w {
-            // Per channel: coefficients (on the 0..255 scale) and a colour factor.
-            let mut coef = [[0f32; T]; 3];
-            let mut colour = [1f32; 3];
-            let mut shared = false;
-            match rti {
-                Rti::Ptm(p) => {
-                    let polys = p.format.polynomials();
-                    for (c, row) in coef.iter_mut().enumerate().take(polys) {
-                        for (v, a) in row.iter_mut().zip(p.coefficients(x, y, c)) {
-                            *v = a;
+        // Per pixel and channel: coefficients (on the 0..255 scale) and a colour factor.
+        let pixels: Vec<([[f32; T]; 3], [f32; 3])> = (0..w)
+            .map(|x| {
+                let mut coef = [[0f32; T]; 3];
+                let mut colour = [1f32; 3];
+                match rti {
+                    Rti::Ptm(p) => {
+                        for (c, row) in coef.iter_mut().enumerate().take(p.format.polynomials()) {
+                            for (v, a) in row.iter_mut().zip(p.coefficients(x, y, c)) {
+                                *v = a;
+                            }
                         }
-                    }
-                    if polys == 1 {
-                        shared = true;
                         if !p.rgb.is_empty() {
                             let k = (y * w + x) * 3;
                             colour = std::array::from_fn(|c| p.rgb[k + c] as f32 / 255.0);
                         }
                     }
-                }
-                Rti::Hsh(hs) => {
-                    for (c, row) in coef.iter_mut().enumerate() {
-                        for (k, v) in row.iter_mut().enumerate() {
-                            *v = 255.0 * hs.coefficient(x, y, c, k);
+                    Rti::Hsh(hs) => {
+                        for (c, row) in coef.iter_mut().enumerate() {
+                            for (k, v) in row.iter_mut().enumerate() {
+                                *v = 255.0 * hs.coefficient(x, y, c, k);
+                            }
                         }
                     }
                 }
+                (coef, colour)
+            })
+            .collect();
+        let shared = matches!(rti, Rti::Ptm(p) if p.format.polynomials() == 1);
+        let mut acc = vec![[0f64; 3]; w];
+        // Lights in blocks that stay in cache while every pixel of the row passes over them.
+        for block in front.chunks(2048) {
+            for ((coef, colour), a) in pixels.iter().zip(&mut acc) {
+                let s = match (shared, srgb) {
+                    (true, true) => accumulate::<T, true>(block, coef, *colour, |v| decode.get(v)),
+                    (true, false) => accumulate::<T, true>(block, coef, *colour, |v| v),
+                    (false, true) => {
+                        accumulate::<T, false>(block, coef, *colour, |v| decode.get(v))
+                    }
+                    (false, false) => accumulate::<T, false>(block, coef, *colour, |v| v),
+                };
+                for c in 0..3 {
+                    a[c] += s[c];
+                }
             }
-            let acc = match (shared, srgb) {
-                (true, true) => accumulate::<T, true>(&front, &coef, colour, |v| decode.get(v)),
-                (true, false) => accumulate::<T, true>(&front, &coef, colour, |v| v),
-                (false, true) => accumulate::<T, false>(&front, &coef, colour, |v| decode.get(v)),
-                (false, false) => accumulate::<T, false>(&front, &coef, colour, |v| v),
-            };
+        }
+        for (d, a) in dst.chunks_exact_mut(3).zip(&acc) {
             for c in 0..3 {
-                dst[x * 3 + c] = acc[c] as f32;
+                d[c] = a[c] as f32;
             }
         }
     });
@@ -396,30 +408,40 @@ fn accumulate<const T: usize, const SHARED: bool>(
     acc
 }
 
-/// The sRGB decode of [`color::srgb_to_linear`] on 0..1 by a table of 4096 intervals with
-/// linear interpolation (within 3e-8 of the formula: the curve's second derivative is
-/// below 3), the formula above 1; a power per channel per light per pixel was most of
-/// `per-light`'s time.
+/// The sRGB decode of [`color::srgb_to_linear`]: its linear segment as it is, the power
+/// segment on up to 4 by a table of 4096 intervals per unit with linear interpolation
+/// (within 4e-8 of the formula: the curve's second derivative stays below 5.2 there), the
+/// formula beyond. A power per channel per light per pixel was most of `per-light`'s time,
+/// and extrapolated polynomials at grazing lights often pass 1.
 struct SrgbDecode {
     table: Vec<f32>,
 }
 
 impl SrgbDecode {
     const STEPS: usize = 4096;
+    const RANGE: usize = 4;
+    /// Where the sRGB curve's linear segment ends.
+    const KNEE: f32 = 0.040_45;
 
     fn new() -> Self {
-        let n = Self::STEPS;
-        Self { table: (0..=n).map(|i| color::srgb_to_linear(i as f32 / n as f32)).collect() }
+        let n = Self::STEPS * Self::RANGE;
+        let table = (0..=n)
+            .map(|i| color::srgb_to_linear(Self::KNEE + i as f32 / Self::STEPS as f32))
+            .collect();
+        Self { table }
     }
 
     #[inline(always)]
     fn get(&self, x: f32) -> f32 {
-        if x >= 1.0 {
+        if x <= Self::KNEE {
+            return x.max(0.0) * (1.0 / 12.92);
+        }
+        let f = (x - Self::KNEE) * Self::STEPS as f32;
+        if f >= (Self::STEPS * Self::RANGE) as f32 {
             return color::srgb_to_linear(x);
         }
-        let f = x.max(0.0) * Self::STEPS as f32;
-        let i = (f as usize).min(Self::STEPS - 1);
-        // In bounds: i ≤ STEPS − 1 and the table has STEPS + 1 entries.
+        let i = f as usize;
+        // In bounds: i < STEPS · RANGE and the table has STEPS · RANGE + 1 entries.
         let (a, b) = (self.table[i], self.table[i + 1]);
         a + (b - a) * (f - i as f32)
     }
@@ -431,9 +453,9 @@ mod tests {
     fn the_decode_table_follows_the_formula() {
         let d = super::SrgbDecode::new();
         for i in 0..=100_000 {
-            let x = i as f32 / 100_000.0 * 1.2;
+            let x = i as f32 / 100_000.0 * 5.0;
             let exact = crate::color::srgb_to_linear(x);
-            assert!((d.get(x) - exact).abs() <= 3e-8 + 2.0 * f32::EPSILON * exact, "{x}");
+            assert!((d.get(x) - exact).abs() <= 4e-8 + 4.0 * f32::EPSILON * exact, "{x}");
         }
     }
 }

@@ -129,9 +129,10 @@ mod tests {
     #[test]
     fn ciede2000_matches_sharma_pair_one() {
         // Sharma, Wu & Dalal (2005), test pair 1: ΔE00 = 2.0425.
-        let a = Lab::new(50.0, 2.6772, -79.7751);
+        let a: Lab = Lab::new(50.0, 2.6772, -79.7751);
         let b = Lab::new(50.0, 0.0, -82.7485);
-        assert!((a.difference(b) - 2.0425).abs() < 1e-3);
+        let de: f32 = a.difference(b);
+        assert!((de - 2.0425).abs() < 1e-3, "{de}");
     }
 
     #[test]

@@ -214,7 +214,10 @@ pub struct Report {
     pub twin: twin::TwinInfo,
     pub environments: Vec<EnvReport>,
     pub stiff: Vec<stiff::StiffCase>,
+    /// For stills and exports: the fastest invisible setting.
     pub recommendation: Recommendation,
+    /// For the live preview: the least visible within [`LIVE_FRAME_MS`].
+    pub live: Recommendation,
     pub total_s: f64,
 }
 
@@ -434,6 +437,12 @@ impl Env<'_> {
     }
 }
 
+/// An angle in a setting's label (degrees, as few digits as it needs).
+fn degrees(a: f64) -> String {
+    let r = (a * 10.0).round() / 10.0;
+    format!("{r}°")
+}
+
 fn sampler_name(s: sampling::Method) -> &'static str {
     match s {
         sampling::Method::MedianCut => "median cut",
@@ -466,7 +475,7 @@ fn ptm_sweep(
             tick("lights");
             let o = Options { method: Method::Lights, count: n, sampler, ..base.clone() };
             let curve = format!("lights ({})", sampler_name(sampler));
-            let setting = format!("N={n}, {}, 0°", sampler_name(sampler));
+            let setting = format!("N={n}, {}, {}", sampler_name(sampler), degrees(0.0));
             rows.push(env.sums_row(model, reference, &o, &env.base, &curve, setting)?);
         }
     }
@@ -484,7 +493,7 @@ fn ptm_sweep(
             min_angle_rad: a.to_radians(),
             ..base.clone()
         };
-        let setting = format!("N=256, median cut, {a}°");
+        let setting = format!("N=256, median cut, {}", degrees(a));
         rows.push(env.sums_row(
             model,
             reference,
@@ -612,12 +621,17 @@ fn hsh_claim(
     let cw = env.capture_width_rad.to_degrees();
     let picks = [
         ("PTM moments", "ptm", "moments", base.clone()),
-        ("PTM lights N=256, no merge", "ptm", "lights", "N=256, median cut, 0°".to_string()),
+        (
+            "PTM lights N=256, no merge",
+            "ptm",
+            "lights",
+            format!("N=256, median cut, {}", degrees(0.0)),
+        ),
         (
             "PTM lights N=256, merged at the capture width",
             "ptm",
             "lights",
-            format!("N=256, median cut, {cw}°"),
+            format!("N=256, median cut, {}", degrees(cw)),
         ),
         ("HSH hsh-sh order 3 (the paper's)", "hsh-twin", "hsh-sh", "order 3".into()),
         ("HSH hsh-sh order 4", "hsh-twin", "hsh-sh", "order 4".into()),
@@ -763,7 +777,13 @@ fn candidates(rows: &[Row]) -> impl Iterator<Item = &Row> {
     rows.iter().filter(|r| r.model == "ptm" && !r.curve.starts_with("grid"))
 }
 
-fn recommend(envs: &[EnvReport]) -> Recommendation {
+/// A frame budget for live previews on the CPU (30 frames a second).
+pub const LIVE_FRAME_MS: f64 = 1000.0 / 30.0;
+
+/// The setting to choose. Without a budget: the fastest with ΔE95 < 1 under every
+/// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
+/// settings within it under every environment, the one with the smallest worst ΔE95.
+fn recommend(envs: &[EnvReport], max_frame_ms: Option<f64>) -> Recommendation {
     use std::collections::BTreeMap;
     // setting -> (worst ΔE95, worst frame ms, environments seen)
     let mut by: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
@@ -779,27 +799,56 @@ fn recommend(envs: &[EnvReport]) -> Recommendation {
     let n = envs.len();
     // Map sizes differ between environments; a setting must have run everywhere.
     let all: Vec<_> = by.into_iter().filter(|(_, v)| v.2 == n).collect();
+    let pick = |k: &String, v: &(f64, f64, usize), why: String| Recommendation {
+        setting: Some(k.clone()),
+        worst_de95: v.0,
+        worst_frame_ms: v.1,
+        why,
+    };
+    let none = |why: &str| Recommendation {
+        setting: None,
+        worst_de95: f64::NAN,
+        worst_frame_ms: f64::NAN,
+        why: why.into(),
+    };
+    if let Some(budget) = max_frame_ms {
+        return match all
+            .iter()
+            .filter(|(_, v)| v.1 <= budget)
+            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.total_cmp(&b.1 .1)))
+        {
+            Some((k, v)) => pick(
+                k,
+                v,
+                format!(
+                    "the least visible setting within {budget:.0} ms a frame on this CPU under all {n} environments (worst ΔE95 {:.2}{}, at most {:.1} ms)",
+                    v.0,
+                    if v.0 < INVISIBLE_DE { ", invisible" } else { "" },
+                    v.1
+                ),
+            ),
+            None => none("no setting keeps within the frame budget under every environment"),
+        };
+    }
     let invisible =
         all.iter().filter(|(_, v)| v.0 < INVISIBLE_DE).min_by(|a, b| a.1 .1.total_cmp(&b.1 .1));
     match invisible {
-        Some((k, v)) => Recommendation {
-            setting: Some(k.clone()),
-            worst_de95: v.0,
-            worst_frame_ms: v.1,
-            why: format!(
+        Some((k, v)) => pick(
+            k,
+            v,
+            format!(
                 "the fastest setting whose ΔE95 stays below {INVISIBLE_DE} under all {n} environments (worst {:.2}, at most {:.1} ms a frame on this machine)",
                 v.0, v.1
             ),
+        ),
+        None => match all.iter().min_by(|a, b| a.1 .0.total_cmp(&b.1 .0)) {
+            Some((k, v)) => pick(
+                k,
+                v,
+                "no setting is invisible under every environment; this one has the smallest worst ΔE95".into(),
+            ),
+            None => none("no setting ran under every environment"),
         },
-        None => {
-            let best = all.iter().min_by(|a, b| a.1 .0.total_cmp(&b.1 .0));
-            Recommendation {
-                setting: best.map(|b| b.0.clone()),
-                worst_de95: best.map_or(f64::NAN, |b| b.1 .0),
-                worst_frame_ms: best.map_or(f64::NAN, |b| b.1 .1),
-                why: "no setting is invisible under every environment; this one has the smallest worst ΔE95".into(),
-            }
-        }
     }
 }
 
@@ -924,7 +973,8 @@ pub fn run(
     }
     progress(total, total, "stiff cases");
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
-    let recommendation = recommend(&envs);
+    let recommendation = recommend(&envs, None);
+    let live = recommend(&envs, Some(LIVE_FRAME_MS));
     Ok(Report {
         artwork: artwork_name.to_string(),
         artwork_size: [rti.width(), rti.height()],
@@ -936,6 +986,7 @@ pub fn run(
         environments: envs,
         stiff,
         recommendation,
+        live,
         total_s: start.elapsed().as_secs_f64(),
     })
 }

@@ -219,9 +219,16 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
         report.machine,
         report.total_s
     );
-    let r = &report.recommendation;
+    let (live, still) = (&report.live, &report.recommendation);
     let _ = writeln!(s, "## The setting the app should default to\n");
-    let _ = writeln!(s, "**{}**: {}.\n", r.setting.as_deref().unwrap_or("none"), r.why);
+    let _ = writeln!(
+        s,
+        "- Live preview: **{}**: {}.\n- Stills and exports: **{}**: {}.\n",
+        live.setting.as_deref().unwrap_or("none"),
+        live.why,
+        still.setting.as_deref().unwrap_or("none"),
+        still.why
+    );
     let _ = writeln!(s, "## Fastest invisible setting per environment\n");
     let _ = writeln!(s, "| environment | fastest with ΔE95 < 1 | its frame ms | its ΔE95 | reference ms |\n|---|---|---|---|---|");
     for e in &report.environments {
