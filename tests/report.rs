@@ -219,6 +219,8 @@ fn a_report_writes_its_tables_plots_and_summary() {
     .unwrap();
     assert!(calls.into_inner() > 40);
     assert_eq!(rep.environments.len(), 2);
+    // On a band-limited map the SH route and the direct projection agree: the normalisation.
+    assert!((rep.normalisation.brightness_ratio - 1.0).abs() < 0.01, "{:?}", rep.normalisation);
     let dir = tempfile::tempdir().unwrap();
     report::output::write(&rep, dir.path()).unwrap();
     let csv = std::fs::read_to_string(dir.path().join("rows.csv")).unwrap();

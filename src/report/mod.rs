@@ -218,7 +218,42 @@ pub struct Report {
     pub recommendation: Recommendation,
     /// For the live preview: the least visible within [`LIVE_FRAME_MS`].
     pub live: Recommendation,
+    /// The HSH twin under a map SH of order 3 holds exactly: `hsh-sh` against `hsh-direct`.
+    pub normalisation: Normalisation,
     pub total_s: f64,
+}
+
+/// `hsh-sh` (order 3) against `hsh-direct` on a map that order-3 SH represents exactly:
+/// all that can differ is the normalisation of the SH → HSH change of basis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Normalisation {
+    pub brightness_ratio: f64,
+    pub rel_rmse: f64,
+}
+
+fn normalisation(twin: &Rti, encoding: Encoding) -> Result<Normalisation, RelightError> {
+    // Band-limited (degree ≤ 2 in the direction), positive: 1 + 0.4 y + 0.3 x + 0.2 x z.
+    let map =
+        LatLong::from_fn(128, 64, |d| DVec3::splat(1.0 + 0.4 * d.y + 0.3 * d.x + 0.2 * d.x * d.z));
+    let env = Environment::Map(map);
+    let frame = ArtworkFrame { right: DVec3::X, up: DVec3::Y, normal: DVec3::Z };
+    let image = |method| -> Result<Vec<f32>, RelightError> {
+        let o = Options {
+            method,
+            count: 256,
+            sampler: sampling::Method::MedianCut,
+            min_angle_rad: 0.0,
+            encoding,
+            capture_lux: 1.0,
+            rotate_rad: 0.0,
+            sh_order: 3,
+        };
+        let (sums, _) = relight::sums_of(twin, &env, &frame, &o)?;
+        Ok(linear_image(twin, &SumGrid::single(sums), encoding))
+    };
+    let direct = Reference::new(image(Method::HshDirect)?, 1.0);
+    let e = direct.compare(&image(Method::HshSh)?);
+    Ok(Normalisation { brightness_ratio: e.brightness_ratio, rel_rmse: e.rel_rmse })
 }
 
 /// Progress: `(done, total, what)`.
@@ -722,11 +757,9 @@ fn hsh_verdict(d: &HshDiagnosis, sh3_brightness: f64) -> String {
             d.de95_direct, d.de95_direct_no_horizon
         ));
     }
-    if (d.sh5_over_direct_brightness - 1.0).abs() < 0.01 {
-        out.push("normalisation is not at fault: at order 5 the SH route is within 1 % of the direct projection's brightness".into());
-    } else {
+    if (d.sh5_over_direct_brightness - 1.0).abs() >= 0.01 {
         out.push(format!(
-            "the SH route's brightness differs from the direct projection's by {:.1} % even at order 5: its normalisation is suspect",
+            "even at order 5 the SH route's brightness is {:+.1} % off the direct projection's (truncation left over: see the normalisation check on a band-limited map)",
             (d.sh5_over_direct_brightness - 1.0) * 100.0
         ));
     }
@@ -973,6 +1006,7 @@ pub fn run(
     }
     progress(total, total, "stiff cases");
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
+    let normalisation = normalisation(&twin_rti, encoding)?;
     let recommendation = recommend(&envs, None);
     let live = recommend(&envs, Some(LIVE_FRAME_MS));
     Ok(Report {
@@ -987,6 +1021,7 @@ pub fn run(
         stiff,
         recommendation,
         live,
+        normalisation,
         total_s: start.elapsed().as_secs_f64(),
     })
 }

@@ -199,6 +199,94 @@ fn f2(x: f64) -> String {
     }
 }
 
+/// The claim over every environment, in plain words, from the measured figures.
+pub fn plain_words(report: &Report) -> String {
+    let diagnoses: Vec<(&str, &super::HshDiagnosis)> = report
+        .environments
+        .iter()
+        .filter_map(|e| e.hsh.as_ref().map(|d| (e.name.as_str(), d)))
+        .collect();
+    let n = diagnoses.len();
+    if n == 0 {
+        return String::new();
+    }
+    let truncation: Vec<&str> = diagnoses
+        .iter()
+        .filter(|(_, d)| {
+            d.de95_sh[0] >= INVISIBLE_DE && d.de95_sh[0] - d.de95_direct > 0.5 * d.de95_sh[0]
+        })
+        .map(|(n, _)| *n)
+        .collect();
+    let horizon: Vec<&str> = diagnoses
+        .iter()
+        .filter(|(_, d)| {
+            d.de95_direct >= INVISIBLE_DE && d.de95_direct_no_horizon < 0.5 * d.de95_direct
+        })
+        .map(|(n, _)| *n)
+        .collect();
+    let norm = &report.normalisation;
+    let norm_words = if (norm.brightness_ratio - 1.0).abs() < 0.01 {
+        format!(
+            "normalisation is not the cause (on a map order-3 SH represents exactly, the SH route is within {:.2} % of the direct projection's brightness, relative RMSE {:.1e})",
+            (norm.brightness_ratio - 1.0).abs() * 100.0,
+            norm.rel_rmse
+        )
+    } else {
+        format!(
+            "normalisation is suspect (on a map order-3 SH represents exactly, the SH route is {:+.1} % off the direct projection's brightness)",
+            (norm.brightness_ratio - 1.0) * 100.0
+        )
+    };
+    let (lo, hi) = diagnoses.iter().fold((f64::MAX, f64::MIN), |(lo, hi), (_, d)| {
+        (lo.min(d.twin_over_ptm_brightness), hi.max(d.twin_over_ptm_brightness))
+    });
+    // The sum methods' brightness against `reference`, for the sRGB decode's share.
+    let sums: Vec<f64> = report
+        .environments
+        .iter()
+        .flat_map(|e| {
+            e.claim.iter().filter(|c| c.label == "PTM moments").map(|c| c.errors.brightness_ratio)
+        })
+        .collect();
+    let dark = sums.iter().fold(f64::MAX, |m, v| m.min(*v));
+    let list = |v: &[&str]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    let trunc_words = if truncation.is_empty() {
+        "truncating the map to order-3 SH is not most of HSH's error under any of them".to_string()
+    } else {
+        format!(
+            "truncating the map to order-3 SH is most of HSH's error under {} of them ({}): the SH of a bright, small source rings, and order 5 removes most of it",
+            truncation.len(),
+            list(&truncation)
+        )
+    };
+    let horizon_words = if horizon.is_empty() {
+        "light near the horizon is not most of what remains under any".to_string()
+    } else {
+        format!(
+            "the basis near the horizon is most of what remains under {} ({})",
+            horizon.len(),
+            list(&horizon)
+        )
+    };
+    let srgb_words = if report.encoding == crate::rti::Encoding::Srgb {
+        format!(
+            " The larger error of every sum-based method here (PTM and HSH alike) is the sRGB decode of a sum: \
+             the file is sRGB-encoded, `reference` decodes each light, the sums decode their total, and the \
+             decode is convex, so sums come out dark (down to {:.0} % of the reference's brightness for \
+             `moments`) wherever light arrives from many directions at once.",
+            dark * 100.0
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "**In plain words.** Over {n} environments: {trunc_words}; {horizon_words}; {norm_words}; \
+         and the HSH surface itself is about as bright as the PTM's ({:+.1} to {:+.1} %).{srgb_words}",
+        (lo - 1.0) * 100.0,
+        (hi - 1.0) * 100.0
+    )
+}
+
 /// The markdown summary.
 pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let mut s = String::new();
@@ -253,6 +341,7 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
          condition number {:.1}, RMS {:.2} levels. Each row is against its own model's reference.\n",
         report.twin.terms, report.twin.lights, report.twin.lights_from, report.twin.condition_number, report.twin.rms_error_levels
     );
+    let _ = writeln!(s, "{}\n", plain_words(report));
     for e in &report.environments {
         let _ = writeln!(s, "### {}\n", e.name);
         let _ = writeln!(
