@@ -762,6 +762,9 @@ fn cmd_report(a: &ReportArgs) -> Result<()> {
     if a.env.is_empty() && a.scene.is_empty() {
         bail!("report needs at least one --env MAP or --scene SCENE");
     }
+    if a.preset.is_some() && a.scene.is_empty() {
+        bail!("--preset applies to --scene");
+    }
     if a.pixels < 4 || a.pixels > 1024 {
         bail!("--pixels {}: give 4..1024 pixels for the evaluation grid's longer side", a.pixels);
     }

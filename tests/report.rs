@@ -134,7 +134,7 @@ fn hsh_direct_is_never_worse_than_hsh_sh_at_equal_order() {
         48,
         &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4),
     );
-    let (nine, _) = twin::hsh_twin(&ptm, &lights).unwrap();
+    let (nine, _) = twin::twin(&ptm, &lights).unwrap();
     for (name, map) in maps() {
         let reference = Reference::new(image(&nine, &map, &opts(Method::Reference)), 1.0);
         let direct = reference.compare(&image(&nine, &map, &opts(Method::HshDirect)));
@@ -251,10 +251,60 @@ fn a_report_writes_its_tables_plots_and_summary() {
 }
 
 #[test]
+fn an_hsh_artwork_gets_the_hsh_sweep_and_a_ptm_twin() {
+    let ptm = stiff::positive_ptm();
+    let (hsh, _) = twin::twin(&ptm, &[]).unwrap();
+    let sources = vec![Source {
+        name: "sky".into(),
+        kind: SourceKind::Map(stiff::sky_with_sun(30.0).halved().unwrap()),
+    }];
+    let o = report::ReportOptions {
+        side: 8,
+        repeats: 1,
+        stiff: false,
+        synthetic: false,
+        ..Default::default()
+    };
+    let rep =
+        report::run("twin.rti", &hsh, Encoding::Linear, &[], &sources, &o, &|_, _, _| {}).unwrap();
+    assert_eq!(rep.artwork_model, "hsh");
+    assert_eq!(rep.twin.model, "ptm-lrgb");
+    let rows = &rep.environments[0].rows;
+    for (model, method) in [
+        ("hsh", "hsh-direct"),
+        ("hsh", "hsh-sh"),
+        ("hsh", "lights"),
+        ("hsh", "per-light"),
+        ("ptm-twin", "moments"),
+        ("ptm-twin", "lights"),
+    ] {
+        assert!(rows.iter().any(|r| r.model == model && r.method == method), "{model} {method}");
+    }
+    assert_eq!(rep.environments[0].claim.len(), 8);
+    assert!(rep.recommendation.setting.is_some());
+}
+
+#[test]
 fn report_without_an_environment_is_a_one_line_error() {
     let art = common::scenes_dir().join("artworks/gilded-icon.ptm");
     let (code, _, err) =
         common::run_vitrine(&["report", art.to_str().unwrap(), "-o", "/tmp/vitrine-no-report"]);
     assert_ne!(code, 0);
     assert!(err.contains("--env") && err.lines().count() == 1, "{err}");
+    // A map that is not there: the file named, one line, no panic.
+    let (code, _, err) = common::run_vitrine(&[
+        "report",
+        art.to_str().unwrap(),
+        "--env",
+        "/nonexistent/probe.hdr",
+        "-o",
+        "/tmp/vitrine-no-report",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("/nonexistent/probe.hdr")
+            && err.lines().count() == 1
+            && !err.contains("panicked"),
+        "{err}"
+    );
 }

@@ -137,8 +137,8 @@ pub struct HshDiagnosis {
     /// ΔE95 of `hsh-direct` with every texel more than 75° from the normal removed (from
     /// the method and from the reference alike).
     pub de95_direct_no_horizon: f64,
-    /// The twin's reference over the artwork's (mean luminance): the model's brightness.
-    pub twin_over_ptm_brightness: f64,
+    /// The HSH model's reference over the PTM's (mean luminance): the models' brightness.
+    pub hsh_over_ptm_brightness: f64,
     /// `hsh-sh` order 5 brightness over `hsh-direct`'s (1: the SH→HSH change of basis is
     /// normalised as the direct projection).
     pub sh5_over_direct_brightness: f64,
@@ -206,6 +206,8 @@ pub struct Recommendation {
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
     pub artwork: String,
+    /// The artwork's rows' `model`: `ptm` or `hsh` (the twin's: `hsh-twin`, `ptm-twin`).
+    pub artwork_model: &'static str,
     pub artwork_size: [usize; 2],
     pub evaluated_size: [usize; 2],
     pub encoding: Encoding,
@@ -485,25 +487,63 @@ fn sampler_name(s: sampling::Method) -> &'static str {
     }
 }
 
-/// The sweep of the artwork (PTM) under one environment.
-fn ptm_sweep(
+/// The exact sum method of a model's family: `moments` for PTMs, `hsh-direct` for HSH.
+fn exact_method(rti: &Rti) -> Method {
+    match rti {
+        Rti::Ptm(_) => Method::Moments,
+        Rti::Hsh(_) => Method::HshDirect,
+    }
+}
+
+/// The sweep of one model under one environment: its family's sums (PTM: `moments` at
+/// every map size; HSH: `hsh-sh` at SH orders 3–5 and `hsh-direct` at every map size),
+/// then for the artwork (`full`) sampled lights by both samplers, merge angles and
+/// `per-light`; a PTM twin gets only the two `lights` rows the claim table reads.
+fn sweep(
     env: &Env,
     model: &Model,
     reference: &Reference,
+    full: bool,
     tick: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>, RelightError> {
     let mut rows = Vec::new();
-    let base = env.options(Method::Moments, model.encoding);
+    let exact = exact_method(model.rti);
+    let base = env.options(exact, model.encoding);
+    if exact == Method::HshDirect {
+        for order in 3..=5 {
+            tick("hsh-sh");
+            let o = Options { sh_order: order, ..env.options(Method::HshSh, model.encoding) };
+            let setting = format!("order {order}");
+            rows.push(env.sums_row(model, reference, &o, &env.base, "hsh-sh", setting)?);
+        }
+    }
     for m in &env.sizes {
-        tick("moments");
-        rows.push(env.sums_row(
-            model,
-            reference,
-            &base,
-            m,
-            "moments",
-            format!("map {}", size_of(m)),
-        )?);
+        tick(exact.name());
+        let setting = format!("map {}", size_of(m));
+        rows.push(env.sums_row(model, reference, &base, m, exact.name(), setting)?);
+    }
+    let cw = env.capture_width_rad.to_degrees();
+    if !full {
+        if exact == Method::Moments {
+            for a in [0.0, cw] {
+                tick("lights");
+                let o = Options {
+                    method: Method::Lights,
+                    min_angle_rad: a.to_radians(),
+                    ..base.clone()
+                };
+                let setting = format!("N=256, median cut, {}", degrees(a));
+                rows.push(env.sums_row(
+                    model,
+                    reference,
+                    &o,
+                    &env.base,
+                    "lights (merge angle)",
+                    setting,
+                )?);
+            }
+        }
+        return Ok(rows);
     }
     for sampler in [sampling::Method::MedianCut, sampling::Method::Sis] {
         for n in LIGHT_COUNTS {
@@ -515,19 +555,13 @@ fn ptm_sweep(
         }
     }
     let mut angles: Vec<f64> = MIN_ANGLES_DEG.to_vec();
-    let cw = env.capture_width_rad.to_degrees();
-    if cw > 0.0 && !angles.iter().any(|a| (a - cw).abs() < 1e-9) {
+    if cw > 0.0 && !angles.iter().any(|a| degrees(*a) == degrees(cw)) {
         angles.push(cw);
         angles.sort_by(f64::total_cmp);
     }
     for a in angles {
         tick("merge");
-        let o = Options {
-            method: Method::Lights,
-            count: 256,
-            min_angle_rad: a.to_radians(),
-            ..base.clone()
-        };
+        let o = Options { method: Method::Lights, min_angle_rad: a.to_radians(), ..base.clone() };
         let setting = format!("N=256, median cut, {}", degrees(a));
         rows.push(env.sums_row(
             model,
@@ -546,43 +580,8 @@ fn ptm_sweep(
     Ok(rows)
 }
 
-/// The HSH twin's sweep: `hsh-sh` at orders 3–5 and `hsh-direct` at every map size.
-fn hsh_sweep(
-    env: &Env,
-    model: &Model,
-    reference: &Reference,
-    tick: &mut dyn FnMut(&str),
-) -> Result<Vec<Row>, RelightError> {
-    let mut rows = Vec::new();
-    for order in 3..=5 {
-        tick("hsh-sh");
-        let o = Options { sh_order: order, ..env.options(Method::HshSh, model.encoding) };
-        rows.push(env.sums_row(
-            model,
-            reference,
-            &o,
-            &env.base,
-            "hsh-sh",
-            format!("order {order}"),
-        )?);
-    }
-    let o = env.options(Method::HshDirect, model.encoding);
-    for m in &env.sizes {
-        tick("hsh-direct");
-        rows.push(env.sums_row(
-            model,
-            reference,
-            &o,
-            m,
-            "hsh-direct",
-            format!("map {}", size_of(m)),
-        )?);
-    }
-    Ok(rows)
-}
-
-/// The grid sweep of a scene: `moments` at K × K nodes (each node's map rasterised), against
-/// [`GRID_REFERENCE`].
+/// The grid sweep of a scene: the exact sums (`moments`, `hsh-direct`) at K × K nodes (each
+/// node's map rasterised), against [`GRID_REFERENCE`].
 fn grid_sweep(
     env: &Env,
     model: &Model,
@@ -590,7 +589,8 @@ fn grid_sweep(
     tick: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>, RelightError> {
     let raster = RasterOptions { height: GRID_MAP_HEIGHT, ..RasterOptions::default() };
-    let opts = env.options(Method::Moments, model.encoding);
+    let exact = exact_method(model.rti);
+    let opts = env.options(exact, model.encoding);
     let image = |k: usize| -> Result<Prepared, RelightError> {
         let envs = relight::scene_environments(scene, k, &raster);
         let nodes = envs
@@ -615,8 +615,8 @@ fn grid_sweep(
         rows.push(env.row(
             model,
             &reference,
-            Method::Moments,
-            "grid (moments)",
+            exact,
+            &format!("grid ({})", exact.name()),
             setting,
             map.clone(),
             k,
@@ -648,30 +648,32 @@ fn find<'a>(rows: &'a [Row], model: &str, method: &str, setting: &str) -> Option
 fn hsh_claim(
     env: &Env,
     rows: &[Row],
-    twin: &Model,
+    ptm_name: &str,
+    hsh: &Model,
     ptm_ref: &Reference,
-    twin_ref: &Reference,
+    hsh_ref: &Reference,
 ) -> Result<(Vec<ClaimRow>, HshDiagnosis), RelightError> {
+    let hsh_name = hsh.name;
     let base = format!("map {}", size_of(&env.base));
     let cw = env.capture_width_rad.to_degrees();
     let picks = [
-        ("PTM moments", "ptm", "moments", base.clone()),
+        ("PTM moments", ptm_name, "moments", base.clone()),
         (
             "PTM lights N=256, no merge",
-            "ptm",
+            ptm_name,
             "lights",
             format!("N=256, median cut, {}", degrees(0.0)),
         ),
         (
             "PTM lights N=256, merged at the capture width",
-            "ptm",
+            ptm_name,
             "lights",
             format!("N=256, median cut, {}", degrees(cw)),
         ),
-        ("HSH hsh-sh order 3 (the paper's)", "hsh-twin", "hsh-sh", "order 3".into()),
-        ("HSH hsh-sh order 4", "hsh-twin", "hsh-sh", "order 4".into()),
-        ("HSH hsh-sh order 5", "hsh-twin", "hsh-sh", "order 5".into()),
-        ("HSH hsh-direct", "hsh-twin", "hsh-direct", base.clone()),
+        ("HSH hsh-sh order 3 (the paper's)", hsh_name, "hsh-sh", "order 3".into()),
+        ("HSH hsh-sh order 4", hsh_name, "hsh-sh", "order 4".into()),
+        ("HSH hsh-sh order 5", hsh_name, "hsh-sh", "order 5".into()),
+        ("HSH hsh-direct", hsh_name, "hsh-direct", base.clone()),
     ];
     let mut claim = Vec::new();
     for (label, model, method, setting) in picks {
@@ -680,7 +682,7 @@ fn hsh_claim(
         }
     }
     let de = |method: &str, setting: &str| {
-        find(rows, "hsh-twin", method, setting).map_or(f64::NAN, |r| r.errors.de95)
+        find(rows, hsh_name, method, setting).map_or(f64::NAN, |r| r.errors.de95)
     };
     let de95_sh = [de("hsh-sh", "order 3"), de("hsh-sh", "order 4"), de("hsh-sh", "order 5")];
     let de95_direct = de("hsh-direct", &base);
@@ -696,26 +698,26 @@ fn hsh_claim(
         }
         m
     };
-    let removed_img = twin.pixels(&Prepared::Lights(in_artwork(
+    let removed_img = hsh.pixels(&Prepared::Lights(in_artwork(
         &relight::texel_lights(&removed, env.frame.normal),
         &env.frame,
         env.e_c,
     )));
     let cut_linear: Vec<f32> =
-        twin_ref.linear.iter().zip(&removed_img).map(|(a, b)| (a - b).max(0.0)).collect();
-    let cut_ref = Reference::new(cut_linear, twin_ref.exposure);
-    let o = env.options(Method::HshDirect, twin.encoding);
-    let cut_row = env.sums_row(twin, &cut_ref, &o, &cut, "hsh-direct", "no horizon".into())?;
+        hsh_ref.linear.iter().zip(&removed_img).map(|(a, b)| (a - b).max(0.0)).collect();
+    let cut_ref = Reference::new(cut_linear, hsh_ref.exposure);
+    let o = env.options(Method::HshDirect, hsh.encoding);
+    let cut_row = env.sums_row(hsh, &cut_ref, &o, &cut, "hsh-direct", "no horizon".into())?;
     let brightness = |method: &str, setting: &str| {
-        find(rows, "hsh-twin", method, setting).map_or(f64::NAN, |r| r.errors.brightness_ratio)
+        find(rows, hsh_name, method, setting).map_or(f64::NAN, |r| r.errors.brightness_ratio)
     };
-    let twin_over_ptm = ptm_ref.compare(&twin_ref.linear).brightness_ratio;
+    let hsh_over_ptm = ptm_ref.compare(&hsh_ref.linear).brightness_ratio;
     let sh5_over_direct = brightness("hsh-sh", "order 5") / brightness("hsh-direct", &base);
     let d = HshDiagnosis {
         de95_sh,
         de95_direct,
         de95_direct_no_horizon: cut_row.errors.de95,
-        twin_over_ptm_brightness: twin_over_ptm,
+        hsh_over_ptm_brightness: hsh_over_ptm,
         sh5_over_direct_brightness: sh5_over_direct,
         verdict: String::new(),
     };
@@ -764,9 +766,9 @@ fn hsh_verdict(d: &HshDiagnosis, sh3_brightness: f64) -> String {
         ));
     }
     out.push(format!(
-        "the twin itself (an HSH of the same surface) is {:.1} % {} than the PTM under this light",
-        (d.twin_over_ptm_brightness - 1.0).abs() * 100.0,
-        if d.twin_over_ptm_brightness >= 1.0 { "brighter" } else { "darker" }
+        "the HSH model itself (of the same surface) is {:.1} % {} than the PTM under this light",
+        (d.hsh_over_ptm_brightness - 1.0).abs() * 100.0,
+        if d.hsh_over_ptm_brightness >= 1.0 { "brighter" } else { "darker" }
     ));
     let mut s = out.join("; ");
     s.push('.');
@@ -804,10 +806,10 @@ fn skipped(scene: &Scene, rows: &[Row], repeats: usize, height: usize) -> Skippe
     }
 }
 
-/// Settings the per-environment summary and the recommendation choose from: the PTM rows
-/// of the sweeps that run at a single point.
-fn candidates(rows: &[Row]) -> impl Iterator<Item = &Row> {
-    rows.iter().filter(|r| r.model == "ptm" && !r.curve.starts_with("grid"))
+/// Settings the per-environment summary and the recommendation choose from: the
+/// artwork's own rows of the sweeps that run at a single point.
+fn candidates<'a>(rows: &'a [Row], artwork: &'a str) -> impl Iterator<Item = &'a Row> {
+    rows.iter().filter(move |r| r.model == artwork && !r.curve.starts_with("grid"))
 }
 
 /// A frame budget for live previews on the CPU (30 frames a second).
@@ -816,12 +818,12 @@ pub const LIVE_FRAME_MS: f64 = 1000.0 / 30.0;
 /// The setting to choose. Without a budget: the fastest with ΔE95 < 1 under every
 /// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
 /// settings within it under every environment, the one with the smallest worst ΔE95.
-fn recommend(envs: &[EnvReport], max_frame_ms: Option<f64>) -> Recommendation {
+fn recommend(envs: &[EnvReport], artwork: &str, max_frame_ms: Option<f64>) -> Recommendation {
     use std::collections::BTreeMap;
     // setting -> (worst ΔE95, worst frame ms, environments seen)
     let mut by: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
     for e in envs {
-        for r in candidates(&e.rows) {
+        for r in candidates(&e.rows, artwork) {
             let key = format!("{} {}", r.method, r.setting);
             let v = by.entry(key).or_insert((0.0, 0.0, 0));
             v.0 = v.0.max(r.errors.de95);
@@ -900,13 +902,14 @@ fn machine() -> String {
 
 /// Settings per environment, for the progress bar.
 fn steps_of(src: &Source, sizes: usize) -> usize {
-    let ptm = sizes + 2 * LIGHT_COUNTS.len() + MIN_ANGLES_DEG.len() + 1 + LIGHT_COUNTS.len();
-    let hsh = 3 + sizes;
+    // The artwork's full sweep, the twin's family sweep, the grid, four more ticks.
+    let full = sizes + 3 + 2 * LIGHT_COUNTS.len() + MIN_ANGLES_DEG.len() + 1 + LIGHT_COUNTS.len();
+    let twin = sizes + 3;
     let grid = match src.kind {
         SourceKind::Scene(_) => GRIDS.len() + 1,
         SourceKind::Map(_) => 0,
     };
-    ptm + hsh + grid + 3
+    full + twin + grid + 4
 }
 
 /// Run the whole report.
@@ -922,9 +925,15 @@ pub fn run(
     let start = Instant::now();
     let sub = subsample(rti, opts.side);
     let full_px = rti.width() * rti.height();
-    let (twin_rti, twin_info) = twin::hsh_twin(&sub, capture_lights)?;
-    let ptm = Model { name: "ptm", rti: &sub, encoding, full_px };
-    let hsh = Model { name: "hsh-twin", rti: &twin_rti, encoding, full_px };
+    let (twin_rti, twin_info) = twin::twin(&sub, capture_lights)?;
+    let is_ptm = matches!(rti, Rti::Ptm(_));
+    let art = Model { name: if is_ptm { "ptm" } else { "hsh" }, rti: &sub, encoding, full_px };
+    let other = Model {
+        name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
+        rti: &twin_rti,
+        encoding,
+        full_px,
+    };
     let mut envs = Vec::new();
     let mut total: usize = sources.iter().map(|s| steps_of(s, 5)).sum();
     let mut done = 0usize;
@@ -968,15 +977,20 @@ pub fn run(
             progress(done.min(total), total, &format!("{}: {what}", src.name));
         };
         tick("reference");
-        let (ptm_ref, reference_ms) = env.reference(&ptm, &env.base);
-        let (twin_ref, _) = env.reference(&hsh, &env.base);
-        let mut rows = ptm_sweep(&env, &ptm, &ptm_ref, &mut tick)?;
-        rows.extend(hsh_sweep(&env, &hsh, &twin_ref, &mut tick)?);
+        let (art_ref, reference_ms) = env.reference(&art, &env.base);
+        let (other_ref, _) = env.reference(&other, &env.base);
+        let mut rows = sweep(&env, &art, &art_ref, true, &mut tick)?;
+        rows.extend(sweep(&env, &other, &other_ref, false, &mut tick)?);
         if let Some(scene) = scene {
-            rows.extend(grid_sweep(&env, &ptm, scene, &mut tick)?);
+            rows.extend(grid_sweep(&env, &art, scene, &mut tick)?);
         }
         tick("HSH claim");
-        let (claim, diagnosis) = hsh_claim(&env, &rows, &hsh, &ptm_ref, &twin_ref)?;
+        let ((ptm, ptm_ref), (hsh, hsh_ref)) = if is_ptm {
+            ((&art, &art_ref), (&other, &other_ref))
+        } else {
+            ((&other, &other_ref), (&art, &art_ref))
+        };
+        let (claim, diagnosis) = hsh_claim(&env, &rows, ptm.name, hsh, ptm_ref, hsh_ref)?;
         tick("synthetic capture");
         let synthetic = if opts.synthetic {
             twin::synthetic(&env.base, &env.frame, env.e_c)?
@@ -985,7 +999,7 @@ pub fn run(
         };
         tick("skipped work");
         let skipped = scene.map(|s| skipped(s, &rows, opts.repeats, opts.map_height));
-        let fastest_invisible = candidates(&rows)
+        let fastest_invisible = candidates(&rows, art.name)
             .filter(|r| r.errors.de95 < INVISIBLE_DE)
             .min_by(|a, b| a.frame_ms.total_cmp(&b.frame_ms))
             .map(|r| format!("{} {}", r.method, r.setting));
@@ -1006,11 +1020,12 @@ pub fn run(
     }
     progress(total, total, "stiff cases");
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
-    let normalisation = normalisation(&twin_rti, encoding)?;
-    let recommendation = recommend(&envs, None);
-    let live = recommend(&envs, Some(LIVE_FRAME_MS));
+    let normalisation = normalisation(if is_ptm { &twin_rti } else { &sub }, encoding)?;
+    let recommendation = recommend(&envs, art.name, None);
+    let live = recommend(&envs, art.name, Some(LIVE_FRAME_MS));
     Ok(Report {
         artwork: artwork_name.to_string(),
+        artwork_model: art.name,
         artwork_size: [rti.width(), rti.height()],
         evaluated_size: [sub.width(), sub.height()],
         encoding,

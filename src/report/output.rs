@@ -109,8 +109,11 @@ fn register_font() {
 fn curves(rows: &[Row]) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for r in rows {
-        let label =
-            if r.model == "ptm" { r.curve.clone() } else { format!("{} (HSH twin)", r.curve) };
+        let label = if r.model.ends_with("-twin") {
+            format!("{} (twin)", r.curve)
+        } else {
+            r.curve.clone()
+        };
         let p = (r.frame_ms.max(1e-4), r.errors.rel_rmse.max(1e-7));
         match out.iter_mut().find(|c| c.0 == label) {
             Some(c) => c.1.push(p),
@@ -238,7 +241,7 @@ pub fn plain_words(report: &Report) -> String {
         )
     };
     let (lo, hi) = diagnoses.iter().fold((f64::MAX, f64::MIN), |(lo, hi), (_, d)| {
-        (lo.min(d.twin_over_ptm_brightness), hi.max(d.twin_over_ptm_brightness))
+        (lo.min(d.hsh_over_ptm_brightness), hi.max(d.hsh_over_ptm_brightness))
     });
     // The sum methods' brightness against `reference`, for the sRGB decode's share.
     let sums: Vec<f64> = report
@@ -321,7 +324,9 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let _ = writeln!(s, "| environment | fastest with ΔE95 < 1 | its frame ms | its ΔE95 | reference ms |\n|---|---|---|---|---|");
     for e in &report.environments {
         let best = e.fastest_invisible.as_deref().and_then(|b| {
-            e.rows.iter().find(|r| format!("{} {}", r.method, r.setting) == b && r.model == "ptm")
+            e.rows.iter().find(|r| {
+                format!("{} {}", r.method, r.setting) == b && r.model == report.artwork_model
+            })
         });
         let _ = writeln!(
             s,
@@ -337,9 +342,14 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let _ = writeln!(
         s,
         "Ludwig & Meyer report that HSH performs poorly under environment maps (too bright, wrong colour). \
-         The artwork is a PTM; its HSH twin has {} terms fitted to the PTM's renderings at {} light directions ({}), \
+         The artwork is {}; its twin in the other family ({}) is fitted to the artwork's renderings at {} light directions ({}), \
          condition number {:.1}, RMS {:.2} levels. Each row is against its own model's reference.\n",
-        report.twin.terms, report.twin.lights, report.twin.lights_from, report.twin.condition_number, report.twin.rms_error_levels
+        if report.artwork_model == "ptm" { "a PTM" } else { "an HSH" },
+        report.twin.model,
+        report.twin.lights,
+        report.twin.lights_from,
+        report.twin.condition_number,
+        report.twin.rms_error_levels
     );
     let _ = writeln!(s, "{}\n", plain_words(report));
     for e in &report.environments {

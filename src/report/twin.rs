@@ -1,9 +1,10 @@
 //! The models the report compares beside the artwork itself.
 //!
-//! - The **HSH twin**: the paper's claim is about HSH, the bundled artwork is a PTM. The
-//!   twin is an HSH (9 terms, RTIBuilder's default) fitted to the PTM's own renderings at
-//!   its capture's light directions, so it is the same surface, constrained where the
-//!   capture was and free elsewhere, as a real HSH fit is.
+//! - The **twin**: the paper's claim compares HSH with PTM, an artwork is one of them. The
+//!   twin is the other (an HSH of 9 terms, RTIBuilder's default, for a PTM; a PTM LRGB for
+//!   an HSH) fitted to the artwork's own renderings at its capture's light directions, so
+//!   it is the same surface, constrained where the capture was and free elsewhere, as a
+//!   real fit is.
 //! - The **synthetic capture** of [`crate::rti::synth`]: PTM and HSH fitted to its
 //!   photographs, relit under the map, and compared with the surface's true rendering under
 //!   that map (its reflectance integrated over every texel, shadows included), so the report
@@ -29,7 +30,8 @@ use crate::rti::{Encoding, Rti};
 /// How the twin was made.
 #[derive(Debug, Clone, Serialize)]
 pub struct TwinInfo {
-    pub terms: usize,
+    /// `hsh9` or `ptm-lrgb`.
+    pub model: &'static str,
     pub lights: usize,
     /// `capture` (the artwork's own capture directions) or `dome` (72 dome lights, 15–80°).
     pub lights_from: &'static str,
@@ -70,29 +72,24 @@ fn rendered_capture(rti: &Rti, lights: &[Vec3]) -> Capture {
     }
 }
 
-/// The HSH twin of a PTM (and, for an HSH artwork, a copy of it).
-pub fn hsh_twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), RelightError> {
+/// The twin of an artwork in the other family: for a PTM an HSH of 9 terms, for an HSH a
+/// PTM LRGB, fitted to the artwork's renderings at its capture's lights (72 dome lights
+/// where those are not known).
+pub fn twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), RelightError> {
     let (lights, from) = if capture_lights.len() >= 9 {
         (capture_lights.to_vec(), "capture")
     } else {
         (dome_lights(72, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)), "dome")
     };
-    if let Rti::Hsh(h) = rti {
-        let info = TwinInfo {
-            terms: h.terms,
-            lights: 0,
-            lights_from: "the artwork itself",
-            condition_number: 1.0,
-            rms_error_levels: 0.0,
-        };
-        return Ok((rti.clone(), info));
-    }
+    let model = match rti {
+        Rti::Ptm(_) => Model::Hsh9,
+        Rti::Hsh(_) => Model::PtmLrgb,
+    };
     let cap = rendered_capture(rti, &lights);
     let (file, report) =
-        fit(&cap, &FitOptions { model: Model::Hsh9, ridge: None, linear: false }, &|_| {})
-            .map_err(fit_err)?;
+        fit(&cap, &FitOptions { model, ridge: None, linear: false }, &|_| {}).map_err(fit_err)?;
     let info = TwinInfo {
-        terms: 9,
+        model: model.name(),
         lights: lights.len(),
         lights_from: from,
         condition_number: report.condition_number,
