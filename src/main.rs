@@ -279,7 +279,7 @@ struct ReportArgs {
     /// Pixels on the longer side of the evaluation grid over the artwork.
     #[arg(long, default_value_t = 32)]
     pixels: usize,
-    /// Timing repeats per setting (fewer where one run takes over 0.25 s).
+    /// Timing repeats per setting (fewer where one run takes over 0.15 s).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
     /// The capture light's angular width for the merge (degrees; default the scene's or

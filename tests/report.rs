@@ -156,7 +156,7 @@ fn hsh_direct_is_never_worse_than_hsh_sh_at_equal_order() {
 #[test]
 fn the_synthetic_capture_reports_model_error_for_ptm_and_hsh() {
     let (_, map) = maps().remove(0);
-    let rows = twin::synthetic(&map, &frame(), 1.0).unwrap();
+    let rows = twin::Synthetic::new().unwrap().rows(&map, &frame(), 1.0).unwrap();
     for model in ["ptm-lrgb", "hsh9"] {
         let r = rows.iter().find(|r| r.model == model && r.method == "reference").unwrap();
         // The fit's own reference has no method error, and some model error.

@@ -192,6 +192,8 @@ pub struct EnvReport {
     pub hsh: Option<HshDiagnosis>,
     pub synthetic: Vec<SynthRow>,
     pub skipped: Option<Skipped>,
+    /// This environment's share of the report's run time.
+    pub elapsed_s: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -298,13 +300,13 @@ pub fn subsample(rti: &Rti, side: usize) -> Rti {
     }
 }
 
-/// The median of `repeats` runs (fewer once 0.25 s have passed), in ms, and the last result.
+/// The median of `repeats` runs (fewer once 0.15 s have passed), in ms, and the last result.
 pub fn timed<T>(repeats: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     let start = Instant::now();
     let t = Instant::now();
     let mut last = f();
     let mut times = vec![t.elapsed().as_secs_f64() * 1e3];
-    while times.len() < repeats && start.elapsed().as_secs_f64() < 0.25 {
+    while times.len() < repeats && start.elapsed().as_secs_f64() < 0.15 {
         let t = Instant::now();
         last = f();
         times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -817,24 +819,26 @@ pub const LIVE_FRAME_MS: f64 = 1000.0 / 30.0;
 
 /// The setting to choose. Without a budget: the fastest with ΔE95 < 1 under every
 /// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
-/// settings within it under every environment, the one with the smallest worst ΔE95.
+/// settings within it under every environment, the one with the smallest mean ΔE95 (the
+/// worst is often one environment's, shared by every fast setting).
 fn recommend(envs: &[EnvReport], artwork: &str, max_frame_ms: Option<f64>) -> Recommendation {
     use std::collections::BTreeMap;
-    // setting -> (worst ΔE95, worst frame ms, environments seen)
-    let mut by: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
+    // setting -> (worst ΔE95, worst frame ms, environments seen, summed ΔE95)
+    let mut by: BTreeMap<String, (f64, f64, usize, f64)> = BTreeMap::new();
     for e in envs {
         for r in candidates(&e.rows, artwork) {
             let key = format!("{} {}", r.method, r.setting);
-            let v = by.entry(key).or_insert((0.0, 0.0, 0));
+            let v = by.entry(key).or_insert((0.0, 0.0, 0, 0.0));
             v.0 = v.0.max(r.errors.de95);
             v.1 = v.1.max(r.frame_ms);
             v.2 += 1;
+            v.3 += r.errors.de95;
         }
     }
     let n = envs.len();
     // Map sizes differ between environments; a setting must have run everywhere.
     let all: Vec<_> = by.into_iter().filter(|(_, v)| v.2 == n).collect();
-    let pick = |k: &String, v: &(f64, f64, usize), why: String| Recommendation {
+    let pick = |k: &String, v: &(f64, f64, usize, f64), why: String| Recommendation {
         setting: Some(k.clone()),
         worst_de95: v.0,
         worst_frame_ms: v.1,
@@ -850,13 +854,14 @@ fn recommend(envs: &[EnvReport], artwork: &str, max_frame_ms: Option<f64>) -> Re
         return match all
             .iter()
             .filter(|(_, v)| v.1 <= budget)
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.total_cmp(&b.1 .1)))
+            .min_by(|a, b| a.1 .3.total_cmp(&b.1 .3).then(a.1 .1.total_cmp(&b.1 .1)))
         {
             Some((k, v)) => pick(
                 k,
                 v,
                 format!(
-                    "the least visible setting within {budget:.0} ms a frame on this CPU under all {n} environments (worst ΔE95 {:.2}{}, at most {:.1} ms)",
+                    "the least visible setting on average within {budget:.0} ms a frame on this CPU under all {n} environments (mean ΔE95 {:.2}, worst {:.2}{}, at most {:.1} ms)",
+                    v.3 / n as f64,
                     v.0,
                     if v.0 < INVISIBLE_DE { ", invisible" } else { "" },
                     v.1
@@ -934,6 +939,7 @@ pub fn run(
         encoding,
         full_px,
     };
+    let synthetic = if opts.synthetic { Some(twin::Synthetic::new()?) } else { None };
     let mut envs = Vec::new();
     let mut total: usize = sources.iter().map(|s| steps_of(s, 5)).sum();
     let mut done = 0usize;
@@ -972,6 +978,7 @@ pub fn run(
             capture_width_rad,
             repeats: opts.repeats,
         };
+        let env_start = Instant::now();
         let mut tick = |what: &str| {
             done += 1;
             progress(done.min(total), total, &format!("{}: {what}", src.name));
@@ -992,10 +999,9 @@ pub fn run(
         };
         let (claim, diagnosis) = hsh_claim(&env, &rows, ptm.name, hsh, ptm_ref, hsh_ref)?;
         tick("synthetic capture");
-        let synthetic = if opts.synthetic {
-            twin::synthetic(&env.base, &env.frame, env.e_c)?
-        } else {
-            Vec::new()
+        let synthetic = match &synthetic {
+            Some(s) => s.rows(&env.base, &env.frame, env.e_c)?,
+            None => Vec::new(),
         };
         tick("skipped work");
         let skipped = scene.map(|s| skipped(s, &rows, opts.repeats, opts.map_height));
@@ -1016,6 +1022,7 @@ pub fn run(
             hsh: Some(diagnosis),
             synthetic,
             skipped,
+            elapsed_s: env_start.elapsed().as_secs_f64(),
         });
     }
     progress(total, total, "stiff cases");

@@ -321,7 +321,7 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
         still.why
     );
     let _ = writeln!(s, "## Fastest invisible setting per environment\n");
-    let _ = writeln!(s, "| environment | fastest with ΔE95 < 1 | its frame ms | its ΔE95 | reference ms |\n|---|---|---|---|---|");
+    let _ = writeln!(s, "| environment | fastest with ΔE95 < 1 | its frame ms | its ΔE95 | reference ms | report s |\n|---|---|---|---|---|---|");
     for e in &report.environments {
         let best = e.fastest_invisible.as_deref().and_then(|b| {
             e.rows.iter().find(|r| {
@@ -330,12 +330,13 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
         });
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.0} |",
+            "| {} | {} | {} | {} | {:.0} | {:.1} |",
             e.name,
             e.fastest_invisible.as_deref().unwrap_or("none"),
             best.map_or("–".into(), |b| format!("{:.2}", b.frame_ms)),
             best.map_or("–".into(), |b| f2(b.errors.de95)),
-            e.reference_ms
+            e.reference_ms,
+            e.elapsed_s
         );
     }
     let _ = writeln!(s, "\n## The paper's HSH claim\n");

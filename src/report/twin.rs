@@ -103,83 +103,99 @@ pub fn twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), Relig
 pub const SYNTH_SIDE: usize = 32;
 pub const SYNTH_MAP_HEIGHT: usize = 16;
 
-/// The synthetic capture's fits under `base` (halved to [`SYNTH_MAP_HEIGHT`]) against the
-/// surface's true rendering.
-pub fn synthetic(
-    base: &LatLong,
-    frame: &ArtworkFrame,
-    e_c: f64,
-) -> Result<Vec<SynthRow>, RelightError> {
-    let mut map = base.clone();
-    while map.height() > SYNTH_MAP_HEIGHT {
-        match map.halved() {
-            Some(m) => map = m,
-            None => break,
-        }
-    }
-    let synth = SynthCapture::render(&SynthOptions {
-        width: SYNTH_SIDE,
-        height: SYNTH_SIDE,
-        lights: 48,
-        seed: 1,
-    });
-    let cap = synth.to_capture();
-    let lights = in_artwork(&relight::texel_lights(&map, frame.normal), frame, e_c);
-    let front: Vec<(Vec3, Vec3)> = lights
-        .iter()
-        .filter(|(d, _)| d.z > 0.0)
-        .map(|(d, rgb)| (d.as_vec3(), rgb.as_vec3()))
-        .collect();
-    let k = synth.exposure();
-    let truth: Vec<f32> = (0..SYNTH_SIDE * SYNTH_SIDE)
-        .into_par_iter()
-        .flat_map_iter(|i| {
-            let (x, y) = (i % SYNTH_SIDE, i / SYNTH_SIDE);
-            let sum: Vec3 = front.iter().map(|(d, rgb)| *rgb * synth.radiance(x, y, *d)).sum();
-            (sum * k).to_array()
-        })
-        .collect();
-    let ratio = illuminance_ratio(&lights);
-    let exposure = if ratio > 0.0 { 1.0 / ratio } else { 1.0 };
-    let truth = Reference::new(truth, exposure);
-    let env = Environment::Map(map.clone());
-    let mut rows = Vec::new();
-    for (model, fit_model, methods) in [
-        ("ptm-lrgb", Model::PtmLrgb, &[Method::Moments, Method::Lights][..]),
-        ("hsh9", Model::Hsh9, &[Method::HshSh, Method::HshDirect][..]),
-    ] {
-        let (file, _) =
-            fit(&cap, &FitOptions { model: fit_model, ridge: None, linear: false }, &|_| {})
-                .map_err(fit_err)?;
-        let rti = &file.rti;
-        let reference = per_light_image(rti, &lights, Encoding::Srgb);
-        let fit_ref = Reference::new(reference.clone(), exposure);
-        rows.push(SynthRow {
-            model,
-            method: "reference",
-            vs_truth: truth.compare(&reference),
-            vs_reference: fit_ref.compare(&reference),
+/// The synthetic capture and its PTM and HSH fits, made once for every environment.
+pub struct Synthetic {
+    synth: SynthCapture,
+    fits: Vec<(&'static str, Rti, &'static [Method])>,
+}
+
+impl Synthetic {
+    pub fn new() -> Result<Self, RelightError> {
+        let synth = SynthCapture::render(&SynthOptions {
+            width: SYNTH_SIDE,
+            height: SYNTH_SIDE,
+            lights: 48,
+            seed: 1,
         });
-        for &method in methods {
-            let opts = Options {
-                method,
-                count: 256,
-                sampler: crate::sampling::Method::MedianCut,
-                min_angle_rad: 0.0,
-                encoding: Encoding::Srgb,
-                capture_lux: e_c,
-                rotate_rad: 0.0,
-                sh_order: 3,
-            };
-            let (sums, _) = relight::sums_of(rti, &env, frame, &opts)?;
-            let img = linear_image(rti, &SumGrid::single(sums), Encoding::Srgb);
+        let cap = synth.to_capture();
+        let mut fits = Vec::new();
+        for (name, model, methods) in [
+            ("ptm-lrgb", Model::PtmLrgb, &[Method::Moments, Method::Lights][..]),
+            ("hsh9", Model::Hsh9, &[Method::HshSh, Method::HshDirect][..]),
+        ] {
+            let (file, _) = fit(&cap, &FitOptions { model, ridge: None, linear: false }, &|_| {})
+                .map_err(fit_err)?;
+            fits.push((name, file.rti, methods));
+        }
+        Ok(Self { synth, fits })
+    }
+
+    /// The fits under `base` (halved to [`SYNTH_MAP_HEIGHT`]) against the surface's true
+    /// rendering.
+    pub fn rows(
+        &self,
+        base: &LatLong,
+        frame: &ArtworkFrame,
+        e_c: f64,
+    ) -> Result<Vec<SynthRow>, RelightError> {
+        let mut map = base.clone();
+        while map.height() > SYNTH_MAP_HEIGHT {
+            match map.halved() {
+                Some(m) => map = m,
+                None => break,
+            }
+        }
+        let synth = &self.synth;
+        let lights = in_artwork(&relight::texel_lights(&map, frame.normal), frame, e_c);
+        let front: Vec<(Vec3, Vec3)> = lights
+            .iter()
+            .filter(|(d, _)| d.z > 0.0)
+            .map(|(d, rgb)| (d.as_vec3(), rgb.as_vec3()))
+            .collect();
+        let k = synth.exposure();
+        let truth: Vec<f32> = (0..SYNTH_SIDE * SYNTH_SIDE)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let (x, y) = (i % SYNTH_SIDE, i / SYNTH_SIDE);
+                let sum: Vec3 = front.iter().map(|(d, rgb)| *rgb * synth.radiance(x, y, *d)).sum();
+                (sum * k).to_array()
+            })
+            .collect();
+        let ratio = illuminance_ratio(&lights);
+        let exposure = if ratio > 0.0 { 1.0 / ratio } else { 1.0 };
+        let truth = Reference::new(truth, exposure);
+        let env = Environment::Map(map.clone());
+        let mut rows = Vec::new();
+        for (model, rti, methods) in &self.fits {
+            let reference = per_light_image(rti, &lights, Encoding::Srgb);
+            let fit_ref = Reference::new(reference.clone(), exposure);
             rows.push(SynthRow {
                 model,
-                method: method.name(),
-                vs_truth: truth.compare(&img),
-                vs_reference: fit_ref.compare(&img),
+                method: "reference",
+                vs_truth: truth.compare(&reference),
+                vs_reference: fit_ref.compare(&reference),
             });
+            for &method in methods.iter() {
+                let opts = Options {
+                    method,
+                    count: 256,
+                    sampler: crate::sampling::Method::MedianCut,
+                    min_angle_rad: 0.0,
+                    encoding: Encoding::Srgb,
+                    capture_lux: e_c,
+                    rotate_rad: 0.0,
+                    sh_order: 3,
+                };
+                let (sums, _) = relight::sums_of(rti, &env, frame, &opts)?;
+                let img = linear_image(rti, &SumGrid::single(sums), Encoding::Srgb);
+                rows.push(SynthRow {
+                    model,
+                    method: method.name(),
+                    vs_truth: truth.compare(&img),
+                    vs_reference: fit_ref.compare(&img),
+                });
+            }
         }
+        Ok(rows)
     }
-    Ok(rows)
 }
