@@ -405,11 +405,11 @@ fn hsh_clamp(out: &mut Vec<StiffCase>) {
     let diff = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs() as f64));
     let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs() as f64)).max(1e-12);
     out.push(case(
-        "HSH light beyond the θ clamp (89.94° vs 87.7°)",
+        "HSH light at 89.94°, beyond the θ clamp (87.71°)",
         all_finite(&a) && all_finite(&b) && hb.iter().all(|v| v.is_finite()),
         diff / peak,
         1e-5,
-        "largest difference from the light at the clamp, over the largest value".into(),
+        "largest difference from a light at the clamp, over the largest value".into(),
     ));
 }
 
