@@ -626,3 +626,29 @@ fn sun_seen_through_an_opening_is_splatted_and_matches_lux() {
         assert!(rel(got, expect) < 0.005, "{got} vs {expect}");
     }
 }
+
+#[test]
+fn the_whole_sphere_changes_nothing_in_front() {
+    // `whole_sphere` (the work left out, done for the report's timing) visits texels behind
+    // the plane and keeps emitters there; what lies in front must not move.
+    for (name, scene) in bundled_presets().unwrap() {
+        let opts = RasterOptions { height: 32, bounce: false, ..RasterOptions::default() };
+        let (front, stats) = rasterise(&scene, &opts);
+        let (whole, whole_stats) = rasterise(&scene, &RasterOptions { whole_sphere: true, ..opts });
+        assert!(whole_stats.texels_visited > stats.texels_visited, "{name}");
+        let n = scene.artwork.normal;
+        let margin = (1.5 * PI / 32.0).sin();
+        let (mut worst, mut peak) = (0.0f64, 0.0f64);
+        for j in 0..32 {
+            for i in 0..64 {
+                if n.dot(front.texel_direction(i, j)) > margin {
+                    let (a, b) = (front.get(i, j).as_dvec3(), whole.get(i, j).as_dvec3());
+                    worst = worst.max((a - b).abs().max_element());
+                    peak = peak.max(a.max_element());
+                }
+            }
+        }
+        eprintln!("{name}: {:.2e}", worst / peak.max(1e-30));
+        assert!(worst <= 1e-3 * peak, "{name}: {worst} of {peak}");
+    }
+}
