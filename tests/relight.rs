@@ -20,16 +20,7 @@ use vitrine::rti::{Encoding, Rti};
 use vitrine::sampling::DirLight;
 
 fn opts(method: Method) -> Options {
-    Options {
-        method,
-        count: 256,
-        sampler: vitrine::sampling::Method::MedianCut,
-        min_angle_rad: 0.0,
-        encoding: Encoding::Linear,
-        capture_lux: 1.0,
-        rotate_rad: 0.0,
-        sh_order: 3,
-    }
+    Options::new(method, Encoding::Linear, 1.0)
 }
 
 fn random_ptm(w: usize, h: usize, format: PtmFormat, seed: u64) -> Rti {

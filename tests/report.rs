@@ -36,16 +36,7 @@ fn frame() -> ArtworkFrame {
 }
 
 fn opts(method: Method) -> Options {
-    Options {
-        method,
-        count: 256,
-        sampler: vitrine::sampling::Method::MedianCut,
-        min_angle_rad: 0.0,
-        encoding: Encoding::Linear,
-        capture_lux: 1.0,
-        rotate_rad: 0.0,
-        sh_order: 3,
-    }
+    Options::new(method, Encoding::Linear, 1.0)
 }
 
 fn rel(a: &[f32], b: &[f32]) -> f64 {

@@ -90,6 +90,23 @@ pub struct Options {
     pub sh_order: usize,
 }
 
+impl Options {
+    /// `method` with the paper's defaults: 256 median-cut lights, no merge, no turn, SH of
+    /// order 3.
+    pub fn new(method: Method, encoding: Encoding, capture_lux: f64) -> Self {
+        Self {
+            method,
+            count: 256,
+            sampler: sampling::Method::MedianCut,
+            min_angle_rad: 0.0,
+            encoding,
+            capture_lux,
+            rotate_rad: 0.0,
+            sh_order: 3,
+        }
+    }
+}
+
 /// How bright the display image is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Exposure {

@@ -242,16 +242,7 @@ fn normalisation(twin: &Rti, encoding: Encoding) -> Result<Normalisation, Religh
     let env = Environment::Map(map);
     let frame = ArtworkFrame { right: DVec3::X, up: DVec3::Y, normal: DVec3::Z };
     let image = |method| -> Result<Vec<f32>, RelightError> {
-        let o = Options {
-            method,
-            count: 256,
-            sampler: sampling::Method::MedianCut,
-            min_angle_rad: 0.0,
-            encoding,
-            capture_lux: 1.0,
-            rotate_rad: 0.0,
-            sh_order: 3,
-        };
+        let o = Options::new(method, encoding, 1.0);
         let (sums, _) = relight::sums_of(twin, &env, &frame, &o)?;
         Ok(linear_image(twin, &SumGrid::single(sums), encoding))
     };
@@ -377,16 +368,7 @@ struct Env<'a> {
 
 impl Env<'_> {
     fn options(&self, method: Method, encoding: Encoding) -> Options {
-        Options {
-            method,
-            count: 256,
-            sampler: sampling::Method::MedianCut,
-            min_angle_rad: 0.0,
-            encoding,
-            capture_lux: self.e_c,
-            rotate_rad: 0.0,
-            sh_order: 3,
-        }
+        Options::new(method, encoding, self.e_c)
     }
 
     /// `reference` for a model on a map: the image, its time and the exposure of the
@@ -525,24 +507,16 @@ fn sweep(
         rows.push(env.sums_row(model, reference, &base, m, exact.name(), setting)?);
     }
     let cw = env.capture_width_rad.to_degrees();
+    let merged = |a: f64| {
+        let o = Options { method: Method::Lights, min_angle_rad: a.to_radians(), ..base.clone() };
+        let setting = format!("N=256, median cut, {}", degrees(a));
+        env.sums_row(model, reference, &o, &env.base, "lights (merge angle)", setting)
+    };
     if !full {
         if exact == Method::Moments {
             for a in [0.0, cw] {
                 tick("lights");
-                let o = Options {
-                    method: Method::Lights,
-                    min_angle_rad: a.to_radians(),
-                    ..base.clone()
-                };
-                let setting = format!("N=256, median cut, {}", degrees(a));
-                rows.push(env.sums_row(
-                    model,
-                    reference,
-                    &o,
-                    &env.base,
-                    "lights (merge angle)",
-                    setting,
-                )?);
+                rows.push(merged(a)?);
             }
         }
         return Ok(rows);
@@ -563,16 +537,7 @@ fn sweep(
     }
     for a in angles {
         tick("merge");
-        let o = Options { method: Method::Lights, min_angle_rad: a.to_radians(), ..base.clone() };
-        let setting = format!("N=256, median cut, {}", degrees(a));
-        rows.push(env.sums_row(
-            model,
-            reference,
-            &o,
-            &env.base,
-            "lights (merge angle)",
-            setting,
-        )?);
+        rows.push(merged(a)?);
     }
     for n in LIGHT_COUNTS {
         tick("per-light");

@@ -132,16 +132,7 @@ fn frame() -> ArtworkFrame {
 }
 
 fn options(method: Method) -> Options {
-    Options {
-        method,
-        count: 256,
-        sampler: sampling::Method::MedianCut,
-        min_angle_rad: 0.0,
-        encoding: Encoding::Linear,
-        capture_lux: 1.0,
-        rotate_rad: 0.0,
-        sh_order: 3,
-    }
+    Options::new(method, Encoding::Linear, 1.0)
 }
 
 fn image(rti: &Rti, env: Environment, method: Method) -> Vec<f32> {

@@ -176,16 +176,7 @@ impl Synthetic {
                 vs_reference: fit_ref.compare(&reference),
             });
             for &method in methods.iter() {
-                let opts = Options {
-                    method,
-                    count: 256,
-                    sampler: crate::sampling::Method::MedianCut,
-                    min_angle_rad: 0.0,
-                    encoding: Encoding::Srgb,
-                    capture_lux: e_c,
-                    rotate_rad: 0.0,
-                    sh_order: 3,
-                };
+                let opts = Options::new(method, Encoding::Srgb, e_c);
                 let (sums, _) = relight::sums_of(rti, &env, frame, &opts)?;
                 let img = linear_image(rti, &SumGrid::single(sums), Encoding::Srgb);
                 rows.push(SynthRow {
