@@ -454,3 +454,128 @@ pub fn bench_sample(repeats: usize) -> Vec<BenchResult> {
     }));
     results
 }
+
+/// `vitrine bench app`: the live app's two costs while a fixture is dragged in a
+/// 20-fixture scene — the lighting thread's work per drag step (CPU: rasterising the grid,
+/// sums, lux), and the GPU preview's draw of a 4-megapixel artwork (on whatever adapter
+/// wgpu finds).
+#[cfg(feature = "app")]
+#[derive(Debug, Clone, Serialize)]
+pub struct AppBench {
+    pub fixtures: usize,
+    /// Per map height: median milliseconds per drag step (a new position each time).
+    pub drag_step_ms: Vec<(usize, f64)>,
+    pub grid: usize,
+    pub preview_adapter: Option<String>,
+    /// Median milliseconds to draw a 1280×800 preview of a 2048×2048 LRGB PTM (3×3 grid)
+    /// into an offscreen texture, read-back included.
+    pub preview_frame_ms: Option<f64>,
+    /// The same 30 frames submitted back to back, one read-back at the end: per frame.
+    pub preview_frame_ms_pipelined: Option<f64>,
+    /// Uploading new lighting (the 3×3 grid of sums and the lux grid).
+    pub lighting_upload_us: Option<f64>,
+}
+
+#[cfg(feature = "app")]
+pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
+    use crate::app::edit::{Editor, PaletteItem};
+    use crate::app::worker::{light, Job, Settings};
+    let scene =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/a-small-gallery.scene.json");
+    let mut ed = Editor::open(&scene).map_err(|e| e.to_string())?;
+    let kinds =
+        [PaletteItem::Spot10, PaletteItem::Spot24, PaletteItem::Spot36, PaletteItem::WallWasher];
+    let mut k = 0;
+    while ed.doc.fixtures.len() < 20 {
+        ed.add(&kinds[k % kinds.len()])?;
+        k += 1;
+    }
+    let art = crate::rti::RtiFile::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/artworks/gilded-icon.ptm"),
+    )
+    .map_err(|e| e.to_string())?;
+    let mut drag_step_ms = Vec::new();
+    let mut grid = 1;
+    for height in [32, 64, 128] {
+        let mut times = Vec::new();
+        for r in 0..repeats.max(3) + 1 {
+            if let Some(p) = ed.position(0) {
+                ed.set_position(0, p + glam::DVec3::new(0.01, 0.0, 0.0));
+            }
+            let job = Job {
+                generation: r as u64,
+                doc: ed.doc.clone(),
+                path: ed.path.clone(),
+                sides: vec![None],
+                settings: Settings { map_height: height, ..Settings::default() },
+                exposure: crate::relight::Exposure::Auto { ev: 0.0 },
+                cpu_image: false,
+                export: None,
+            };
+            let t = Instant::now();
+            let f = light(&job, &art)?;
+            if r > 0 {
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            grid = f.k;
+        }
+        drag_step_ms.push((height, median(&mut times)));
+    }
+    let (adapter, frame, pipelined, upload) =
+        bench_preview(repeats).unwrap_or((None, None, None, None));
+    Ok(AppBench {
+        fixtures: ed.doc.fixtures.len(),
+        drag_step_ms,
+        grid,
+        preview_adapter: adapter,
+        preview_frame_ms: frame,
+        preview_frame_ms_pipelined: pipelined,
+        lighting_upload_us: upload,
+    })
+}
+
+#[cfg(feature = "app")]
+type PreviewFigures = (Option<String>, Option<f64>, Option<f64>, Option<f64>);
+
+#[cfg(feature = "app")]
+fn bench_preview(repeats: usize) -> Option<PreviewFigures> {
+    use crate::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
+    let ctx = crate::gpu::GpuContext::new().ok()?;
+    let rti = relight_workload(2048, 2048);
+    let mut r = PreviewRenderer::new(
+        &ctx.device,
+        wgpu::TextureFormat::Rgba8Unorm,
+        &rti,
+        crate::rti::Encoding::Srgb,
+    )
+    .ok()?;
+    let map = sample_workload_small();
+    let frame = crate::relight::frame::ArtworkFrame::facing(glam::DVec3::Z, glam::DVec3::Y)?;
+    let sums = crate::relight::sums::Sums::ptm_moments(&map, &frame, 1.0);
+    let node = NodeGpu::new(&rti, &sums);
+    let lighting = Lighting { k: 3, nodes: vec![node; 9], lux_grid: 12, lux: vec![100.0; 144] };
+    let mut up = Vec::new();
+    for _ in 0..repeats.max(3) {
+        let t = Instant::now();
+        r.set_lighting(&ctx.device, &ctx.queue, &lighting);
+        up.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let view = ViewGpu { scale: [1.0, 1.0], exposure: [2.0, 2.0], ..ViewGpu::default() };
+    r.render_offscreen(&ctx.device, &ctx.queue, &view, 1280, 800).ok()?;
+    let mut times = Vec::new();
+    for _ in 0..repeats.max(3) {
+        let t = Instant::now();
+        r.render_offscreen(&ctx.device, &ctx.queue, &view, 1280, 800).ok()?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let t = Instant::now();
+    let n = 30;
+    r.render_frames(&ctx.device, &ctx.queue, &view, 1280, 800, n).ok()?;
+    let pipelined = t.elapsed().as_secs_f64() * 1e3 / n as f64;
+    Some((
+        Some(ctx.adapter.clone()),
+        Some(median(&mut times)),
+        Some(pipelined),
+        Some(median(&mut up)),
+    ))
+}

@@ -18,6 +18,8 @@
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
 
+#[cfg(feature = "app")]
+pub mod app;
 pub mod bench;
 pub mod color;
 pub mod envmap;

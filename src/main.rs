@@ -39,6 +39,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the design app (what `vitrine` with no command does): SCENE, or the bundled
+    /// default scene with its sample artwork.
+    App {
+        scene: Option<PathBuf>,
+        /// Show this RTI (.ptm, .rti) instead of the one the scene names.
+        #[arg(long)]
+        artwork: Option<PathBuf>,
+    },
+    /// The main job without a window: the default scene's environment map, its sampled
+    /// lights and the sample artwork relit in it, written to out/.
+    Demo,
     /// Fit an RTI (PTM or HSH) to a capture's photographs.
     Fit {
         /// The capture's light positions (.lp); images are found beside it.
@@ -305,6 +316,10 @@ enum BenchKind {
     Envmap,
     /// Sample 64, 256 and 1024 lights from a 1024×512 map, both methods.
     Sample,
+    /// The app while dragging in a 20-fixture scene: the lighting thread's step and the
+    /// GPU preview's frame (4-megapixel artwork).
+    #[cfg(feature = "app")]
+    App,
 }
 
 fn parse_height(s: &str) -> Result<usize, String> {
@@ -390,7 +405,9 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => default_job(),
+        None => open_app(None, None),
+        Some(Command::App { scene, artwork }) => open_app(scene, artwork),
+        Some(Command::Demo) => default_job(),
         Some(Command::Fit { capture, model, output, ridge, linear }) => {
             cmd_fit(&capture, model, &output, ridge, linear)
         }
@@ -489,6 +506,12 @@ fn run(cli: Cli) -> Result<()> {
                     .into_iter()
                     .map(serde_json::to_value)
                     .collect::<Result<_, _>>()?,
+                #[cfg(feature = "app")]
+                BenchKind::App => {
+                    vec![serde_json::to_value(
+                        bench::bench_app(repeats).map_err(anyhow::Error::msg)?,
+                    )?]
+                }
             };
             for result in results {
                 if json {
@@ -860,6 +883,33 @@ fn cmd_report(a: &ReportArgs) -> Result<()> {
 /// `cargo run --release` with no arguments: the bundled artwork in the default scene —
 /// its environment map, its lights (with the plot) and the relit artwork — each through
 /// the command a user would type.
+/// The app; without the `app` feature, the headless main job.
+fn open_app(scene: Option<PathBuf>, artwork: Option<PathBuf>) -> Result<()> {
+    #[cfg(feature = "app")]
+    {
+        let screenshot = std::env::var_os("VITRINE_SCREENSHOT").map(PathBuf::from);
+        let exit_after_screenshot = std::env::var_os("VITRINE_EXIT_AFTER_SCREENSHOT").is_some();
+        if let Some(s) = &scene {
+            Scene::load(s)?;
+        }
+        vitrine::app::run(vitrine::app::AppOptions {
+            scene,
+            artwork,
+            screenshot,
+            exit_after_screenshot,
+        })
+        .map_err(anyhow::Error::msg)
+    }
+    #[cfg(not(feature = "app"))]
+    {
+        if scene.is_some() || artwork.is_some() {
+            bail!("this vitrine was built without the app (feature `app`)");
+        }
+        eprintln!("built without the app (feature `app`): running the headless main job");
+        default_job()
+    }
+}
+
 fn default_job() -> Result<()> {
     std::fs::create_dir_all("out").context("creating out/")?;
     let scene = DEFAULT_SCENE;

@@ -1,6 +1,7 @@
-//! The GPU path: every shader validates with naga (no GPU needed), the uniform block's
-//! layout matches naga's, and on whatever adapter wgpu finds (lavapipe in CI) the compute
-//! pass equals its Rust twin. Without an adapter the last test skips, saying why.
+//! The GPU path: every shader validates with naga (no GPU needed), the uniform blocks'
+//! layouts match naga's, and on whatever adapter wgpu finds (lavapipe in CI) the compute
+//! pass equals its Rust twin and the app's preview shader equals the CPU relight it twins,
+//! for every byte layout. Without an adapter those tests skip, saying why.
 #![cfg(feature = "gpu")]
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
@@ -129,4 +130,171 @@ fn gpu_relight_equals_its_twin() {
         }
     }
     assert!(off * 100 < p.width * p.height * 4, "{off} channels off by one");
+}
+
+#[test]
+fn preview_layouts_match_naga() {
+    use vitrine::gpu::preview::{NodeGpu, VIEW_SIZE};
+    let module = shaders::validate("preview.wgsl", shaders::PREVIEW).unwrap();
+    let span_of = |name: &str| {
+        let (_, var) =
+            module.global_variables.iter().find(|(_, v)| v.name.as_deref() == Some(name)).unwrap();
+        match &module.types[var.ty].inner {
+            naga::TypeInner::Struct { members, span } => (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect::<Vec<_>>(),
+            ),
+            naga::TypeInner::Array { base, stride, .. } => match &module.types[*base].inner {
+                naga::TypeInner::Struct { members, .. } => (
+                    *stride,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                        .collect(),
+                ),
+                _ => (*stride, Vec::new()),
+            },
+            _ => panic!("{name}: not a struct or array"),
+        }
+    };
+    let (span, members) = span_of("view");
+    assert_eq!(span as usize, VIEW_SIZE);
+    // The order and offsets `PreviewRenderer::view_bytes` writes.
+    let expect = [
+        ("offset", 0),
+        ("scale", 8),
+        ("width", 16),
+        ("height", 20),
+        ("stride", 24),
+        ("terms", 28),
+        ("channel_offset", 32),
+        ("has_rgb", 48),
+        ("srgb", 52),
+        ("k", 56),
+        ("sides", 60),
+        ("exposure", 64),
+        ("split", 72),
+        ("overlay", 76),
+        ("lux_grid", 80),
+        ("lux_scale", 84),
+        ("target_srgb", 88),
+        ("pad", 92),
+    ];
+    assert_eq!(members, expect.map(|(n, o)| (n.to_string(), o)));
+    let (stride, members) = span_of("nodes");
+    assert_eq!(stride as usize, NodeGpu::SIZE);
+    assert_eq!(members, [("u", 0), ("c0", 256), ("weight", 272)].map(|(n, o)| (n.to_string(), o)));
+}
+
+/// The preview shader against the CPU path it twins (`linear_image` over a K × K grid, then
+/// `display_from_linear`), one fragment per texel, for every byte layout it reads.
+#[test]
+fn gpu_preview_equals_the_cpu_relight() {
+    use vitrine::envmap::raster::RasterOptions;
+    use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
+    use vitrine::relight::render::{display_from_linear, linear_image, SumGrid};
+    use vitrine::rti::hsh::Hsh;
+    use vitrine::rti::RtiFile;
+    let ctx = match GpuContext::new() {
+        Ok(c) => c,
+        Err(e) if std::env::var_os("VITRINE_REQUIRE_GPU").is_none() => {
+            eprintln!("SKIP: {e}");
+            return;
+        }
+        Err(e) => panic!("VITRINE_REQUIRE_GPU is set but: {e}"),
+    };
+    // The bundled icon in the default scene's 3 × 3 grid of maps (spots near the artwork,
+    // so the nodes differ).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let icon = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let envs = vitrine::relight::scene_environments(
+        &scene,
+        3,
+        &RasterOptions { height: 32, ..Default::default() },
+    );
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let grid_for = |rti: &Rti| -> SumGrid {
+        let nodes = envs
+            .iter()
+            .map(|env| {
+                let vitrine::relight::Environment::Map(m) = env else { panic!() };
+                match rti {
+                    Rti::Ptm(_) => Sums::ptm_moments(m, &frame, 40.0),
+                    Rti::Hsh(_) => Sums::from_texels(m, &frame, rti.basis(), 40.0),
+                }
+            })
+            .collect();
+        SumGrid { k: 3, nodes }
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (w, h) = (61, 47);
+    let mut bytes = |n: usize| -> Vec<u8> { (0..n).map(|_| rng.random_range(60..200)).collect() };
+    let ptm = |format: PtmFormat, coeffs: Vec<u8>, rgb: Vec<u8>| {
+        Rti::Ptm(Ptm {
+            version: PtmVersion::V1_2,
+            format,
+            width: w,
+            height: h,
+            scale: [0.6, 0.6, 0.3, 0.6, 0.6, 1.0],
+            bias: [127, 127, 127, 127, 127, 0],
+            coeffs,
+            rgb,
+        })
+    };
+    let cases = vec![
+        ("icon LRGB sRGB", icon, Encoding::Srgb),
+        ("PTM RGB linear", ptm(PtmFormat::Rgb, bytes(w * h * 18), Vec::new()), Encoding::Linear),
+        ("PTM LUM sRGB", ptm(PtmFormat::Lum, bytes(w * h * 6), Vec::new()), Encoding::Srgb),
+        (
+            "HSH 9 sRGB",
+            Rti::Hsh(Hsh {
+                width: w,
+                height: h,
+                terms: 9,
+                basis_type: 2,
+                scale: vec![1.0, 0.4, 0.4, 0.4, 0.2, 0.2, 0.2, 0.2, 0.2],
+                bias: vec![0.0, -0.2, -0.2, -0.2, -0.1, -0.1, -0.1, -0.1, -0.1],
+                data: bytes(w * h * 27),
+            }),
+            Encoding::Srgb,
+        ),
+    ];
+    for (name, rti, encoding) in cases {
+        let grid = grid_for(&rti);
+        let mut r =
+            PreviewRenderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm, &rti, encoding)
+                .unwrap();
+        let nodes = grid.nodes.iter().map(|s| NodeGpu::new(&rti, s)).collect();
+        r.set_lighting(
+            &ctx.device,
+            &ctx.queue,
+            &Lighting { k: 3, nodes, lux_grid: 1, lux: vec![0.0] },
+        );
+        let exposure = 1.0 / grid.nodes[4].illuminance_ratio();
+        let view = ViewGpu { exposure: [exposure as f32; 2], ..ViewGpu::default() };
+        let (rw, rh) = (rti.width(), rti.height());
+        let gpu = r.render_offscreen(&ctx.device, &ctx.queue, &view, rw as u32, rh as u32).unwrap();
+        let cpu = display_from_linear(&linear_image(&rti, &grid, encoding), exposure);
+        assert_eq!(gpu.len(), cpu.len());
+        let mut worst = 0;
+        let mut off = 0usize;
+        let mut lit = 0usize;
+        for (k, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+            if k % 4 == 3 {
+                continue;
+            }
+            let d = (*g as i32 - *c as i32).abs();
+            worst = worst.max(d);
+            off += (d > 1) as usize;
+            lit += (*c > 10 && *c < 245) as usize;
+        }
+        let channels = rw * rh * 3;
+        eprintln!("{name}: worst {worst} levels, {off} of {channels} channels off by more than 1");
+        assert!(lit * 2 > channels, "{name}: most of the image is neither black nor white");
+        assert!(worst <= 1, "{name}: worst {worst} levels, {off} channels > 1 level");
+    }
 }

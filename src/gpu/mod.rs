@@ -2,6 +2,7 @@
 //! in `shaders/` and are loaded only by [`shaders`]; every WGSL function has a Rust twin
 //! that is its reference (shaders/README.md).
 
+pub mod preview;
 pub mod relight;
 pub mod shaders;
 

@@ -3,9 +3,12 @@
 /// The relight compute shader (shaders/relight.wgsl).
 pub const RELIGHT: &str = include_str!("../../shaders/relight.wgsl");
 
+/// The app's preview render shader (shaders/preview.wgsl).
+pub const PREVIEW: &str = include_str!("../../shaders/preview.wgsl");
+
 /// Every composed shader, by name.
-pub fn all() -> [(&'static str, &'static str); 1] {
-    [("relight.wgsl", RELIGHT)]
+pub fn all() -> [(&'static str, &'static str); 2] {
+    [("relight.wgsl", RELIGHT), ("preview.wgsl", PREVIEW)]
 }
 
 /// Parse and validate a WGSL source with naga (what wgpu would do at pipeline creation,

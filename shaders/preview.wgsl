@@ -1,0 +1,210 @@
+// The app's live preview: an RTI relit per fragment from the sums of a K × K grid of
+// environments (Ludwig & Meyer, Eq. 3), tone-mapped for display, with zoom and pan, an A/B
+// split between two lighting states and a false-colour overlay of lux.
+//
+// Twin of `relight::render::linear_image` followed by `display_from_linear`
+// (src/relight/render.rs): per channel c the byte-scale sum
+//   t_c = (c0_c + Σ_i byte_i · u_ci) / W_c,   times the colour byte / 255 for LRGB,
+// decoded W_c · srgb⁻¹(t_c / 255) for sRGB files (t_c / 255 for linear ones), times the
+// exposure, through the filmic curve and the sRGB transfer. The node weights `u` and `c0`
+// are unnormalised (linear in the sums), so blending them bilinearly between nodes and then
+// dividing by the blended W is the CPU's blend of the sums. Bytes arrive packed four to a
+// u32, little-endian.
+
+struct View {
+    // Artwork uv (0..1, rows from the top) = offset + panel uv · scale.
+    offset: vec2<f32>,
+    scale: vec2<f32>,
+    // Artwork size in pixels; bytes per pixel; terms per channel.
+    width: u32,
+    height: u32,
+    stride: u32,
+    terms: u32,
+    // Byte offset of each channel's terms within a pixel (x, y, z).
+    channel_offset: vec4<u32>,
+    // 1 when a colour plane multiplies the sums (LRGB); 1 when the file is sRGB-encoded.
+    has_rgb: u32,
+    srgb: u32,
+    // Grid nodes per side (K) and sides present (1 or 2).
+    k: u32,
+    sides: u32,
+    // Exposure factors of side A and B on the linear image.
+    exposure: vec2<f32>,
+    // Panel x (0..1) where side B begins (≥ 1: A only).
+    split: f32,
+    // 1: false-colour lux overlay; its full scale (lux), 2 × the limit.
+    overlay: u32,
+    lux_grid: u32,
+    lux_scale: f32,
+    // 1 when the target is an sRGB format (write linear values).
+    target_srgb: u32,
+    pad: u32,
+}
+
+struct Node {
+    u: array<vec4<f32>, 16>,
+    c0: vec4<f32>,
+    weight: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> view: View;
+@group(0) @binding(1) var<storage, read> coeffs: array<u32>;
+@group(0) @binding(2) var<storage, read> colours: array<u32>;
+// Side A's K² nodes, then side B's.
+@group(0) @binding(3) var<storage, read> nodes: array<Node>;
+// Side A's G × G lux grid (rows from the top), then side B's.
+@group(0) @binding(4) var<storage, read> lux: array<f32>;
+
+struct VertexOut {
+    @builtin(position) position: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) i: u32) -> VertexOut {
+    // One triangle covering the viewport.
+    let x = f32((i << 1u) & 2u);
+    let y = f32(i & 2u);
+    var out: VertexOut;
+    out.position = vec4<f32>(x * 2.0 - 1.0, 1.0 - y * 2.0, 0.0, 1.0);
+    out.uv = vec2<f32>(x, y);
+    return out;
+}
+
+fn coeff_byte(i: u32) -> f32 {
+    return f32((coeffs[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
+}
+
+fn colour_byte(i: u32) -> f32 {
+    return f32((colours[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
+}
+
+fn srgb_to_linear(e: f32) -> f32 {
+    if (e <= 0.0) {
+        return 0.0;
+    }
+    if (e <= 0.04045) {
+        return e / 12.92;
+    }
+    return pow((e + 0.055) / 1.055, 2.4);
+}
+
+fn linear_to_srgb(l: f32) -> f32 {
+    if (l <= 0.0) {
+        return 0.0;
+    }
+    if (l <= 0.0031308) {
+        return l * 12.92;
+    }
+    return 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+// Twin of `relight::tone::filmic`.
+fn filmic(v: f32) -> f32 {
+    let x = 0.6 * max(v, 0.0);
+    return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+
+// Bilinear position of pixel (x, y) among K nodes: lower node index and fraction.
+fn grid_at(p: f32, n: u32) -> vec2<f32> {
+    if (view.k <= 1u) {
+        return vec2<f32>(0.0, 0.0);
+    }
+    let km = f32(view.k - 1u);
+    let g = clamp((p + 0.5) / f32(n) * km, 0.0, km);
+    let lo = min(floor(g), km - 1.0);
+    return vec2<f32>(lo, g - lo);
+}
+
+// Linear RGB of pixel (x, y) under side s.
+fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
+    let gx = grid_at(f32(x), view.width);
+    let gy = grid_at(f32(y), view.height);
+    let k = view.k;
+    let base = s * k * k;
+    let i00 = base + u32(gy.x) * k + u32(gx.x);
+    let kk = min(k - 1u, 1u);
+    let i01 = i00 + kk;
+    let i10 = i00 + kk * k;
+    let i11 = i10 + kk;
+    let b = vec4<f32>((1.0 - gx.y) * (1.0 - gy.y), gx.y * (1.0 - gy.y), (1.0 - gx.y) * gy.y, gx.y * gy.y);
+    let px = (y * view.width + x) * view.stride;
+    var t = b.x * nodes[i00].c0.xyz + b.y * nodes[i01].c0.xyz + b.z * nodes[i10].c0.xyz + b.w * nodes[i11].c0.xyz;
+    let w = b.x * nodes[i00].weight.xyz + b.y * nodes[i01].weight.xyz + b.z * nodes[i10].weight.xyz + b.w * nodes[i11].weight.xyz;
+    for (var i = 0u; i < view.terms; i = i + 1u) {
+        let u = b.x * nodes[i00].u[i].xyz + b.y * nodes[i01].u[i].xyz + b.z * nodes[i10].u[i].xyz + b.w * nodes[i11].u[i].xyz;
+        let a = vec3<f32>(
+            coeff_byte(px + view.channel_offset.x + i),
+            coeff_byte(px + view.channel_offset.y + i),
+            coeff_byte(px + view.channel_offset.z + i),
+        );
+        t = t + a * u;
+    }
+    var norm = vec3<f32>(1.0, 1.0, 1.0);
+    if (view.srgb == 1u) {
+        norm = select(vec3<f32>(1.0, 1.0, 1.0), w, w > vec3<f32>(0.0, 0.0, 0.0));
+        t = t / norm;
+    }
+    if (view.has_rgb == 1u) {
+        let q = (y * view.width + x) * 3u;
+        t = t * vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
+    }
+    let e = max(t, vec3<f32>(0.0, 0.0, 0.0)) / 255.0;
+    if (view.srgb == 1u) {
+        return norm * vec3<f32>(srgb_to_linear(e.x), srgb_to_linear(e.y), srgb_to_linear(e.z));
+    }
+    return e;
+}
+
+// Lux at artwork uv under side s, bilinear between the grid's cell centres.
+fn lux_at(uv: vec2<f32>, s: u32) -> f32 {
+    let g = view.lux_grid;
+    let gf = f32(g);
+    let p = clamp(uv * gf - 0.5, vec2<f32>(0.0, 0.0), vec2<f32>(gf - 1.0, gf - 1.0));
+    let lo = vec2<u32>(min(floor(p), vec2<f32>(gf - 1.0, gf - 1.0)));
+    let hi = min(lo + vec2<u32>(1u, 1u), vec2<u32>(g - 1u, g - 1u));
+    let f = p - vec2<f32>(lo);
+    let base = s * g * g;
+    let a = mix(lux[base + lo.y * g + lo.x], lux[base + lo.y * g + hi.x], f.x);
+    let c = mix(lux[base + hi.y * g + lo.x], lux[base + hi.y * g + hi.x], f.x);
+    return mix(a, c, f.y);
+}
+
+// Blue (0) → cyan → green → yellow (half scale: the limit) → red (full scale, twice it).
+fn false_colour(v: f32) -> vec3<f32> {
+    let x = clamp(v, 0.0, 1.0) * 4.0;
+    if (x < 1.0) {
+        return vec3<f32>(0.0, x, 1.0);
+    }
+    if (x < 2.0) {
+        return vec3<f32>(0.0, 1.0, 2.0 - x);
+    }
+    if (x < 3.0) {
+        return vec3<f32>(x - 2.0, 1.0, 0.0);
+    }
+    return vec3<f32>(1.0, 4.0 - x, 0.0);
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let uv = view.offset + in.uv * view.scale;
+    var out = vec3<f32>(0.08, 0.08, 0.09);
+    if (all(uv >= vec2<f32>(0.0, 0.0)) && all(uv < vec2<f32>(1.0, 1.0))) {
+        let s = select(0u, 1u, in.uv.x >= view.split && view.sides > 1u);
+        let x = min(u32(uv.x * f32(view.width)), view.width - 1u);
+        let y = min(u32(uv.y * f32(view.height)), view.height - 1u);
+        let lin = relit(x, y, s) * view.exposure[s];
+        out = vec3<f32>(linear_to_srgb(filmic(lin.x)), linear_to_srgb(filmic(lin.y)), linear_to_srgb(filmic(lin.z)));
+        if (view.overlay == 1u) {
+            let grey = dot(out, vec3<f32>(0.2126, 0.7152, 0.0722));
+            out = mix(vec3<f32>(grey, grey, grey), false_colour(lux_at(uv, s) / view.lux_scale), 0.55);
+        }
+    }
+    if (view.sides > 1u && abs(in.uv.x - view.split) < 0.002) {
+        out = vec3<f32>(1.0, 1.0, 1.0);
+    }
+    if (view.target_srgb == 1u) {
+        out = vec3<f32>(srgb_to_linear(out.x), srgb_to_linear(out.y), srgb_to_linear(out.z));
+    }
+    return vec4<f32>(out, 1.0);
+}

@@ -1,0 +1,521 @@
+//! The app's document editing, free of any UI type so it is tested on its own: the scene
+//! document being edited, the active preset, undo and redo by snapshots, the fixture
+//! palette, preset operations and atomic saves.
+//!
+//! The rule for presets: a preset is a lighting state of one layout. With a preset active,
+//! switching fixtures on and off, dimming and aiming edit that preset; moving, adding and
+//! deleting fixtures and changing their photometry or colour edit the layout (every preset).
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::scene::document::{
+    AimFile, AreaFile, AreaShape, ColorFile, EmissionFile, FixtureFile, LightFile, PhotometryFile,
+    PresetFile, PresetFixtureFile, RoomFile, SceneFile, SkyFile, SkyLevel, SkyModel, SkylightFile,
+    TrackFile,
+};
+use crate::scene::model::{Library, LibraryLight, SceneError};
+use crate::scene::Scene;
+
+/// The bundled fixture library (scenes/fixtures.json), for the palette: palette fixtures
+/// carry their photometry inline, so they work in scenes saved anywhere.
+const LIBRARY: &str = include_str!("../../scenes/fixtures.json");
+
+/// What the palette adds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PaletteItem {
+    Spot10,
+    Spot24,
+    Spot36,
+    WallWasher,
+    Panel,
+    Skylight,
+    /// A track fixture with this IES file's photometry.
+    Ies(PathBuf),
+}
+
+impl PaletteItem {
+    pub const BUILT_IN: [PaletteItem; 6] =
+        [Self::Spot10, Self::Spot24, Self::Spot36, Self::WallWasher, Self::Panel, Self::Skylight];
+
+    pub fn label(&self) -> String {
+        match self {
+            Self::Spot10 => "Spot 10°".into(),
+            Self::Spot24 => "Spot 24°".into(),
+            Self::Spot36 => "Flood 36°".into(),
+            Self::WallWasher => "Wall-washer".into(),
+            Self::Panel => "LED panel".into(),
+            Self::Skylight => "Skylight".into(),
+            Self::Ies(p) => format!("IES {}", p.file_name().unwrap_or_default().to_string_lossy()),
+        }
+    }
+
+    fn library_id(&self) -> &'static str {
+        match self {
+            Self::Spot10 => "track-spot-10",
+            Self::Spot24 => "track-spot-24",
+            Self::Spot36 => "track-spot-36",
+            Self::WallWasher => "wall-washer",
+            Self::Panel => "led-panel",
+            Self::Skylight => "skylight-diffusing",
+            Self::Ies(_) => "track-spot-24",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct State {
+    doc: SceneFile,
+    preset: Option<String>,
+}
+
+/// A scene being edited.
+#[derive(Debug, Clone)]
+pub struct Editor {
+    pub doc: SceneFile,
+    /// Where it is saved; relative references in it resolve from here.
+    pub path: PathBuf,
+    /// The active preset (`None`: the scene as saved, without a preset).
+    pub preset: Option<String>,
+    saved: SceneFile,
+    undo: Vec<State>,
+    redo: Vec<State>,
+    /// The gesture the last checkpoint was for (a drag, a slider), so that one gesture is
+    /// one undo step.
+    gesture: Option<String>,
+    /// Bumped by every change, so the views know when to recompute.
+    pub generation: u64,
+}
+
+/// Undo steps kept.
+const HISTORY: usize = 200;
+
+impl Editor {
+    pub fn open(path: &Path) -> Result<Self, SceneError> {
+        let scene = Scene::load(path)?;
+        Ok(Self::new(path.to_path_buf(), scene.document, true))
+    }
+
+    /// A document to edit; `saved` says whether the file at `path` holds it already.
+    pub fn new(path: PathBuf, doc: SceneFile, saved: bool) -> Self {
+        let saved_doc = if saved {
+            doc.clone()
+        } else {
+            SceneFile {
+                name: String::new(),
+                fixtures: Vec::new(),
+                presets: Vec::new(),
+                ..doc.clone()
+            }
+        };
+        Self {
+            doc,
+            path,
+            preset: None,
+            saved: saved_doc,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            gesture: None,
+            generation: 0,
+        }
+    }
+
+    fn state(&self) -> State {
+        State { doc: self.doc.clone(), preset: self.preset.clone() }
+    }
+
+    /// Call before an edit: one undo step per `gesture` (the same gesture until
+    /// [`Self::end_gesture`] adds no step).
+    pub fn checkpoint(&mut self, gesture: &str) {
+        if self.gesture.as_deref() != Some(gesture) {
+            self.undo.push(self.state());
+            if self.undo.len() > HISTORY {
+                self.undo.remove(0);
+            }
+            self.redo.clear();
+            self.gesture = Some(gesture.to_string());
+        }
+        self.generation += 1;
+    }
+
+    pub fn end_gesture(&mut self) {
+        self.gesture = None;
+    }
+
+    fn restore(&mut self, s: State) {
+        self.doc = s.doc;
+        self.preset = s.preset.filter(|p| self.doc.presets.iter().any(|q| &q.name == p));
+        self.gesture = None;
+        self.generation += 1;
+    }
+
+    /// Undo steps available.
+    pub fn undo_depth(&self) -> usize {
+        self.undo.len()
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    pub fn undo(&mut self) -> bool {
+        let Some(s) = self.undo.pop() else { return false };
+        self.redo.push(self.state());
+        self.restore(s);
+        true
+    }
+
+    pub fn redo(&mut self) -> bool {
+        let Some(s) = self.redo.pop() else { return false };
+        self.undo.push(self.state());
+        self.restore(s);
+        true
+    }
+
+    pub fn unsaved(&self) -> bool {
+        self.doc != self.saved
+    }
+
+    /// Validate and write atomically (the file is replaced only by a whole, valid scene).
+    pub fn save(&mut self) -> Result<(), SceneError> {
+        Scene::from_document(&self.path, self.doc.clone())?;
+        Scene::save_document(&self.doc, &self.path)?;
+        self.saved = self.doc.clone();
+        Ok(())
+    }
+
+    pub fn save_as(&mut self, path: &Path) -> Result<(), SceneError> {
+        let old = std::mem::replace(&mut self.path, path.to_path_buf());
+        let r = self.save();
+        if r.is_err() {
+            self.path = old;
+        }
+        r
+    }
+
+    /// The scene as the pipeline sees it, with the active preset applied.
+    pub fn scene(&self) -> Result<Scene, SceneError> {
+        let s = Scene::from_document(&self.path, self.doc.clone())?;
+        match &self.preset {
+            Some(p) => s.with_preset(p),
+            None => Ok(s),
+        }
+    }
+
+    pub fn index_of(&self, id: &str) -> Option<usize> {
+        self.doc.fixtures.iter().position(|f| f.id == id)
+    }
+
+    fn preset_entry(&self, i: usize) -> Option<&PresetFixtureFile> {
+        let p = self.preset.as_ref()?;
+        let id = &self.doc.fixtures.get(i)?.id;
+        self.doc.presets.iter().find(|q| &q.name == p)?.fixtures.get(id)
+    }
+
+    fn preset_entry_mut(&mut self, i: usize) -> Option<&mut PresetFixtureFile> {
+        let p = self.preset.clone()?;
+        let id = self.doc.fixtures.get(i)?.id.clone();
+        Some(self.doc.presets.iter_mut().find(|q| q.name == p)?.fixtures.entry(id).or_default())
+    }
+
+    /// On, under the active preset.
+    pub fn on(&self, i: usize) -> bool {
+        self.preset_entry(i).and_then(|e| e.on).unwrap_or(self.doc.fixtures[i].on)
+    }
+
+    pub fn dimming(&self, i: usize) -> f64 {
+        self.preset_entry(i).and_then(|e| e.dimming).unwrap_or(self.doc.fixtures[i].dimming)
+    }
+
+    pub fn set_on(&mut self, i: usize, on: bool) {
+        match self.preset_entry_mut(i) {
+            Some(e) => e.on = Some(on),
+            None => self.doc.fixtures[i].on = on,
+        }
+    }
+
+    pub fn set_dimming(&mut self, i: usize, d: f64) {
+        let d = d.clamp(0.0, 1.0);
+        match self.preset_entry_mut(i) {
+            Some(e) => e.dimming = Some(d),
+            None => self.doc.fixtures[i].dimming = d,
+        }
+    }
+
+    /// A fixture's position (a track light's lamp, an area's or skylight's centre).
+    pub fn position(&self, i: usize) -> Option<DVec3> {
+        Some(DVec3::from_array(match &self.doc.fixtures.get(i)?.light {
+            LightFile::Track(t) => t.position,
+            LightFile::Area(a) => a.center,
+            LightFile::Skylight(s) => s.center,
+            LightFile::Distant(_) => return None,
+        }))
+    }
+
+    /// Move a fixture; a track light aimed at a point keeps its aim point.
+    pub fn set_position(&mut self, i: usize, p: DVec3) {
+        let p = p.to_array();
+        match &mut self.doc.fixtures[i].light {
+            LightFile::Track(t) => t.position = p,
+            LightFile::Area(a) => {
+                if let AreaShape::Polygon { vertices } = &mut a.shape {
+                    let d = DVec3::from_array(p) - DVec3::from_array(a.center);
+                    for v in vertices {
+                        *v = (DVec3::from_array(*v) + d).to_array();
+                    }
+                }
+                a.center = p;
+            }
+            LightFile::Skylight(s) => s.center = p,
+            LightFile::Distant(_) => {}
+        }
+    }
+
+    fn aim_file(&self, i: usize) -> Option<&AimFile> {
+        let LightFile::Track(t) = &self.doc.fixtures.get(i)?.light else { return None };
+        Some(self.preset_entry(i).and_then(|e| e.aim.as_ref()).unwrap_or(&t.aim))
+    }
+
+    /// Where a track light points, as a point: its aim point, or for an aim by direction
+    /// where that direction meets the artwork's wall plane (else 2 m along it).
+    pub fn aim_point(&self, i: usize) -> Option<DVec3> {
+        let pos = self.position(i)?;
+        Some(match self.aim_file(i)? {
+            AimFile::Point(p) => DVec3::from_array(*p),
+            AimFile::Direction(d) => {
+                let d = DVec3::from_array(*d).normalize_or(DVec3::NEG_Y);
+                let a = &self.doc.artwork;
+                let (c, n) = (DVec3::from_array(a.center), DVec3::from_array(a.normal));
+                let denom = d.dot(n);
+                let t = if denom.abs() > 1e-6 { (c - pos).dot(n) / denom } else { -1.0 };
+                pos + d * if t > 0.0 && t < 50.0 { t } else { 2.0 }
+            }
+        })
+    }
+
+    /// Aim a track light at a point (into the active preset when one is active and already
+    /// changes the aim, else the layout).
+    pub fn set_aim_point(&mut self, i: usize, p: DVec3) {
+        let aim = AimFile::Point(p.to_array());
+        if self.preset_entry(i).is_some_and(|e| e.aim.is_some()) {
+            if let Some(e) = self.preset_entry_mut(i) {
+                e.aim = Some(aim);
+            }
+        } else if let LightFile::Track(t) = &mut self.doc.fixtures[i].light {
+            t.aim = aim;
+        }
+    }
+
+    /// The ceiling: the room's top, else the highest fixture, else 1.4 m over the artwork.
+    pub fn ceiling(&self) -> f64 {
+        if let Some(RoomFile::Box { max, .. }) = &self.doc.room {
+            return max[1];
+        }
+        let top = (0..self.doc.fixtures.len()).filter_map(|i| self.position(i)).map(|p| p.y);
+        top.fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))))
+            .unwrap_or(self.doc.artwork.center[1] + 1.4)
+    }
+
+    /// Distance from the artwork's wall at which a light at ceiling height meets the
+    /// artwork's centre at 30° from vertical (the museum aiming angle).
+    pub fn thirty_degree_offset(&self) -> f64 {
+        ((self.ceiling() - self.doc.artwork.center[1]).max(0.0)) * 30f64.to_radians().tan()
+    }
+
+    fn unique_id(&self, stem: &str) -> String {
+        let stem: String = stem
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '-' })
+            .collect();
+        (1..)
+            .map(|n| format!("{stem}-{n}"))
+            .find(|id| self.index_of(id).is_none())
+            .unwrap_or_else(|| stem.clone())
+    }
+
+    /// A new fixture from the palette: track lights on the 30° line in front of the
+    /// artwork (offset sideways by how many there are), aimed at its centre; panels and
+    /// skylights on the ceiling in front of it.
+    pub fn add(&mut self, item: &PaletteItem) -> Result<usize, String> {
+        let library: Library = serde_json::from_str(LIBRARY).map_err(|e| e.to_string())?;
+        let entry = library
+            .fixtures
+            .iter()
+            .find(|e| e.id == item.library_id())
+            .ok_or("the bundled library lacks a palette fixture")?;
+        let a = &self.doc.artwork;
+        let (c, n) = (DVec3::from_array(a.center), DVec3::from_array(a.normal));
+        let right = DVec3::from_array(a.up).cross(n).normalize_or(DVec3::X);
+        let ceiling = self.ceiling();
+        let count = self.doc.fixtures.len() as f64;
+        let side = if (count as usize).is_multiple_of(2) { 1.0 } else { -1.0 };
+        let along = right * side * (0.3 + 0.2 * (count / 2.0).floor());
+        let at_30 = DVec3::new(c.x, ceiling, c.z) + n * self.thirty_degree_offset() + along;
+        let color = Some(ColorFile::CctK(entry.cct_k));
+        let light = match (&entry.light, item) {
+            (LibraryLight::Track { aperture_diameter_m, .. }, PaletteItem::Ies(path)) => {
+                LightFile::Track(TrackFile {
+                    position: at_30.to_array(),
+                    aim: AimFile::Point(c.to_array()),
+                    aperture_diameter_m: *aperture_diameter_m,
+                    photometry: PhotometryFile::Ies(path.to_string_lossy().into_owned()),
+                    intensity_scale: 1.0,
+                })
+            }
+            (LibraryLight::Track { photometry, aperture_diameter_m }, _) => {
+                LightFile::Track(TrackFile {
+                    position: at_30.to_array(),
+                    aim: AimFile::Point(c.to_array()),
+                    aperture_diameter_m: *aperture_diameter_m,
+                    photometry: photometry.clone(),
+                    intensity_scale: 1.0,
+                })
+            }
+            (LibraryLight::Panel { width_m, height_m, luminance_nits }, _) => {
+                LightFile::Area(AreaFile {
+                    shape: AreaShape::Rectangle { width_m: *width_m, height_m: *height_m },
+                    center: (DVec3::new(c.x, ceiling - 0.01, c.z) + n * 1.5 + along).to_array(),
+                    normal: [0.0, -1.0, 0.0],
+                    up: n.to_array(),
+                    emission: EmissionFile::LuminanceNits(*luminance_nits),
+                    two_sided: false,
+                })
+            }
+            (LibraryLight::Skylight { width_m, height_m, transmittance, diffusing }, _) => {
+                LightFile::Skylight(SkylightFile {
+                    center: (DVec3::new(c.x, ceiling, c.z) + n * 2.0 + along).to_array(),
+                    normal: [0.0, -1.0, 0.0],
+                    up: n.to_array(),
+                    width_m: *width_m,
+                    height_m: *height_m,
+                    sky: SkyFile {
+                        model: SkyModel::CieOvercast,
+                        level: SkyLevel::HorizontalLux(10_000.0),
+                        sun: None,
+                    },
+                    transmittance: *transmittance,
+                    diffusing: *diffusing,
+                })
+            }
+        };
+        let id = self.unique_id(item.library_id());
+        self.doc.fixtures.push(FixtureFile {
+            id,
+            name: item.label(),
+            on: true,
+            dimming: 1.0,
+            color,
+            power_w: entry.power_w,
+            light,
+        });
+        Ok(self.doc.fixtures.len() - 1)
+    }
+
+    /// A copy of fixture `i` 0.3 m to the artwork's right, with its preset states.
+    pub fn duplicate(&mut self, i: usize) -> usize {
+        let mut f = self.doc.fixtures[i].clone();
+        let old = f.id.clone();
+        f.id = self.unique_id(&old);
+        f.name = format!("{} (copy)", f.name);
+        let id = f.id.clone();
+        self.doc.fixtures.push(f);
+        for p in &mut self.doc.presets {
+            if let Some(e) = p.fixtures.get(&old).cloned() {
+                p.fixtures.insert(id.clone(), e);
+            }
+        }
+        let j = self.doc.fixtures.len() - 1;
+        let a = &self.doc.artwork;
+        let right =
+            DVec3::from_array(a.up).cross(DVec3::from_array(a.normal)).normalize_or(DVec3::X);
+        if let Some(p) = self.position(j) {
+            self.set_position(j, p + right * 0.3);
+        }
+        j
+    }
+
+    /// Remove fixture `i` and its entries in every preset.
+    pub fn delete(&mut self, i: usize) {
+        let f = self.doc.fixtures.remove(i);
+        for p in &mut self.doc.presets {
+            p.fixtures.remove(&f.id);
+        }
+    }
+
+    pub fn preset_names(&self) -> Vec<String> {
+        self.doc.presets.iter().map(|p| p.name.clone()).collect()
+    }
+
+    /// Store the current lighting of every fixture as a preset named `name` (replacing one
+    /// of that name), and make it active.
+    pub fn save_preset_as(&mut self, name: &str) -> Result<(), String> {
+        let name = name.trim();
+        if name.is_empty() {
+            return Err("a preset needs a name".into());
+        }
+        let mut fixtures = std::collections::BTreeMap::new();
+        for i in 0..self.doc.fixtures.len() {
+            let aim = match (self.aim_file(i), &self.doc.fixtures[i].light) {
+                (Some(a), LightFile::Track(t)) if *a != t.aim => Some(a.clone()),
+                _ => None,
+            };
+            fixtures.insert(
+                self.doc.fixtures[i].id.clone(),
+                PresetFixtureFile { on: Some(self.on(i)), dimming: Some(self.dimming(i)), aim },
+            );
+        }
+        let preset = PresetFile { name: name.to_string(), fixtures };
+        match self.doc.presets.iter_mut().find(|p| p.name == name) {
+            Some(p) => *p = preset,
+            None => self.doc.presets.push(preset),
+        }
+        self.preset = Some(name.to_string());
+        Ok(())
+    }
+
+    pub fn rename_preset(&mut self, old: &str, new: &str) -> Result<(), String> {
+        let new = new.trim();
+        if new.is_empty() {
+            return Err("a preset needs a name".into());
+        }
+        if new != old && self.doc.presets.iter().any(|p| p.name == new) {
+            return Err(format!("a preset '{new}' exists already"));
+        }
+        let p = self
+            .doc
+            .presets
+            .iter_mut()
+            .find(|p| p.name == old)
+            .ok_or(format!("no preset '{old}'"))?;
+        p.name = new.to_string();
+        if self.preset.as_deref() == Some(old) {
+            self.preset = Some(new.to_string());
+        }
+        Ok(())
+    }
+
+    pub fn delete_preset(&mut self, name: &str) {
+        self.doc.presets.retain(|p| p.name != name);
+        if self.preset.as_deref() == Some(name) {
+            self.preset = None;
+        }
+    }
+
+    /// Point the artwork at another RTI file (relative to the scene when beside it).
+    pub fn set_artwork_file(&mut self, rti: &Path) {
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        let rel = rti.strip_prefix(dir).unwrap_or(rti);
+        self.doc.artwork.rti = Some(rel.to_string_lossy().into_owned());
+    }
+
+    /// The artwork file the scene names, resolved, if any.
+    pub fn artwork_file(&self) -> Option<PathBuf> {
+        let rti = self.doc.artwork.rti.as_ref()?;
+        Some(self.path.parent().unwrap_or(Path::new("")).join(rti))
+    }
+}

@@ -1,0 +1,335 @@
+//! The plan (top-down, world x and z) and the elevation of the artwork wall (along the
+//! artwork's right and world up), drawn to scale with a metre grid; fixtures are symbols to
+//! select and drag, track lights have an aim handle, and the 30° aiming guide is drawn from
+//! the artwork's centre.
+
+use eframe::egui::{self, Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2};
+use glam::DVec3;
+
+use super::edit::Editor;
+use crate::scene::document::{AreaShape, LightFile, RoomFile};
+
+/// A view's mapping from its two world axes (metres) to the screen.
+#[derive(Debug, Clone, Copy)]
+struct Xform {
+    /// World (a, b) at the screen's `origin`; b grows downward on screen.
+    min: (f64, f64),
+    origin: Pos2,
+    px_per_m: f32,
+}
+
+impl Xform {
+    /// Fit the world box `(min, max)` into `rect` with a margin.
+    fn fit(rect: Rect, min: (f64, f64), max: (f64, f64)) -> Self {
+        let (w, h) = ((max.0 - min.0).max(0.1) as f32, (max.1 - min.1).max(0.1) as f32);
+        let inner = rect.shrink(18.0);
+        let px = (inner.width() / w).min(inner.height() / h).max(1.0);
+        let used = Vec2::new(w * px, h * px);
+        let origin = inner.center() - used / 2.0;
+        Self { min, origin, px_per_m: px }
+    }
+
+    fn to_screen(self, a: f64, b: f64) -> Pos2 {
+        self.origin
+            + Vec2::new(
+                ((a - self.min.0) as f32) * self.px_per_m,
+                ((b - self.min.1) as f32) * self.px_per_m,
+            )
+    }
+
+    fn delta_world(self, d: Vec2) -> (f64, f64) {
+        ((d.x / self.px_per_m) as f64, (d.y / self.px_per_m) as f64)
+    }
+}
+
+/// Screen positions of the fixtures drawn last frame (for tests and hit lists).
+#[derive(Debug, Clone, Default)]
+pub struct Drawn {
+    pub fixtures: Vec<(String, Pos2)>,
+    pub aim_handles: Vec<(String, Pos2)>,
+}
+
+const GRID: Color32 = Color32::from_gray(55);
+const WALL: Color32 = Color32::from_gray(170);
+const ART: Color32 = Color32::from_rgb(214, 170, 70);
+const GUIDE: Color32 = Color32::from_rgb(90, 170, 255);
+
+fn fixture_colour(on: bool, selected: bool) -> Color32 {
+    match (selected, on) {
+        (true, _) => Color32::from_rgb(255, 120, 60),
+        (false, true) => Color32::from_rgb(255, 220, 120),
+        (false, false) => Color32::from_gray(110),
+    }
+}
+
+fn room_bounds(ed: &Editor) -> (DVec3, DVec3) {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    let mut add = |p: DVec3| {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    };
+    match &ed.doc.room {
+        Some(RoomFile::Box { min, max, .. }) => {
+            add(DVec3::from_array(*min));
+            add(DVec3::from_array(*max));
+        }
+        Some(RoomFile::Surfaces(s)) => {
+            for f in s {
+                let c = DVec3::from_array(f.corner);
+                let (u, v) = (DVec3::from_array(f.edge_u), DVec3::from_array(f.edge_v));
+                for p in [c, c + u, c + v, c + u + v] {
+                    add(p);
+                }
+            }
+        }
+        None => {}
+    }
+    add(DVec3::from_array(ed.doc.artwork.center));
+    for i in 0..ed.doc.fixtures.len() {
+        if let Some(p) = ed.position(i) {
+            add(p);
+        }
+    }
+    if !lo.is_finite() {
+        return (DVec3::splat(-1.0), DVec3::splat(1.0));
+    }
+    (lo - 0.2, hi + 0.2)
+}
+
+fn metre_grid(painter: &egui::Painter, x: &Xform, min: (f64, f64), max: (f64, f64)) {
+    let stroke = Stroke::new(1.0, GRID);
+    let mut a = min.0.ceil();
+    while a <= max.0 {
+        painter.line_segment([x.to_screen(a, min.1), x.to_screen(a, max.1)], stroke);
+        a += 1.0;
+    }
+    let mut b = min.1.ceil();
+    while b <= max.1 {
+        painter.line_segment([x.to_screen(min.0, b), x.to_screen(max.0, b)], stroke);
+        b += 1.0;
+    }
+}
+
+/// What a view asks the app to do.
+#[derive(Debug, Default)]
+pub struct Events {
+    pub selected: Option<usize>,
+    pub changed: bool,
+}
+
+/// The plan: world x to the right, world z down the screen.
+pub fn plan(
+    ui: &mut egui::Ui,
+    ed: &mut Editor,
+    selected: Option<usize>,
+    drawn: &mut Drawn,
+) -> Events {
+    let mut ev = Events::default();
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click());
+    let rect = response.rect;
+    painter.rect_filled(rect, 4.0, Color32::from_gray(28));
+    let (lo, hi) = room_bounds(ed);
+    let (min, max) = ((lo.x, lo.z), (hi.x, hi.z));
+    let x = Xform::fit(rect, min, max);
+    metre_grid(&painter, &x, min, max);
+    if let Some(RoomFile::Box { min: a, max: b, .. }) = &ed.doc.room {
+        let r = Rect::from_two_pos(x.to_screen(a[0], a[2]), x.to_screen(b[0], b[2]));
+        painter.rect_stroke(r, 0.0, Stroke::new(2.0, WALL), egui::StrokeKind::Middle);
+    }
+    let art = &ed.doc.artwork;
+    let (c, n) = (DVec3::from_array(art.center), DVec3::from_array(art.normal));
+    let right = DVec3::from_array(art.up).cross(n).normalize_or(DVec3::X);
+    let half = right * art.width_m / 2.0;
+    let (p0, p1) = (c - half, c + half);
+    painter.line_segment([x.to_screen(p0.x, p0.z), x.to_screen(p1.x, p1.z)], Stroke::new(5.0, ART));
+    // The 30° guide: where a ceiling-height light sees the artwork centre at 30° from
+    // vertical, a line parallel to the wall.
+    let d = ed.thirty_degree_offset();
+    let g = c + n * d;
+    let (g0, g1) = (g - right * 2.5, g + right * 2.5);
+    painter.extend(Shape::dashed_line(
+        &[x.to_screen(g0.x, g0.z), x.to_screen(g1.x, g1.z)],
+        Stroke::new(1.0, GUIDE),
+        6.0,
+        4.0,
+    ));
+    painter.line_segment([x.to_screen(c.x, c.z), x.to_screen(g.x, g.z)], Stroke::new(1.0, GUIDE));
+    painter.text(
+        x.to_screen(g1.x, g1.z),
+        egui::Align2::LEFT_CENTER,
+        format!(" 30° at {:.2} m", d),
+        egui::FontId::proportional(11.0),
+        GUIDE,
+    );
+    painter.text(
+        rect.left_top() + Vec2::new(6.0, 4.0),
+        egui::Align2::LEFT_TOP,
+        "Plan (1 m grid)",
+        egui::FontId::proportional(12.0),
+        Color32::from_gray(200),
+    );
+    drawn.fixtures.clear();
+    drawn.aim_handles.clear();
+    for i in 0..ed.doc.fixtures.len() {
+        let Some(p) = ed.position(i) else { continue };
+        let sp = x.to_screen(p.x, p.z);
+        let fid = ed.doc.fixtures[i].id.clone();
+        let on = ed.on(i) && ed.dimming(i) > 0.0;
+        let col = fixture_colour(on, selected == Some(i));
+        match &ed.doc.fixtures[i].light {
+            LightFile::Track(_) => {
+                if let Some(aim) = ed.aim_point(i) {
+                    let sa = x.to_screen(aim.x, aim.z);
+                    painter.line_segment([sp, sa], Stroke::new(1.0, col.gamma_multiply(0.7)));
+                    let handle = Rect::from_center_size(sa, Vec2::splat(9.0));
+                    painter.rect_filled(handle, 1.0, col.gamma_multiply(0.8));
+                    let r = ui.interact(
+                        handle.expand(3.0),
+                        ui.scope_id().with(("aim", &fid)),
+                        Sense::drag(),
+                    );
+                    if r.drag_started() {
+                        ev.selected = Some(i);
+                    }
+                    if r.dragged() && r.drag_delta() != Vec2::ZERO {
+                        ed.checkpoint(&format!("aim:{fid}"));
+                        let (dx, dz) = x.delta_world(r.drag_delta());
+                        ed.set_aim_point(i, aim + DVec3::new(dx, 0.0, dz));
+                        ev.changed = true;
+                    }
+                    if r.drag_stopped() {
+                        ed.end_gesture();
+                    }
+                    drawn.aim_handles.push((fid.clone(), sa));
+                }
+                painter.circle_filled(sp, 7.0, col);
+                painter.circle_stroke(sp, 7.0, Stroke::new(1.0, Color32::BLACK));
+            }
+            LightFile::Area(a) => {
+                let (w, h) = match &a.shape {
+                    AreaShape::Rectangle { width_m, height_m } => (*width_m, *height_m),
+                    AreaShape::Disc { diameter_m } => (*diameter_m, *diameter_m),
+                    AreaShape::Polygon { .. } => (0.4, 0.4),
+                };
+                let r = Rect::from_center_size(sp, Vec2::new(w as f32, h as f32) * x.px_per_m);
+                painter.rect_filled(r, 0.0, col.gamma_multiply(0.5));
+                painter.rect_stroke(r, 0.0, Stroke::new(1.5, col), egui::StrokeKind::Middle);
+            }
+            LightFile::Skylight(s) => {
+                let r = Rect::from_center_size(
+                    sp,
+                    Vec2::new(s.width_m as f32, s.height_m as f32) * x.px_per_m,
+                );
+                painter.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(120, 190, 255, 50));
+                painter.rect_stroke(r, 0.0, Stroke::new(1.5, col), egui::StrokeKind::Middle);
+            }
+            LightFile::Distant(_) => {}
+        }
+        let hit = Rect::from_center_size(sp, Vec2::splat(18.0));
+        let r = ui.interact(hit, ui.scope_id().with(("fixture", &fid)), Sense::click_and_drag());
+        if r.clicked() || r.drag_started() {
+            ev.selected = Some(i);
+        }
+        if r.dragged() && r.drag_delta() != Vec2::ZERO {
+            ed.checkpoint(&format!("move:{fid}"));
+            let (dx, dz) = x.delta_world(r.drag_delta());
+            ed.set_position(i, p + DVec3::new(dx, 0.0, dz));
+            ev.changed = true;
+        }
+        if r.drag_stopped() {
+            ed.end_gesture();
+        }
+        r.on_hover_text(format!(
+            "{} — x {:.2} m, z {:.2} m, {:.2} m high",
+            ed.doc.fixtures[i].name, p.x, p.z, p.y
+        ));
+        drawn.fixtures.push((fid, sp));
+    }
+    if response.clicked() && ev.selected.is_none() {
+        ev.selected = None;
+    }
+    ev
+}
+
+/// The elevation of the artwork wall: the artwork's right to the right, world up up.
+pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) -> Events {
+    let mut ev = Events::default();
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::hover());
+    let rect = response.rect;
+    painter.rect_filled(rect, 4.0, Color32::from_gray(28));
+    let art = &ed.doc.artwork;
+    let (c, n) = (DVec3::from_array(art.center), DVec3::from_array(art.normal));
+    let right = DVec3::from_array(art.up).cross(n).normalize_or(DVec3::X);
+    let (lo, hi) = room_bounds(ed);
+    // Horizontal: along the wall; vertical: height (b = −y so up is up on screen).
+    let corners = [lo, hi, DVec3::new(lo.x, lo.y, hi.z), DVec3::new(hi.x, hi.y, lo.z)];
+    let along: Vec<f64> = corners.iter().map(|p| (*p - c).dot(right)).collect();
+    let a_min = along.iter().cloned().fold(f64::INFINITY, f64::min);
+    let a_max = along.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (min, max) = ((a_min, -hi.y), (a_max, -lo.y.min(0.0)));
+    let x = Xform::fit(rect, min, max);
+    metre_grid(&painter, &x, min, max);
+    painter.rect_stroke(
+        Rect::from_two_pos(x.to_screen(a_min, -hi.y), x.to_screen(a_max, -lo.y.min(0.0))),
+        0.0,
+        Stroke::new(2.0, WALL),
+        egui::StrokeKind::Middle,
+    );
+    let (w2, h2) = (art.width_m / 2.0, art.height_m / 2.0);
+    let ar = Rect::from_two_pos(x.to_screen(-w2, -(c.y + h2)), x.to_screen(w2, -(c.y - h2)));
+    painter.rect_filled(ar, 0.0, ART.gamma_multiply(0.6));
+    painter.text(
+        rect.left_top() + Vec2::new(6.0, 4.0),
+        egui::Align2::LEFT_TOP,
+        "Elevation of the artwork wall",
+        egui::FontId::proportional(12.0),
+        Color32::from_gray(200),
+    );
+    for i in 0..ed.doc.fixtures.len() {
+        let Some(p) = ed.position(i) else { continue };
+        let fid = ed.doc.fixtures[i].id.clone();
+        let a = (p - c).dot(right);
+        let sp = x.to_screen(a, -p.y);
+        let col = fixture_colour(ed.on(i) && ed.dimming(i) > 0.0, selected == Some(i));
+        painter.circle_filled(sp, 6.0, col);
+        if selected == Some(i) {
+            if let LightFile::Track(_) = ed.doc.fixtures[i].light {
+                // Where this light would sit, at its distance from the wall, to meet the
+                // artwork's centre at 30° from vertical.
+                let d = (p - c).dot(n).max(0.0);
+                let y30 = c.y + d / 30f64.to_radians().tan();
+                let s30 = x.to_screen(a, -y30);
+                painter.line_segment(
+                    [s30 - Vec2::new(10.0, 0.0), s30 + Vec2::new(10.0, 0.0)],
+                    Stroke::new(2.0, GUIDE),
+                );
+                painter.text(
+                    s30 + Vec2::new(12.0, 0.0),
+                    egui::Align2::LEFT_CENTER,
+                    format!("30° at {y30:.2} m"),
+                    egui::FontId::proportional(11.0),
+                    GUIDE,
+                );
+            }
+        }
+        let r = ui.interact(
+            Rect::from_center_size(sp, Vec2::splat(16.0)),
+            ui.scope_id().with(("elev", &fid)),
+            Sense::click_and_drag(),
+        );
+        if r.clicked() || r.drag_started() {
+            ev.selected = Some(i);
+        }
+        if r.dragged() && r.drag_delta() != Vec2::ZERO {
+            ed.checkpoint(&format!("raise:{fid}"));
+            let (da, db) = x.delta_world(r.drag_delta());
+            ed.set_position(i, p + right * da - DVec3::Y * db);
+            ev.changed = true;
+        }
+        if r.drag_stopped() {
+            ed.end_gesture();
+        }
+    }
+    ev
+}

@@ -1,0 +1,480 @@
+//! The app's live preview as a wgpu render pipeline (shaders/preview.wgsl): the RTI's bytes
+//! uploaded once per artwork, the K × K grid of sums (and the lux grid for the overlay)
+//! whenever the lighting changes, and a small uniform (zoom, pan, exposure, split) every
+//! frame. It draws into whatever render pass it is given: egui's, through the app's paint
+//! callback, or an offscreen texture ([`PreviewRenderer::render_offscreen`]) for tests and
+//! benchmarks.
+
+use std::borrow::Cow;
+
+use wgpu::util::DeviceExt;
+
+use super::GpuError;
+use crate::relight::render::Weights;
+use crate::relight::sums::Sums;
+use crate::rti::{Encoding, PtmFormat, Rti};
+
+/// Terms per channel the shader holds (HSH of order 4).
+pub const MAX_TERMS: usize = 16;
+
+/// One grid node as the shader's `Node`: unnormalised weights `u` and offset `c0` (linear in
+/// the sums, so nodes blend bilinearly) and the sRGB normaliser `W`. 288 bytes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeGpu {
+    pub u: [[f32; 4]; MAX_TERMS],
+    pub c0: [f32; 4],
+    pub weight: [f32; 4],
+}
+
+impl NodeGpu {
+    pub const SIZE: usize = 288;
+
+    /// The node for one environment's sums.
+    pub fn new(rti: &Rti, sums: &Sums) -> Self {
+        let wt = Weights::new(rti, sums, Encoding::Linear);
+        let mut u = [[0f32; 4]; MAX_TERMS];
+        for (c, w) in wt.w.iter().enumerate() {
+            for (i, v) in w.iter().take(MAX_TERMS).enumerate() {
+                u[i][c] = *v;
+            }
+        }
+        let wgt = sums.weight.as_vec3().to_array();
+        Self { u, c0: [wt.c0[0], wt.c0[1], wt.c0[2], 0.0], weight: [wgt[0], wgt[1], wgt[2], 0.0] }
+    }
+
+    fn push_bytes(&self, out: &mut Vec<u8>) {
+        for v in self.u.iter().flatten().chain(&self.c0).chain(&self.weight) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+}
+
+/// The layout of an artwork's bytes, as the shader reads them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    pub width: u32,
+    pub height: u32,
+    pub stride: u32,
+    pub terms: u32,
+    pub channel_offset: [u32; 3],
+    pub has_rgb: bool,
+}
+
+impl Layout {
+    pub fn of(rti: &Rti) -> Option<Self> {
+        let (width, height) = (rti.width() as u32, rti.height() as u32);
+        Some(match rti {
+            Rti::Ptm(p) => match p.format {
+                PtmFormat::Lrgb | PtmFormat::JpegLrgb => Self {
+                    width,
+                    height,
+                    stride: 6,
+                    terms: 6,
+                    channel_offset: [0; 3],
+                    has_rgb: true,
+                },
+                PtmFormat::Lum => Self {
+                    width,
+                    height,
+                    stride: 6,
+                    terms: 6,
+                    channel_offset: [0; 3],
+                    has_rgb: false,
+                },
+                PtmFormat::Rgb => Self {
+                    width,
+                    height,
+                    stride: 18,
+                    terms: 6,
+                    channel_offset: [0, 6, 12],
+                    has_rgb: false,
+                },
+            },
+            Rti::Hsh(h) if h.terms <= MAX_TERMS => {
+                let t = h.terms as u32;
+                Self {
+                    width,
+                    height,
+                    stride: 3 * t,
+                    terms: t,
+                    channel_offset: [0, t, 2 * t],
+                    has_rgb: false,
+                }
+            }
+            Rti::Hsh(_) => return None,
+        })
+    }
+}
+
+/// Per-frame settings of the preview: the shader's `View` uniform (96 bytes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewGpu {
+    /// Artwork uv (0..1, rows from the top) at the panel's top-left, and per unit of panel.
+    pub offset: [f32; 2],
+    pub scale: [f32; 2],
+    /// Exposure factor on the linear image per side.
+    pub exposure: [f32; 2],
+    /// Panel x (0..1) where side B begins.
+    pub split: f32,
+    /// False-colour lux overlay, full scale in lux (the limit shows at half scale).
+    pub overlay: Option<f32>,
+}
+
+impl Default for ViewGpu {
+    fn default() -> Self {
+        Self { offset: [0.0; 2], scale: [1.0; 2], exposure: [1.0; 2], split: 2.0, overlay: None }
+    }
+}
+
+pub const VIEW_SIZE: usize = 96;
+
+/// What the lighting uploads: `sides` × K² nodes and `sides` × G² lux values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lighting {
+    pub k: usize,
+    pub nodes: Vec<NodeGpu>,
+    pub lux_grid: usize,
+    pub lux: Vec<f32>,
+}
+
+impl Lighting {
+    pub fn sides(&self) -> usize {
+        (self.nodes.len() / (self.k * self.k).max(1)).clamp(1, 2)
+    }
+}
+
+/// Bytes padded to whole u32 words.
+fn words(bytes: &[u8]) -> Vec<u8> {
+    let mut v = bytes.to_vec();
+    v.resize(bytes.len().div_ceil(4).max(1) * 4, 0);
+    v
+}
+
+pub struct PreviewRenderer {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    view: wgpu::Buffer,
+    coeffs: wgpu::Buffer,
+    colours: wgpu::Buffer,
+    nodes: wgpu::Buffer,
+    lux: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    art: Layout,
+    srgb: bool,
+    target_srgb: bool,
+    k: u32,
+    sides: u32,
+    lux_grid: u32,
+}
+
+impl PreviewRenderer {
+    /// Upload an artwork's bytes and build the pipeline for `target` (the colour format of
+    /// the pass it will draw into).
+    pub fn new(
+        device: &wgpu::Device,
+        target: wgpu::TextureFormat,
+        rti: &Rti,
+        encoding: Encoding,
+    ) -> Result<Self, GpuError> {
+        let limits = device.limits();
+        let max = limits.max_storage_buffer_binding_size;
+        let art = Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))?;
+        let (bytes, colours): (&[u8], &[u8]) = match rti {
+            Rti::Ptm(p) => (&p.coeffs, &p.rgb),
+            Rti::Hsh(h) => (&h.data, &[]),
+        };
+        if limits.max_storage_buffers_per_shader_stage < 4
+            || bytes.len() as u64 > max
+            || colours.len() as u64 > max
+        {
+            return Err(GpuError::TooLarge(max / (1 << 20)));
+        }
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("preview.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(super::shaders::PREVIEW)),
+        });
+        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let read = wgpu::BufferBindingType::Storage { read_only: true };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("preview"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, read),
+                entry(2, read),
+                entry(3, read),
+                entry(4, read),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("preview"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("preview"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        let storage = |label: &str, bytes: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &words(bytes),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            })
+        };
+        let coeffs = storage("preview coeffs", bytes);
+        let colours = storage("preview colours", colours);
+        // Until lighting arrives: one dark node and one lux value.
+        let nodes = storage("preview nodes", &vec![0u8; NodeGpu::SIZE]);
+        let lux = storage("preview lux", &[0u8; 4]);
+        let view = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("preview view"),
+            size: VIEW_SIZE as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = Self::bind(device, &layout, [&view, &coeffs, &colours, &nodes, &lux]);
+        Ok(Self {
+            pipeline,
+            layout,
+            view,
+            coeffs,
+            colours,
+            nodes,
+            lux,
+            bind_group,
+            art,
+            srgb: encoding == Encoding::Srgb,
+            target_srgb: target.is_srgb(),
+            k: 1,
+            sides: 1,
+            lux_grid: 1,
+        })
+    }
+
+    fn bind(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        buffers: [&wgpu::Buffer; 5],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("preview"),
+            layout,
+            entries: &entries,
+        })
+    }
+
+    /// Upload new lighting: only the nodes and the lux grid (a few KiB); buffers grow when
+    /// the grid does.
+    pub fn set_lighting(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, l: &Lighting) {
+        let mut nodes = Vec::with_capacity(l.nodes.len() * NodeGpu::SIZE);
+        for n in &l.nodes {
+            n.push_bytes(&mut nodes);
+        }
+        let lux: Vec<u8> = l.lux.iter().flat_map(|v| v.to_le_bytes()).collect();
+        if nodes.is_empty() || lux.is_empty() {
+            return;
+        }
+        let mut rebind = false;
+        for (buf, bytes, label) in
+            [(&mut self.nodes, &nodes, "preview nodes"), (&mut self.lux, &lux, "preview lux")]
+        {
+            if buf.size() < bytes.len() as u64 {
+                *buf = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: bytes.len() as u64,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                rebind = true;
+            }
+            queue.write_buffer(buf, 0, bytes);
+        }
+        if rebind {
+            self.bind_group = Self::bind(
+                device,
+                &self.layout,
+                [&self.view, &self.coeffs, &self.colours, &self.nodes, &self.lux],
+            );
+        }
+        self.k = l.k.max(1) as u32;
+        self.sides = l.sides() as u32;
+        self.lux_grid = l.lux_grid.max(1) as u32;
+    }
+
+    /// The `View` uniform's bytes for `v` (layout checked against naga in tests/gpu.rs).
+    pub fn view_bytes(&self, v: &ViewGpu) -> Vec<u8> {
+        let a = &self.art;
+        let mut out = Vec::with_capacity(VIEW_SIZE);
+        let f = |out: &mut Vec<u8>, x: f32| out.extend_from_slice(&x.to_le_bytes());
+        let u = |out: &mut Vec<u8>, x: u32| out.extend_from_slice(&x.to_le_bytes());
+        for x in v.offset.iter().chain(&v.scale) {
+            f(&mut out, *x);
+        }
+        for x in [a.width, a.height, a.stride, a.terms] {
+            u(&mut out, x);
+        }
+        for x in a.channel_offset.iter().chain(&[0]) {
+            u(&mut out, *x);
+        }
+        for x in [a.has_rgb as u32, self.srgb as u32, self.k, self.sides] {
+            u(&mut out, x);
+        }
+        f(&mut out, v.exposure[0]);
+        f(&mut out, v.exposure[1]);
+        f(&mut out, v.split);
+        u(&mut out, v.overlay.is_some() as u32);
+        u(&mut out, self.lux_grid);
+        f(&mut out, v.overlay.unwrap_or(1.0).max(1e-6));
+        u(&mut out, self.target_srgb as u32);
+        u(&mut out, 0);
+        out
+    }
+
+    pub fn set_view(&self, queue: &wgpu::Queue, v: &ViewGpu) {
+        queue.write_buffer(&self.view, 0, &self.view_bytes(v));
+    }
+
+    /// Draw into the pass's viewport (one triangle).
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+
+    /// Draw `v` into a `width × height` RGBA8 texture and read it back (rows top-down): for
+    /// tests and benchmarks. The renderer must have been built for `Rgba8Unorm`.
+    pub fn render_offscreen(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        v: &ViewGpu,
+        width: u32,
+        height: u32,
+    ) -> Result<Vec<u8>, GpuError> {
+        self.render_frames(device, queue, v, width, height, 1)
+    }
+
+    /// Draw `frames` times (one render pass each, submitted together) and read the last
+    /// back: the draw's throughput without a read-back per frame.
+    pub fn render_frames(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        v: &ViewGpu,
+        width: u32,
+        height: u32,
+        frames: usize,
+    ) -> Result<Vec<u8>, GpuError> {
+        self.set_view(queue, v);
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("preview offscreen"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let target = texture.create_view(&Default::default());
+        let row = (width * 4).div_ceil(256) * 256;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("preview readback"),
+            size: (row * height) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&Default::default());
+        for _ in 0..frames.max(1) {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("preview offscreen"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.paint(&mut pass);
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mapped =
+            readback.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mut out = Vec::with_capacity((width * height * 4) as usize);
+        for y in 0..height as usize {
+            let start = y * row as usize;
+            out.extend_from_slice(&mapped[start..start + width as usize * 4]);
+        }
+        drop(mapped);
+        readback.unmap();
+        Ok(out)
+    }
+}

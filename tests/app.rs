@@ -1,0 +1,282 @@
+//! The app as a user drives it: the real `VitrineApp` in egui_kittest's headless harness on
+//! wgpu (lavapipe in CI) — load a scene, drag a fixture in the plan, switch presets with a
+//! click, undo with Ctrl+Z — checking that the GPU preview's pixels change and that nothing
+//! is logged at error level; and the real binary started with no arguments under Xvfb, as a
+//! new user would, checking that it draws its window.
+#![cfg(feature = "app")]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use vitrine::app::{AppOptions, VitrineApp};
+
+/// Every record at warn level or above, so a test can say nothing went wrong.
+struct Capture;
+static RECORDS: Mutex<Vec<(log::Level, String)>> = Mutex::new(Vec::new());
+
+impl log::Log for Capture {
+    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
+        m.level() <= log::Level::Warn
+    }
+    fn log(&self, r: &log::Record<'_>) {
+        if self.enabled(r.metadata()) {
+            if let Ok(mut v) = RECORDS.lock() {
+                v.push((r.level(), format!("{}: {}", r.target(), r.args())));
+            }
+        }
+    }
+    fn flush(&self) {}
+}
+static CAPTURE: Capture = Capture;
+
+fn errors() -> Vec<String> {
+    RECORDS
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|(l, _)| *l == log::Level::Error)
+        .map(|(_, m)| m.clone())
+        .collect()
+}
+
+/// The bundled default scene copied with its library and artwork into a temporary folder,
+/// so that saving touches nothing of the repository.
+fn scene_copy(dir: &Path) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    std::fs::create_dir_all(dir.join("artworks")).unwrap();
+    for f in [
+        "a-small-gallery.scene.json",
+        "fixtures.json",
+        "artworks/gilded-icon.ptm",
+        "artworks/gilded-icon.ptm.json",
+    ] {
+        std::fs::copy(root.join(f), dir.join(f)).unwrap();
+    }
+    dir.join("a-small-gallery.scene.json")
+}
+
+fn harness(scene: PathBuf) -> Harness<'static, VitrineApp> {
+    if log::set_logger(&CAPTURE).is_ok() {
+        log::set_max_level(log::LevelFilter::Warn);
+    }
+    // Vulkan only (lavapipe here), unless WGPU_BACKEND says otherwise: probing GL where
+    // there is no EGL display logs an error that is not the app's.
+    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
+    if let eframe::egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
+        s.instance_descriptor.backends =
+            eframe::wgpu::Backends::from_env().unwrap_or(eframe::wgpu::Backends::VULKAN);
+    }
+    Harness::builder().with_size(egui::Vec2::new(1400.0, 900.0)).wgpu_setup(setup).build_eframe(
+        move |cc| {
+            VitrineApp::new(cc, AppOptions { scene: Some(scene), ..Default::default() }).unwrap()
+        },
+    )
+}
+
+/// Step until the lighting thread has answered for the current state.
+fn settle(h: &mut Harness<'_, VitrineApp>) {
+    let start = Instant::now();
+    while !h.state().idle() {
+        assert!(start.elapsed() < Duration::from_secs(120), "the lighting thread never answered");
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    h.step();
+    h.step();
+}
+
+/// The preview sampled at a 96 × 96 grid over the artwork (RGBA), from a render of the
+/// whole window: comparable between frames whatever the layout around it.
+fn preview_pixels(h: &mut Harness<'_, VitrineApp>) -> Vec<u8> {
+    let art = h.state().artwork_rect.expect("the artwork was laid out");
+    let clip = h.state().preview_rect.expect("the preview was laid out");
+    let image = h.render().expect("render");
+    let ppp = image.width() as f32 / 1400.0;
+    let n = 96;
+    let mut out = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let p = art.min
+                + egui::vec2(
+                    (i as f32 + 0.5) / n as f32 * art.width(),
+                    (j as f32 + 0.5) / n as f32 * art.height(),
+                );
+            assert!(clip.contains(p), "the whole artwork is in view");
+            let (x, y) = ((p.x * ppp) as u32, (p.y * ppp) as u32);
+            out.extend_from_slice(&image.get_pixel(x, y).0);
+        }
+    }
+    out
+}
+
+/// Mean absolute difference of two equal-sized pixel buffers, per channel value.
+fn mean_diff(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).abs()).sum::<f64>() / a.len() as f64
+}
+
+/// How many pixels differ from the background: an artwork is drawn.
+fn lit_pixels(p: &[u8]) -> usize {
+    p.chunks_exact(4).filter(|c| c[0] > 40 || c[1] > 40 || c[2] > 40).count()
+}
+
+#[test]
+fn drag_a_fixture_and_switch_presets_as_a_user_would() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_copy(dir.path());
+    let mut h = harness(scene.clone());
+    settle(&mut h);
+    assert!(h.state().gpu_preview, "the preview should draw on the GPU ({})", h.state().status);
+    let first = preview_pixels(&mut h);
+    assert!(lit_pixels(&first) > first.len() / 4 / 10, "the preview shows the artwork");
+
+    // Drag the left spot 60 px along the plan (toward +x).
+    let (_, at) =
+        h.state().drawn.fixtures.iter().find(|(id, _)| id == "spot-left").cloned().unwrap();
+    let before = h.state().editor.position(0).unwrap();
+    h.hover_at(at);
+    h.step();
+    h.drag_at(at);
+    h.step();
+    for k in 1..=6 {
+        h.hover_at(at + egui::vec2(10.0 * k as f32, 0.0));
+        h.step();
+    }
+    h.drop_at(at + egui::vec2(60.0, 0.0));
+    h.step();
+    settle(&mut h);
+    let after = h.state().editor.position(0).unwrap();
+    assert!(after.x > before.x + 0.2, "the drag moved the fixture: {before} -> {after}");
+    assert!((after.z - before.z).abs() < 1e-9 && after.y == before.y, "only along x");
+    assert!(h.state().editor.unsaved());
+    let dragged = preview_pixels(&mut h);
+    let d = mean_diff(&first, &dragged);
+    assert!(d > 0.2, "moving a spot changes the preview (mean difference {d})");
+
+    // One drag is one undo step.
+    assert_eq!(h.state().editor.undo_depth(), 1, "one drag, one step");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().editor.position(0).unwrap(), before);
+    let undone = preview_pixels(&mut h);
+    let du = mean_diff(&first, &undone);
+    assert!(du < 1e-9, "undo restores the preview exactly (mean difference {du})");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().editor.position(0).unwrap(), after);
+
+    // Switch to the brighter preset by clicking it.
+    h.get_by_label("full").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().editor.preset.as_deref(), Some("full"));
+    let lux_full = h.state().frame.as_ref().unwrap().sides[0].lux.center_lux;
+    h.state_mut().switch_preset(Some("conservation".into()));
+    settle(&mut h);
+    let lux_cons = h.state().frame.as_ref().unwrap().sides[0].lux.center_lux;
+    assert!(lux_full > 10.0 * lux_cons, "full {lux_full} lx against conservation {lux_cons} lx");
+    // The readout is the figure `vitrine lux` gives for the preset.
+    let s = h.state().editor.scene().unwrap();
+    let expect = vitrine::scene::lux::lux_report(&s, Some("conservation"), 12, 12).center_lux;
+    assert!((lux_cons - expect).abs() <= 1e-9 * expect.max(1.0));
+
+    // With exposure locked, the brighter preset shows brighter.
+    h.state_mut().switch_preset(Some("full".into()));
+    settle(&mut h);
+    let full_auto = preview_pixels(&mut h);
+    h.get_by_label("lock exposure").click();
+    h.step();
+    h.state_mut().switch_preset(Some("conservation".into()));
+    settle(&mut h);
+    let cons_locked = preview_pixels(&mut h);
+    let mean = |p: &[u8]| p.iter().map(|v| *v as f64).sum::<f64>() / p.len() as f64;
+    assert!(mean(&cons_locked) < mean(&full_auto) - 5.0, "dimmer preset at one exposure is darker");
+
+    // The lux overlay and the A/B split draw something else again.
+    h.state_mut().overlay = true;
+    settle(&mut h);
+    let overlay = preview_pixels(&mut h);
+    assert!(mean_diff(&overlay, &cons_locked) > 1.0);
+    h.state_mut().overlay = false;
+    h.state_mut().compare = Some(Some("full".into()));
+    settle(&mut h);
+    assert_eq!(h.state().frame.as_ref().unwrap().sides.len(), 2);
+    let split = preview_pixels(&mut h);
+    assert!(mean_diff(&split, &cons_locked) > 1.0, "side B differs");
+
+    // Saving writes the scene atomically and it reads back with the moved fixture.
+    h.state_mut().save();
+    assert!(!h.state().editor.unsaved(), "{}", h.state().status);
+    let back = vitrine::scene::Scene::load(&scene).unwrap();
+    let vitrine::scene::document::LightFile::Track(t) = &back.document.fixtures[0].light else {
+        panic!("spot-left is a track light")
+    };
+    assert!((t.position[0] - after.x).abs() < 1e-12);
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}
+
+#[test]
+fn palette_adds_every_fixture_kind_and_the_scene_still_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(scene_copy(dir.path()));
+    settle(&mut h);
+    let n0 = h.state().editor.doc.fixtures.len();
+    for label in ["Spot 10°", "Spot 24°", "Flood 36°", "Wall-washer", "LED panel", "Skylight"] {
+        h.get_by_label(label).click();
+        h.step();
+    }
+    settle(&mut h);
+    let n = h.state().editor.doc.fixtures.len();
+    assert_eq!(n, n0 + 6);
+    assert!(
+        h.state().status.is_empty() || !h.state().status.contains("error"),
+        "{}",
+        h.state().status
+    );
+    let f = h.state().frame.as_ref().unwrap();
+    assert_eq!(f.sides[0].fixtures_on, 2 + 6, "the two spots on as saved and the six new ones");
+    // Undo takes the six additions back one by one.
+    for _ in 0..6 {
+        h.state_mut().undo();
+    }
+    assert_eq!(h.state().editor.doc.fixtures.len(), n0);
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}
+
+/// `vitrine` with no arguments under Xvfb: it opens the default scene and draws the lit
+/// artwork (the window's screenshot, taken by the app itself once its first lit frame is
+/// drawn, is not blank), and exits cleanly with nothing logged at error level.
+#[test]
+fn vitrine_with_no_arguments_draws_its_window() {
+    if std::process::Command::new("xvfb-run").arg("--help").output().is_err() {
+        eprintln!("skipped: xvfb-run is not installed (apt-get install xvfb); .ci/run installs it");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("window.png");
+    let out = std::process::Command::new("timeout")
+        .args(["240", "xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"])
+        .arg(env!("CARGO_BIN_EXE_vitrine"))
+        .current_dir(dir.path())
+        .env("VITRINE_SCREENSHOT", &shot)
+        .env("VITRINE_EXIT_AFTER_SCREENSHOT", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "vitrine exited with {}: {stderr}", out.status);
+    assert!(!stderr.lines().any(|l| l.starts_with("ERROR")), "errors: {stderr}");
+    let img = image::open(&shot).unwrap().to_rgb8();
+    assert!(img.width() >= 1000 && img.height() >= 600, "{}×{}", img.width(), img.height());
+    let mut colours = std::collections::HashSet::new();
+    for p in img.pixels() {
+        colours.insert(p.0);
+    }
+    assert!(colours.len() > 2000, "the window shows an image ({} colours)", colours.len());
+}
