@@ -71,10 +71,6 @@ fn vs_main(@builtin(vertex_index) i: u32) -> VertexOut {
     return out;
 }
 
-fn coeff_byte(i: u32) -> f32 {
-    return f32((coeffs[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
-}
-
 fn colour_byte(i: u32) -> f32 {
     return f32((colours[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
 }
@@ -116,29 +112,59 @@ fn grid_at(p: f32, n: u32) -> vec2<f32> {
     return vec2<f32>(lo, g - lo);
 }
 
-// Linear RGB of pixel (x, y) under side s.
+// `n` (≤ 16) bytes from `start`, each word read once.
+fn pixel_bytes(start: u32, n: u32) -> array<f32, 16> {
+    var a: array<f32, 16>;
+    var wi = start >> 2u;
+    var w = coeffs[wi];
+    for (var i = 0u; i < n; i = i + 1u) {
+        let b = start + i;
+        if ((b >> 2u) != wi) {
+            wi = b >> 2u;
+            w = coeffs[wi];
+        }
+        a[i] = f32((w >> ((b & 3u) * 8u)) & 0xffu);
+    }
+    return a;
+}
+
+// Linear RGB of pixel (x, y) under side s: per channel c0 + Σ_i byte_i · u_i with the
+// nodes' weights blended bilinearly (the sums are linear in them). Channels that share
+// their bytes (LRGB, LUM) read them once.
 fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
-    let gx = grid_at(f32(x), view.width);
-    let gy = grid_at(f32(y), view.height);
     let k = view.k;
     let base = s * k * k;
-    let i00 = base + u32(gy.x) * k + u32(gx.x);
-    let kk = min(k - 1u, 1u);
-    let i01 = i00 + kk;
-    let i10 = i00 + kk * k;
-    let i11 = i10 + kk;
-    let b = vec4<f32>((1.0 - gx.y) * (1.0 - gy.y), gx.y * (1.0 - gy.y), (1.0 - gx.y) * gy.y, gx.y * gy.y);
     let px = (y * view.width + x) * view.stride;
-    var t = b.x * nodes[i00].c0.xyz + b.y * nodes[i01].c0.xyz + b.z * nodes[i10].c0.xyz + b.w * nodes[i11].c0.xyz;
-    let w = b.x * nodes[i00].weight.xyz + b.y * nodes[i01].weight.xyz + b.z * nodes[i10].weight.xyz + b.w * nodes[i11].weight.xyz;
-    for (var i = 0u; i < view.terms; i = i + 1u) {
-        let u = b.x * nodes[i00].u[i].xyz + b.y * nodes[i01].u[i].xyz + b.z * nodes[i10].u[i].xyz + b.w * nodes[i11].u[i].xyz;
-        let a = vec3<f32>(
-            coeff_byte(px + view.channel_offset.x + i),
-            coeff_byte(px + view.channel_offset.y + i),
-            coeff_byte(px + view.channel_offset.z + i),
-        );
-        t = t + a * u;
+    let o = view.channel_offset;
+    let ar = pixel_bytes(px + o.x, view.terms);
+    var ag = ar;
+    var ab = ar;
+    if (o.y != o.x || o.z != o.x) {
+        ag = pixel_bytes(px + o.y, view.terms);
+        ab = pixel_bytes(px + o.z, view.terms);
+    }
+    var t: vec3<f32>;
+    var w: vec3<f32>;
+    if (k <= 1u) {
+        t = nodes[base].c0.xyz;
+        for (var i = 0u; i < view.terms; i = i + 1u) {
+            t = t + vec3<f32>(ar[i], ag[i], ab[i]) * nodes[base].u[i].xyz;
+        }
+        w = nodes[base].weight.xyz;
+    } else {
+        let gx = grid_at(f32(x), view.width);
+        let gy = grid_at(f32(y), view.height);
+        let i00 = base + u32(gy.x) * k + u32(gx.x);
+        let i01 = i00 + 1u;
+        let i10 = i00 + k;
+        let i11 = i10 + 1u;
+        let b = vec4<f32>((1.0 - gx.y) * (1.0 - gy.y), gx.y * (1.0 - gy.y), (1.0 - gx.y) * gy.y, gx.y * gy.y);
+        t = b.x * nodes[i00].c0.xyz + b.y * nodes[i01].c0.xyz + b.z * nodes[i10].c0.xyz + b.w * nodes[i11].c0.xyz;
+        for (var i = 0u; i < view.terms; i = i + 1u) {
+            let u = b.x * nodes[i00].u[i].xyz + b.y * nodes[i01].u[i].xyz + b.z * nodes[i10].u[i].xyz + b.w * nodes[i11].u[i].xyz;
+            t = t + vec3<f32>(ar[i], ag[i], ab[i]) * u;
+        }
+        w = b.x * nodes[i00].weight.xyz + b.y * nodes[i01].weight.xyz + b.z * nodes[i10].weight.xyz + b.w * nodes[i11].weight.xyz;
     }
     var norm = vec3<f32>(1.0, 1.0, 1.0);
     if (view.srgb == 1u) {
@@ -207,4 +233,15 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         out = vec3<f32>(srgb_to_linear(out.x), srgb_to_linear(out.y), srgb_to_linear(out.z));
     }
     return vec4<f32>(out, 1.0);
+}
+
+// The cached preview (the relit view drawn once per change of lighting or view), copied
+// texel for texel into the viewport it was drawn for.
+@group(1) @binding(0) var cache: texture_2d<f32>;
+
+@fragment
+fn fs_blit(in: VertexOut) -> @location(0) vec4<f32> {
+    let size = textureDimensions(cache);
+    let p = min(vec2<u32>(in.uv * vec2<f32>(size)), size - vec2<u32>(1u, 1u));
+    return textureLoad(cache, p, 0);
 }

@@ -880,15 +880,14 @@ fn cmd_report(a: &ReportArgs) -> Result<()> {
     Ok(())
 }
 
-/// `cargo run --release` with no arguments: the bundled artwork in the default scene —
-/// its environment map, its lights (with the plot) and the relit artwork — each through
-/// the command a user would type.
-/// The app; without the `app` feature, the headless main job.
+/// `vitrine` with no arguments (`cargo run --release`): the app on the default scene;
+/// without the `app` feature, the headless main job.
 fn open_app(scene: Option<PathBuf>, artwork: Option<PathBuf>) -> Result<()> {
     #[cfg(feature = "app")]
     {
         let screenshot = std::env::var_os("VITRINE_SCREENSHOT").map(PathBuf::from);
         let exit_after_screenshot = std::env::var_os("VITRINE_EXIT_AFTER_SCREENSHOT").is_some();
+        let autodrag = std::env::var("VITRINE_AUTODRAG").ok().and_then(|v| v.parse().ok());
         if let Some(s) = &scene {
             Scene::load(s)?;
         }
@@ -897,6 +896,7 @@ fn open_app(scene: Option<PathBuf>, artwork: Option<PathBuf>) -> Result<()> {
             artwork,
             screenshot,
             exit_after_screenshot,
+            autodrag,
         })
         .map_err(anyhow::Error::msg)
     }
@@ -910,6 +910,9 @@ fn open_app(scene: Option<PathBuf>, artwork: Option<PathBuf>) -> Result<()> {
     }
 }
 
+/// `vitrine demo`: the bundled artwork in the default scene — its environment map, its
+/// lights (with the plot) and the relit artwork — each through the command a user would
+/// type.
 fn default_job() -> Result<()> {
     std::fs::create_dir_all("out").context("creating out/")?;
     let scene = DEFAULT_SCENE;

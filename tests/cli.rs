@@ -246,13 +246,18 @@ fn synth_fit_info_relight_round_trip() {
     assert_eq!(v["image_width"], 40);
 }
 
-/// `cargo run --release` with no arguments puts the bundled artwork in the default scene:
-/// its map, its lights and the relit artwork, and says where each went.
+/// `vitrine demo` (and `vitrine` with no arguments when built without the app) puts the
+/// bundled artwork in the default scene: its map, its lights and the relit artwork, and
+/// says where each went. (With the app, no arguments open the window: tests/app.rs.)
 #[test]
 fn default_job_relights_the_artwork_in_the_default_scene() {
     let dir = tempfile::tempdir().unwrap();
-    let out =
-        std::process::Command::new(common::vitrine_bin()).current_dir(dir.path()).output().unwrap();
+    let args: &[&str] = if cfg!(feature = "app") { &["demo"] } else { &[] };
+    let out = std::process::Command::new(common::vitrine_bin())
+        .args(args)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     for file in [

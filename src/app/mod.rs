@@ -39,8 +39,11 @@ pub struct AppOptions {
     pub artwork: Option<PathBuf>,
     /// Save a screenshot of the window here once the first lit frame is drawn.
     pub screenshot: Option<PathBuf>,
-    /// Close after that screenshot.
+    /// Close after that screenshot (and after `autodrag`).
     pub exit_after_screenshot: bool,
+    /// Move the first fixture every frame for this many frames and print the frame times:
+    /// a drag by synthetic input, for measuring the live path in a real window.
+    pub autodrag: Option<usize>,
 }
 
 /// The bundled default scene and artwork.
@@ -105,19 +108,21 @@ pub fn run(opts: AppOptions) -> Result<(), String> {
 /// only the view uniform is written.
 struct PreviewCallback {
     view: ViewGpu,
+    /// The callback's rectangle in pixels.
+    size: [u32; 2],
 }
 
 impl egui_wgpu::CallbackTrait for PreviewCallback {
     fn prepare(
         &self,
-        _device: &eframe::wgpu::Device,
+        device: &eframe::wgpu::Device,
         queue: &eframe::wgpu::Queue,
         _screen: &egui_wgpu::ScreenDescriptor,
-        _encoder: &mut eframe::wgpu::CommandEncoder,
+        encoder: &mut eframe::wgpu::CommandEncoder,
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<eframe::wgpu::CommandBuffer> {
-        if let Some(r) = resources.get::<PreviewRenderer>() {
-            r.set_view(queue, &self.view);
+        if let Some(r) = resources.get_mut::<PreviewRenderer>() {
+            r.prepare_cached(device, queue, encoder, &self.view, self.size);
         }
         Vec::new()
     }
@@ -129,7 +134,7 @@ impl egui_wgpu::CallbackTrait for PreviewCallback {
         resources: &egui_wgpu::CallbackResources,
     ) {
         if let Some(r) = resources.get::<PreviewRenderer>() {
-            r.paint(pass);
+            r.paint_cached(pass);
         }
     }
 }
@@ -215,8 +220,16 @@ pub struct VitrineApp {
     /// The preview's rectangle last frame (points), and the artwork's within it.
     pub preview_rect: Option<egui::Rect>,
     pub artwork_rect: Option<egui::Rect>,
-    ui_ms: f64,
+    /// Frame intervals while frames come back to back (ms), and the UI pass's own time.
+    intervals: std::collections::VecDeque<f64>,
+    pass_ms: f64,
     last_ui: Option<Instant>,
+    /// When the last lighting frame arrived, and whether the adapter is a CPU one (the
+    /// preview then drafts at half resolution while the lighting changes).
+    last_lighting: Option<Instant>,
+    software_adapter: bool,
+    /// `AppOptions::autodrag`: frames left, and what was measured.
+    autodrag: Option<Autodrag>,
     screenshot: Option<PathBuf>,
     exit_after_screenshot: bool,
     screenshot_sent: u32,
@@ -260,8 +273,14 @@ impl VitrineApp {
             drawn: views::Drawn::default(),
             preview_rect: None,
             artwork_rect: None,
-            ui_ms: 0.0,
+            intervals: std::collections::VecDeque::new(),
+            pass_ms: 0.0,
             last_ui: None,
+            last_lighting: None,
+            software_adapter: cc.wgpu_render_state.as_ref().is_some_and(|rs| {
+                rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
+            }),
+            autodrag: opts.autodrag.map(|frames| Autodrag { frames, ..Default::default() }),
             screenshot: opts.screenshot,
             exit_after_screenshot: opts.exit_after_screenshot,
             screenshot_sent: 0,
@@ -432,6 +451,7 @@ impl VitrineApp {
             self.status = msg.clone();
         }
         self.frames_received += 1;
+        self.last_lighting = Some(Instant::now());
         self.frame = Some(f);
     }
 
@@ -1305,8 +1325,18 @@ impl VitrineApp {
                     None
                 },
             };
+            // On a software adapter, while the lighting is still changing, draw the cached
+            // view at half resolution (a quarter of the fragments); full once it settles.
+            let ppp = ui.ctx().pixels_per_point();
+            let settling = self.last_lighting.is_some_and(|t| t.elapsed().as_secs_f64() < 0.4);
+            let draft = self.software_adapter && (settling || !self.idle());
+            let ppp = if draft { ppp / 2.0 } else { ppp };
+            if draft {
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(450));
+            }
+            let size = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
             ui.painter()
-                .add(egui_wgpu::Callback::new_paint_callback(rect, PreviewCallback { view }));
+                .add(egui_wgpu::Callback::new_paint_callback(rect, PreviewCallback { view, size }));
         } else {
             let painter = ui.painter_at(rect);
             painter.rect_filled(rect, 0.0, Color32::from_gray(20));
@@ -1372,8 +1402,14 @@ impl VitrineApp {
 
     fn status_bar(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            let fps = if self.ui_ms > 0.0 { 1000.0 / self.ui_ms } else { 0.0 };
-            ui.label(format!("UI {:.1} ms/frame ({fps:.0} fps)", self.ui_ms));
+            match self.frame_interval() {
+                Some(ms) => ui.label(format!("{:.1} ms/frame ({:.0} fps)", ms, 1000.0 / ms)),
+                None => ui.label("idle"),
+            }
+            .on_hover_text(
+                "frame interval while frames come back to back; idle when nothing moves",
+            );
+            ui.label(format!("UI pass {:.1} ms", self.pass_ms));
             if let Some(f) = &self.frame {
                 ui.separator();
                 ui.label(format!("lighting {:.0} ms", f.timings.total_ms));
@@ -1451,6 +1487,78 @@ impl VitrineApp {
         ctx.send_viewport_cmd(egui::ViewportCommand::Close);
     }
 
+    /// The median frame interval over the last frames that came back to back.
+    pub fn frame_interval(&self) -> Option<f64> {
+        if self.intervals.len() < 5 {
+            return None;
+        }
+        let mut v: Vec<f64> = self.intervals.iter().copied().collect();
+        v.sort_by(f64::total_cmp);
+        Some(v[v.len() / 2])
+    }
+
+    /// Synthetic dragging for measurement: the first fixture moves 5 mm every frame, to and
+    /// fro; at the end the figures go to stderr as JSON and, with `exit_after_screenshot`,
+    /// the app closes.
+    fn autodrag_step(&mut self, ctx: &egui::Context) {
+        let Some(a) = &mut self.autodrag else { return };
+        if self.artwork.is_none() || self.frames_received == 0 {
+            return;
+        }
+        if a.start.is_none() {
+            a.start = Some((Instant::now(), self.frames_received));
+        }
+        if a.done < a.frames {
+            a.done += 1;
+            let dir = if (a.done / 100) % 2 == 0 { 1.0 } else { -1.0 };
+            if std::env::var_os("VITRINE_AUTODRAG_VIEW").is_some() {
+                self.exposure.ev = 0.01 * dir;
+            } else if let Some(p) = self.editor.position(0) {
+                self.editor.checkpoint("autodrag");
+                self.editor.set_position(0, p + glam::DVec3::new(0.005 * dir, 0.0, 0.0));
+            }
+            if let Some(dt) = self.intervals.back() {
+                a.intervals.push(*dt);
+            }
+            if let Some(f) = &self.frame {
+                a.lighting.push(f.timings.total_ms);
+            }
+            a.passes.push(self.pass_ms);
+            ctx.request_repaint();
+        } else if !a.reported {
+            a.reported = true;
+            self.editor.end_gesture();
+            let (t0, f0) = a.start.unwrap_or((Instant::now(), 0));
+            let secs = t0.elapsed().as_secs_f64();
+            let med = |v: &mut Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v.get(v.len() / 2).copied().unwrap_or(0.0)
+            };
+            let adapter = self.render_state.as_ref().map(|rs| rs.adapter.get_info().name);
+            eprintln!(
+                "{}",
+                serde_json::json!({
+                    "autodrag_frames": a.frames,
+                    "fixtures": self.editor.doc.fixtures.len(),
+                    "artwork": [self.artwork.as_ref().map_or(0, |x| x.rti.width()), self.artwork.as_ref().map_or(0, |x| x.rti.height())],
+                    "median_frame_ms": med(&mut a.intervals),
+                    "fps": a.frames as f64 / secs,
+                    "lit_frames_per_s": (self.frames_received - f0) as f64 / secs,
+                    "median_lighting_ms": med(&mut a.lighting),
+                    "median_ui_pass_ms": med(&mut a.passes),
+                    "adapter": adapter,
+                    "gpu_preview": self.gpu_preview,
+                    "preview_redraws": self.render_state.as_ref().and_then(|rs| {
+                        rs.renderer.read().callback_resources.get::<PreviewRenderer>().map(|r| r.cache_draws)
+                    }),
+                })
+            );
+            if self.exit_after_screenshot && self.screenshot.is_none() {
+                self.close(ctx);
+            }
+        }
+    }
+
     fn screenshots(&mut self, ctx: &egui::Context) {
         let Some(path) = self.screenshot.clone() else { return };
         if let Some(image) = self.shot.as_ref().and_then(|rx| rx.try_recv().ok()) {
@@ -1481,6 +1589,17 @@ impl VitrineApp {
         }
         ctx.request_repaint();
     }
+}
+
+#[derive(Debug, Default)]
+struct Autodrag {
+    frames: usize,
+    done: usize,
+    start: Option<(Instant, u64)>,
+    intervals: Vec<f64>,
+    lighting: Vec<f64>,
+    passes: Vec<f64>,
+    reported: bool,
 }
 
 /// Green within 80 % of the limits, amber up to them, red past either.
@@ -1521,9 +1640,18 @@ impl eframe::App for VitrineApp {
         let now = Instant::now();
         if let Some(t) = self.last_ui {
             let dt = now.duration_since(t).as_secs_f64() * 1e3;
-            self.ui_ms = if self.ui_ms == 0.0 { dt } else { 0.9 * self.ui_ms + 0.1 * dt };
+            // Gaps while idle are not frame times.
+            if dt < 250.0 {
+                self.intervals.push_back(dt);
+                if self.intervals.len() > 60 {
+                    self.intervals.pop_front();
+                }
+            } else {
+                self.intervals.clear();
+            }
         }
         self.last_ui = Some(now);
+        self.autodrag_step(&ctx);
         self.receive(&ctx);
         self.shortcuts(&ctx);
         if ctx.input(|i| i.viewport().close_requested())
@@ -1587,6 +1715,7 @@ impl eframe::App for VitrineApp {
         self.dialogs(&ctx);
         self.send_job();
         self.screenshots(&ctx);
+        self.pass_ms = now.elapsed().as_secs_f64() * 1e3;
         if !self.idle() {
             ctx.request_repaint_after(std::time::Duration::from_millis(15));
         }

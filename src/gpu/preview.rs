@@ -150,8 +150,25 @@ fn words(bytes: &[u8]) -> Vec<u8> {
     v
 }
 
+/// The relit view drawn into a texture, redrawn only when the lighting or the view changes:
+/// frames in between (a drag elsewhere in the UI, a hover) only copy it.
+struct Cache {
+    texture: wgpu::Texture,
+    bind_group: wgpu::BindGroup,
+    size: [u32; 2],
+}
+
 pub struct PreviewRenderer {
     pipeline: wgpu::RenderPipeline,
+    blit: wgpu::RenderPipeline,
+    blit_layout: wgpu::BindGroupLayout,
+    cache: Option<Cache>,
+    /// What the cache shows: the view's bytes, the lighting's generation, the size.
+    cache_key: Option<(Vec<u8>, u64, [u32; 2])>,
+    lighting_generation: u64,
+    /// Redraws of the cache so far (tests and the status line).
+    pub cache_draws: u64,
+    format: wgpu::TextureFormat,
     layout: wgpu::BindGroupLayout,
     view: wgpu::Buffer,
     coeffs: wgpu::Buffer,
@@ -240,6 +257,53 @@ impl PreviewRenderer {
             multiview_mask: None,
             cache: None,
         });
+        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("preview cache"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let empty = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("preview blit group 0"),
+            entries: &[],
+        });
+        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("preview blit"),
+            bind_group_layouts: &[Some(&empty), Some(&blit_layout)],
+            immediate_size: 0,
+        });
+        let blit = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("preview blit"),
+            layout: Some(&blit_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_blit"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
         let storage = |label: &str, bytes: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -261,6 +325,13 @@ impl PreviewRenderer {
         let bind_group = Self::bind(device, &layout, [&view, &coeffs, &colours, &nodes, &lux]);
         Ok(Self {
             pipeline,
+            blit,
+            blit_layout,
+            cache: None,
+            cache_key: None,
+            lighting_generation: 0,
+            cache_draws: 0,
+            format: target,
             layout,
             view,
             coeffs,
@@ -330,6 +401,7 @@ impl PreviewRenderer {
                 [&self.view, &self.coeffs, &self.colours, &self.nodes, &self.lux],
             );
         }
+        self.lighting_generation += 1;
         self.k = l.k.max(1) as u32;
         self.sides = l.sides() as u32;
         self.lux_grid = l.lux_grid.max(1) as u32;
@@ -366,6 +438,78 @@ impl PreviewRenderer {
 
     pub fn set_view(&self, queue: &wgpu::Queue, v: &ViewGpu) {
         queue.write_buffer(&self.view, 0, &self.view_bytes(v));
+    }
+
+    /// Redraw the cached view of `size` pixels into `encoder` when the view, the lighting
+    /// or the size changed since it was drawn (the egui callback's `prepare`).
+    pub fn prepare_cached(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        v: &ViewGpu,
+        size: [u32; 2],
+    ) {
+        let size = [size[0].max(1), size[1].max(1)];
+        let key = (self.view_bytes(v), self.lighting_generation, size);
+        if self.cache_key.as_ref() == Some(&key) {
+            return;
+        }
+        if self.cache.as_ref().is_none_or(|c| c.size != size) {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("preview cache"),
+                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: self.format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("preview cache"),
+                layout: &self.blit_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                }],
+            });
+            self.cache = Some(Cache { texture, bind_group, size });
+        }
+        let Some(cache) = &self.cache else { return };
+        queue.write_buffer(&self.view, 0, &key.0);
+        let target = cache.texture.create_view(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("preview cache"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.paint(&mut pass);
+        }
+        self.cache_key = Some(key);
+        self.cache_draws += 1;
+    }
+
+    /// Copy the cached view into the pass's viewport.
+    pub fn paint_cached(&self, pass: &mut wgpu::RenderPass<'_>) {
+        let Some(cache) = &self.cache else { return };
+        pass.set_pipeline(&self.blit);
+        pass.set_bind_group(1, &cache.bind_group, &[]);
+        pass.draw(0..3, 0..1);
     }
 
     /// Draw into the pass's viewport (one triangle).
