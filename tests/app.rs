@@ -6,6 +6,8 @@
 #![cfg(feature = "app")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -134,6 +136,24 @@ fn drag_a_fixture_and_switch_presets_as_a_user_would() {
     assert!(h.state().gpu_preview, "the preview should draw on the GPU ({})", h.state().status);
     let first = preview_pixels(&mut h);
     assert!(lit_pixels(&first) > first.len() / 4 / 10, "the preview shows the artwork");
+    if let Some(dir) = std::env::var_os("VITRINE_DOCS_SCREENSHOTS") {
+        // The README's A/B picture: two presets at one locked exposure, lux overlay on.
+        h.state_mut().switch_preset(Some("conservation".into()));
+        h.state_mut().compare = Some(Some("full".into()));
+        h.state_mut().overlay = true;
+        settle(&mut h);
+        h.get_by_label("lock exposure").click();
+        h.step();
+        h.remove_cursor();
+        settle(&mut h);
+        h.render().unwrap().save(Path::new(&dir).join("app-ab-overlay.png")).unwrap();
+        h.get_by_label("lock exposure").click();
+        h.state_mut().overlay = false;
+        h.state_mut().compare = None;
+        while h.state_mut().editor.undo() {}
+        settle(&mut h);
+        assert_eq!(mean_diff(&first, &preview_pixels(&mut h)), 0.0);
+    }
 
     // Drag the left spot 60 px along the plan (toward +x).
     let (_, at) =
@@ -210,6 +230,15 @@ fn drag_a_fixture_and_switch_presets_as_a_user_would() {
     assert_eq!(h.state().frame.as_ref().unwrap().sides.len(), 2);
     let split = preview_pixels(&mut h);
     assert!(mean_diff(&split, &cons_locked) > 1.0, "side B differs");
+
+    // Export: the lighting thread writes the view at the artwork's resolution.
+    let png = dir.path().join("export.png");
+    h.state_mut().export_png(&png);
+    h.step();
+    settle(&mut h);
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (402, 395));
+    assert!(h.state().status.contains("exported"), "{}", h.state().status);
 
     // Saving writes the scene atomically and it reads back with the moved fixture.
     h.state_mut().save();
@@ -367,4 +396,44 @@ fn editor_presets_undo_palette_and_saves() {
     assert!(!ed.unsaved());
     let back = vitrine::scene::Scene::load(&path).unwrap();
     assert_eq!(back.document, ed.doc);
+}
+
+/// File menu actions on real files: a glTF room from the shared data replaces the fixtures
+/// and lights; another RTI (a real PTM) replaces the artwork and the preview redraws it.
+#[test]
+fn import_a_gltf_room_and_open_another_rti() {
+    let Some(gltf) = common::shared_data("lighting/gltf/atteneder_Lights/Spot/LightsSpot.gltf")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(scene_copy(dir.path()));
+    settle(&mut h);
+    h.state_mut().import_gltf(&gltf);
+    assert!(h.state().status.starts_with("imported"), "{}", h.state().status);
+    assert_eq!(h.state().editor.doc.fixtures.len(), 3, "the file's three spots");
+    assert!(h.state().editor.unsaved(), "an import is not saved until asked");
+    h.step();
+    settle(&mut h);
+    let lit =
+        h.state().editor.scene().unwrap().fixtures.iter().filter(|f| f.output() > 0.0).count();
+    assert!(lit >= 1);
+    assert_eq!(h.state().frame.as_ref().unwrap().sides[0].fixtures_on, lit);
+    if let Some(ptm) = common::shared_data("rti/ptmfitter_reference_8x5") {
+        let file = std::fs::read_dir(&ptm)
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .find(|p| p.extension().is_some_and(|x| x == "ptm"));
+        if let Some(file) = file {
+            h.state_mut().open_rti(&file);
+            h.step();
+            settle(&mut h);
+            let art = h.state().artwork_rect.unwrap();
+            assert!(
+                (art.width() / art.height() - 8.0 / 5.0).abs() < 0.05,
+                "an 8 × 5 artwork: {art:?}"
+            );
+        }
+    }
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }

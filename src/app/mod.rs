@@ -537,6 +537,23 @@ impl VitrineApp {
         }
     }
 
+    /// Replace the scene by a glTF room's lights (the artwork stays where it is); unsaved
+    /// until saved, beside the glTF.
+    pub fn import_gltf(&mut self, path: &Path) {
+        self.answer(Ask::ImportGltf, path.display().to_string());
+    }
+
+    /// Show another RTI file (an undoable edit of the scene's artwork).
+    pub fn open_rti(&mut self, path: &Path) {
+        self.answer(Ask::OpenRti, path.display().to_string());
+    }
+
+    /// Write the current view's lighting (side A) at the artwork's full resolution as a
+    /// PNG, on the lighting thread; the status line says when it is written.
+    pub fn export_png(&mut self, path: &Path) {
+        self.export_next = Some(path.to_path_buf());
+    }
+
     /// Make `preset` (`None`: the scene as saved) the active lighting.
     pub fn switch_preset(&mut self, preset: Option<String>) {
         if self.editor.preset != preset {
@@ -593,6 +610,7 @@ impl VitrineApp {
                 self.editor = Editor::new(out.clone(), doc, false);
                 self.selected = None;
                 self.compare = None;
+                self.last_key = None;
                 Ok(format!(
                     "imported {} ({n} fixtures{}); save to write {}",
                     path.display(),
@@ -622,7 +640,7 @@ impl VitrineApp {
                 Ok(format!("added a fixture with {}", path.display()))
             }
             Ask::ExportPng => {
-                self.export_next = Some(path.clone());
+                self.export_png(&path);
                 Ok(format!("exporting {} …", path.display()))
             }
             Ask::NewPreset => {
@@ -1189,17 +1207,14 @@ impl VitrineApp {
                 ));
                 ui.end_row();
                 ui.label("annual");
+                ui.label(format!("{} lx·h/yr", thousands(r.annual_lux_hours)));
+                ui.end_row();
                 let (colour, verdict) = verdict(r);
+                ui.label("verdict");
                 let limit = r
                     .annual_limit_lux_hours
-                    .map_or("no limit".to_string(), |l| format!("limit {}", thousands(l)));
-                ui.label(
-                    RichText::new(format!(
-                        "{} lx·h/yr, {limit} — {verdict}",
-                        thousands(r.annual_lux_hours)
-                    ))
-                    .color(colour),
-                );
+                    .map_or("no limit".to_string(), |l| format!("limit {} lx·h", thousands(l)));
+                ui.label(RichText::new(format!("{verdict} ({limit})")).color(colour));
                 ui.end_row();
                 if let Some(l) = r.limit_lux {
                     ui.label("limit");
@@ -1252,7 +1267,7 @@ impl VitrineApp {
                 self.zoom = 1.0;
                 self.pan = Vec2::ZERO;
             }
-            ui.label(format!("{:.0} %", self.zoom * 100.0));
+            ui.label(format!("{:.0}%", self.zoom * 100.0));
         });
         let (rect, response) =
             ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
