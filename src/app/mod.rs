@@ -455,10 +455,6 @@ impl VitrineApp {
         self.frame = Some(f);
     }
 
-    fn edited(&mut self) {
-        // The editor's generation moved; the next send_job sees it.
-    }
-
     fn shortcuts(&mut self, ctx: &egui::Context) {
         use egui::{Key, KeyboardShortcut, Modifiers};
         let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
@@ -469,9 +465,10 @@ impl VitrineApp {
         let typing = ctx.egui_wants_keyboard_input();
         let (r, ry, u, s, d, del) = ctx.input_mut(|i| {
             (
-                i.consume_shortcut(&redo),
-                i.consume_shortcut(&redo_y),
-                i.consume_shortcut(&undo),
+                // While a text field has the keyboard, Ctrl+Z is the field's own undo.
+                !typing && i.consume_shortcut(&redo),
+                !typing && i.consume_shortcut(&redo_y),
+                !typing && i.consume_shortcut(&undo),
                 i.consume_shortcut(&save),
                 i.consume_shortcut(&dup),
                 !typing && i.consume_key(Modifiers::NONE, Key::Delete),
@@ -796,7 +793,6 @@ impl VitrineApp {
         };
         let ed = &mut self.editor;
         let fid = ed.doc.fixtures[i].id.clone();
-        let mut changed_gesture: Option<String> = None;
         let mut done = false;
         egui::Grid::new("inspector").num_columns(2).striped(true).show(ui, |ui| {
             ui.label("Id");
@@ -829,7 +825,6 @@ impl VitrineApp {
             let r =
                 ui.add(egui::Slider::new(&mut dim, 0.0..=100.0).suffix(" %")).labelled_by(row.id);
             if r.changed() && (dim - old).abs() > 1e-9 {
-                changed_gesture = Some(format!("dim:{fid}"));
                 ed.checkpoint(&format!("dim:{fid}"));
                 ed.set_dimming(i, dim / 100.0);
             }
@@ -1083,7 +1078,6 @@ impl VitrineApp {
         if done {
             ed.end_gesture();
         }
-        let _ = changed_gesture;
         ui.horizontal(|ui| {
             if ui.button("Duplicate").clicked() {
                 self.duplicate();
@@ -1721,9 +1715,6 @@ impl eframe::App for VitrineApp {
             for e in events {
                 if e.selected.is_some() {
                     self.selected = e.selected;
-                }
-                if e.changed {
-                    self.edited();
                 }
             }
         });
