@@ -888,8 +888,12 @@ fn open_app(scene: Option<PathBuf>, artwork: Option<PathBuf>) -> Result<()> {
         let screenshot = std::env::var_os("VITRINE_SCREENSHOT").map(PathBuf::from);
         let exit_after_screenshot = std::env::var_os("VITRINE_EXIT_AFTER_SCREENSHOT").is_some();
         let autodrag = std::env::var("VITRINE_AUTODRAG").ok().and_then(|v| v.parse().ok());
+        // Bad files fail here, with the CLI's one-line errors, before a window opens.
         if let Some(s) = &scene {
             Scene::load(s)?;
+        }
+        if let Some(a) = &artwork {
+            RtiFile::load(a)?;
         }
         vitrine::app::run(vitrine::app::AppOptions {
             scene,

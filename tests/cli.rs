@@ -294,3 +294,16 @@ fn shared_reference_relights_through_the_binary() {
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (8, 5));
 }
+
+/// `vitrine app` with a bad scene or artwork says so in one line before any window opens
+/// (so this needs no display).
+#[cfg(feature = "app")]
+#[test]
+fn app_refuses_bad_files_before_opening_a_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.scene.json");
+    expect_error(&["app", &missing.display().to_string()], &["missing.scene.json"]);
+    let bad = write(dir.path(), "bad.ptm", b"PTM_1.2\nPTM_FORMAT_LRGB\n4 4\n");
+    let scene = common::scenes_dir().join("a-small-gallery.scene.json").display().to_string();
+    expect_error(&["app", &scene, "--artwork", &bad], &["bad.ptm"]);
+}
