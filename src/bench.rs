@@ -480,9 +480,8 @@ pub struct AppBench {
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
     use crate::app::edit::{Editor, PaletteItem};
     use crate::app::worker::{light, Job, Settings};
-    let scene =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/a-small-gallery.scene.json");
-    let mut ed = Editor::open(&scene).map_err(|e| e.to_string())?;
+    let mut ed =
+        Editor::open(std::path::Path::new(crate::DEFAULT_SCENE)).map_err(|e| e.to_string())?;
     let kinds =
         [PaletteItem::Spot10, PaletteItem::Spot24, PaletteItem::Spot36, PaletteItem::WallWasher];
     let mut k = 0;
@@ -490,10 +489,8 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
         ed.add(&kinds[k % kinds.len()])?;
         k += 1;
     }
-    let art = crate::rti::RtiFile::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/artworks/gilded-icon.ptm"),
-    )
-    .map_err(|e| e.to_string())?;
+    let art = crate::rti::RtiFile::load(std::path::Path::new(crate::SAMPLE_ARTWORK))
+        .map_err(|e| e.to_string())?;
     let mut drag_step_ms = Vec::new();
     let mut grid = 1;
     for height in [32, 64, 128] {

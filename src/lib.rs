@@ -18,6 +18,13 @@
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
 
+/// The bundled default scene: the sample artwork in a small gallery lit by two spots.
+pub const DEFAULT_SCENE: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/a-small-gallery.scene.json");
+/// The bundled sample artwork: a PTM fitted from the gilded-icon dome capture.
+pub const SAMPLE_ARTWORK: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/artworks/gilded-icon.ptm");
+
 #[cfg(feature = "app")]
 pub mod app;
 pub mod bench;

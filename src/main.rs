@@ -20,15 +20,7 @@ use vitrine::sampling::Method;
 use vitrine::scene::lux::lux_report;
 use vitrine::scene::model::PresetChange;
 use vitrine::scene::Scene;
-use vitrine::{bench, imageio, info};
-
-/// The bundled sample artwork: a PTM fitted from the gilded-icon dome capture.
-const SAMPLE_ARTWORK: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/artworks/gilded-icon.ptm");
-
-/// The default scene: the sample artwork in a small gallery lit by two spots.
-const DEFAULT_SCENE: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/a-small-gallery.scene.json");
+use vitrine::{bench, imageio, info, DEFAULT_SCENE, SAMPLE_ARTWORK};
 
 #[derive(Parser)]
 #[command(name = "vitrine", version, about = "Gallery lighting design for RTI artworks")]

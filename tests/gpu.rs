@@ -102,16 +102,22 @@ fn twin_matches_the_cpu_kernel() {
     }
 }
 
-#[test]
-fn gpu_relight_equals_its_twin() {
-    let ctx = match GpuContext::new() {
-        Ok(c) => c,
+/// The adapter wgpu finds; without one `None` after saying why, unless
+/// `VITRINE_REQUIRE_GPU` is set (CI), where that is a failure.
+fn context() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(c) => Some(c),
         Err(e) if std::env::var_os("VITRINE_REQUIRE_GPU").is_none() => {
             eprintln!("SKIP: {e}");
-            return;
+            None
         }
         Err(e) => panic!("VITRINE_REQUIRE_GPU is set but: {e}"),
-    };
+    }
+}
+
+#[test]
+fn gpu_relight_equals_its_twin() {
+    let Some(ctx) = context() else { return };
     let (rti, kernel, _) = workload(129, 67);
     let Rti::Ptm(p) = &rti else { panic!() };
     let gpu = GpuRelighter::new(ctx, p).unwrap();
@@ -198,14 +204,7 @@ fn gpu_preview_equals_the_cpu_relight() {
     use vitrine::relight::render::{display_from_linear, linear_image, SumGrid};
     use vitrine::rti::hsh::Hsh;
     use vitrine::rti::RtiFile;
-    let ctx = match GpuContext::new() {
-        Ok(c) => c,
-        Err(e) if std::env::var_os("VITRINE_REQUIRE_GPU").is_none() => {
-            eprintln!("SKIP: {e}");
-            return;
-        }
-        Err(e) => panic!("VITRINE_REQUIRE_GPU is set but: {e}"),
-    };
+    let Some(ctx) = context() else { return };
     // The bundled icon in the default scene's 3 × 3 grid of maps (spots near the artwork,
     // so the nodes differ).
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");

@@ -27,6 +27,7 @@ use crate::rti::RtiFile;
 use crate::scene::document::{
     AreaShape, ColorFile, EmissionFile, LightFile, PhotometryFile, SkyLevel,
 };
+use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
 use edit::{Editor, PaletteItem};
 use worker::{Frame, Job, Reply, Request, Settings};
 
@@ -45,12 +46,6 @@ pub struct AppOptions {
     /// a drag by synthetic input, for measuring the live path in a real window.
     pub autodrag: Option<usize>,
 }
-
-/// The bundled default scene and artwork.
-pub const DEFAULT_SCENE: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/a-small-gallery.scene.json");
-pub const SAMPLE_ARTWORK: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/artworks/gilded-icon.ptm");
 
 /// A logger for the binary: warnings and errors to stderr, one line each.
 struct StderrLog;
@@ -833,22 +828,8 @@ impl VitrineApp {
             if let Some(p) = ed.position(i) {
                 let row = ui.label("Position");
                 let mut v = p.to_array();
-                let mut moved = false;
-                ui.horizontal(|ui| {
-                    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-                        let r = ui
-                            .add(
-                                egui::DragValue::new(&mut v[k])
-                                    .speed(0.01)
-                                    .prefix(format!("{axis} "))
-                                    .suffix(" m")
-                                    .max_decimals(3),
-                            )
-                            .labelled_by(row.id);
-                        moved |= r.changed();
-                        done |= r.drag_stopped() || r.lost_focus();
-                    }
-                });
+                let (moved, finished) = metres_row(ui, row.id, &mut v);
+                done |= finished;
                 if moved && glam::DVec3::from_array(v).distance(p) > 1e-12 {
                     ed.checkpoint(&format!("pos:{fid}"));
                     ed.set_position(i, glam::DVec3::from_array(v));
@@ -858,22 +839,8 @@ impl VitrineApp {
             if let Some(aim) = ed.aim_point(i) {
                 let row = ui.label("Aim at");
                 let mut v = aim.to_array();
-                let mut moved = false;
-                ui.horizontal(|ui| {
-                    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-                        let r = ui
-                            .add(
-                                egui::DragValue::new(&mut v[k])
-                                    .speed(0.01)
-                                    .prefix(format!("{axis} "))
-                                    .suffix(" m")
-                                    .max_decimals(3),
-                            )
-                            .labelled_by(row.id);
-                        moved |= r.changed();
-                        done |= r.drag_stopped() || r.lost_focus();
-                    }
-                });
+                let (moved, finished) = metres_row(ui, row.id, &mut v);
+                done |= finished;
                 if moved && glam::DVec3::from_array(v).distance(aim) > 1e-12 {
                     ed.checkpoint(&format!("aimv:{fid}"));
                     ed.set_aim_point(i, glam::DVec3::from_array(v));
@@ -1609,6 +1576,27 @@ struct Autodrag {
     lighting: Vec<f64>,
     passes: Vec<f64>,
     reported: bool,
+}
+
+/// x, y, z in metres, each labelled by the row's label: (changed, editing finished).
+fn metres_row(ui: &mut egui::Ui, label: egui::Id, v: &mut [f64; 3]) -> (bool, bool) {
+    let (mut changed, mut finished) = (false, false);
+    ui.horizontal(|ui| {
+        for (value, axis) in v.iter_mut().zip(["x", "y", "z"]) {
+            let r = ui
+                .add(
+                    egui::DragValue::new(value)
+                        .speed(0.01)
+                        .prefix(format!("{axis} "))
+                        .suffix(" m")
+                        .max_decimals(3),
+                )
+                .labelled_by(label);
+            changed |= r.changed();
+            finished |= r.drag_stopped() || r.lost_focus();
+        }
+    });
+    (changed, finished)
 }
 
 /// Green within 80 % of the limits, amber up to them, red past either.

@@ -118,6 +118,30 @@ pub struct Events {
     pub changed: bool,
 }
 
+/// One symbol's pointer gesture on fixture `i`: a click or the start of a drag selects
+/// it; while dragging, one undo step for the whole drag (`key`) and the movement this frame,
+/// which the caller applies.
+fn gesture(
+    r: &egui::Response,
+    ed: &mut Editor,
+    key: &str,
+    i: usize,
+    ev: &mut Events,
+) -> Option<Vec2> {
+    if r.clicked() || r.drag_started() {
+        ev.selected = Some(i);
+    }
+    let moved = (r.dragged() && r.drag_delta() != Vec2::ZERO).then(|| r.drag_delta());
+    if moved.is_some() {
+        ed.checkpoint(key);
+        ev.changed = true;
+    }
+    if r.drag_stopped() {
+        ed.end_gesture();
+    }
+    moved
+}
+
 /// The plan: world x to the right, world z down the screen.
 pub fn plan(
     ui: &mut egui::Ui,
@@ -189,17 +213,9 @@ pub fn plan(
                         ui.scope_id().with(("aim", &fid)),
                         Sense::drag(),
                     );
-                    if r.drag_started() {
-                        ev.selected = Some(i);
-                    }
-                    if r.dragged() && r.drag_delta() != Vec2::ZERO {
-                        ed.checkpoint(&format!("aim:{fid}"));
-                        let (dx, dz) = x.delta_world(r.drag_delta());
+                    if let Some(d) = gesture(&r, ed, &format!("aim:{fid}"), i, &mut ev) {
+                        let (dx, dz) = x.delta_world(d);
                         ed.set_aim_point(i, aim + DVec3::new(dx, 0.0, dz));
-                        ev.changed = true;
-                    }
-                    if r.drag_stopped() {
-                        ed.end_gesture();
                     }
                     drawn.aim_handles.push((fid.clone(), sa));
                 }
@@ -228,17 +244,9 @@ pub fn plan(
         }
         let hit = Rect::from_center_size(sp, Vec2::splat(18.0));
         let r = ui.interact(hit, ui.scope_id().with(("fixture", &fid)), Sense::click_and_drag());
-        if r.clicked() || r.drag_started() {
-            ev.selected = Some(i);
-        }
-        if r.dragged() && r.drag_delta() != Vec2::ZERO {
-            ed.checkpoint(&format!("move:{fid}"));
-            let (dx, dz) = x.delta_world(r.drag_delta());
+        if let Some(d) = gesture(&r, ed, &format!("move:{fid}"), i, &mut ev) {
+            let (dx, dz) = x.delta_world(d);
             ed.set_position(i, p + DVec3::new(dx, 0.0, dz));
-            ev.changed = true;
-        }
-        if r.drag_stopped() {
-            ed.end_gesture();
         }
         r.on_hover_text(format!(
             "{} — x {:.2} m, z {:.2} m, {:.2} m high",
@@ -318,17 +326,9 @@ pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) ->
             ui.scope_id().with(("elev", &fid)),
             Sense::click_and_drag(),
         );
-        if r.clicked() || r.drag_started() {
-            ev.selected = Some(i);
-        }
-        if r.dragged() && r.drag_delta() != Vec2::ZERO {
-            ed.checkpoint(&format!("raise:{fid}"));
-            let (da, db) = x.delta_world(r.drag_delta());
+        if let Some(d) = gesture(&r, ed, &format!("raise:{fid}"), i, &mut ev) {
+            let (da, db) = x.delta_world(d);
             ed.set_position(i, p + right * da - DVec3::Y * db);
-            ev.changed = true;
-        }
-        if r.drag_stopped() {
-            ed.end_gesture();
         }
     }
     ev

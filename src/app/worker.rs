@@ -170,7 +170,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let base = Scene::from_document(&job.path, job.doc.clone()).map_err(|e| e.to_string())?;
     let st = &job.settings;
     let rti = &art.rti;
-    let encoding = base.artwork.encoding.unwrap_or(art.sidecar.encoding);
+    let encoding = encoding_of(&job.doc, art);
     let capture_lux = base.artwork.capture_illuminance_lux.unwrap_or(1.0);
     let is_hsh = matches!(rti, crate::rti::Rti::Hsh(_));
     // A method the file cannot take falls back to the exact one it can.
@@ -191,7 +191,8 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let mut k_used = 1;
     let frame = ArtworkFrame::of(&base.artwork);
     let gpu_ok = Layout::of(rti).is_some();
-    for preset in &job.sides {
+    let mut message = None;
+    for (side, preset) in job.sides.iter().enumerate() {
         let scene = match preset {
             Some(p) => base.with_preset(p).map_err(|e| e.to_string())?,
             None => base.clone(),
@@ -222,10 +223,20 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         };
         let mut centre_ratio = 0.0;
         let mut image = None;
-        if per_light || job.cpu_image || !gpu_ok {
+        let export = job.export.as_deref().filter(|_| side == 0);
+        if per_light || job.cpu_image || !gpu_ok || export.is_some() {
             let relit = relight::relight(rti, &envs, &frame, &opts).map_err(|e| e.to_string())?;
             centre_ratio = relit.centre_ratio;
-            image = Some(Arc::new(relit.display(job.exposure, capture_lux)));
+            let rgba = relit.display(job.exposure, capture_lux);
+            // The export is side A at the artwork's resolution, from these same maps.
+            if let Some(path) = export {
+                let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+                crate::imageio::write_png(path, relit.width, relit.height, &rgb)
+                    .map_err(|e| e.to_string())?;
+                message =
+                    Some(format!("exported {} ({}×{})", path.display(), relit.width, relit.height));
+            }
+            image = Some(Arc::new(rgba));
         }
         if !per_light {
             for (n, env) in envs.iter().enumerate() {
@@ -266,10 +277,6 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     }
     let lighting =
         (!per_light && gpu_ok).then_some(Lighting { k: k_used, nodes, lux_grid: LUX_GRID, lux });
-    let mut message = None;
-    if let Some(path) = &job.export {
-        message = Some(export(job, art, &base, &opts, path)?);
-    }
     if method != st.method {
         message = Some(format!(
             "{} does not apply to this {} artwork: showing {}",
@@ -289,37 +296,6 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         capture_lux,
         message,
     })
-}
-
-/// The first side at full resolution as a PNG, with the job's settings and exposure.
-fn export(
-    job: &Job,
-    art: &RtiFile,
-    base: &Scene,
-    opts: &relight::Options,
-    path: &std::path::Path,
-) -> Result<String, String> {
-    let scene = match job.sides.first().cloned().flatten() {
-        Some(p) => base.with_preset(&p).map_err(|e| e.to_string())?,
-        None => base.clone(),
-    };
-    let per_light = matches!(opts.method, Method::PerLight | Method::Reference);
-    let k = if per_light {
-        1
-    } else if job.settings.grid == 0 {
-        relight::default_grid(&scene)
-    } else {
-        job.settings.grid.clamp(1, 5)
-    };
-    let raster =
-        RasterOptions { height: job.settings.map_height.clamp(8, 1024), ..Default::default() };
-    let envs = relight::scene_environments(&scene, k, &raster);
-    let relit = relight::relight(&art.rti, &envs, &ArtworkFrame::of(&scene.artwork), opts)
-        .map_err(|e| e.to_string())?;
-    let rgba = relit.display(job.exposure, opts.capture_lux);
-    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-    crate::imageio::write_png(path, relit.width, relit.height, &rgb).map_err(|e| e.to_string())?;
-    Ok(format!("exported {} ({}×{})", path.display(), relit.width, relit.height))
 }
 
 /// The encoding the preview decodes with.

@@ -9,6 +9,7 @@ use std::borrow::Cow;
 
 use wgpu::util::DeviceExt;
 
+use super::relight::words;
 use super::GpuError;
 use crate::relight::render::Weights;
 use crate::relight::sums::Sums;
@@ -143,13 +144,6 @@ impl Lighting {
     }
 }
 
-/// Bytes padded to whole u32 words.
-fn words(bytes: &[u8]) -> Vec<u8> {
-    let mut v = bytes.to_vec();
-    v.resize(bytes.len().div_ceil(4).max(1) * 4, 0);
-    v
-}
-
 /// The relit view drawn into a texture, redrawn only when the lighting or the view changes:
 /// frames in between (a drag elsewhere in the UI, a hover) only copy it.
 struct Cache {
@@ -232,31 +226,35 @@ impl PreviewRenderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("preview"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: target,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        // The relight and the cache copy: one vertex stage, a fragment entry each.
+        let render_pipeline = |label: &str, layout: &wgpu::PipelineLayout, fragment: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fragment),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: target,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipeline = render_pipeline("preview", &pipeline_layout, "fs_main");
         let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("preview cache"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -279,31 +277,7 @@ impl PreviewRenderer {
             bind_group_layouts: &[Some(&empty), Some(&blit_layout)],
             immediate_size: 0,
         });
-        let blit = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("preview blit"),
-            layout: Some(&blit_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_blit"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: target,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        let blit = render_pipeline("preview blit", &blit_pipeline_layout, "fs_blit");
         let storage = |label: &str, bytes: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -600,25 +574,9 @@ impl PreviewRenderer {
             wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         );
         queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let mapped =
-            readback.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?;
-        let mut out = Vec::with_capacity((width * height * 4) as usize);
-        for y in 0..height as usize {
-            let start = y * row as usize;
-            out.extend_from_slice(&mapped[start..start + width as usize * 4]);
-        }
-        drop(mapped);
-        readback.unmap();
-        Ok(out)
+        let (w, h, row) = (width as usize * 4, height as usize, row as usize);
+        super::relight::read_back(device, &readback, |mapped| {
+            (0..h).flat_map(|y| &mapped[y * row..y * row + w]).copied().collect()
+        })
     }
 }

@@ -79,8 +79,8 @@ impl ParamsGpu {
     }
 }
 
-/// Bytes padded to whole u32 words.
-fn words(bytes: &[u8]) -> Vec<u8> {
+/// Bytes padded to whole u32 words (how the shaders read bytes).
+pub(crate) fn words(bytes: &[u8]) -> Vec<u8> {
     let mut v = bytes.to_vec();
     v.resize(bytes.len().div_ceil(4).max(1) * 4, 0);
     v
@@ -211,23 +211,28 @@ impl GpuRelighter {
         let size = (self.width * self.height * 4) as u64;
         encoder.copy_buffer_to_buffer(&self.pixels, 0, &self.readback, 0, size);
         q.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx
-            .device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let out = self
-            .readback
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .to_vec();
-        self.readback.unmap();
-        Ok(out)
+        read_back(&self.ctx.device, &self.readback, <[u8]>::to_vec)
     }
+}
+
+/// Map a read-back buffer once the submitted work is done, hand its bytes to `take`, and
+/// unmap it.
+pub(crate) fn read_back(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    take: impl FnOnce(&[u8]) -> Vec<u8>,
+) -> Result<Vec<u8>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| GpuError::Readback(e.to_string()))?
+        .map_err(|e| GpuError::Readback(e.to_string()))?;
+    let out = take(&buffer.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?);
+    buffer.unmap();
+    Ok(out)
 }
