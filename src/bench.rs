@@ -576,3 +576,62 @@ fn bench_preview(repeats: usize) -> Option<PreviewFigures> {
         Some(median(&mut up)),
     ))
 }
+
+/// One bundled scene's board in `vitrine bench board`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BoardBench {
+    pub bench: String,
+    pub panels: usize,
+    pub page_px: (usize, usize),
+    /// The whole board: lighting, drawing and PNG encoding (the disk write aside), median
+    /// of the repeats, seconds.
+    pub median_s: f64,
+    /// Of which lighting the panels (rasterising, sums, images, the reference).
+    pub lighting_median_s: f64,
+    pub threads: usize,
+    pub repeats: usize,
+    pub times_s: Vec<f64>,
+}
+
+/// `vitrine bench board`: a board of every preset of each bundled scene with the bundled
+/// artwork, as `vitrine board SCENE --all -o BOARD.png` makes it.
+pub fn bench_board(repeats: usize) -> Result<Vec<BoardBench>, String> {
+    use crate::board::{self, BoardOptions};
+    let art = crate::rti::RtiFile::load(std::path::Path::new(crate::SAMPLE_ARTWORK))
+        .map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for path in bundled_scenes() {
+        let scene = crate::scene::Scene::load(&path).map_err(|e| e.to_string())?;
+        let presets = board::resolve_presets(&scene, &[], true).map_err(|e| e.to_string())?;
+        let opts = BoardOptions { presets, date: "bench".into(), ..BoardOptions::default() };
+        let mut times = Vec::new();
+        let mut lighting = Vec::new();
+        let mut panels = 0;
+        let mut page = (0, 0);
+        for _ in 0..repeats.max(1) {
+            let t = Instant::now();
+            let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {})
+                .map_err(|e| e.to_string())?;
+            let sheet = board::draw::render(&b)?;
+            std::hint::black_box(crate::imageio::png_bytes(sheet.width, sheet.height, &sheet.rgb)?);
+            times.push(t.elapsed().as_secs_f64());
+            lighting.push(b.build_s);
+            panels = b.panels.len();
+            page = (sheet.width, sheet.height);
+        }
+        let name = path
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().replace(".scene.json", ""));
+        out.push(BoardBench {
+            bench: format!("board-{name}"),
+            panels,
+            page_px: page,
+            times_s: times.clone(),
+            median_s: median(&mut times),
+            lighting_median_s: median(&mut lighting),
+            threads: rayon::current_num_threads(),
+            repeats: repeats.max(1),
+        });
+    }
+    Ok(out)
+}

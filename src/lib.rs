@@ -28,6 +28,7 @@ pub const SAMPLE_ARTWORK: &str =
 #[cfg(feature = "app")]
 pub mod app;
 pub mod bench;
+pub mod board;
 pub mod color;
 pub mod envmap;
 pub mod fsutil;

@@ -183,6 +183,9 @@ enum Command {
     /// under maps and scenes; the HSH claim, the model error, the stiff cases: CSV, JSON,
     /// plots and a markdown summary in DIR.
     Report(Box<ReportArgs>),
+    /// A preview board: the presets side by side, relit at one exposure, with their maps,
+    /// plans and figures, as PNG or PDF (A3 landscape at 300 dpi), and BOARD.json beside it.
+    Board(Box<BoardArgs>),
     /// Measure a hot path and print JSON.
     Bench {
         #[arg(value_enum)]
@@ -300,6 +303,53 @@ struct ReportArgs {
     output: PathBuf,
 }
 
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("which").required(true).args(["presets", "all"])))]
+struct BoardArgs {
+    scene: PathBuf,
+    /// The presets to compare, comma-separated, one panel each (`--presets "full,left only"`).
+    #[arg(long, value_delimiter = ',')]
+    presets: Vec<String>,
+    /// Every preset of the scene.
+    #[arg(long)]
+    all: bool,
+    /// The RTI (.ptm, .rti) to relight, instead of the one the scene names.
+    #[arg(long)]
+    artwork: Option<PathBuf>,
+    /// The illuminance (lux) that shows as the capture's level on every panel; default the
+    /// median of the panels' centres.
+    #[arg(long, conflicts_with = "own_exposure")]
+    exposure_lux: Option<f64>,
+    /// Expose each panel for its own centre instead (hides the brightness differences).
+    #[arg(long)]
+    own_exposure: bool,
+    /// Panels per row (default: one row up to four panels).
+    #[arg(long)]
+    columns: Option<usize>,
+    /// How the environment reaches the pixels (default: moments for PTMs, hsh-direct for
+    /// HSH).
+    #[arg(long, value_enum)]
+    method: Option<vitrine::relight::Method>,
+    /// Lights for the lights and per-light methods.
+    #[arg(long, default_value_t = 256)]
+    count: usize,
+    /// Height of the maps rasterised at the artwork (width twice).
+    #[arg(long, default_value_t = vitrine::report::SCENE_MAP_HEIGHT, value_parser = parse_height)]
+    size: usize,
+    /// K of the K×K grid of maps over the artwork (default: what each preset needs).
+    #[arg(long)]
+    grid: Option<usize>,
+    /// Leave out the bounce off the room's surfaces.
+    #[arg(long)]
+    no_bounce: bool,
+    /// Page size WxH in pixels at 300 dpi (default A3 landscape, 4961x3508).
+    #[arg(long, value_parser = parse_size)]
+    page: Option<(usize, usize)>,
+    /// Output: BOARD.png or BOARD.pdf; the figures go to BOARD.json beside it.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum BenchKind {
     Fit,
@@ -308,6 +358,8 @@ enum BenchKind {
     Envmap,
     /// Sample 64, 256 and 1024 lights from a 1024×512 map, both methods.
     Sample,
+    /// A board of every preset of each bundled scene (lighting, drawing, PNG encoding).
+    Board,
     /// The app while dragging in a 20-fixture scene: the lighting thread's step and the
     /// GPU preview's frame (4-megapixel artwork).
     #[cfg(feature = "app")]
@@ -485,12 +537,18 @@ fn run(cli: Cli) -> Result<()> {
             print_report(&report, json)
         }
         Some(Command::Report(args)) => cmd_report(&args),
+        Some(Command::Board(args)) => cmd_board(&args),
         Some(Command::Bench { what, json, repeats }) => {
             let repeats = repeats.max(1);
             let results = match what {
                 BenchKind::Fit => vec![serde_json::to_value(bench::bench_fit(repeats))?],
                 BenchKind::Relight => vec![serde_json::to_value(bench::bench_relight(repeats))?],
                 BenchKind::Envmap => bench::bench_envmap(repeats)?
+                    .into_iter()
+                    .map(serde_json::to_value)
+                    .collect::<Result<_, _>>()?,
+                BenchKind::Board => bench::bench_board(repeats)
+                    .map_err(anyhow::Error::msg)?
                     .into_iter()
                     .map(serde_json::to_value)
                     .collect::<Result<_, _>>()?,
@@ -868,6 +926,93 @@ fn cmd_report(a: &ReportArgs) -> Result<()> {
     );
     if !failed.is_empty() {
         bail!("stiff cases over their bound: {}", failed.join(", "));
+    }
+    Ok(())
+}
+
+fn cmd_board(a: &BoardArgs) -> Result<()> {
+    use vitrine::board::{self, BoardExposure, BoardOptions};
+    if board::Format::of(&a.output).is_none() {
+        bail!("{}: write the board as .png or .pdf", a.output.display());
+    }
+    let exposure = match (a.exposure_lux, a.own_exposure) {
+        (Some(l), _) if l.is_finite() && l > 0.0 => BoardExposure::Common(Some(l)),
+        (Some(l), _) => bail!("--exposure-lux {l}: must be a positive illuminance"),
+        (None, true) => BoardExposure::PerPanel,
+        (None, false) => BoardExposure::Common(None),
+    };
+    if a.columns == Some(0) {
+        bail!("--columns 0: give at least one panel per row");
+    }
+    if let Some(k) = a.grid.filter(|k| !(1..=9).contains(k)) {
+        bail!("--grid {k}: must be 1..9");
+    }
+    if a.count == 0 {
+        bail!("--count 0: sample at least one light");
+    }
+    if let Some((w, h)) =
+        a.page.filter(|(w, h)| *w < 1200 || *h < 800 || *w > 20_000 || *h > 20_000)
+    {
+        bail!("--page {w}x{h}: give 1200x800 to 20000x20000 pixels (A3 landscape at 300 dpi is 4961x3508)");
+    }
+    let scene = Scene::load(&a.scene)?;
+    let presets = board::resolve_presets(&scene, &a.presets, a.all)?;
+    let art_path = match (&a.artwork, &scene.artwork.rti) {
+        (Some(p), _) => p.clone(),
+        (None, Some(p)) => p.clone(),
+        (None, None) => bail!(
+            "{}: the scene names no artwork (artwork.rti): give --artwork FILE",
+            a.scene.display()
+        ),
+    };
+    let file = RtiFile::load(&art_path)?;
+    let opts = BoardOptions {
+        presets,
+        exposure,
+        columns: a.columns,
+        method: a.method,
+        count: a.count,
+        map_height: a.size,
+        grid: a.grid,
+        bounce: !a.no_bounce,
+        page: a.page.unwrap_or(board::A3_300DPI),
+        ..BoardOptions::default()
+    };
+    let bar = ProgressBar::new(1).with_style(
+        ProgressStyle::with_template("{msg:40} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
+    let name = art_path.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
+    let built = board::build(&scene, &file, &name, &opts, &|done, total, what| {
+        bar.set_length(total as u64 + 1);
+        bar.set_position(done as u64);
+        bar.set_message(what.to_string());
+    })?;
+    bar.set_message("drawing and writing");
+    let written = board::write(&built, &a.output)?;
+    bar.finish_and_clear();
+    eprintln!(
+        "wrote {} ({}x{} px, {} panels) and {} in {:.1} s (lighting {:.1} s, drawing and writing {:.1} s)",
+        written.board.display(),
+        written.size_px.0,
+        written.size_px.1,
+        built.panels.len(),
+        written.sidecar.display(),
+        built.build_s + written.draw_s,
+        built.build_s,
+        written.draw_s
+    );
+    for p in &built.panels {
+        eprintln!(
+            "  {:<16} centre {:>7.1} lx  min {:>7.1}  max {:>7.1}  U0 {:.2}  {:>9} lx·h  {}",
+            p.label(),
+            p.lux.center_lux,
+            p.lux.min_lux,
+            p.lux.max_lux,
+            p.lux.uniformity_min_mean,
+            vitrine::scene::lux::thousands(p.lux.annual_lux_hours),
+            p.lux.verdict().words()
+        );
     }
     Ok(())
 }

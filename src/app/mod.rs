@@ -27,6 +27,7 @@ use crate::rti::RtiFile;
 use crate::scene::document::{
     AreaShape, ColorFile, EmissionFile, LightFile, PhotometryFile, SkyLevel,
 };
+use crate::scene::lux::thousands;
 use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
 use edit::{Editor, PaletteItem};
 use worker::{Frame, Job, Reply, Request, Settings};
@@ -1599,36 +1600,21 @@ fn metres_row(ui: &mut egui::Ui, label: egui::Id, v: &mut [f64; 3]) -> (bool, bo
     (changed, finished)
 }
 
-/// Green within 80 % of the limits, amber up to them, red past either.
 fn verdict(r: &crate::scene::lux::LuxReport) -> (Color32, &'static str) {
-    let lux = r.limit_lux.map_or(0.0, |l| r.max_lux / l);
-    let annual = r.annual_limit_lux_hours.map_or(0.0, |l| r.annual_lux_hours / l);
-    let worst = lux.max(annual);
-    if !r.passes || worst > 1.0 {
-        (Color32::from_rgb(235, 80, 70), "over the limit")
-    } else if worst > 0.8 {
-        (Color32::from_rgb(240, 180, 60), "near the limit")
-    } else {
-        (Color32::from_rgb(110, 200, 110), "within the limit")
-    }
+    use crate::scene::lux::Verdict;
+    let v = r.verdict();
+    let colour = match v {
+        Verdict::Over => Color32::from_rgb(235, 80, 70),
+        Verdict::Near => Color32::from_rgb(240, 180, 60),
+        Verdict::Within => Color32::from_rgb(110, 200, 110),
+    };
+    (colour, v.words())
 }
 
 /// Full scale of the lux overlay: twice the category's limit (the limit is yellow), else
 /// twice the maximum.
 fn overlay_scale(r: &crate::scene::lux::LuxReport) -> f64 {
     2.0 * r.limit_lux.unwrap_or(r.max_lux.max(1.0))
-}
-
-fn thousands(v: f64) -> String {
-    let s = format!("{:.0}", v.max(0.0));
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(' ');
-        }
-        out.push(c);
-    }
-    out
 }
 
 impl eframe::App for VitrineApp {

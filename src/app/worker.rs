@@ -257,13 +257,8 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             Environment::Map(m) => crate::sampling::plot::plot_rgb(m, &centre_lights),
             Environment::Lights(_) => (1, 1, vec![0; 3]),
         };
-        let fixtures_on = scene.fixtures.iter().filter(|f| f.output() > 0.0).count();
-        let power_w = scene
-            .fixtures
-            .iter()
-            .filter(|f| f.output() > 0.0)
-            .filter_map(|f| f.power_w.map(|p| p * f.dimming))
-            .sum();
+        let fixtures_on = scene.fixtures_on();
+        let power_w = scene.power_w().0;
         sides.push(Side {
             preset: preset.clone(),
             lux: report,

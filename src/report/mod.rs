@@ -330,6 +330,39 @@ impl Model<'_> {
     }
 }
 
+/// `reference` on a map: every texel a light through `per-light`, displayed at the
+/// exposure that shows its own centre at the capture's level (the display comparison's
+/// one exposure).
+fn reference(
+    rti: &Rti,
+    encoding: Encoding,
+    map: &LatLong,
+    frame: &ArtworkFrame,
+    e_c: f64,
+) -> Reference {
+    let lights = in_artwork(&relight::texel_lights(map, frame.normal), frame, e_c);
+    let ratio = illuminance_ratio(&lights);
+    let linear = per_light_image(rti, &lights, encoding);
+    let exposure = if ratio > 0.0 && ratio.is_finite() { 1.0 / ratio } else { 1.0 };
+    Reference::new(linear, exposure)
+}
+
+/// The error of `opts` (its method and settings) on one map against `reference` on the
+/// same map, over the report's evaluation grid of `side` pixels: the figure a report row
+/// gives for this setting under this map. Boards print it per panel.
+pub fn method_error(
+    rti: &Rti,
+    map: &LatLong,
+    frame: &ArtworkFrame,
+    opts: &Options,
+    side: usize,
+) -> Result<Errors, RelightError> {
+    let sub = subsample(rti, side);
+    let truth = reference(&sub, opts.encoding, map, frame, opts.capture_lux);
+    let relit = relight::relight(&sub, &[Environment::Map(map.clone())], frame, opts)?;
+    Ok(truth.compare(&relit.linear))
+}
+
 /// Lights in the artwork frame, divided by `E_c`.
 fn in_artwork(lights: &[DirLight], frame: &ArtworkFrame, e_c: f64) -> Vec<(DVec3, DVec3)> {
     lights.iter().map(|l| (frame.to_artwork(l.direction), l.rgb / e_c)).collect()
@@ -374,14 +407,8 @@ impl Env<'_> {
     /// `reference` for a model on a map: the image, its time and the exposure of the
     /// display comparison (the reference's own centre at the capture's level).
     fn reference(&self, model: &Model, map: &LatLong) -> (Reference, f64) {
-        let (prep, lights) = timed(1, || {
-            in_artwork(&relight::texel_lights(map, self.frame.normal), &self.frame, self.e_c)
-        });
-        let ratio = illuminance_ratio(&lights);
-        let prepared = Prepared::Lights(lights);
-        let (pix, linear) = timed(1, || model.pixels(&prepared));
-        let exposure = if ratio > 0.0 && ratio.is_finite() { 1.0 / ratio } else { 1.0 };
-        (Reference::new(linear, exposure), prep + pix)
+        let (ms, r) = timed(1, || reference(model.rti, model.encoding, map, &self.frame, self.e_c));
+        (r, ms)
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -146,6 +146,57 @@ pub struct LuxReport {
     pub passes: bool,
 }
 
+/// Where a lighting state stands against its conservation category's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// Below 80 % of both limits (or no limit).
+    Within,
+    /// Within the limits but past 80 % of one of them.
+    Near,
+    /// Past the lux limit or the annual limit.
+    Over,
+}
+
+impl Verdict {
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Within => "within the limit",
+            Self::Near => "near the limit",
+            Self::Over => "over the limit",
+        }
+    }
+}
+
+impl LuxReport {
+    /// Green within 80 % of the limits, amber up to them, red past either.
+    pub fn verdict(&self) -> Verdict {
+        let lux = self.limit_lux.map_or(0.0, |l| self.max_lux / l);
+        let annual = self.annual_limit_lux_hours.map_or(0.0, |l| self.annual_lux_hours / l);
+        let worst = lux.max(annual);
+        if !self.passes || worst > 1.0 {
+            Verdict::Over
+        } else if worst > 0.8 {
+            Verdict::Near
+        } else {
+            Verdict::Within
+        }
+    }
+}
+
+/// `1234567` as `1 234 567` (thin groups of three, as lx·h figures are read).
+pub fn thousands(v: f64) -> String {
+    let s = format!("{:.0}", v.max(0.0));
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
 /// Total illuminance at a point of the artwork.
 pub fn illuminance(scene: &Scene, p: DVec3) -> f64 {
     scene.fixtures.iter().map(|f| fixture_illuminance(f, p, scene.artwork.normal)).sum()

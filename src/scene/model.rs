@@ -577,6 +577,19 @@ impl Scene {
         })
     }
 
+    /// Fixtures giving light (on, dimmed above zero).
+    pub fn fixtures_on(&self) -> usize {
+        self.fixtures.iter().filter(|f| f.output() > 0.0).count()
+    }
+
+    /// Electrical power of the fixtures giving light, dimmed (W; dimming taken as linear
+    /// in power), and whether every one of them states its power.
+    pub fn power_w(&self) -> (f64, bool) {
+        let on = self.fixtures.iter().filter(|f| f.output() > 0.0);
+        let all_known = on.clone().all(|f| f.power_w.is_some());
+        (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
+    }
+
     /// The scene in the lighting state of preset `name`.
     pub fn with_preset(&self, name: &str) -> Result<Self, SceneError> {
         let Some(preset) = self.document.presets.iter().find(|p| p.name == name) else {

@@ -1,0 +1,809 @@
+//! The sheet: layout and drawing. Raster pieces (the relit artworks, the map thumbnails)
+//! are resampled into the page first, then plotters draws frames, the plans, the light dots
+//! and every line of text over them with egui's Ubuntu Light through `ab_glyph`. Sizes are
+//! pixels at 300 dpi: body text 40 px (9.6 pt), small text 33 px (8 pt), headings 60 px.
+
+use image::imageops::{resize, FilterType};
+use image::RgbImage;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::text::Type;
+use super::{Board, BoardExposure, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS};
+use crate::relight::Method;
+use crate::scene::lux::{thousands, Verdict};
+
+const MARGIN: i32 = 120;
+const GAP: i32 = 70;
+const PAD: i32 = 32;
+const TITLE: f64 = 92.0;
+const HEAD: f64 = 60.0;
+const BODY: f64 = 40.0;
+const SMALL: f64 = 33.0;
+/// Line pitch over the font size.
+const LEADING: f64 = 1.4;
+/// Rows of figures under each panel's pictures.
+const FIGURE_ROWS: usize = 8;
+/// The narrowest a panel may get before the page grows (pixels).
+const MIN_CELL: (i32, i32) = (900, 1500);
+
+const INK: RGBColor = RGBColor(30, 30, 34);
+const GREY: RGBColor = RGBColor(105, 105, 112);
+const RULE: RGBColor = RGBColor(200, 200, 205);
+const GOLD: RGBColor = RGBColor(190, 140, 30);
+const PASS: RGBColor = RGBColor(40, 135, 60);
+const NEAR: RGBColor = RGBColor(200, 130, 0);
+const FAIL: RGBColor = RGBColor(195, 45, 40);
+const LAMP: RGBColor = RGBColor(255, 196, 60);
+const SKY: RGBColor = RGBColor(120, 180, 235);
+
+/// One line of text as drawn: its left edge, baseline, size (pixels) and words (for the
+/// PDF's text layer).
+#[derive(Debug, Clone)]
+pub struct Span {
+    pub x: f64,
+    pub baseline: f64,
+    pub size: f64,
+    /// Drawn width (pixels).
+    pub width: f64,
+    pub text: String,
+    pub colour: [u8; 3],
+}
+
+/// Where one panel lies on the sheet.
+#[derive(Debug, Clone, Copy)]
+pub struct PanelRects {
+    pub panel: PxRect,
+    pub image: PxRect,
+}
+
+/// A drawn board: RGB8, rows top-down.
+pub struct Sheet {
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<u8>,
+    pub spans: Vec<Span>,
+    pub panels: Vec<PanelRects>,
+}
+
+/// Panels per row: as asked, else one row up to four, then rows of about equal length.
+pub fn columns_for(n: usize, asked: Option<usize>) -> usize {
+    match asked {
+        Some(c) => c.clamp(1, n.max(1)),
+        None if n <= 4 => n.max(1),
+        None => n.div_ceil(n.div_ceil(4)),
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct R {
+    x: i32,
+    y: i32,
+    w: i32,
+    h: i32,
+}
+
+impl R {
+    fn px(self) -> PxRect {
+        [
+            self.x.max(0) as usize,
+            self.y.max(0) as usize,
+            self.w.max(0) as usize,
+            self.h.max(0) as usize,
+        ]
+    }
+}
+
+/// Where the parts of one panel go.
+struct PanelLayout {
+    cell: R,
+    header_y: i32,
+    artwork: R,
+    caption_y: i32,
+    env: R,
+    plan: R,
+    figures_y: i32,
+    /// The lux grid table, where the cell has room for it.
+    lux_grid: Option<R>,
+}
+
+/// Least height of a row of the lux grid table.
+const GRID_ROW: i32 = 60;
+
+fn line(size: f64) -> i32 {
+    (size * LEADING).round() as i32
+}
+
+/// Lay out a panel in `cell`: the artwork as large as fits, under it the map (square: the
+/// hemisphere in front of the artwork) and the plan side by side, then the figures, then
+/// the lux grid where there is room for it.
+fn layout_panel(cell: R, artwork_aspect: f64) -> PanelLayout {
+    let iw = (cell.w - 2 * PAD) as f64;
+    let header = line(HEAD) + 12;
+    let figures = FIGURE_ROWS as i32 * line(BODY) + 8;
+    let caption = line(SMALL);
+    let gap = 24;
+    let top = cell.y + PAD;
+    let room = (cell.h - 2 * PAD - header - figures) as f64;
+    let a = artwork_aspect.clamp(0.2, 5.0);
+    let fixed = (caption + 2 * gap) as f64;
+    // Artwork at full width over the map and plan at half width each, both scaled down
+    // together where the height does not allow it.
+    let half_full = ((iw - gap as f64) / 2.0).floor();
+    let s = ((room - fixed).max(0.0) / (iw * a + half_full)).min(1.0);
+    let (w, half) = (iw * s, (half_full * s).floor());
+    let ah = (w * a).round() as i32;
+    let art = R {
+        x: cell.x + PAD + ((iw - w) / 2.0).round() as i32,
+        y: top + header,
+        w: w as i32,
+        h: ah,
+    };
+    let caption_y = art.y + ah + gap;
+    let row_x = cell.x + PAD + ((iw - 2.0 * half - gap as f64) / 2.0).round() as i32;
+    let env = R { x: row_x, y: caption_y + caption, w: half as i32, h: half as i32 };
+    let plan = R { x: env.x + half as i32 + gap, ..env };
+    let figures_y = env.y + env.h + gap;
+    let grid_y = figures_y + figures + gap;
+    let grid_h = cell.y + cell.h - PAD - grid_y;
+    let lux_grid = (grid_h >= caption + 3 * GRID_ROW).then_some(R {
+        x: cell.x + PAD,
+        y: grid_y,
+        w: iw as i32,
+        h: grid_h.min(caption + 4 * GRID_ROW),
+    });
+    PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
+}
+
+/// The height a panel of width `w` needs at the smallest sensible artwork.
+fn title_height() -> i32 {
+    line(TITLE) + 3 * line(BODY) + 40
+}
+
+fn blit(dst: &mut [u8], dst_w: usize, dst_h: usize, r: R, src: (usize, usize, &[u8])) {
+    let (sw, sh, px) = src;
+    if r.w <= 0 || r.h <= 0 || sw == 0 || sh == 0 {
+        return;
+    }
+    let Some(img) = RgbImage::from_raw(sw as u32, sh as u32, px.to_vec()) else { return };
+    let up = r.w as usize > sw;
+    let filter = if up { FilterType::CatmullRom } else { FilterType::Triangle };
+    let scaled = resize(&img, r.w as u32, r.h as u32, filter);
+    for y in 0..r.h as usize {
+        let dy = r.y as usize + y;
+        if dy >= dst_h {
+            break;
+        }
+        let x0 = r.x.max(0) as usize;
+        let n = (r.w as usize).min(dst_w.saturating_sub(x0));
+        let row = &scaled.as_raw()[y * r.w as usize * 3..(y * r.w as usize + n) * 3];
+        let at = (dy * dst_w + x0) * 3;
+        dst[at..at + n * 3].copy_from_slice(row);
+    }
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Drawing: shapes through plotters, text recorded (drawn once the shapes are done).
+struct Pen<'a, 'b> {
+    area: &'a Area<'b>,
+    /// Where `area`'s origin lies on the sheet.
+    offset: (i32, i32),
+    font: &'a Type,
+    spans: Vec<Span>,
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+impl<'a, 'b> Pen<'a, 'b> {
+    /// A pen for the sub-area `r` of this one (shapes clipped to it, coordinates relative).
+    fn within<'c>(&self, sub: &'c Area<'b>, r: R) -> Pen<'c, 'b>
+    where
+        'a: 'c,
+    {
+        Pen {
+            area: sub,
+            offset: (self.offset.0 + r.x, self.offset.1 + r.y),
+            font: self.font,
+            spans: Vec::new(),
+        }
+    }
+
+    fn width(&self, s: &str, size: f64) -> i32 {
+        self.font.width(s, size).ceil() as i32
+    }
+
+    /// Text whose line box starts at `top`; returns its width.
+    fn text(&mut self, x: i32, top: i32, size: f64, s: &str, c: RGBColor) -> Result<i32, String> {
+        let width = self.width(s, size);
+        self.spans.push(Span {
+            x: (self.offset.0 + x) as f64,
+            baseline: (self.offset.1 + top) as f64 + self.font.ascent(size),
+            size,
+            width: width as f64,
+            text: s.to_string(),
+            colour: [c.0, c.1, c.2],
+        });
+        Ok(width)
+    }
+
+    fn text_right(
+        &mut self,
+        right: i32,
+        top: i32,
+        size: f64,
+        s: &str,
+        c: RGBColor,
+    ) -> Result<(), String> {
+        let w = self.width(s, size);
+        self.text(right - w, top, size, s, c).map(|_| ())
+    }
+
+    /// Text cut with an ellipsis to fit `max` pixels.
+    fn text_fit(
+        &mut self,
+        x: i32,
+        top: i32,
+        size: f64,
+        s: &str,
+        c: RGBColor,
+        max: i32,
+    ) -> Result<(), String> {
+        if self.width(s, size) <= max {
+            return self.text(x, top, size, s, c).map(|_| ());
+        }
+        let mut t: String = s.to_string();
+        while !t.is_empty() && self.width(&format!("{t}…"), size) > max {
+            t.pop();
+        }
+        self.text(x, top, size, &format!("{}…", t.trim_end()), c).map(|_| ())
+    }
+
+    fn rect(
+        &self,
+        r: R,
+        fill: Option<RGBColor>,
+        stroke: Option<(RGBColor, u32)>,
+    ) -> Result<(), String> {
+        let corners = [(r.x, r.y), (r.x + r.w, r.y + r.h)];
+        if let Some(f) = fill {
+            self.area.draw(&Rectangle::new(corners, f.filled())).map_err(err)?;
+        }
+        if let Some((c, w)) = stroke {
+            self.area.draw(&Rectangle::new(corners, c.stroke_width(w))).map_err(err)?;
+        }
+        Ok(())
+    }
+
+    fn path(&self, pts: Vec<(i32, i32)>, c: RGBAColor, w: u32) -> Result<(), String> {
+        self.area.draw(&PathElement::new(pts, c.stroke_width(w))).map_err(err)
+    }
+
+    fn disc(
+        &self,
+        at: (i32, i32),
+        r: i32,
+        fill: RGBAColor,
+        edge: RGBColor,
+        w: u32,
+    ) -> Result<(), String> {
+        self.area.draw(&Circle::new(at, r, fill.filled())).map_err(err)?;
+        self.area.draw(&Circle::new(at, r, edge.stroke_width(w))).map_err(err)
+    }
+}
+
+fn method_words(b: &Board) -> String {
+    match b.method {
+        Method::Moments => "moments (Eq. 3's sums over every texel of the map, exactly)".into(),
+        Method::Lights => format!("lights (Eq. 3's sums over {} sampled lights)", b.count),
+        Method::PerLight => {
+            format!("per-light ({} sampled lights, each evaluated per pixel)", b.count)
+        }
+        Method::HshSh => "hsh-sh (order-3 SH of the map through SH→HSH)".into(),
+        Method::HshDirect => "hsh-direct (the map projected onto the HSH basis)".into(),
+        Method::Reference => "reference (every texel a light, per pixel)".into(),
+    }
+}
+
+fn range(v: impl Iterator<Item = f64>, fmt: impl Fn(f64) -> String) -> String {
+    let v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if v.is_empty() {
+        "–".into()
+    } else if (hi - lo).abs() <= 1e-9 * hi.abs().max(1.0) || fmt(lo) == fmt(hi) {
+        fmt(lo)
+    } else {
+        format!("{}–{}", fmt(lo), fmt(hi))
+    }
+}
+
+fn lux(v: f64) -> String {
+    if v >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    }
+}
+
+fn verdict_colour(v: Verdict) -> RGBColor {
+    match v {
+        Verdict::Within => PASS,
+        Verdict::Near => NEAR,
+        Verdict::Over => FAIL,
+    }
+}
+
+fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
+    let x = MARGIN;
+    let right = width - MARGIN;
+    let mut y = MARGIN;
+    pen.text(x, y, TITLE, &format!("{} — lighting board", b.scene_name), INK)?;
+    pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
+    y += line(TITLE);
+    let first = &b.panels[0].lux;
+    let conservation = match (first.limit_lux, first.annual_limit_lux_hours) {
+        (Some(l), Some(h)) => format!(
+            "CIE 157 category {}: {} lx, {} lx·h a year",
+            format!("{:?}", first.conservation).to_lowercase(),
+            lux(l),
+            thousands(h)
+        ),
+        _ => "no conservation limit".into(),
+    };
+    let n = b.panels.len();
+    pen.text_fit(
+        x,
+        y,
+        BODY,
+        &format!(
+            "Scene {} · {} {} · artwork {} ({}, {:.2} × {:.2} m) · {}",
+            b.scene_file,
+            n,
+            if n == 1 { "panel" } else { "panels" },
+            b.artwork_name,
+            b.artwork_desc,
+            b.artwork_size_m.0,
+            b.artwork_size_m.1,
+            conservation
+        ),
+        INK,
+        right - x,
+    )?;
+    y += line(BODY);
+    let de = range(b.panels.iter().map(|p| p.error.de95), |v| format!("{v:.2}"));
+    let rmse = range(b.panels.iter().map(|p| 100.0 * p.error.rel_rmse), |v| format!("{v:.2}"));
+    pen.text_fit(
+        x,
+        y,
+        BODY,
+        &format!(
+            "Relit by {} from {}×{} maps{} · error against reference (every texel a light) at the centre, {}-px grid: ΔE95 {de}, relative RMSE {rmse} %",
+            method_words(b),
+            b.map_height * 2,
+            b.map_height,
+            if b.bounce { " with one bounce" } else { ", direct light only" },
+            ERROR_SIDE
+        ),
+        INK,
+        right - x,
+    )?;
+    y += line(BODY);
+    let exposure = match b.exposure {
+        BoardExposure::Common(Some(l)) => format!(
+            "Exposure: {} lx shows as the capture's level on every panel, so brightness differences show",
+            lux(l)
+        ),
+        _ => "Exposure: each panel for its own centre (brightness differences hidden)".into(),
+    };
+    pen.text_fit(
+        x,
+        y,
+        BODY,
+        &format!(
+            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{} · lux: direct, {}×{} grid",
+            THUMBNAIL_LIGHTS,
+            b.capture_width_deg.map_or(String::new(), |w| format!(" merged at the capture's {w:.0}°")),
+            super::LUX_GRID.0,
+            super::LUX_GRID.1
+        ),
+        GREY,
+        right - x,
+    )?;
+    y += line(BODY) + 12;
+    pen.path(vec![(x, y), (right, y)], RULE.to_rgba(), 3)
+}
+
+fn plan(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
+    pen.rect(r, Some(RGBColor(248, 248, 250)), Some((RULE, 2)))?;
+    let ((x0, z0), (x1, z1)) = p.plan.bounds;
+    let m = 16.0;
+    let s = ((r.w as f64 - 2.0 * m) / (x1 - x0).max(0.1))
+        .min((r.h as f64 - 2.0 * m) / (z1 - z0).max(0.1));
+    let ox = r.x as f64 + (r.w as f64 - s * (x1 - x0)) / 2.0;
+    let oz = r.y as f64 + (r.h as f64 - s * (z1 - z0)) / 2.0;
+    let to = |(x, z): (f64, f64)| {
+        ((ox + (x - x0) * s).round() as i32, (oz + (z - z0) * s).round() as i32)
+    };
+    let grid = RGBColor(226, 226, 232).to_rgba();
+    let mut a = x0.ceil();
+    while a <= x1 {
+        pen.path(vec![to((a, z0)), to((a, z1))], grid, 1)?;
+        a += 1.0;
+    }
+    let mut b = z0.ceil();
+    while b <= z1 {
+        pen.path(vec![to((x0, b)), to((x1, b))], grid, 1)?;
+        b += 1.0;
+    }
+    for poly in &p.plan.room {
+        let mut pts: Vec<(i32, i32)> = poly.iter().map(|q| to(*q)).collect();
+        pts.push(pts[0]);
+        pen.path(pts, RGBColor(150, 150, 158).to_rgba(), 2)?;
+    }
+    pen.path(vec![to(p.plan.artwork.0), to(p.plan.artwork.1)], GOLD.to_rgba(), 10)?;
+    // Labels keep clear of every symbol and of each other.
+    let mut placed: Vec<R> = p
+        .plan
+        .fixtures
+        .iter()
+        .filter_map(|f| match &f.shape {
+            PlanShape::Track { at, .. } => {
+                let (x, y) = to(*at);
+                Some(R { x: x - 16, y: y - 16, w: 32, h: 32 })
+            }
+            _ => None,
+        })
+        .collect();
+    for f in &p.plan.fixtures {
+        let on = f.output > 0.0;
+        let label = if on {
+            format!("{} {:.0} %", f.id, 100.0 * f.output)
+        } else {
+            format!("{} off", f.id)
+        };
+        let colour = if on { INK } else { GREY };
+        let at = match &f.shape {
+            PlanShape::Track { at, aim_to } => {
+                let (a, t) = (to(*at), to(*aim_to));
+                if on {
+                    pen.path(vec![a, t], LAMP.mix(0.9), 3)?;
+                }
+                let fill = if on {
+                    LAMP.mix(0.35 + 0.65 * f.output.clamp(0.0, 1.0))
+                } else {
+                    WHITE.to_rgba()
+                };
+                pen.disc(a, 14, fill, if on { INK } else { GREY }, 2)?;
+                Some(a)
+            }
+            PlanShape::Area { outline, sky } => {
+                let pts: Vec<(i32, i32)> = outline.iter().map(|q| to(*q)).collect();
+                let base = if *sky { SKY } else { LAMP };
+                if on {
+                    pen.area
+                        .draw(&Polygon::new(pts.clone(), base.mix(0.45).filled()))
+                        .map_err(err)?;
+                }
+                let mut ring = pts.clone();
+                ring.push(pts[0]);
+                pen.path(ring, if on { base.to_rgba() } else { GREY.to_rgba() }, 3)?;
+                let n = pts.len().max(1) as i32;
+                Some((
+                    pts.iter().map(|q| q.0).sum::<i32>() / n,
+                    pts.iter().map(|q| q.1).sum::<i32>() / n,
+                ))
+            }
+            PlanShape::Distant => None,
+        };
+        if let Some(at) = at {
+            let w = pen.width(&label, SMALL);
+            let (x, y) = place_label(at, (w, line(SMALL)), r, &placed);
+            placed.push(R { x, y, w, h: line(SMALL) });
+            pen.text(x, y, SMALL, &label, colour)?;
+        }
+    }
+    // A one-metre scale bar.
+    let (bx, by) = (r.x + 20, r.y + r.h - 24);
+    let len = s.round() as i32;
+    pen.path(vec![(bx, by), (bx + len, by)], INK.to_rgba(), 4)?;
+    pen.text(bx + len + 10, by - (SMALL * 0.55) as i32, SMALL, "1 m", INK)?;
+    Ok(())
+}
+
+fn overlaps(a: R, b: R) -> bool {
+    a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h
+}
+
+/// Where a fixture's label of `size` goes: beside its symbol at `at`, clear of the labels
+/// already placed and inside the plan `r` where it can be (first of right, left, then
+/// rows further above and below).
+fn place_label(at: (i32, i32), size: (i32, i32), r: R, placed: &[R]) -> (i32, i32) {
+    let (w, h) = size;
+    let (x, y) = at;
+    let mut candidates = vec![(x + 22, y - h / 2), (x - 22 - w, y - h / 2)];
+    for k in 1..8 {
+        for dy in [-(k * h), k * h] {
+            candidates.push((x + 22, y - h / 2 + dy));
+            candidates.push((x - 22 - w, y - h / 2 + dy));
+        }
+    }
+    let inside =
+        |c: &(i32, i32)| c.0 >= r.x && c.0 + w <= r.x + r.w && c.1 >= r.y && c.1 + h <= r.y + r.h;
+    candidates
+        .iter()
+        .find(|c| inside(c) && !placed.iter().any(|p| overlaps(*p, R { x: c.0, y: c.1, w, h })))
+        .or_else(|| candidates.iter().find(|c| inside(c)))
+        .copied()
+        .unwrap_or(candidates[0])
+}
+
+fn dots(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
+    let lum: Vec<f64> = p.lights.iter().map(|l| crate::envmap::luminance(l.rgb)).collect();
+    let top = lum.iter().copied().fold(0.0, f64::max);
+    if top <= 0.0 {
+        return Ok(());
+    }
+    for (l, y) in p.lights.iter().zip(&lum) {
+        let (u, v) = crate::envmap::latlong::uv_of(l.direction);
+        // The thumbnail is the front half, normal in the middle.
+        let u = (u - p.map_u_centre + 0.5).rem_euclid(1.0);
+        if !(0.25..0.75).contains(&u) {
+            continue;
+        }
+        let at = (r.x + ((u - 0.25) * 2.0 * r.w as f64) as i32, r.y + (v * r.h as f64) as i32);
+        let rad = 4 + (10.0 * (y / top).sqrt()).round() as i32;
+        pen.disc(at, rad, RGBColor(230, 30, 30).to_rgba(), BLACK, 2)?;
+    }
+    Ok(())
+}
+
+fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> Result<(), String> {
+    let l = &p.lux;
+    let verdict = l.verdict();
+    let vc = verdict_colour(verdict);
+    let value_x = x + (w as f64 * 0.3) as i32;
+    let value_w = x + w - value_x;
+    let annual = match l.annual_limit_lux_hours {
+        Some(h) => format!(
+            "{} of {} lx·h a year ({:.0} %)",
+            thousands(l.annual_lux_hours),
+            thousands(h),
+            100.0 * l.annual_lux_hours / h
+        ),
+        None => format!("{} lx·h a year (no limit)", thousands(l.annual_lux_hours)),
+    };
+    let peak = match l.limit_lux {
+        Some(lim) => format!("max {} of {} lx", lux(l.max_lux), lux(lim)),
+        None => format!("max {} lx (no limit)", lux(l.max_lux)),
+    };
+    let power = if p.fixtures_on == 0 {
+        "no power".to_string()
+    } else if p.power_known {
+        format!("{:.0} W", p.power_w)
+    } else if p.power_w > 0.0 {
+        format!("{:.0} W where stated", p.power_w)
+    } else {
+        "power not stated".into()
+    };
+    let centre = if b.bounce {
+        format!(
+            "{} lx direct · {} lx by the map, bounce in",
+            lux(l.center_lux),
+            lux(p.centre_map_lux)
+        )
+    } else {
+        format!("{} lx", lux(l.center_lux))
+    };
+    let rows: [(&str, String, RGBColor); FIGURE_ROWS] = [
+        ("Centre", centre, INK),
+        (
+            "Min, max",
+            format!("{}, {} lx (mean {})", lux(l.min_lux), lux(l.max_lux), lux(l.mean_lux)),
+            INK,
+        ),
+        (
+            "Uniformity",
+            format!("{:.2} min/mean · {:.2} min/max", l.uniformity_min_mean, l.uniformity_min_max),
+            INK,
+        ),
+        ("Annual", annual, vc),
+        ("Limit", format!("{peak} · {}", verdict.words()), vc),
+        ("Fixtures", format!("{} of {} on · {power}", p.fixtures_on, p.fixtures), INK),
+        (
+            "Method error",
+            format!(
+                "ΔE95 {:.2} · RMSE {:.2} % · brightness {:.1} %",
+                p.error.de95,
+                100.0 * p.error.rel_rmse,
+                100.0 * p.error.brightness_ratio
+            ),
+            INK,
+        ),
+        (
+            "Shown at",
+            format!("{} lx exposure · {}×{} grid", lux(p.exposure_lux), p.grid, p.grid),
+            GREY,
+        ),
+    ];
+    for (label, value, colour) in rows {
+        pen.text(x, y, BODY, label, GREY)?;
+        pen.text_fit(value_x, y, BODY, &value, colour, value_w)?;
+        y += line(BODY);
+    }
+    Ok(())
+}
+
+/// The lux grid over the artwork as a table, rows from the top, each cell coloured from
+/// white (dark) through yellow at the category's limit to red at twice it.
+fn lux_grid(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
+    let l = &p.lux;
+    let (cols, rows) = (l.grid_cols.max(1) as i32, l.grid_rows.max(1) as i32);
+    let caption = line(SMALL);
+    pen.text(
+        r.x,
+        r.y,
+        SMALL,
+        &format!("Lux over the artwork ({cols}×{rows}, direct), rows from the top"),
+        GREY,
+    )?;
+    let scale = l.limit_lux.unwrap_or(l.max_lux.max(1e-9));
+    let (cw, ch) = (r.w / cols, (r.h - caption) / rows);
+    for (i, v) in l.grid_lux.iter().enumerate() {
+        let (c, k) = (i as i32 % cols, i as i32 / cols);
+        let t = (v / scale).clamp(0.0, 2.0);
+        let fill = if t <= 1.0 {
+            RGBColor(255, 255, (255.0 * (1.0 - 0.75 * t)) as u8)
+        } else {
+            RGBColor(255, (255.0 * (2.0 - t).max(0.25)) as u8, 64)
+        };
+        let cell = R { x: r.x + c * cw, y: r.y + caption + k * ch, w: cw, h: ch };
+        pen.rect(cell, Some(fill), Some((RULE, 2)))?;
+        let s = lux(*v);
+        let tw = pen.width(&s, BODY);
+        pen.text(cell.x + (cw - tw) / 2, cell.y + (ch - line(BODY)) / 2 + 4, BODY, &s, INK)?;
+    }
+    Ok(())
+}
+
+fn header(pen: &mut Pen, p: &Panel, x: i32, y: i32, w: i32) -> Result<(), String> {
+    let verdict = p.lux.verdict();
+    let badge = match verdict {
+        Verdict::Within => "PASS",
+        Verdict::Near => "PASS · near limit",
+        Verdict::Over => "FAIL",
+    };
+    let bw = pen.width(badge, BODY) + 36;
+    let bh = line(BODY) + 4;
+    let bx = x + w - bw;
+    let by = y + (line(HEAD) - bh) / 2;
+    pen.rect(R { x: bx, y: by, w: bw, h: bh }, Some(verdict_colour(verdict)), None)?;
+    pen.text(bx + 18, by + 4 + (line(BODY) - BODY as i32) / 2 - 4, BODY, badge, WHITE)?;
+    pen.text_fit(x, y, HEAD, &p.label(), INK, w - bw - 24)
+}
+
+/// Lay out and draw the board.
+pub fn render(b: &Board) -> Result<Sheet, String> {
+    let font = Type::new()?;
+    let n = b.panels.len();
+    if n == 0 {
+        return Err("no panels".into());
+    }
+    let cols = columns_for(n, b.columns) as i32;
+    let rows = (n as i32 + cols - 1) / cols;
+    let width = (b.page.0 as i32).max(2 * MARGIN + cols * MIN_CELL.0 + (cols - 1) * GAP);
+    let title = title_height();
+    let avail = b.page.1 as i32 - 2 * MARGIN - title - (rows - 1) * GAP;
+    let cell_h = (avail / rows).max(MIN_CELL.1);
+    let height = (2 * MARGIN + title + rows * cell_h + (rows - 1) * GAP).max(b.page.1 as i32);
+    let cell_w = (width - 2 * MARGIN - (cols - 1) * GAP) / cols;
+    let (wu, hu) = (width as usize, height as usize);
+    let mut rgb = vec![255u8; wu * hu * 3];
+    let layouts: Vec<PanelLayout> = b
+        .panels
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let (c, r) = (i as i32 % cols, i as i32 / cols);
+            let cell = R {
+                x: MARGIN + c * (cell_w + GAP),
+                y: MARGIN + title + r * (cell_h + GAP),
+                w: cell_w,
+                h: cell_h,
+            };
+            layout_panel(cell, p.relit.height as f64 / p.relit.width.max(1) as f64)
+        })
+        .collect();
+    for (p, l) in b.panels.iter().zip(&layouts) {
+        let img = p.image_rgb(b.capture_lux);
+        blit(&mut rgb, wu, hu, l.artwork, (p.relit.width, p.relit.height, &img));
+        let (mw, mh, map) = &p.map_plot;
+        blit(&mut rgb, wu, hu, l.env, (*mw, *mh, map));
+    }
+    let spans = {
+        let area =
+            BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
+        let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
+        title_block(&mut pen, b, width)?;
+        for (p, l) in b.panels.iter().zip(&layouts) {
+            let c = l.cell;
+            pen.rect(c, None, Some((RULE, 3)))?;
+            let (x, w) = (c.x + PAD, c.w - 2 * PAD);
+            header(&mut pen, p, x, l.header_y, w)?;
+            pen.rect(l.artwork, None, Some((RULE, 2)))?;
+            pen.text_fit(
+                l.env.x,
+                l.caption_y,
+                SMALL,
+                "Seen from the centre (front half); dots: lights",
+                GREY,
+                l.env.w,
+            )?;
+            dots(&mut pen, p, l.env)?;
+            pen.rect(l.env, None, Some((RULE, 2)))?;
+            pen.text_fit(l.plan.x, l.caption_y, SMALL, "Plan, 1 m grid", GREY, l.plan.w)?;
+            let sub = area.clone().shrink((l.plan.x, l.plan.y), (l.plan.w as u32, l.plan.h as u32));
+            let mut within = pen.within(&sub, l.plan);
+            plan(&mut within, p, R { x: 0, y: 0, w: l.plan.w, h: l.plan.h })?;
+            let spans = within.spans;
+            pen.spans.extend(spans);
+            figures(&mut pen, b, p, x, l.figures_y, w)?;
+            if let Some(g) = l.lux_grid {
+                lux_grid(&mut pen, p, g)?;
+            }
+        }
+        area.present().map_err(err)?;
+        pen.spans
+    };
+    let panels =
+        layouts.iter().map(|l| PanelRects { panel: l.cell.px(), image: l.artwork.px() }).collect();
+    for s in &spans {
+        font.draw(&mut rgb, wu, hu, s.x, s.baseline, s.size, &s.text, s.colour);
+    }
+    Ok(Sheet { width: wu, height: hu, rgb, spans, panels })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_fill_rows_evenly() {
+        assert_eq!(columns_for(1, None), 1);
+        assert_eq!(columns_for(4, None), 4);
+        assert_eq!(columns_for(5, None), 3);
+        assert_eq!(columns_for(8, None), 4);
+        assert_eq!(columns_for(9, None), 3);
+        assert_eq!(columns_for(3, Some(7)), 3);
+        assert_eq!(columns_for(6, Some(2)), 2);
+    }
+
+    #[test]
+    fn panel_layouts_stay_in_their_cell() {
+        let cells = [
+            R { x: 0, y: 0, w: 1100, h: 2900 },
+            R { x: 50, y: 80, w: 2300, h: 2900 },
+            R { x: 0, y: 0, w: 1100, h: 1500 },
+            R { x: 0, y: 0, w: 900, h: 1500 },
+        ];
+        for cell in cells {
+            for a in [0.5, 1.0, 1.6] {
+                let l = layout_panel(cell, a);
+                for r in
+                    [Some(l.artwork), Some(l.env), Some(l.plan), l.lux_grid].into_iter().flatten()
+                {
+                    assert!(r.x >= cell.x && r.x + r.w <= cell.x + cell.w, "{cell:?} {a}: {r:?}");
+                    assert!(
+                        r.y >= cell.y && r.y + r.h <= cell.y + cell.h && r.w > 0 && r.h > 0,
+                        "{cell:?} {a}: {r:?}"
+                    );
+                }
+                assert!(!overlaps(l.env, l.plan) && !overlaps(l.artwork, l.env));
+                let bottom = l.figures_y + FIGURE_ROWS as i32 * line(BODY);
+                assert!(bottom <= cell.y + cell.h, "{cell:?} {a}: figures end at {bottom}");
+            }
+        }
+    }
+}

@@ -1,0 +1,728 @@
+//! Preview boards: the presets of a scene side by side on one sheet, for the meetings where
+//! curators, conservators and designers choose a layout.
+//!
+//! One panel per preset: the artwork relit at one common exposure (so brightness
+//! differences show), the environment map at its centre with sampled lights as dots, the
+//! plan of the fixtures, and the figures that decide — lux at the centre, minimum, maximum,
+//! uniformity, the annual exposure against the CIE 157 category's limit, fixtures on and
+//! electrical power — with the relighting method's error against `reference` as
+//! [`crate::report::method_error`] measures it. A title block names the scene, the artwork,
+//! the date, the method and its error.
+//!
+//! [`build`] lights every panel (the slow part: rasterising, sums, the reference);
+//! [`draw::render`] lays the sheet out and draws it with a real font (egui's Ubuntu through
+//! plotters' `ab_glyph`), A3 landscape at 300 dpi by default; [`write`] saves it as PNG or
+//! PDF (the raster with an invisible text layer, so the PDF is searchable) with the
+//! figures beside it as `BOARD.json`. The lux figures are `vitrine lux`'s, preset by
+//! preset ([`LUX_GRID`]).
+
+pub mod draw;
+pub mod pdf;
+pub mod text;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::envmap::raster::RasterOptions;
+use crate::fsutil::{self, FileError};
+use crate::relight::{self, frame::ArtworkFrame, Environment, Exposure, Method, RelightError};
+use crate::report::metrics::Errors;
+use crate::rti::{Encoding, Rti, RtiFile};
+use crate::sampling::DirLight;
+use crate::scene::lux::{lux_report, LuxReport, Verdict};
+use crate::scene::model::{Light, SceneError};
+use crate::scene::Scene;
+
+/// The lux grid of every panel's figures: `vitrine lux`'s default, so a panel's figures are
+/// that command's for its preset.
+pub const LUX_GRID: (usize, usize) = (5, 3);
+/// A3 landscape at 300 dpi.
+pub const A3_300DPI: (usize, usize) = (4961, 3508);
+/// Print resolution the page size is given at (pixels per inch).
+pub const DPI: f64 = 300.0;
+/// Pixels on the longer side of the grid the method's error is measured on (the report's).
+pub const ERROR_SIDE: usize = 32;
+/// Lights drawn as dots on each environment thumbnail.
+pub const THUMBNAIL_LIGHTS: usize = 48;
+
+#[derive(Debug, thiserror::Error)]
+pub enum BoardError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Relight(#[from] RelightError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("{}: write the board as .png or .pdf", .0.display())]
+    Format(PathBuf),
+    #[error("{}: drawing the board failed ({why})", path.display())]
+    Draw { path: PathBuf, why: String },
+    #[error("{}: {why}", scene.display())]
+    Options { scene: PathBuf, why: String },
+}
+
+/// The exposure the panels share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BoardExposure {
+    /// This illuminance (lux) shows as the capture's level on every panel; `None`: the
+    /// median of the panels' centres.
+    Common(Option<f64>),
+    /// Each panel exposed for its own centre (brightness differences hidden).
+    PerPanel,
+}
+
+#[derive(Debug, Clone)]
+pub struct BoardOptions {
+    /// The lighting states, one panel each (`None`: the scene as saved).
+    pub presets: Vec<Option<String>>,
+    pub exposure: BoardExposure,
+    /// Panels per row (default: all in one row up to four, then two rows, ...).
+    pub columns: Option<usize>,
+    /// Default: `moments` for PTMs, `hsh-direct` for HSH.
+    pub method: Option<Method>,
+    /// Lights for `lights` and `per-light`.
+    pub count: usize,
+    /// Height of the maps rasterised at the artwork (width twice).
+    pub map_height: usize,
+    /// K of the K × K grid; `None`: what each preset needs ([`relight::default_grid`]).
+    pub grid: Option<usize>,
+    pub bounce: bool,
+    /// Page in pixels (at [`DPI`]).
+    pub page: (usize, usize),
+    /// Printed in the title block (see [`date_now`]).
+    pub date: String,
+    /// Encoding override (default: the scene's capture settings, else the sidecar's).
+    pub encoding: Option<Encoding>,
+}
+
+impl Default for BoardOptions {
+    fn default() -> Self {
+        Self {
+            presets: Vec::new(),
+            exposure: BoardExposure::Common(None),
+            columns: None,
+            method: None,
+            count: 256,
+            map_height: crate::report::SCENE_MAP_HEIGHT,
+            grid: None,
+            bounce: true,
+            page: A3_300DPI,
+            date: date_now(),
+            encoding: None,
+        }
+    }
+}
+
+/// Now (UTC, to the minute), or `SOURCE_DATE_EPOCH` where it is set, so a board can be
+/// made reproducibly.
+pub fn date_now() -> String {
+    let t = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+        .map(|s| std::time::UNIX_EPOCH + std::time::Duration::from_secs(s))
+        .unwrap_or_else(std::time::SystemTime::now);
+    let s = humantime::format_rfc3339_seconds(t).to_string();
+    // 2026-12-12T20:31:35Z → 2026-12-12 20:31 UTC
+    format!("{} {} UTC", &s[..10], &s[11..16])
+}
+
+/// What the plan shows of one fixture, in plan coordinates (world x, world z; metres).
+#[derive(Debug, Clone)]
+pub enum PlanShape {
+    /// A track light and where its aim meets the artwork's plane (or a metre along it).
+    Track { at: (f64, f64), aim_to: (f64, f64) },
+    /// An area light or skylight opening, projected onto the floor.
+    Area { outline: Vec<(f64, f64)>, sky: bool },
+    /// Distant light: no place in the room.
+    Distant,
+}
+
+#[derive(Debug, Clone)]
+pub struct PlanFixture {
+    pub id: String,
+    /// 0 when off.
+    pub output: f64,
+    pub shape: PlanShape,
+}
+
+/// The plan of one lighting state.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// (min x, min z), (max x, max z) of what is drawn.
+    pub bounds: ((f64, f64), (f64, f64)),
+    /// Room surfaces projected onto the floor.
+    pub room: Vec<Vec<(f64, f64)>>,
+    /// The artwork's bottom edge, left to right.
+    pub artwork: ((f64, f64), (f64, f64)),
+    pub fixtures: Vec<PlanFixture>,
+}
+
+fn xz(p: DVec3) -> (f64, f64) {
+    (p.x, p.z)
+}
+
+impl Plan {
+    pub fn of(scene: &Scene) -> Self {
+        let a = &scene.artwork;
+        let bounds_of = |pts: &mut dyn Iterator<Item = (f64, f64)>| {
+            pts.fold(
+                ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY)),
+                |(lo, hi), p| ((lo.0.min(p.0), lo.1.min(p.1)), (hi.0.max(p.0), hi.1.max(p.1))),
+            )
+        };
+        let room: Vec<Vec<(f64, f64)>> = scene
+            .room
+            .iter()
+            .map(|s| {
+                [s.corner, s.corner + s.edge_u, s.corner + s.edge_u + s.edge_v, s.corner + s.edge_v]
+                    .map(xz)
+                    .to_vec()
+            })
+            .collect();
+        let half = a.right * (a.width_m / 2.0);
+        let artwork = (xz(a.center - half), xz(a.center + half));
+        let fixtures: Vec<PlanFixture> = scene
+            .fixtures
+            .iter()
+            .map(|f| {
+                let shape = match &f.light {
+                    Light::Track { position, aim, .. } => {
+                        // Where the aim meets the artwork's plane, if it does ahead.
+                        let denom = aim.dot(a.normal);
+                        let t = if denom < -1e-9 {
+                            (a.center - *position).dot(a.normal) / denom
+                        } else {
+                            1.0
+                        };
+                        let to = *position + *aim * t.clamp(0.0, 50.0);
+                        PlanShape::Track { at: xz(*position), aim_to: xz(to) }
+                    }
+                    Light::Area { polygon, .. } => PlanShape::Area {
+                        outline: polygon.iter().map(|p| xz(*p)).collect(),
+                        sky: false,
+                    },
+                    Light::Skylight(s) => PlanShape::Area {
+                        outline: s.polygon.iter().map(|p| xz(*p)).collect(),
+                        sky: true,
+                    },
+                    Light::Distant { .. } => PlanShape::Distant,
+                };
+                PlanFixture { id: f.id.clone(), output: f.output(), shape }
+            })
+            .collect();
+        // What matters: the artwork and the fixtures, 0.7 m around them, within the room.
+        let mut core =
+            [artwork.0, artwork.1].into_iter().chain(fixtures.iter().flat_map(
+                |f| match &f.shape {
+                    PlanShape::Track { at, .. } => vec![*at],
+                    PlanShape::Area { outline, .. } => outline.clone(),
+                    PlanShape::Distant => Vec::new(),
+                },
+            ));
+        let (mut lo, mut hi) = bounds_of(&mut core);
+        lo = (lo.0 - 0.7, lo.1 - 0.7);
+        hi = (hi.0 + 0.7, hi.1 + 0.7);
+        let (rlo, rhi) = bounds_of(&mut room.iter().flatten().copied());
+        if rlo.0.is_finite() {
+            let m = 0.3;
+            lo = (lo.0.max(rlo.0 - m), lo.1.max(rlo.1 - m));
+            hi = (hi.0.min(rhi.0 + m), hi.1.min(rhi.1 + m));
+        }
+        Self { bounds: (lo, hi), room, artwork, fixtures }
+    }
+}
+
+/// One lit panel.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    pub preset: Option<String>,
+    /// `vitrine lux` for this preset ([`LUX_GRID`]).
+    pub lux: LuxReport,
+    pub fixtures_on: usize,
+    pub fixtures: usize,
+    /// Electrical power of the fixtures on, dimmed (W), and whether every one states it.
+    pub power_w: f64,
+    pub power_known: bool,
+    /// K of the K × K grid this panel was lit with.
+    pub grid: usize,
+    /// The centre's illuminance by its environment map (bounce included), lux.
+    pub centre_map_lux: f64,
+    /// The relit artwork (linear, before exposure).
+    pub relit: relight::Relit,
+    /// The centre map tone-mapped, turned about the vertical so that the artwork's normal
+    /// is in the middle, and cut to the hemisphere in front of it (RGB8, square).
+    pub map_plot: (usize, usize, Vec<u8>),
+    /// The lat-long `u` at the middle of `map_plot`.
+    pub map_u_centre: f64,
+    pub map_size: (usize, usize),
+    /// [`THUMBNAIL_LIGHTS`] sampled lights, drawn as dots on the map.
+    pub lights: Vec<DirLight>,
+    /// The method against `reference` on the centre map ([`crate::report::method_error`]).
+    pub error: Errors,
+    pub plan: Plan,
+    /// The exposure this panel is displayed at (lux shown as the capture's level).
+    pub exposure_lux: f64,
+    pub build_ms: f64,
+}
+
+impl Panel {
+    pub fn label(&self) -> String {
+        self.preset.clone().unwrap_or_else(|| "as saved".into())
+    }
+
+    /// The relit artwork as RGB8 at the artwork's resolution, at the panel's exposure.
+    pub fn image_rgb(&self, capture_lux: f64) -> Vec<u8> {
+        let rgba = self.relit.display(Exposure::Lux(self.exposure_lux), capture_lux);
+        rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+    }
+}
+
+/// Everything a board shows.
+#[derive(Debug, Clone)]
+pub struct Board {
+    pub scene_name: String,
+    pub scene_file: String,
+    pub artwork_name: String,
+    /// "PTM LRGB 402 × 395, sRGB-encoded"
+    pub artwork_desc: String,
+    pub artwork_size_m: (f64, f64),
+    pub date: String,
+    pub method: Method,
+    pub count: usize,
+    pub map_height: usize,
+    pub bounce: bool,
+    pub exposure: BoardExposure,
+    pub capture_lux: f64,
+    pub capture_lux_known: bool,
+    pub capture_width_deg: Option<f64>,
+    pub columns: Option<usize>,
+    pub page: (usize, usize),
+    pub panels: Vec<Panel>,
+    pub build_s: f64,
+}
+
+/// A lat-long image turned so that column `u_centre` (0..1) is in the middle.
+fn rolled((w, h, rgb): (usize, usize, Vec<u8>), u_centre: f64) -> (usize, usize, Vec<u8>) {
+    let shift = ((u_centre - 0.5) * w as f64).round().rem_euclid(w.max(1) as f64) as usize;
+    let mut out = vec![0u8; rgb.len()];
+    for y in 0..h {
+        for x in 0..w {
+            let from = (y * w + (x + shift) % w) * 3;
+            out[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&rgb[from..from + 3]);
+        }
+    }
+    (w, h, out)
+}
+
+/// The middle half of a lat-long image's columns: the hemisphere in front of the artwork
+/// once [`rolled`] puts its normal in the middle.
+fn front_half((w, h, rgb): (usize, usize, Vec<u8>)) -> (usize, usize, Vec<u8>) {
+    let (x0, x1) = (w / 4, w - w / 4);
+    let out = (0..h).flat_map(|y| rgb[(y * w + x0) * 3..(y * w + x1) * 3].to_vec()).collect();
+    (x1 - x0, h, out)
+}
+
+/// The median of the panels' centre illuminances (by their maps).
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.retain(|x| x.is_finite() && *x > 0.0);
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+}
+
+/// The presets of `scene` by name, checked (`all`: every preset, or the scene as saved
+/// where it has none).
+pub fn resolve_presets(
+    scene: &Scene,
+    names: &[String],
+    all: bool,
+) -> Result<Vec<Option<String>>, BoardError> {
+    if all {
+        let p: Vec<Option<String>> =
+            scene.document.presets.iter().map(|p| Some(p.name.clone())).collect();
+        return Ok(if p.is_empty() { vec![None] } else { p });
+    }
+    if names.is_empty() {
+        return Err(BoardError::Options {
+            scene: scene.path.clone(),
+            why: "no presets asked for: give --presets a,b,c or --all".into(),
+        });
+    }
+    for n in names {
+        scene.with_preset(n)?;
+    }
+    Ok(names.iter().map(|n| Some(n.clone())).collect())
+}
+
+/// A short description of an artwork file.
+fn describe(rti: &Rti, encoding: Encoding) -> String {
+    format!(
+        "{} {} × {} px, {}",
+        rti.kind().replace("PTM_FORMAT_", "PTM ").replace('_', " "),
+        rti.width(),
+        rti.height(),
+        match encoding {
+            Encoding::Srgb => "sRGB-encoded",
+            Encoding::Linear => "linear",
+        }
+    )
+}
+
+/// Light every panel. `progress(done, total, what)` is called as each step finishes.
+pub fn build(
+    scene: &Scene,
+    art: &RtiFile,
+    artwork_name: &str,
+    opts: &BoardOptions,
+    progress: crate::report::Progress,
+) -> Result<Board, BoardError> {
+    let start = Instant::now();
+    if opts.presets.is_empty() {
+        return Err(BoardError::Options {
+            scene: scene.path.clone(),
+            why: "a board needs at least one preset".into(),
+        });
+    }
+    let rti = &art.rti;
+    let is_hsh = matches!(rti, Rti::Hsh(_));
+    let method = opts.method.unwrap_or(if is_hsh { Method::HshDirect } else { Method::Moments });
+    match (method, is_hsh) {
+        (Method::Moments, true) | (Method::HshSh | Method::HshDirect, false) => {
+            return Err(BoardError::Options {
+                scene: scene.path.clone(),
+                why: format!(
+                    "--method {} does not apply to this {} artwork",
+                    method.name(),
+                    if is_hsh { "HSH" } else { "PTM" }
+                ),
+            })
+        }
+        _ => {}
+    }
+    let encoding = opts.encoding.or(scene.artwork.encoding).unwrap_or(art.sidecar.encoding);
+    let capture_lux = scene.artwork.capture_illuminance_lux.unwrap_or(1.0);
+    let mut ropts = relight::Options::new(method, encoding, capture_lux);
+    ropts.count = opts.count.max(1);
+    ropts.min_angle_rad = scene.artwork.capture_angular_width_rad.unwrap_or(0.0);
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let per_light = matches!(method, Method::PerLight | Method::Reference);
+    let raster = RasterOptions {
+        height: opts.map_height.clamp(8, 2048),
+        bounce: opts.bounce,
+        ..RasterOptions::default()
+    };
+    // Dots on the thumbnails: where the light comes from, merged at the capture's width.
+    let mut dots = ropts.clone();
+    dots.count = THUMBNAIL_LIGHTS;
+    let total = opts.presets.len() * 3 + 1;
+    let mut done = 0;
+    let mut step = |what: &str| {
+        done += 1;
+        progress(done, total, what);
+    };
+    let mut panels = Vec::with_capacity(opts.presets.len());
+    for preset in &opts.presets {
+        let t = Instant::now();
+        let label = preset.clone().unwrap_or_else(|| "as saved".into());
+        let lit = match preset {
+            Some(p) => scene.with_preset(p)?,
+            None => scene.clone(),
+        };
+        let k = if per_light {
+            1
+        } else {
+            opts.grid.unwrap_or_else(|| relight::default_grid(&lit)).clamp(1, 9)
+        };
+        let envs = relight::scene_environments(&lit, k, &raster);
+        step(&format!("{label}: rasterised {k}×{k}"));
+        let relit = relight::relight(rti, &envs, &frame, &ropts)?;
+        step(&format!("{label}: relit"));
+        let centre = &envs[(k / 2) * k + k / 2];
+        let Environment::Map(map) = centre else {
+            return Err(RelightError::Unsupported("a scene's environment is a map".into()).into());
+        };
+        let error = crate::report::method_error(rti, map, &frame, &ropts, ERROR_SIDE)?;
+        let lights = relight::lights_of(centre, frame.normal, &dots);
+        let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
+        let map_plot = front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
+        let centre_map_lux = crate::envmap::luminance(map.illuminance(frame.normal));
+        step(&format!("{label}: error against reference"));
+        let (power_w, power_known) = lit.power_w();
+        panels.push(Panel {
+            preset: preset.clone(),
+            lux: lux_report(&lit, preset.as_deref(), LUX_GRID.0, LUX_GRID.1),
+            fixtures_on: lit.fixtures_on(),
+            fixtures: lit.fixtures.len(),
+            power_w,
+            power_known,
+            grid: k,
+            centre_map_lux,
+            relit,
+            map_plot,
+            map_u_centre,
+            map_size: (map.width(), map.height()),
+            lights,
+            error,
+            plan: Plan::of(&lit),
+            exposure_lux: 1.0,
+            build_ms: t.elapsed().as_secs_f64() * 1e3,
+        });
+    }
+    let common = match opts.exposure {
+        BoardExposure::Common(Some(l)) => Some(l),
+        BoardExposure::Common(None) => {
+            Some(median(panels.iter().map(|p| p.centre_map_lux).collect()).unwrap_or(1.0))
+        }
+        BoardExposure::PerPanel => None,
+    };
+    for p in &mut panels {
+        p.exposure_lux = match common {
+            Some(l) => l,
+            None if p.centre_map_lux > 0.0 => p.centre_map_lux,
+            None => 1.0,
+        };
+    }
+    let exposure = match (opts.exposure, common) {
+        (BoardExposure::Common(_), Some(l)) => BoardExposure::Common(Some(l)),
+        (e, _) => e,
+    };
+    step("lit");
+    Ok(Board {
+        scene_name: scene.name.clone(),
+        scene_file: scene
+            .path
+            .file_name()
+            .map_or_else(|| scene.path.display().to_string(), |n| n.to_string_lossy().into_owned()),
+        artwork_name: artwork_name.to_string(),
+        artwork_desc: describe(rti, encoding),
+        artwork_size_m: (scene.artwork.width_m, scene.artwork.height_m),
+        date: opts.date.clone(),
+        method,
+        count: ropts.count,
+        map_height: raster.height,
+        bounce: opts.bounce,
+        exposure,
+        capture_lux,
+        capture_lux_known: scene.artwork.capture_illuminance_lux.is_some(),
+        capture_width_deg: scene.artwork.capture_angular_width_rad.map(f64::to_degrees),
+        columns: opts.columns,
+        page: opts.page,
+        panels,
+        build_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// A rectangle on the sheet, pixels: `[x, y, width, height]`.
+pub type PxRect = [usize; 4];
+
+/// The method's error of one panel, as the sidecar gives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ErrorFigures {
+    pub de95: f64,
+    pub rel_rmse: f64,
+    pub brightness_ratio: f64,
+}
+
+/// One panel's figures in `BOARD.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PanelFigures {
+    /// The preset's name (`null`: the scene as saved).
+    pub preset: Option<String>,
+    pub center_lux: f64,
+    pub min_lux: f64,
+    pub max_lux: f64,
+    pub mean_lux: f64,
+    /// E_min / E_avg.
+    pub uniformity: f64,
+    /// E_min / E_max.
+    pub uniformity_min_max: f64,
+    pub annual_lux_hours: f64,
+    pub annual_limit_lux_hours: Option<f64>,
+    pub limit_lux: Option<f64>,
+    pub passes: bool,
+    pub verdict: Verdict,
+    pub fixtures_on: usize,
+    pub fixtures: usize,
+    /// Of the fixtures on (W); `power_known` false where one of them states none.
+    pub power_w: f64,
+    pub power_known: bool,
+    pub grid: usize,
+    /// The lux shown as the capture's level on this panel.
+    pub exposure_lux: f64,
+    pub method_error: ErrorFigures,
+    /// Where the panel and its relit artwork lie on the sheet.
+    pub panel_rect: PxRect,
+    pub image_rect: PxRect,
+}
+
+/// `BOARD.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Sidecar {
+    pub scene: String,
+    pub scene_file: String,
+    pub artwork: String,
+    pub date: String,
+    pub method: &'static str,
+    pub map: String,
+    pub bounce: bool,
+    /// The common exposure (lux shown as the capture's level); `null` when each panel is
+    /// exposed for its own centre.
+    pub exposure_lux: Option<f64>,
+    pub page_px: (usize, usize),
+    pub dpi: f64,
+    pub build_s: f64,
+    pub panels: Vec<PanelFigures>,
+}
+
+impl Sidecar {
+    pub fn of(board: &Board, sheet: &draw::Sheet) -> Self {
+        let panels = board
+            .panels
+            .iter()
+            .zip(&sheet.panels)
+            .map(|(p, r)| {
+                let l = &p.lux;
+                PanelFigures {
+                    preset: p.preset.clone(),
+                    center_lux: l.center_lux,
+                    min_lux: l.min_lux,
+                    max_lux: l.max_lux,
+                    mean_lux: l.mean_lux,
+                    uniformity: l.uniformity_min_mean,
+                    uniformity_min_max: l.uniformity_min_max,
+                    annual_lux_hours: l.annual_lux_hours,
+                    annual_limit_lux_hours: l.annual_limit_lux_hours,
+                    limit_lux: l.limit_lux,
+                    passes: l.passes,
+                    verdict: l.verdict(),
+                    fixtures_on: p.fixtures_on,
+                    fixtures: p.fixtures,
+                    power_w: p.power_w,
+                    power_known: p.power_known,
+                    grid: p.grid,
+                    exposure_lux: p.exposure_lux,
+                    method_error: ErrorFigures {
+                        de95: p.error.de95,
+                        rel_rmse: p.error.rel_rmse,
+                        brightness_ratio: p.error.brightness_ratio,
+                    },
+                    panel_rect: r.panel,
+                    image_rect: r.image,
+                }
+            })
+            .collect();
+        Self {
+            scene: board.scene_name.clone(),
+            scene_file: board.scene_file.clone(),
+            artwork: board.artwork_name.clone(),
+            date: board.date.clone(),
+            method: board.method.name(),
+            map: format!("{}x{}", board.map_height * 2, board.map_height),
+            bounce: board.bounce,
+            exposure_lux: match board.exposure {
+                BoardExposure::Common(l) => l,
+                BoardExposure::PerPanel => None,
+            },
+            page_px: (sheet.width, sheet.height),
+            dpi: DPI,
+            build_s: board.build_s,
+            panels,
+        }
+    }
+}
+
+/// The sidecar's path: `BOARD.json` beside `BOARD.png` / `BOARD.pdf`.
+pub fn sidecar_path(out: &Path) -> PathBuf {
+    out.with_extension("json")
+}
+
+/// What [`write`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub board: PathBuf,
+    pub sidecar: PathBuf,
+    pub size_px: (usize, usize),
+    pub draw_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Pdf,
+}
+
+impl Format {
+    pub fn of(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Some(Self::Png),
+            "pdf" => Some(Self::Pdf),
+            _ => None,
+        }
+    }
+}
+
+/// Draw the board and write it (PNG or PDF, by the extension) with its sidecar, both
+/// atomically.
+pub fn write(board: &Board, out: &Path) -> Result<Written, BoardError> {
+    let format = Format::of(out).ok_or_else(|| BoardError::Format(out.to_path_buf()))?;
+    let t = Instant::now();
+    let sheet =
+        draw::render(board).map_err(|why| BoardError::Draw { path: out.to_path_buf(), why })?;
+    let bytes = match format {
+        Format::Png => crate::imageio::png_bytes(sheet.width, sheet.height, &sheet.rgb)
+            .map_err(|why| BoardError::Draw { path: out.to_path_buf(), why })?,
+        Format::Pdf => {
+            pdf::pdf_bytes(&sheet, &format!("{} — lighting board", board.scene_name), &board.date)
+        }
+    };
+    let sidecar = sidecar_path(out);
+    let mut json = serde_json::to_vec_pretty(&Sidecar::of(board, &sheet))
+        .map_err(|e| BoardError::Draw { path: sidecar.clone(), why: e.to_string() })?;
+    json.push(b'\n');
+    fsutil::write_atomic(out, &bytes)?;
+    fsutil::write_atomic(&sidecar, &json)?;
+    Ok(Written {
+        board: out.to_path_buf(),
+        sidecar,
+        size_px: (sheet.width, sheet.height),
+        draw_s: t.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts_ignores_dark_panels() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), Some(2.5));
+        assert_eq!(median(vec![0.0, 5.0]), Some(5.0));
+        assert_eq!(median(vec![0.0]), None);
+    }
+
+    #[test]
+    fn a_rolled_map_puts_the_asked_column_in_the_middle() {
+        let (w, h) = (8, 2);
+        let rgb: Vec<u8> = (0..w * h).flat_map(|i| [(i % w) as u8; 3]).collect();
+        // Column 1 (u = 1.5 / 8) to the middle (column 4).
+        let (_, _, out) = rolled((w, h, rgb), 1.5 / 8.0);
+        assert_eq!(out[4 * 3], 1);
+        assert_eq!(out[(w + 4) * 3], 1);
+        assert_eq!(out[0], 5);
+    }
+
+    #[test]
+    fn the_sidecar_sits_beside_the_board() {
+        assert_eq!(sidecar_path(Path::new("out/b.png")), PathBuf::from("out/b.json"));
+        assert_eq!(Format::of(Path::new("B.PDF")), Some(Format::Pdf));
+        assert_eq!(Format::of(Path::new("b.jpg")), None);
+    }
+}
