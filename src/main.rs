@@ -318,7 +318,7 @@ struct BoardArgs {
     artwork: Option<PathBuf>,
     /// The illuminance (lux) that shows as the capture's level on every panel; default the
     /// median of the panels' centres.
-    #[arg(long, conflicts_with = "own_exposure")]
+    #[arg(long, conflicts_with = "own_exposure", allow_hyphen_values = true)]
     exposure_lux: Option<f64>,
     /// Expose each panel for its own centre instead (hides the brightness differences).
     #[arg(long)]

@@ -6,28 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{run_vitrine, shared_data};
-
-/// Runs vitrine expecting failure: exit code 1 (not a panic's 101), one line on stderr
-/// that contains every `needle`.
-fn expect_error(args: &[&str], needles: &[&str]) {
-    let (code, _, err) = run_vitrine(args);
-    assert_eq!(code, 1, "{args:?}: exit {code}, stderr: {err}");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{args:?}: not one line: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: '{n}' missing from: {err}");
-    }
-}
-
-/// Runs vitrine expecting a usage error: clap's exit code 2, no panic, `needle` in the
-/// first line.
-fn expect_usage_error(args: &[&str], needle: &str) {
-    let (code, _, err) = run_vitrine(args);
-    assert_eq!(code, 2, "{args:?}: exit {code}, stderr: {err}");
-    assert!(!err.contains("panicked"));
-    assert!(err.lines().next().unwrap_or("").contains(needle), "{args:?}: {err}");
-}
+use common::{expect_error, expect_usage_error, run_vitrine, shared_data};
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> String {
     let p = dir.join(name);

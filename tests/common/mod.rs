@@ -51,6 +51,27 @@ pub fn run_vitrine(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// Runs vitrine expecting failure: exit code 1 (not a panic's 101), one line on stderr
+/// that contains every `needle`.
+pub fn expect_error(args: &[&str], needles: &[&str]) {
+    let (code, _, err) = run_vitrine(args);
+    assert_eq!(code, 1, "{args:?}: exit {code}, stderr: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: not one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: '{n}' missing from: {err}");
+    }
+}
+
+/// Runs vitrine expecting a usage error: clap's exit code 2, no panic, `needle` in the
+/// first line.
+pub fn expect_usage_error(args: &[&str], needle: &str) {
+    let (code, _, err) = run_vitrine(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr: {err}");
+    assert!(!err.contains("panicked"));
+    assert!(err.lines().next().unwrap_or("").contains(needle), "{args:?}: {err}");
+}
+
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }

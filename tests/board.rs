@@ -1,0 +1,307 @@
+//! Preview boards: the panels are the presets asked for, each panel's figures are what
+//! `vitrine lux` says for its preset, panels differ where their presets do (and the
+//! brightness of each relit artwork follows its lux at the common exposure), the PDF is
+//! one A3 page with its text searchable, bad requests are one-line errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
+
+mod common;
+
+use std::path::Path;
+
+use common::{expect_error, expect_usage_error, run_vitrine};
+use serde_json::Value;
+use vitrine::board::{self, BoardOptions};
+use vitrine::relight::{frame::ArtworkFrame, Method, Options};
+use vitrine::scene::Scene;
+use vitrine::{DEFAULT_SCENE, SAMPLE_ARTWORK};
+
+fn sidecar(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Mean Rec. 709 luma (of the sRGB bytes) and the pixels of `rect` of an RGB image.
+fn crop(img: &image::RgbImage, rect: &Value) -> (f64, Vec<u8>) {
+    let r: Vec<u32> = rect.as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u32).collect();
+    let mut px = Vec::new();
+    let mut sum = 0.0;
+    for y in r[1]..r[1] + r[3] {
+        for x in r[0]..r[0] + r[2] {
+            let p = img.get_pixel(x, y).0;
+            sum += 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
+            px.extend_from_slice(&p);
+        }
+    }
+    (sum / (r[2] * r[3]) as f64, px)
+}
+
+#[test]
+fn a_board_of_every_preset_has_lux_figures_and_differs_where_presets_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("board.png");
+    let (code, _, err) = run_vitrine(&[
+        "board",
+        DEFAULT_SCENE,
+        "--all",
+        "--size",
+        "64",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
+    let presets: Vec<String> = scene.document.presets.iter().map(|p| p.name.clone()).collect();
+    assert!(presets.len() >= 4, "the default scene has its four presets");
+
+    let json = sidecar(&dir.path().join("board.json"));
+    let panels = json["panels"].as_array().unwrap();
+    assert_eq!(panels.len(), presets.len());
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert!(img.width() >= 2400, "{} px wide", img.width());
+    assert_eq!((img.width(), img.height()), (4961, 3508), "A3 landscape at 300 dpi");
+    let exposure = json["exposure_lux"].as_f64().unwrap();
+
+    let mut looks = Vec::new();
+    for (panel, name) in panels.iter().zip(&presets) {
+        assert_eq!(panel["preset"].as_str(), Some(name.as_str()));
+        let (code, lux, err) = run_vitrine(&["lux", DEFAULT_SCENE, "--preset", name, "--json"]);
+        assert_eq!(code, 0, "{err}");
+        let lux: Value = serde_json::from_str(&lux).unwrap();
+        for (ours, theirs) in [
+            ("center_lux", "center_lux"),
+            ("min_lux", "min_lux"),
+            ("max_lux", "max_lux"),
+            ("mean_lux", "mean_lux"),
+            ("uniformity", "uniformity_min_mean"),
+            ("uniformity_min_max", "uniformity_min_max"),
+            ("annual_lux_hours", "annual_lux_hours"),
+            ("annual_limit_lux_hours", "annual_limit_lux_hours"),
+            ("passes", "passes"),
+        ] {
+            assert_eq!(panel[ours], lux[theirs], "{name}: {ours}");
+        }
+        // One common exposure on every panel.
+        assert_eq!(panel["exposure_lux"].as_f64(), Some(exposure));
+        let e = &panel["method_error"];
+        assert!(
+            e["de95"].as_f64().unwrap() < 3.0 && e["rel_rmse"].as_f64().unwrap() < 0.1,
+            "{name}: {e}"
+        );
+        let (mean, px) = crop(&img, &panel["image_rect"]);
+        looks.push((name.clone(), panel["center_lux"].as_f64().unwrap(), mean, px));
+    }
+    // Panels differ where presets differ, and at one exposure the brighter preset looks
+    // brighter: the order of mean luma is the order of centre lux.
+    for (i, a) in looks.iter().enumerate() {
+        for b in &looks[i + 1..] {
+            let differing = a.3.iter().zip(&b.3).filter(|(x, y)| x.abs_diff(**y) > 8).count();
+            assert!(
+                differing > a.3.len() / 20,
+                "{} and {} look alike ({differing} bytes differ)",
+                a.0,
+                b.0
+            );
+            if (a.1 / b.1).ln().abs() > 0.3 {
+                assert_eq!(
+                    a.1 > b.1,
+                    a.2 > b.2,
+                    "{} ({:.0} lx, luma {:.1}) vs {} ({:.0} lx, luma {:.1})",
+                    a.0,
+                    a.1,
+                    a.2,
+                    b.0,
+                    b.1,
+                    b.2
+                );
+            }
+        }
+    }
+    // The verdict the lux figures give is the board's.
+    for p in panels {
+        let over = p["verdict"] == "over";
+        assert_eq!(over, !p["passes"].as_bool().unwrap());
+    }
+}
+
+#[test]
+fn presets_can_be_chosen_and_exposed_as_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("two.png");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = run_vitrine(&[
+        "board",
+        DEFAULT_SCENE,
+        "--presets",
+        "left only,full",
+        "--exposure-lux",
+        "100",
+        "--size",
+        "32",
+        "-o",
+        o,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let json = sidecar(&dir.path().join("two.json"));
+    let names: Vec<&str> =
+        json["panels"].as_array().unwrap().iter().map(|p| p["preset"].as_str().unwrap()).collect();
+    assert_eq!(names, ["left only", "full"], "in the order asked");
+    assert_eq!(json["exposure_lux"].as_f64(), Some(100.0));
+
+    let (code, _, err) = run_vitrine(&[
+        "board",
+        DEFAULT_SCENE,
+        "--presets",
+        "left only,full",
+        "--own-exposure",
+        "--size",
+        "32",
+        "-o",
+        o,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let json = sidecar(&dir.path().join("two.json"));
+    assert!(json["exposure_lux"].is_null());
+    let e: Vec<f64> = json["panels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["exposure_lux"].as_f64().unwrap())
+        .collect();
+    assert!(e[1] > 10.0 * e[0], "each panel at its own centre: {e:?}");
+}
+
+#[test]
+fn a_pdf_board_is_one_a3_page_with_searchable_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("board.pdf");
+    let (code, _, err) = run_vitrine(&[
+        "board",
+        DEFAULT_SCENE,
+        "--presets",
+        "full,accent",
+        "--size",
+        "32",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let pdf = std::fs::read(&out).unwrap();
+    assert!(pdf.starts_with(b"%PDF-"));
+    assert!(pdf.trim_ascii_end().ends_with(b"%%EOF"));
+    let text = String::from_utf8_lossy(&pdf);
+    assert_eq!(
+        text.matches("/Type /Page\n").count() + text.matches("/Type /Page ").count(),
+        1,
+        "one page"
+    );
+    // 4961 × 3508 px at 300 dpi in points: A3 landscape (420 × 297 mm).
+    let mb = text.split("/MediaBox [").nth(1).unwrap();
+    let v: Vec<f64> =
+        mb.split(']').next().unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+    assert!(
+        (v[2] - 420.0 / 25.4 * 72.0).abs() < 1.0 && (v[3] - 297.0 / 25.4 * 72.0).abs() < 1.0,
+        "{v:?}"
+    );
+    assert!(text.contains("/Width 4961") && text.contains("/Height 3508"));
+    for needle in ["(full)", "(accent)", "(Centre)", "(Method error)", "/Helvetica", "/Title"] {
+        assert!(text.contains(needle), "{needle} not in the PDF");
+    }
+    assert_eq!(sidecar(&dir.path().join("board.json"))["panels"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn bad_board_requests_are_one_line_errors_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("b.png");
+    let p = png.to_str().unwrap();
+    expect_error(
+        &["board", DEFAULT_SCENE, "--presets", "full,dusk", "-o", p],
+        &["a-small-gallery.scene.json", "\"dusk\"", "no such preset"],
+    );
+    expect_error(&["board", DEFAULT_SCENE, "--all", "-o", "b.jpg"], &["b.jpg", ".png or .pdf"]);
+    expect_error(
+        &["board", DEFAULT_SCENE, "--all", "--exposure-lux", "-3", "-o", p],
+        &["--exposure-lux"],
+    );
+    expect_error(&["board", DEFAULT_SCENE, "--all", "--columns", "0", "-o", p], &["--columns"]);
+    expect_error(
+        &["board", DEFAULT_SCENE, "--all", "--artwork", "missing.ptm", "-o", p],
+        &["missing.ptm"],
+    );
+    expect_error(&["board", "missing.scene.json", "--all", "-o", p], &["missing.scene.json"]);
+    expect_usage_error(&["board", DEFAULT_SCENE, "-o", p], "required arguments");
+    expect_usage_error(
+        &["board", DEFAULT_SCENE, "--all", "--presets", "full", "-o", p],
+        "--presets",
+    );
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none(), "nothing written");
+}
+
+#[test]
+fn every_line_of_a_board_has_its_glyphs_and_prints_at_least_8_pt() {
+    let scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
+    let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
+    let presets = board::resolve_presets(&scene, &[], true).unwrap();
+    let opts = BoardOptions {
+        presets,
+        map_height: 32,
+        date: "2026-12-12 20:00 UTC".into(),
+        ..Default::default()
+    };
+    let steps = std::sync::Mutex::new(Vec::new());
+    let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|done, total, _| {
+        steps.lock().unwrap().push((done, total));
+    })
+    .unwrap();
+    let steps = steps.into_inner().unwrap();
+    assert!(steps.windows(2).all(|w| w[1].0 == w[0].0 + 1), "progress counts up one by one");
+    assert_eq!(steps.last().map(|s| s.0), steps.last().map(|s| s.1), "and ends at its total");
+    let sheet = board::draw::render(&b).unwrap();
+    let font = board::text::Type::new().unwrap();
+    let all: String = sheet.spans.iter().map(|s| s.text.as_str()).collect();
+    assert!(font.missing(&all).is_empty(), "no glyph for {:?}", font.missing(&all));
+    let smallest = sheet.spans.iter().map(|s| s.size).fold(f64::INFINITY, f64::min);
+    assert!(smallest * 72.0 / board::DPI >= 7.5, "smallest text {smallest} px");
+    // The figures printed are the lux report's.
+    for p in &b.panels {
+        let centre = format!("{:.1} lx direct", p.lux.center_lux);
+        let centre_big = format!("{:.0} lx direct", p.lux.center_lux);
+        assert!(
+            all.contains(&centre) || all.contains(&centre_big),
+            "{}: {centre} not printed",
+            p.label()
+        );
+        assert!(all.contains(&p.label()));
+    }
+    assert!(
+        all.contains("2026-12-12 20:00 UTC")
+            && all.contains("gilded-icon.ptm")
+            && all.contains("moments")
+    );
+}
+
+#[test]
+fn the_method_error_is_zero_for_reference_and_falls_with_more_lights() {
+    // Broad light (an overcast roof light), where one light cannot stand for the sky.
+    let path = common::scenes_dir().join("c-skylit-room.scene.json");
+    let scene = Scene::load(&path).unwrap().with_preset("overcast").unwrap();
+    let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
+    let map = vitrine::envmap::rasterise(
+        &scene,
+        &vitrine::envmap::RasterOptions { height: 32, ..Default::default() },
+    )
+    .0;
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let err = |method: Method, count: usize| {
+        let mut o = Options::new(method, art.sidecar.encoding, 1.0);
+        o.count = count;
+        vitrine::report::method_error(&art.rti, &map, &frame, &o, 16).unwrap()
+    };
+    let exact = err(Method::Reference, 0);
+    assert_eq!((exact.rel_rmse, exact.de95), (0.0, 0.0));
+    let moments = err(Method::Moments, 0);
+    let (few, many) = (err(Method::Lights, 1), err(Method::Lights, 512));
+    // The sums decode their total from sRGB where `reference` decodes each light: a few
+    // per cent under broad light for this sRGB artwork (the report's finding).
+    assert!(moments.rel_rmse < 0.1 && moments.rel_rmse < few.rel_rmse, "{moments:?}");
+    assert!(few.rel_rmse > many.rel_rmse, "1 light {:?} vs 512 {:?}", few.rel_rmse, many.rel_rmse);
+}
