@@ -252,6 +252,48 @@ fn drag_a_fixture_and_switch_presets_as_a_user_would() {
 }
 
 #[test]
+fn the_board_export_runs_beside_the_lighting_and_writes_every_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(scene_copy(dir.path()));
+    settle(&mut h);
+    // An unsaved edit goes onto the board: dim the first fixture in the scene as saved.
+    h.state_mut().editor.checkpoint("dim");
+    h.state_mut().editor.set_dimming(0, 0.5);
+    h.state_mut().editor.end_gesture();
+    let pdf = dir.path().join("board.pdf");
+    h.state_mut().export_board(&pdf);
+    assert!(!h.state().board_idle(), "{}", h.state().status);
+    // The lighting goes on meanwhile: a preset switch gets its frame.
+    h.state_mut().switch_preset(Some("full".into()));
+    settle(&mut h);
+    assert_eq!(h.state().frame.as_ref().unwrap().sides[0].preset.as_deref(), Some("full"));
+    let start = std::time::Instant::now();
+    while !h.state().board_idle() && start.elapsed().as_secs() < 120 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(h.state().status.contains("wrote"), "{}", h.state().status);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("board.json")).unwrap()).unwrap();
+    let doc = &h.state().editor.doc;
+    let panels = json["panels"].as_array().unwrap();
+    assert_eq!(panels.len(), doc.presets.len());
+    assert!(std::fs::read(&pdf).unwrap().starts_with(b"%PDF-"));
+    // The figures are the editor's document's, unsaved dimming included.
+    let scene = vitrine::scene::Scene::from_document(&h.state().editor.path, doc.clone()).unwrap();
+    for p in panels {
+        let name = p["preset"].as_str().unwrap();
+        let lux =
+            vitrine::scene::lux::lux_report(&scene.with_preset(name).unwrap(), Some(name), 5, 3);
+        assert_eq!(p["center_lux"].as_f64(), Some(lux.center_lux), "{name}");
+    }
+    // A bad name is refused at once.
+    h.state_mut().export_board(&dir.path().join("board.jpg"));
+    assert!(h.state().board_idle() && h.state().status.contains(".png or .pdf"));
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}
+
+#[test]
 fn palette_adds_every_fixture_kind_and_the_scene_still_lights() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(scene_copy(dir.path()));

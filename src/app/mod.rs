@@ -144,6 +144,7 @@ enum Ask {
     OpenRti,
     AddIes,
     ExportPng,
+    ExportBoard,
     NewPreset,
     RenamePreset(String),
 }
@@ -157,6 +158,7 @@ impl Ask {
             Self::OpenRti => "Open an RTI (.ptm, .rti)",
             Self::AddIes => "Add a fixture from an IES file",
             Self::ExportPng => "Export the preview (PNG)",
+            Self::ExportBoard => "Export a board of every preset (.png or .pdf)",
             Self::NewPreset => "Save the lighting as a preset",
             Self::RenamePreset(_) => "Rename preset",
         }
@@ -231,6 +233,13 @@ pub struct VitrineApp {
     screenshot_sent: u32,
     shot: Option<Receiver<Arc<egui::ColorImage>>>,
     export_next: Option<PathBuf>,
+    board: Option<BoardExport>,
+}
+
+/// A board being made on its own thread: (steps done, steps, what), and the outcome.
+struct BoardExport {
+    progress: Arc<std::sync::Mutex<(usize, usize, String)>>,
+    done: Receiver<Result<String, String>>,
 }
 
 impl VitrineApp {
@@ -282,6 +291,7 @@ impl VitrineApp {
             screenshot_sent: 0,
             shot: None,
             export_next: None,
+            board: None,
         };
         let art = opts
             .artwork
@@ -547,6 +557,103 @@ impl VitrineApp {
         self.export_next = Some(path.to_path_buf());
     }
 
+    /// Make a board of every preset of the scene being edited (unsaved edits included) at
+    /// `path` (.png or .pdf, with the figures beside it as .json), on a thread of its own:
+    /// the lighting goes on; the status bar shows its progress, then what was written.
+    /// The method, map height, grid and bounce are the preview's; the exposure is the
+    /// locked lux, else the median of the panels' centres.
+    pub fn export_board(&mut self, path: &Path) {
+        use crate::board::{self, BoardExposure, BoardOptions};
+        if self.board.is_some() {
+            self.status = "a board is being made; wait for it".into();
+            return;
+        }
+        if board::Format::of(path).is_none() {
+            self.status = format!("{}: write the board as .png or .pdf", path.display());
+            return;
+        }
+        let Some(art) = self.artwork.clone() else {
+            self.status = "no artwork loaded yet".into();
+            return;
+        };
+        let doc = self.editor.doc.clone();
+        let scene_path = self.editor.path.clone();
+        let st = self.settings.clone();
+        let exposure = BoardExposure::Common(self.exposure.locked.then_some(self.exposure.lux));
+        let name = self
+            .artwork_path
+            .file_name()
+            .map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
+        let out = path.to_path_buf();
+        let progress = Arc::new(std::sync::Mutex::new((0, 1, "starting".to_string())));
+        let (tx, done) = std::sync::mpsc::channel();
+        let shared = progress.clone();
+        let spawned = std::thread::Builder::new().name("vitrine-board".into()).spawn(move || {
+            let r = (|| -> Result<String, String> {
+                let s = |e: &dyn std::fmt::Display| e.to_string();
+                let scene =
+                    crate::scene::Scene::from_document(&scene_path, doc).map_err(|e| s(&e))?;
+                let opts = BoardOptions {
+                    presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
+                    exposure,
+                    method: Some(st.method.applicable(&art.rti)),
+                    count: st.count.max(1),
+                    map_height: st.map_height,
+                    grid: (st.grid > 0).then_some(st.grid),
+                    bounce: st.bounce,
+                    ..BoardOptions::default()
+                };
+                let b = board::build(&scene, &art, &name, &opts, &|d, t, what| {
+                    if let Ok(mut p) = shared.lock() {
+                        *p = (d, t + 1, what.to_string());
+                    }
+                })
+                .map_err(|e| s(&e))?;
+                if let Ok(mut p) = shared.lock() {
+                    p.2 = "drawing".into();
+                }
+                let w = board::write(&b, &out).map_err(|e| s(&e))?;
+                Ok(format!(
+                    "wrote {} and {} ({} panels, {:.1} s)",
+                    w.board.display(),
+                    w.sidecar.display(),
+                    b.panels.len(),
+                    b.build_s + w.draw_s
+                ))
+            })();
+            let _ = tx.send(r);
+        });
+        match spawned {
+            Ok(_) => {
+                self.board = Some(BoardExport { progress, done });
+                self.status = format!("making the board {} …", path.display());
+            }
+            Err(e) => self.status = format!("could not start the board: {e}"),
+        }
+    }
+
+    /// No board being made.
+    pub fn board_idle(&self) -> bool {
+        self.board.is_none()
+    }
+
+    fn poll_board(&mut self, ctx: &egui::Context) {
+        let Some(b) = &self.board else { return };
+        match b.done.try_recv() {
+            Ok(r) => {
+                self.status = r.unwrap_or_else(|e| e);
+                self.board = None;
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => {
+                ctx.request_repaint_after(std::time::Duration::from_millis(100));
+            }
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.status = "the board's thread stopped without an answer".into();
+                self.board = None;
+            }
+        }
+    }
+
     /// Make `preset` (`None`: the scene as saved) the active lighting.
     pub fn switch_preset(&mut self, preset: Option<String>) {
         if self.editor.preset != preset {
@@ -636,6 +743,10 @@ impl VitrineApp {
                 self.export_png(&path);
                 Ok(format!("exporting {} …", path.display()))
             }
+            Ask::ExportBoard => {
+                self.export_board(&path);
+                Ok(self.status.clone())
+            }
             Ask::NewPreset => {
                 self.editor.checkpoint("new preset");
                 self.editor.end_gesture();
@@ -667,12 +778,14 @@ impl VitrineApp {
                     ("Open RTI…", Ask::OpenRti),
                     ("Save scene as…", Ask::SaveSceneAs),
                     ("Export PNG…", Ask::ExportPng),
+                    ("Export board…", Ask::ExportBoard),
                 ];
                 for (label, ask) in items {
                     if ui.button(label).clicked() {
                         let initial = match &ask {
                             Ask::SaveSceneAs => self.editor.path.display().to_string(),
                             Ask::ExportPng => "preview.png".into(),
+                            Ask::ExportBoard => "board.pdf".into(),
                             _ => String::new(),
                         };
                         self.ask = Some((ask, initial));
@@ -681,8 +794,6 @@ impl VitrineApp {
                 if ui.button("Save scene (Ctrl+S)").clicked() {
                     self.save();
                 }
-                ui.add_enabled(false, egui::Button::new("Export board…"))
-                    .on_disabled_hover_text("preview boards arrive with issue 'boards'");
             });
             ui.menu_button("Edit", |ui| {
                 if ui
@@ -1401,6 +1512,15 @@ impl VitrineApp {
                 if self.gpu_preview { "GPU" } else { "CPU" }
             ));
             ui.separator();
+            if let Some(b) = &self.board {
+                if let Ok(p) = b.progress.lock() {
+                    ui.add(
+                        egui::ProgressBar::new(p.0 as f32 / p.1.max(1) as f32)
+                            .desired_width(220.0)
+                            .text(format!("board: {}", p.2)),
+                    );
+                }
+            }
             ui.label(&self.status);
         });
     }
@@ -1636,6 +1756,7 @@ impl eframe::App for VitrineApp {
         self.last_ui = Some(now);
         self.autodrag_step(&ctx);
         self.receive(&ctx);
+        self.poll_board(&ctx);
         self.shortcuts(&ctx);
         if ctx.input(|i| i.viewport().close_requested())
             && self.editor.unsaved()

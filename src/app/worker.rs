@@ -174,11 +174,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let capture_lux = base.artwork.capture_illuminance_lux.unwrap_or(1.0);
     let is_hsh = matches!(rti, crate::rti::Rti::Hsh(_));
     // A method the file cannot take falls back to the exact one it can.
-    let method = match (st.method, is_hsh) {
-        (Method::Moments, true) => Method::HshDirect,
-        (Method::HshSh | Method::HshDirect, false) => Method::Moments,
-        (m, _) => m,
-    };
+    let method = st.method.applicable(rti);
     let mut opts = relight::Options::new(method, encoding, capture_lux);
     opts.count = st.count.max(1);
     opts.sampler = st.sampler;

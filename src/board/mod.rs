@@ -391,19 +391,17 @@ pub fn build(
     }
     let rti = &art.rti;
     let is_hsh = matches!(rti, Rti::Hsh(_));
-    let method = opts.method.unwrap_or(if is_hsh { Method::HshDirect } else { Method::Moments });
-    match (method, is_hsh) {
-        (Method::Moments, true) | (Method::HshSh | Method::HshDirect, false) => {
-            return Err(BoardError::Options {
-                scene: scene.path.clone(),
-                why: format!(
-                    "--method {} does not apply to this {} artwork",
-                    method.name(),
-                    if is_hsh { "HSH" } else { "PTM" }
-                ),
-            })
-        }
-        _ => {}
+    let method = opts.method.unwrap_or(Method::Moments.applicable(rti));
+    if method.applicable(rti) != method {
+        return Err(BoardError::Options {
+            scene: scene.path.clone(),
+            why: format!(
+                "--method {} does not apply to this {} artwork (try {})",
+                method.name(),
+                if is_hsh { "HSH" } else { "PTM" },
+                method.applicable(rti).name()
+            ),
+        });
     }
     let encoding = opts.encoding.or(scene.artwork.encoding).unwrap_or(art.sidecar.encoding);
     let capture_lux = scene.artwork.capture_illuminance_lux.unwrap_or(1.0);

@@ -47,6 +47,16 @@ pub enum Method {
 }
 
 impl Method {
+    /// This method where `rti` can take it, else the exact one it can: `moments` is for
+    /// PTMs, `hsh-direct` and `hsh-sh` for HSH.
+    pub fn applicable(self, rti: &Rti) -> Self {
+        match (self, matches!(rti, Rti::Hsh(_))) {
+            (Self::Moments, true) => Self::HshDirect,
+            (Self::HshSh | Self::HshDirect, false) => Self::Moments,
+            (m, _) => m,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Moments => "moments",
