@@ -305,3 +305,18 @@ fn the_method_error_is_zero_for_reference_and_falls_with_more_lights() {
     assert!(moments.rel_rmse < 0.1 && moments.rel_rmse < few.rel_rmse, "{moments:?}");
     assert!(few.rel_rmse > many.rel_rmse, "1 light {:?} vs 512 {:?}", few.rel_rmse, many.rel_rmse);
 }
+
+#[test]
+fn power_totals_the_dimmed_electric_fixtures_and_no_daylight() {
+    let gallery = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
+    // "full": the two 12 W spots at full output, the narrow spot off.
+    assert_eq!(gallery.with_preset("full").unwrap().power_w(), (24.0, true));
+    // "conservation": both spots dimmed to 4.4 %.
+    let (w, known) = gallery.with_preset("conservation").unwrap().power_w();
+    assert!((w - 2.0 * 12.0 * 0.044).abs() < 1e-12 && known);
+    // A roof light draws no electricity and states none: still a known total.
+    let skylit = Scene::load(&common::scenes_dir().join("c-skylit-room.scene.json")).unwrap();
+    let overcast = skylit.with_preset("overcast").unwrap();
+    assert_eq!(overcast.power_w(), (0.0, true));
+    assert!(overcast.fixtures_on() >= 1);
+}

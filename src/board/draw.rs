@@ -579,9 +579,7 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         Some(lim) => format!("max {} of {} lx", lux(l.max_lux), lux(lim)),
         None => format!("max {} lx (no limit)", lux(l.max_lux)),
     };
-    let power = if p.fixtures_on == 0 {
-        "no power".to_string()
-    } else if p.power_known {
+    let power = if p.power_known {
         format!("{:.0} W", p.power_w)
     } else if p.power_w > 0.0 {
         format!("{:.0} W where stated", p.power_w)

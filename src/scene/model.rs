@@ -582,10 +582,13 @@ impl Scene {
         self.fixtures.iter().filter(|f| f.output() > 0.0).count()
     }
 
-    /// Electrical power of the fixtures giving light, dimmed (W; dimming taken as linear
-    /// in power), and whether every one of them states its power.
+    /// Electrical power of the electric fixtures giving light (track and area lights;
+    /// daylight draws none), dimmed (W; dimming taken as linear in power), and whether
+    /// every one of them states its power.
     pub fn power_w(&self) -> (f64, bool) {
-        let on = self.fixtures.iter().filter(|f| f.output() > 0.0);
+        let on = self.fixtures.iter().filter(|f| {
+            f.output() > 0.0 && matches!(f.light, Light::Track { .. } | Light::Area { .. })
+        });
         let all_known = on.clone().all(|f| f.power_w.is_some());
         (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
     }
