@@ -579,10 +579,11 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         Some(lim) => format!("max {} of {} lx", lux(l.max_lux), lux(lim)),
         None => format!("max {} lx (no limit)", lux(l.max_lux)),
     };
+    let watts = |w: f64| if w < 10.0 { format!("{w:.1} W") } else { format!("{w:.0} W") };
     let power = if p.power_known {
-        format!("{:.0} W", p.power_w)
+        watts(p.power_w)
     } else if p.power_w > 0.0 {
-        format!("{:.0} W where stated", p.power_w)
+        format!("{} where stated", watts(p.power_w))
     } else {
         "power not stated".into()
     };
@@ -735,7 +736,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
                 l.env.x,
                 l.caption_y,
                 SMALL,
-                "Seen from the centre (front half); dots: lights",
+                "From the centre, front half",
                 GREY,
                 l.env.w,
             )?;
