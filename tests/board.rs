@@ -320,3 +320,40 @@ fn power_totals_the_dimmed_electric_fixtures_and_no_daylight() {
     assert_eq!(overcast.power_w(), (0.0, true));
     assert!(overcast.fixtures_on() >= 1);
 }
+
+#[test]
+fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
+    let Some(hsh) = common::shared_data("rti/relight_cli_fits/full72_hsh9.rti") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("hsh.png");
+    let (h, o) = (hsh.to_str().unwrap(), out.to_str().unwrap());
+    let (code, _, err) = run_vitrine(&[
+        "board",
+        DEFAULT_SCENE,
+        "--artwork",
+        h,
+        "--presets",
+        "full,left only",
+        "--size",
+        "32",
+        "-o",
+        o,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let json = sidecar(&dir.path().join("hsh.json"));
+    assert_eq!(json["method"], "hsh-direct");
+    assert_eq!(json["artwork"], "full72_hsh9.rti");
+    let img = image::open(&out).unwrap().to_rgb8();
+    let panels = json["panels"].as_array().unwrap();
+    let (dim, _) = crop(&img, &panels[1]["image_rect"]);
+    let (bright, _) = crop(&img, &panels[0]["image_rect"]);
+    assert!(bright > dim + 20.0, "full ({bright:.0}) brighter than left only ({dim:.0})");
+    for p in panels {
+        let e = p["method_error"]["de95"].as_f64().unwrap();
+        assert!(e.is_finite() && e < 10.0, "{e}");
+    }
+    expect_error(
+        &["board", DEFAULT_SCENE, "--artwork", h, "--all", "--method", "moments", "-o", o],
+        &["moments", "HSH", "hsh-direct"],
+    );
+}

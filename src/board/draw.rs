@@ -155,7 +155,7 @@ fn layout_panel(cell: R, artwork_aspect: f64) -> PanelLayout {
     PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
 }
 
-/// The height a panel of width `w` needs at the smallest sensible artwork.
+/// The height of the title block: the title and three lines of body text.
 fn title_height() -> i32 {
     line(TITLE) + 3 * line(BODY) + 40
 }
