@@ -257,7 +257,6 @@ pub struct Panel {
     pub map_plot: (usize, usize, Vec<u8>),
     /// The lat-long `u` at the middle of `map_plot`.
     pub map_u_centre: f64,
-    pub map_size: (usize, usize),
     /// [`THUMBNAIL_LIGHTS`] sampled lights, drawn as dots on the map.
     pub lights: Vec<DirLight>,
     /// The method against `reference` on the centre map ([`crate::report::method_error`]).
@@ -265,7 +264,6 @@ pub struct Panel {
     pub plan: Plan,
     /// The exposure this panel is displayed at (lux shown as the capture's level).
     pub exposure_lux: f64,
-    pub build_ms: f64,
 }
 
 impl Panel {
@@ -426,7 +424,6 @@ pub fn build(
     };
     let mut panels = Vec::with_capacity(opts.presets.len());
     for preset in &opts.presets {
-        let t = Instant::now();
         let label = preset.clone().unwrap_or_else(|| "as saved".into());
         let lit = match preset {
             Some(p) => scene.with_preset(p)?,
@@ -464,12 +461,10 @@ pub fn build(
             relit,
             map_plot,
             map_u_centre,
-            map_size: (map.width(), map.height()),
             lights,
             error,
             plan: Plan::of(&lit),
             exposure_lux: 1.0,
-            build_ms: t.elapsed().as_secs_f64() * 1e3,
         });
     }
     let common = match opts.exposure {
