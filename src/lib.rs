@@ -12,6 +12,7 @@
 //! - [`relight`]: the RTI lit by its environment: Eq. 3's sums by exact moments or
 //!   sampled lights, per-light evaluation, the HSH pipelines, light across the artwork.
 //! - `gpu` (feature `gpu`): the wgpu compute relighter; WGSL in `shaders/`.
+//! - [`choice`]: the named choices (methods, samplers, models, encodings) of files and flags.
 //! - [`color`]: transfer functions shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
@@ -29,6 +30,7 @@ pub const SAMPLE_ARTWORK: &str =
 pub mod app;
 pub mod bench;
 pub mod board;
+pub mod choice;
 pub mod color;
 pub mod envmap;
 pub mod fsutil;

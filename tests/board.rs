@@ -42,7 +42,7 @@ fn a_board_of_every_preset_has_lux_figures_and_differs_where_presets_do() {
         "board",
         DEFAULT_SCENE,
         "--all",
-        "--size",
+        "--map-height",
         "64",
         "-o",
         out.to_str().unwrap(),
@@ -134,7 +134,7 @@ fn presets_can_be_chosen_and_exposed_as_asked() {
         "left only,full",
         "--exposure-lux",
         "100",
-        "--size",
+        "--map-height",
         "32",
         "-o",
         o,
@@ -152,7 +152,7 @@ fn presets_can_be_chosen_and_exposed_as_asked() {
         "--presets",
         "left only,full",
         "--own-exposure",
-        "--size",
+        "--map-height",
         "32",
         "-o",
         o,
@@ -178,7 +178,7 @@ fn a_pdf_board_is_one_a3_page_with_searchable_text() {
         DEFAULT_SCENE,
         "--presets",
         "full,accent",
-        "--size",
+        "--map-height",
         "32",
         "-o",
         out.to_str().unwrap(),
@@ -243,7 +243,10 @@ fn every_line_of_a_board_has_its_glyphs_and_prints_at_least_8_pt() {
     let presets = board::resolve_presets(&scene, &[], true).unwrap();
     let opts = BoardOptions {
         presets,
-        map_height: 32,
+        lighting: vitrine::relight::pipeline::Overrides {
+            map_height: Some(32),
+            ..Default::default()
+        },
         date: "2026-12-12 20:00 UTC".into(),
         ..Default::default()
     };
@@ -334,7 +337,7 @@ fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
         h,
         "--presets",
         "full,left only",
-        "--size",
+        "--map-height",
         "32",
         "-o",
         o,

@@ -511,7 +511,7 @@ fn envmap_command_writes_maps_and_refuses_bad_arguments() {
         scene.to_str().unwrap(),
         "--preset",
         "sunny",
-        "--size",
+        "--map-height",
         "64",
         "-o",
         out.to_str().unwrap(),
@@ -532,7 +532,7 @@ fn envmap_command_writes_maps_and_refuses_bad_arguments() {
     let (code, _, err) = run_vitrine(&[
         "envmap",
         scene.to_str().unwrap(),
-        "--size",
+        "--map-height",
         "0",
         "-o",
         out.to_str().unwrap(),

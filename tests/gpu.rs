@@ -210,7 +210,7 @@ fn gpu_preview_equals_the_cpu_relight() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let icon = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
     let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
-    let envs = vitrine::relight::scene_environments(
+    let envs = vitrine::relight::pipeline::environments(
         &scene,
         3,
         &RasterOptions { height: 32, ..Default::default() },

@@ -113,7 +113,7 @@ fn dome_captures_fit_every_model_and_read_back() {
         ("rti/neuralrti_exampledataset/dirs.lp", [25.0, 25.0, 24.5, 17.0, 12.5]),
         ("rti/loewenkopf_64x43/dirs.lp", [12.0, 12.0, 12.5, 10.0, 8.5]),
     ] {
-        let Some(lp) = shared_data(rel) else { return };
+        let Some(lp) = shared_data(rel) else { continue };
         let capture = Capture::load(&lp, &|| {}).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let models = [Model::PtmLrgb, Model::PtmRgb, Model::Hsh4, Model::Hsh9, Model::Hsh16];

@@ -376,12 +376,10 @@ fn edge_cases_give_finite_images() {
                         let o = Options { min_angle_rad: min_angle, encoding, ..opts(method) };
                         for env in [lights.clone(), vec![light(toward(graze), 1.0)]] {
                             let r = relight(&rti, &[Environment::Lights(env)], &frame, &o).unwrap();
-                            assert!(
-                                r.linear
-                                    .iter()
-                                    .all(|v| v.is_finite() && *v >= 0.0 || v.is_finite()),
-                                "{method:?}"
-                            );
+                            // Both paths clamp each sum (or light) at zero before the
+                            // decode: nothing negative or non-finite comes out.
+                            let bad = r.linear.iter().find(|v| !(v.is_finite() && **v >= 0.0));
+                            assert!(bad.is_none(), "{method:?} {encoding:?}: {bad:?}");
                             let png = r.display(vitrine::relight::Exposure::Auto { ev: 0.0 }, 1.0);
                             assert_eq!(png.len(), 9 * 4);
                         }
@@ -406,13 +404,13 @@ fn edge_cases_give_finite_images() {
 #[test]
 fn light_across_the_artwork_follows_the_grid() {
     let scene = common::scene_with(vec![common::spot([0.3, 0.6, 0.9], [0.0, 0.0, 0.0], 3000.0)]);
-    assert_eq!(vitrine::relight::default_grid(&scene), 3);
+    assert_eq!(vitrine::relight::pipeline::default_grid(&scene), 3);
     let far = common::scene_with(vec![common::spot([0.3, 0.6, 30.0], [0.0, 0.0, 0.0], 3000.0)]);
-    assert_eq!(vitrine::relight::default_grid(&far), 1);
+    assert_eq!(vitrine::relight::pipeline::default_grid(&far), 1);
     let rti = positive_ptm(9, 7, 5);
     let frame = ArtworkFrame::of(&scene.artwork);
     let raster = vitrine::envmap::RasterOptions { height: 64, ..Default::default() };
-    let envs = vitrine::relight::scene_environments(&scene, 3, &raster);
+    let envs = vitrine::relight::pipeline::environments(&scene, 3, &raster);
     let grid = relight(&rti, &envs, &frame, &opts(Method::Moments)).unwrap();
     // Each pixel is the bilinear blend of the nodes' own single-point images (exact for a
     // linear file, the pixel being linear in the sums), computed here node by node.
@@ -463,7 +461,7 @@ fn relight_command_from_maps_lights_and_scenes() {
         scene,
         "--preset",
         "accent",
-        "--size",
+        "--map-height",
         "64",
         "-o",
         png.to_str().unwrap(),
@@ -477,9 +475,9 @@ fn relight_command_from_maps_lights_and_scenes() {
         art,
         "--scene",
         scene,
-        "--grid",
+        "--env-grid",
         "1",
-        "--size",
+        "--map-height",
         "64",
         "--method",
         "lights",
@@ -493,7 +491,7 @@ fn relight_command_from_maps_lights_and_scenes() {
     // Sample, then relight from the light list.
     let lights = dir.path().join("l.json");
     let (code, _, err) =
-        run_vitrine(&["sample", scene, "--size", "64", "-o", lights.to_str().unwrap()]);
+        run_vitrine(&["sample", scene, "--map-height", "64", "-o", lights.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = run_vitrine(&[
         "relight",
@@ -509,9 +507,12 @@ fn relight_command_from_maps_lights_and_scenes() {
     // Refusals: one line each, non-zero.
     for (args, needle) in [
         (vec!["--env", "x.exr", "--scene", scene], "exactly one"),
-        (vec!["--lights", lights.to_str().unwrap(), "--method", "moments"], "needs a map"),
+        (
+            vec!["--lights", lights.to_str().unwrap(), "--method", "moments"],
+            "needs an environment map",
+        ),
         (vec!["--scene", scene, "--method", "hsh-sh"], "HSH"),
-        (vec!["--lights", lights.to_str().unwrap(), "--grid", "3"], "--grid"),
+        (vec!["--lights", lights.to_str().unwrap(), "--env-grid", "3"], "--env-grid"),
         (vec!["--scene", scene, "--exposure-lux=-5"], "exposure"),
     ] {
         let mut all = vec!["relight", art, "-o", png.to_str().unwrap()];

@@ -164,8 +164,36 @@ fn the_synthetic_capture_reports_model_error_for_ptm_and_hsh() {
 fn every_stiff_case_is_finite_and_within_its_bound() {
     let cases = stiff::all();
     assert!(cases.len() >= 19, "{}", cases.len());
+    // The bounds this test holds each case to, stated here (not read from the case): by
+    // the start of its name, the largest error the case may show.
+    let bound_of = |name: &str| -> f64 {
+        let table: [(&str, f64); 11] = [
+            ("sun 1e", if name.ends_with("moments") { 1e-4 } else { 2e-2 }),
+            // Behind the plane a light must give exactly nothing.
+            ("one light at 90.1°", 0.0),
+            ("one light at 89.9°", 1e-5),
+            ("a track light", 5e-3),
+            ("min-angle", 1e-9),
+            ("10⁶ lights", 1e-5),
+            ("10⁶ texels", 1e-12),
+            ("HSH light at 89.94°", 1e-5),
+            ("PTM fit from nearly coplanar", 255.0),
+            ("one light", 1e-5),
+            // The clamping cases are named after their PTM.
+            ("", 2e-4),
+        ];
+        table.iter().find(|(p, _)| name.starts_with(p)).map_or(0.0, |(_, b)| *b)
+    };
     for c in &cases {
-        assert!(c.holds(), "{}: error {} over bound {} ({})", c.name, c.error, c.bound, c.what);
+        let bound = bound_of(&c.name);
+        assert!(
+            c.finite && c.error <= bound,
+            "{}: error {} over the test's bound {bound} ({})",
+            c.name,
+            c.error,
+            c.what
+        );
+        assert!(c.holds() == (c.finite && c.error <= c.bound), "{}", c.name);
     }
     // The digits f32 loses are real: naive f32 is far worse than Kahan, which is near f32's ε.
     let (naive, kahan, f64sum) = stiff::summation();

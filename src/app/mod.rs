@@ -338,6 +338,11 @@ impl VitrineApp {
         }
     }
 
+    /// The capture light's angular width the scene states (degrees), the default merge.
+    fn capture_width_deg(&self) -> Option<f64> {
+        self.editor.doc.artwork.capture.light_angular_width_deg
+    }
+
     /// The lux that shows as the capture's level now.
     fn exposure_lux(&self) -> Option<f64> {
         if self.exposure.locked {
@@ -381,7 +386,10 @@ impl VitrineApp {
                 Reply::Artwork(Ok(art)) => {
                     self.gpu_preview = false;
                     if let Some(rs) = &self.render_state {
-                        let enc = worker::encoding_of(&self.editor.doc, &art);
+                        let enc = crate::relight::pipeline::encoding_of(
+                            self.editor.doc.artwork.capture.encoding,
+                            art.sidecar.encoding,
+                        );
                         match PreviewRenderer::new(&rs.device, rs.target_format, &art.rti, enc) {
                             Ok(r) => {
                                 rs.renderer.write().callback_resources.insert(r);
@@ -596,11 +604,7 @@ impl VitrineApp {
                 let opts = BoardOptions {
                     presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
                     exposure,
-                    method: Some(st.method.applicable(&art.rti)),
-                    count: st.count.max(1),
-                    map_height: st.map_height,
-                    grid: (st.grid > 0).then_some(st.grid),
-                    bounce: st.bounce,
+                    lighting: st.overrides(&art.rti, crate::relight::Exposure::Auto { ev: 0.0 }),
                     ..BoardOptions::default()
                 };
                 let b = board::build(&scene, &art, &name, &opts, &|d, t, what| {
@@ -1205,12 +1209,20 @@ impl VitrineApp {
             samples,
             egui::Slider::new(&mut self.settings.count, 1..=1024).logarithmic(true).text("lights"),
         );
-        ui.add_enabled(
-            samples,
-            egui::Slider::new(&mut self.settings.min_angle_deg, 0.0..=30.0)
-                .suffix("°")
-                .text("min angle"),
-        );
+        let capture_deg = self.capture_width_deg();
+        let mut own_angle = self.settings.min_angle_deg.is_some();
+        ui.add_enabled_ui(samples, |ui| {
+            let words = match capture_deg {
+                Some(d) => format!("merge at the capture light's {d:.1}°"),
+                None => "no merge (the capture light's width is not stated)".to_string(),
+            };
+            if ui.checkbox(&mut own_angle, "own merge angle").on_hover_text(words).changed() {
+                self.settings.min_angle_deg = own_angle.then_some(capture_deg.unwrap_or(0.0));
+            }
+            if let Some(a) = &mut self.settings.min_angle_deg {
+                ui.add(egui::Slider::new(a, 0.0..=30.0).suffix("°").text("min angle"));
+            }
+        });
         if samples {
             egui::ComboBox::from_label("sampler")
                 .selected_text(self.settings.sampler.name())
@@ -1223,20 +1235,19 @@ impl VitrineApp {
         egui::ComboBox::from_label("map height")
             .selected_text(format!("{} texels", self.settings.map_height))
             .show_ui(ui, |ui| {
-                for h in [32, 64, 128, 256] {
+                for h in [32, 64, 128, 256, 512] {
                     ui.selectable_value(&mut self.settings.map_height, h, format!("{h} texels"));
                 }
             });
         egui::ComboBox::from_label("grid")
-            .selected_text(if self.settings.grid == 0 {
-                "as the scene needs".to_string()
-            } else {
-                format!("{0}×{0}", self.settings.grid)
+            .selected_text(match self.settings.grid {
+                None => "as the scene needs".to_string(),
+                Some(k) => format!("{k}×{k}"),
             })
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut self.settings.grid, 0, "as the scene needs");
-                for k in 1..=5 {
-                    ui.selectable_value(&mut self.settings.grid, k, format!("{k}×{k}"));
+                ui.selectable_value(&mut self.settings.grid, None, "as the scene needs");
+                for k in crate::relight::pipeline::ENV_GRIDS {
+                    ui.selectable_value(&mut self.settings.grid, Some(k), format!("{k}×{k}"));
                 }
             });
         ui.checkbox(&mut self.settings.bounce, "one bounce off the room");

@@ -9,29 +9,34 @@ use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::envmap::raster::RasterOptions;
 use crate::gpu::preview::{Layout, Lighting, NodeGpu};
-use crate::relight::{self, frame::ArtworkFrame, Environment, Exposure, Method};
-use crate::rti::{Encoding, RtiFile};
+use crate::relight::{pipeline, Exposure, Method};
+use crate::rti::RtiFile;
 use crate::sampling::DirLight;
 use crate::scene::document::SceneFile;
-use crate::scene::lux::{lux_report, LuxReport};
+use crate::scene::lux::LuxReport;
 use crate::scene::Scene;
 
 /// Lux grid of the overlay and readouts, per side.
 pub const LUX_GRID: usize = 12;
 
-/// How the preview relights.
+/// How the preview relights: the app's live choices, handed to the one lighting pipeline
+/// ([`pipeline::Settings::resolve`]) as overrides.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
+    /// The method asked for (one the file cannot take falls back to the exact one it can).
     pub method: Method,
+    /// Lights sampled for `lights` and `per-light`.
     pub count: usize,
-    pub min_angle_deg: f64,
+    /// Merge angle of sampled lights (degrees); `None`: the capture light's width.
+    pub min_angle_deg: Option<f64>,
+    /// How lights are sampled.
     pub sampler: crate::sampling::Method,
     /// Map height in texels (width twice).
     pub map_height: usize,
-    /// K of the K × K grid (0: what the scene needs, `relight::default_grid`).
-    pub grid: usize,
+    /// K of the K × K grid (`None`: what the scene needs, [`pipeline::default_grid`]).
+    pub grid: Option<usize>,
+    /// The one bounce off the room's surfaces.
     pub bounce: bool,
 }
 
@@ -39,12 +44,31 @@ impl Default for Settings {
     fn default() -> Self {
         Self {
             method: Method::Moments,
-            count: 64,
-            min_angle_deg: 0.0,
+            count: pipeline::DEFAULT_LIGHT_COUNT,
+            min_angle_deg: None,
             sampler: crate::sampling::Method::MedianCut,
-            map_height: 64,
-            grid: 0,
+            map_height: pipeline::LIVE_MAP_HEIGHT,
+            grid: None,
             bounce: true,
+        }
+    }
+}
+
+impl Settings {
+    /// These settings as the pipeline's overrides, for `rti` (a method it cannot take
+    /// becomes the exact one it can; the per-light methods take one environment).
+    pub fn overrides(&self, rti: &crate::rti::Rti, exposure: Exposure) -> pipeline::Overrides {
+        let method = self.method.applicable(rti);
+        pipeline::Overrides {
+            method: Some(method),
+            min_angle_rad: self.min_angle_deg.map(f64::to_radians),
+            env_grid: if method.is_per_light() { None } else { self.grid },
+            map_height: Some(self.map_height),
+            bounce: Some(self.bounce),
+            count: Some(self.count),
+            sampler: Some(self.sampler),
+            exposure: Some(exposure),
+            ..pipeline::Overrides::default()
         }
     }
 }
@@ -164,105 +188,76 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Light the artwork for every side of a job.
+/// Light the artwork for every side of a job, through the one lighting pipeline.
 pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let start = Instant::now();
     let base = Scene::from_document(&job.path, job.doc.clone()).map_err(|e| e.to_string())?;
     let st = &job.settings;
     let rti = &art.rti;
-    let encoding = encoding_of(&job.doc, art);
-    let capture_lux = base.artwork.capture_illuminance_lux.unwrap_or(1.0);
-    let is_hsh = matches!(rti, crate::rti::Rti::Hsh(_));
-    // A method the file cannot take falls back to the exact one it can.
-    let method = st.method.applicable(rti);
-    let mut opts = relight::Options::new(method, encoding, capture_lux);
-    opts.count = st.count.max(1);
-    opts.sampler = st.sampler;
-    opts.min_angle_rad = st.min_angle_deg.clamp(0.0, 180.0).to_radians();
-    let per_light = matches!(method, Method::PerLight | Method::Reference);
+    let settings = pipeline::Settings::resolve(
+        &base,
+        rti,
+        art.sidecar.encoding,
+        &st.overrides(rti, job.exposure),
+    )
+    .map_err(|e| e.to_string())?;
+    let method = settings.method;
+    let per_light = method.is_per_light();
+    let gpu_ok = Layout::of(rti).is_some();
     let mut timings = Timings::default();
     let mut sides = Vec::new();
     let mut nodes = Vec::new();
     let mut lux = Vec::new();
     let mut k_used = 1;
-    let frame = ArtworkFrame::of(&base.artwork);
-    let gpu_ok = Layout::of(rti).is_some();
     let mut message = None;
     for (side, preset) in job.sides.iter().enumerate() {
-        let scene = match preset {
-            Some(p) => base.with_preset(p).map_err(|e| e.to_string())?,
-            None => base.clone(),
-        };
-        let k = if per_light {
-            1
-        } else if st.grid == 0 {
-            relight::default_grid(&scene)
-        } else {
-            st.grid.clamp(1, 5)
-        };
-        k_used = k;
-        let t = Instant::now();
-        let raster = RasterOptions {
-            height: st.map_height.clamp(8, 1024),
-            bounce: st.bounce,
-            ..RasterOptions::default()
-        };
-        let envs = relight::scene_environments(&scene, k, &raster);
-        timings.raster_ms += ms(t);
-        let t = Instant::now();
-        let centre = (k / 2) * k + k / 2;
-        let centre_lights = match method {
-            Method::Lights | Method::PerLight => {
-                relight::lights_of(&envs[centre], frame.normal, &opts)
-            }
-            _ => Vec::new(),
-        };
-        let mut centre_ratio = 0.0;
-        let mut image = None;
         let export = job.export.as_deref().filter(|_| side == 0);
-        if per_light || job.cpu_image || !gpu_ok || export.is_some() {
-            let relit = relight::relight(rti, &envs, &frame, &opts).map_err(|e| e.to_string())?;
-            centre_ratio = relit.centre_ratio;
-            let rgba = relit.display(job.exposure, capture_lux);
-            // The export is side A at the artwork's resolution, from these same maps.
-            if let Some(path) = export {
-                let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-                crate::imageio::write_png(path, relit.width, relit.height, &rgb)
-                    .map_err(|e| e.to_string())?;
-                message =
-                    Some(format!("exported {} ({}×{})", path.display(), relit.width, relit.height));
-            }
-            image = Some(Arc::new(rgba));
-        }
-        if !per_light {
-            for (n, env) in envs.iter().enumerate() {
-                let (sums, _) =
-                    relight::sums_of(rti, env, &frame, &opts).map_err(|e| e.to_string())?;
-                if n == centre {
-                    centre_ratio = sums.illuminance_ratio();
-                }
-                nodes.push(NodeGpu::new(rti, &sums));
-            }
-        }
-        timings.relight_ms += ms(t);
-        let t = Instant::now();
-        let report = lux_report(&scene, preset.as_deref(), LUX_GRID, LUX_GRID);
-        lux.extend(report.grid_lux.iter().map(|v| *v as f32));
-        timings.lux_ms += ms(t);
-        let map_plot = match &envs[centre] {
-            Environment::Map(m) => crate::sampling::plot::plot_rgb(m, &centre_lights),
-            Environment::Lights(_) => (1, 1, vec![0; 3]),
+        let want = pipeline::Want {
+            image: per_light || job.cpu_image || !gpu_ok || export.is_some(),
+            nodes: !per_light && gpu_ok,
+            centre_lights: None,
+            lux_grid: (LUX_GRID, LUX_GRID),
         };
-        let fixtures_on = scene.fixtures_on();
-        let power_w = scene.power_w().0;
+        let lit = pipeline::light_preset(&base, preset.as_deref(), rti, &settings, &want)
+            .map_err(|e| e.to_string())?;
+        k_used = lit.k;
+        timings.raster_ms += lit.timings.raster_ms;
+        timings.relight_ms += lit.timings.relight_ms;
+        timings.lux_ms += lit.timings.lux_ms;
+        let image = match &lit.relit {
+            Some(relit) => {
+                let rgba = relit.display(settings.exposure, settings.capture_lux);
+                // The export is side A at the artwork's resolution, from these same maps.
+                if let Some(path) = export {
+                    let rgb: Vec<u8> =
+                        rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+                    crate::imageio::write_png(path, relit.width, relit.height, &rgb)
+                        .map_err(|e| e.to_string())?;
+                    message = Some(format!(
+                        "exported {} ({}×{})",
+                        path.display(),
+                        relit.width,
+                        relit.height
+                    ));
+                }
+                Some(Arc::new(rgba))
+            }
+            None => None,
+        };
+        nodes.extend(lit.nodes.iter().map(|s| NodeGpu::new(rti, s)));
+        lux.extend(lit.lux.grid_lux.iter().map(|v| *v as f32));
+        let map_plot = match lit.centre_map() {
+            Some(m) => crate::sampling::plot::plot_rgb(m, &lit.centre_lights),
+            None => (1, 1, vec![0; 3]),
+        };
         sides.push(Side {
             preset: preset.clone(),
-            lux: report,
-            centre_ratio,
-            lights: centre_lights,
+            lux: lit.lux,
+            centre_ratio: lit.centre_ratio,
+            lights: lit.centre_lights,
             map_plot,
-            fixtures_on,
-            power_w,
+            fixtures_on: lit.fixtures_on,
+            power_w: lit.power_w,
             image,
         });
     }
@@ -272,7 +267,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         message = Some(format!(
             "{} does not apply to this {} artwork: showing {}",
             st.method.name(),
-            if is_hsh { "HSH" } else { "PTM" },
+            if matches!(rti, crate::rti::Rti::Hsh(_)) { "HSH" } else { "PTM" },
             method.name()
         ));
     }
@@ -284,12 +279,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         k: k_used,
         lighting,
         timings,
-        capture_lux,
+        capture_lux: settings.capture_lux,
         message,
     })
-}
-
-/// The encoding the preview decodes with.
-pub fn encoding_of(doc: &SceneFile, art: &RtiFile) -> Encoding {
-    doc.artwork.capture.encoding.unwrap_or(art.sidecar.encoding)
 }

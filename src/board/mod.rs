@@ -26,19 +26,19 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::envmap::raster::RasterOptions;
 use crate::fsutil::{self, FileError};
-use crate::relight::{self, frame::ArtworkFrame, Environment, Exposure, Method, RelightError};
+use crate::relight::pipeline::{self, PipelineError};
+use crate::relight::{self, frame::ArtworkFrame, Exposure, Method, RelightError};
 use crate::report::metrics::Errors;
 use crate::rti::{Encoding, Rti, RtiFile};
 use crate::sampling::DirLight;
-use crate::scene::lux::{lux_report, LuxReport, Verdict};
+use crate::scene::lux::{LuxReport, Verdict};
 use crate::scene::model::{Light, SceneError};
 use crate::scene::Scene;
 
 /// The lux grid of every panel's figures: `vitrine lux`'s default, so a panel's figures are
 /// that command's for its preset.
-pub const LUX_GRID: (usize, usize) = (5, 3);
+pub const LUX_GRID: (usize, usize) = crate::scene::lux::DEFAULT_GRID;
 /// A3 landscape at 300 dpi.
 pub const A3_300DPI: (usize, usize) = (4961, 3508);
 /// Print resolution the page size is given at (pixels per inch).
@@ -54,6 +54,8 @@ pub enum BoardError {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Relight(#[from] RelightError),
+    #[error(transparent)]
+    Pipeline(#[from] PipelineError),
     #[error(transparent)]
     File(#[from] FileError),
     #[error("{}: write the board as .png or .pdf", .0.display())]
@@ -74,28 +76,22 @@ pub enum BoardExposure {
     PerPanel,
 }
 
+/// What a board shows and how it lights.
 #[derive(Debug, Clone)]
 pub struct BoardOptions {
     /// The lighting states, one panel each (`None`: the scene as saved).
     pub presets: Vec<Option<String>>,
+    /// The exposure the panels share.
     pub exposure: BoardExposure,
     /// Panels per row (default: all in one row up to four, then two rows, ...).
     pub columns: Option<usize>,
-    /// Default: `moments` for PTMs, `hsh-direct` for HSH.
-    pub method: Option<Method>,
-    /// Lights for `lights` and `per-light`.
-    pub count: usize,
-    /// Height of the maps rasterised at the artwork (width twice).
-    pub map_height: usize,
-    /// K of the K × K grid; `None`: what each preset needs ([`relight::default_grid`]).
-    pub grid: Option<usize>,
-    pub bounce: bool,
+    /// How the panels are lit, over the one pipeline's defaults ([`pipeline::Overrides`];
+    /// its exposure is the board's, above).
+    pub lighting: pipeline::Overrides,
     /// Page in pixels (at [`DPI`]).
     pub page: (usize, usize),
     /// Printed in the title block (see [`date_now`]).
     pub date: String,
-    /// Encoding override (default: the scene's capture settings, else the sidecar's).
-    pub encoding: Option<Encoding>,
 }
 
 impl Default for BoardOptions {
@@ -104,14 +100,9 @@ impl Default for BoardOptions {
             presets: Vec::new(),
             exposure: BoardExposure::Common(None),
             columns: None,
-            method: None,
-            count: 256,
-            map_height: crate::report::SCENE_MAP_HEIGHT,
-            grid: None,
-            bounce: true,
+            lighting: pipeline::Overrides::default(),
             page: A3_300DPI,
             date: date_now(),
-            encoding: None,
         }
     }
 }
@@ -349,7 +340,7 @@ pub fn resolve_presets(
     if names.is_empty() {
         return Err(BoardError::Options {
             scene: scene.path.clone(),
-            why: "no presets asked for: give --presets a,b,c or --all".into(),
+            why: "no presets asked for: name the presets to compare, or ask for all".into(),
         });
     }
     for n in names {
@@ -388,34 +379,15 @@ pub fn build(
         });
     }
     let rti = &art.rti;
-    let is_hsh = matches!(rti, Rti::Hsh(_));
-    let method = opts.method.unwrap_or(Method::Moments.applicable(rti));
-    if method.applicable(rti) != method {
-        return Err(BoardError::Options {
-            scene: scene.path.clone(),
-            why: format!(
-                "--method {} does not apply to this {} artwork (try {})",
-                method.name(),
-                if is_hsh { "HSH" } else { "PTM" },
-                method.applicable(rti).name()
-            ),
-        });
-    }
-    let encoding = opts.encoding.or(scene.artwork.encoding).unwrap_or(art.sidecar.encoding);
-    let capture_lux = scene.artwork.capture_illuminance_lux.unwrap_or(1.0);
-    let mut ropts = relight::Options::new(method, encoding, capture_lux);
-    ropts.count = opts.count.max(1);
-    ropts.min_angle_rad = scene.artwork.capture_angular_width_rad.unwrap_or(0.0);
+    let settings = pipeline::Settings::resolve(scene, rti, art.sidecar.encoding, &opts.lighting)?;
+    let ropts = settings.relight_options();
     let frame = ArtworkFrame::of(&scene.artwork);
-    let per_light = matches!(method, Method::PerLight | Method::Reference);
-    let raster = RasterOptions {
-        height: opts.map_height.clamp(8, 2048),
-        bounce: opts.bounce,
-        ..RasterOptions::default()
+    let want = pipeline::Want {
+        image: true,
+        nodes: false,
+        centre_lights: Some(THUMBNAIL_LIGHTS),
+        lux_grid: LUX_GRID,
     };
-    // Dots on the thumbnails: where the light comes from, merged at the capture's width.
-    let mut dots = ropts.clone();
-    dots.count = THUMBNAIL_LIGHTS;
     let total = opts.presets.len() * 3 + 1;
     let mut done = 0;
     let mut step = |what: &str| {
@@ -425,45 +397,34 @@ pub fn build(
     let mut panels = Vec::with_capacity(opts.presets.len());
     for preset in &opts.presets {
         let label = preset.clone().unwrap_or_else(|| "as saved".into());
-        let lit = match preset {
-            Some(p) => scene.with_preset(p)?,
-            None => scene.clone(),
-        };
-        let k = if per_light {
-            1
-        } else {
-            opts.grid.unwrap_or_else(|| relight::default_grid(&lit)).clamp(1, 9)
-        };
-        let envs = relight::scene_environments(&lit, k, &raster);
-        step(&format!("{label}: rasterised {k}×{k}"));
-        let relit = relight::relight(rti, &envs, &frame, &ropts)?;
-        step(&format!("{label}: relit"));
-        let centre = &envs[(k / 2) * k + k / 2];
-        let Environment::Map(map) = centre else {
+        step(&format!("{label}: lighting"));
+        let lit = pipeline::light_preset(scene, preset.as_deref(), rti, &settings, &want)?;
+        step(&format!("{label}: lit on a {0}×{0} grid", lit.k));
+        let Some(map) = lit.centre_map() else {
             return Err(RelightError::Unsupported("a scene's environment is a map".into()).into());
         };
         let error = crate::report::method_error(rti, map, &frame, &ropts, ERROR_SIDE)?;
-        let lights = relight::lights_of(centre, frame.normal, &dots);
         let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
         let map_plot = front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
-        let centre_map_lux = crate::envmap::luminance(map.illuminance(frame.normal));
         step(&format!("{label}: error against reference"));
-        let (power_w, power_known) = lit.power_w();
+        let Some(relit) = lit.relit.clone() else {
+            return Err(RelightError::Unsupported("the pipeline returned no image".into()).into());
+        };
         panels.push(Panel {
             preset: preset.clone(),
-            lux: lux_report(&lit, preset.as_deref(), LUX_GRID.0, LUX_GRID.1),
-            fixtures_on: lit.fixtures_on(),
-            fixtures: lit.fixtures.len(),
-            power_w,
-            power_known,
-            grid: k,
-            centre_map_lux,
+            plan: Plan::of(&lit.scene),
+            lux: lit.lux,
+            fixtures_on: lit.fixtures_on,
+            fixtures: lit.fixtures,
+            power_w: lit.power_w,
+            power_known: lit.power_known,
+            grid: lit.k,
+            centre_map_lux: lit.centre_map_lux,
             relit,
             map_plot,
             map_u_centre,
-            lights,
+            lights: lit.centre_lights,
             error,
-            plan: Plan::of(&lit),
             exposure_lux: 1.0,
         });
     }
@@ -493,16 +454,16 @@ pub fn build(
             .file_name()
             .map_or_else(|| scene.path.display().to_string(), |n| n.to_string_lossy().into_owned()),
         artwork_name: artwork_name.to_string(),
-        artwork_desc: describe(rti, encoding),
+        artwork_desc: describe(rti, settings.encoding),
         artwork_size_m: (scene.artwork.width_m, scene.artwork.height_m),
         date: opts.date.clone(),
-        method,
-        count: ropts.count,
-        map_height: raster.height,
-        bounce: opts.bounce,
+        method: settings.method,
+        count: settings.count,
+        map_height: settings.map_height,
+        bounce: settings.bounce,
         exposure,
-        capture_lux,
-        capture_lux_known: scene.artwork.capture_illuminance_lux.is_some(),
+        capture_lux: settings.capture_lux,
+        capture_lux_known: settings.capture_lux_known,
         capture_width_deg: scene.artwork.capture_angular_width_rad.map(f64::to_degrees),
         columns: opts.columns,
         page: opts.page,

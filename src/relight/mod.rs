@@ -13,6 +13,7 @@
 
 pub mod fast;
 pub mod frame;
+pub mod pipeline;
 pub mod render;
 pub mod sums;
 pub mod tone;
@@ -27,7 +28,7 @@ use frame::ArtworkFrame;
 use render::SumGrid;
 use sums::Sums;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Eq. 3's sums integrated exactly over every texel of the map (PTM): no sampling.
@@ -46,6 +47,32 @@ pub enum Method {
     Reference,
 }
 
+impl crate::choice::Choice for Method {
+    const ALL: &'static [Self] = &[
+        Self::Moments,
+        Self::Lights,
+        Self::PerLight,
+        Self::HshSh,
+        Self::HshDirect,
+        Self::Reference,
+    ];
+
+    fn label(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn about(self) -> &'static str {
+        match self {
+            Self::Moments => "Eq. 3's sums integrated exactly over every texel (PTM)",
+            Self::Lights => "Eq. 3's sums over N sampled lights (the paper's)",
+            Self::PerLight => "every sampled light decoded per pixel before summing",
+            Self::HshSh => "HSH: the map's SH through Gautron's SH-to-HSH change of basis",
+            Self::HshDirect => "HSH: the map projected straight onto the HSH basis",
+            Self::Reference => "every texel of the map a light through per-light: the truth",
+        }
+    }
+}
+
 impl Method {
     /// This method where `rti` can take it, else the exact one it can: `moments` is for
     /// PTMs, `hsh-direct` and `hsh-sh` for HSH.
@@ -57,6 +84,13 @@ impl Method {
         }
     }
 
+    /// Whether the method evaluates each light per pixel (`per-light`, `reference`): no
+    /// sums, one environment.
+    pub fn is_per_light(self) -> bool {
+        matches!(self, Self::PerLight | Self::Reference)
+    }
+
+    /// The method's name in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::Moments => "moments",
@@ -69,9 +103,11 @@ impl Method {
     }
 }
 
+/// Why an artwork could not be relit.
 #[derive(Debug, thiserror::Error)]
 pub enum RelightError {
-    /// `moments needs a map (give --env or --scene), not lights`
+    /// The method cannot take this artwork or environment, e.g. "moments needs an
+    /// environment map, not a light list"; the CLI adds the flags that would do.
     #[error("{0}")]
     Unsupported(String),
 }
@@ -256,7 +292,7 @@ fn need_map(env: &Environment, method: Method) -> Result<&LatLong, RelightError>
     match env {
         Environment::Map(m) => Ok(m),
         Environment::Lights(_) => Err(RelightError::Unsupported(format!(
-            "--method {} needs a map (give --env or --scene), not a light list",
+            "{} needs an environment map, not a light list",
             method.name()
         ))),
     }
@@ -279,7 +315,7 @@ pub fn sums_of(
         Method::Moments => {
             if hsh_terms.is_some() {
                 return Err(RelightError::Unsupported(
-                    "--method moments is for PTMs; for HSH use hsh-direct (exact) or hsh-sh".into(),
+                    "moments is for PTMs; for HSH use hsh-direct (exact) or hsh-sh".into(),
                 ));
             }
             Ok((Sums::ptm_moments(need_map(env, opts.method)?, &frame, e_c), 0))
@@ -291,7 +327,7 @@ pub fn sums_of(
         Method::HshSh | Method::HshDirect => {
             let Some(terms) = hsh_terms else {
                 return Err(RelightError::Unsupported(format!(
-                    "--method {} is for HSH files (.rti); for PTMs use moments or lights",
+                    "{} is for HSH files (.rti); for PTMs use moments or lights",
                     opts.method.name()
                 )));
             };
@@ -326,7 +362,6 @@ pub fn relight(
 ) -> Result<Relit, RelightError> {
     let k = (envs.len() as f64).sqrt().round() as usize;
     debug_assert_eq!(k * k, envs.len());
-    let centre = if k % 2 == 1 { (k / 2) * k + k / 2 } else { 0 };
     let (w, h) = (rti.width(), rti.height());
     let rframe = rotated_frame(frame, opts.rotate_rad);
     let e_c = opts.capture_lux;
@@ -334,7 +369,7 @@ pub fn relight(
         Method::PerLight | Method::Reference => {
             if k != 1 {
                 return Err(RelightError::Unsupported(format!(
-                    "--method {} evaluates one environment; use --grid 1",
+                    "{} evaluates one environment: use a 1 × 1 grid",
                     opts.method.name()
                 )));
             }
@@ -363,67 +398,30 @@ pub fn relight(
                 nodes.push(s);
                 count = n;
             }
-            let centre_ratio = if k % 2 == 1 {
-                nodes[centre].illuminance_ratio()
-            } else {
-                nodes.iter().map(Sums::illuminance_ratio).sum::<f64>() / nodes.len() as f64
-            };
-            let grid = SumGrid { k, nodes };
-            Ok(Relit {
-                width: w,
-                height: h,
-                linear: render::linear_image(rti, &grid, opts.encoding),
-                centre_ratio,
-                lights_per_node: count,
-                method: opts.method,
-            })
+            Ok(relit_from_grid(rti, SumGrid { k, nodes }, count, opts))
         }
     }
 }
 
-/// Fixtures nearer than this many artwork diagonals make the light vary across it.
-pub const NEAR_DIAGONALS: f64 = 5.0;
-
-/// The grid a scene needs: 3 × 3 when a fixture is nearer than [`NEAR_DIAGONALS`] artwork
-/// diagonals to its centre (falloff across the artwork shows), else 1 × 1 (the paper's
-/// single point).
-pub fn default_grid(scene: &crate::scene::Scene) -> usize {
-    use crate::scene::model::Light;
-    let a = &scene.artwork;
-    let reach = NEAR_DIAGONALS * (a.width_m * a.width_m + a.height_m * a.height_m).sqrt();
-    let centroid = |p: &[DVec3]| p.iter().sum::<DVec3>() / p.len().max(1) as f64;
-    let near = scene.fixtures.iter().filter(|f| f.output() > 0.0).any(|f| {
-        let at = match &f.light {
-            Light::Track { position, .. } => Some(*position),
-            Light::Area { polygon, .. } => Some(centroid(polygon)),
-            Light::Skylight(s) => Some(centroid(&s.polygon)),
-            Light::Distant { .. } => None,
-        };
-        at.is_some_and(|p| p.distance(a.center) < reach)
-    });
-    if near {
-        3
+/// The artwork centre's illuminance over `E_c` of a K × K grid of sums: the centre node's
+/// for odd K, the mean of the nodes for even K.
+pub fn centre_ratio_of(nodes: &[Sums], k: usize) -> f64 {
+    if k % 2 == 1 {
+        nodes[(k / 2) * k + k / 2].illuminance_ratio()
     } else {
-        1
+        nodes.iter().map(Sums::illuminance_ratio).sum::<f64>() / nodes.len().max(1) as f64
     }
 }
 
-/// Maps of a scene rasterised at the nodes of a `k × k` grid over its artwork (rows from
-/// the top, [`SumGrid::node_position`]).
-pub fn scene_environments(
-    scene: &crate::scene::Scene,
-    k: usize,
-    raster: &crate::envmap::RasterOptions,
-) -> Vec<Environment> {
-    let k = k.max(1);
-    (0..k * k)
-        .map(|n| {
-            let (s, t) = SumGrid::node_position(k, n / k, n % k);
-            let opts = crate::envmap::RasterOptions {
-                at: Some(scene.artwork.point(s, t)),
-                ..raster.clone()
-            };
-            Environment::Map(crate::envmap::rasterise(scene, &opts).0)
-        })
-        .collect()
+/// The relit image of a grid of sums (`lights_per_node` sampled at each node, 0 for the
+/// methods that sample none).
+pub fn relit_from_grid(rti: &Rti, grid: SumGrid, lights_per_node: usize, opts: &Options) -> Relit {
+    Relit {
+        width: rti.width(),
+        height: rti.height(),
+        linear: render::linear_image(rti, &grid, opts.encoding),
+        centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
+        lights_per_node,
+        method: opts.method,
+    }
 }

@@ -27,10 +27,12 @@ use serde::Serialize;
 
 use crate::envmap::{luminance, rasterise, LatLong, RasterOptions};
 use crate::relight::frame::ArtworkFrame;
+use crate::relight::pipeline::{self, PipelineError};
 use crate::relight::render::{linear_image, per_light_image, SumGrid};
 use crate::relight::{self, Environment, Method, Options, RelightError};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
+use crate::scene::model::SceneError;
 use crate::scene::Scene;
 use metrics::{Errors, Reference};
 
@@ -56,13 +58,71 @@ pub const INVISIBLE_DE: f64 = 1.0;
 
 /// Where an environment comes from.
 pub enum SourceKind {
+    /// A map read from a file.
     Map(LatLong),
+    /// A scene (a preset applied), rasterised at its artwork.
     Scene(Box<Scene>),
 }
 
+/// One environment of the report, named as its tables name it.
 pub struct Source {
+    /// `grace`, `a-small-gallery/evening`.
     pub name: String,
+    /// The map or scene.
     pub kind: SourceKind,
+}
+
+/// A map file's name in the report: its stem (`grace` for `grace.hdr`).
+pub fn map_source_name(path: &std::path::Path) -> String {
+    path.file_stem().map_or("map".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// A scene's environments in the report: the scene as saved and each preset (or only
+/// `preset`), named `stem` and `stem/preset`.
+pub fn scene_sources(scene: &Scene, preset: Option<&str>) -> Result<Vec<Source>, SceneError> {
+    let stem = scene.path.file_name().map_or("scene".into(), |n| {
+        n.to_string_lossy().replace(".scene.json", "").replace(".json", "")
+    });
+    let presets: Vec<Option<String>> = match preset {
+        Some(p) => vec![Some(p.to_string())],
+        None => std::iter::once(None)
+            .chain(scene.document.presets.iter().map(|p| Some(p.name.clone())))
+            .collect(),
+    };
+    presets
+        .into_iter()
+        .map(|p| {
+            Ok(match &p {
+                Some(p) => Source {
+                    name: format!("{stem}/{p}"),
+                    kind: SourceKind::Scene(Box::new(scene.with_preset(p)?)),
+                },
+                None => {
+                    Source { name: stem.clone(), kind: SourceKind::Scene(Box::new(scene.clone())) }
+                }
+            })
+        })
+        .collect()
+}
+
+/// The light directions of the capture an artwork was fitted from, where its sidecar names
+/// a capture (.lp) that is there (as given, or beside the artwork at `artwork_path`);
+/// empty otherwise. The twin is fitted at these.
+pub fn capture_lights(
+    file: &crate::rti::RtiFile,
+    artwork_path: &std::path::Path,
+) -> Vec<glam::Vec3> {
+    file.sidecar
+        .fit
+        .as_ref()
+        .and_then(|f| {
+            let p = std::path::PathBuf::from(&f.capture);
+            let beside = artwork_path.parent().map(|d| d.join(&p));
+            [Some(p), beside].into_iter().flatten().find(|c| c.is_file())
+        })
+        .and_then(|lp| crate::rti::capture::Capture::read_lp(&lp).ok())
+        .map(|entries| entries.iter().map(|e| e.dir).collect())
+        .unwrap_or_default()
 }
 
 #[derive(Debug, Clone)]
@@ -79,6 +139,9 @@ pub struct ReportOptions {
     pub stiff: bool,
     /// Height of the map scenes are rasterised at (the sweep's largest; the width is twice).
     pub map_height: usize,
+    /// K of the K × K grids the grid sweep of a scene measures (against
+    /// [`GRID_REFERENCE`]).
+    pub grids: Vec<usize>,
 }
 
 impl Default for ReportOptions {
@@ -90,6 +153,7 @@ impl Default for ReportOptions {
             synthetic: true,
             stiff: true,
             map_height: SCENE_MAP_HEIGHT,
+            grids: GRIDS.to_vec(),
         }
     }
 }
@@ -170,7 +234,7 @@ pub struct Skipped {
     /// Patches of the bounce (0: no surface reflects, the bounce is left out).
     pub bounce_patches: usize,
     pub raster_no_bounce_ms: f64,
-    /// The grid the scene needs (`relight::default_grid`) and the prep time of 3 × 3 and
+    /// The grid the scene needs (`pipeline::default_grid`) and the prep time of 3 × 3 and
     /// 1 × 1 grids from the sweep.
     pub grid_needed: usize,
     pub grid3_prep_ms: f64,
@@ -580,13 +644,14 @@ fn grid_sweep(
     env: &Env,
     model: &Model,
     scene: &Scene,
+    grids: &[usize],
     tick: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>, RelightError> {
     let raster = RasterOptions { height: GRID_MAP_HEIGHT, ..RasterOptions::default() };
     let exact = exact_method(model.rti);
     let opts = env.options(exact, model.encoding);
     let image = |k: usize| -> Result<Prepared, RelightError> {
-        let envs = relight::scene_environments(scene, k, &raster);
+        let envs = pipeline::environments(scene, k, &raster);
         let nodes = envs
             .iter()
             .map(|e| relight::sums_of(model.rti, e, &env.frame, &opts).map(|s| s.0))
@@ -603,7 +668,7 @@ fn grid_sweep(
     let reference = Reference::new(truth, exposure);
     let map = format!("{}x{}", 2 * GRID_MAP_HEIGHT, GRID_MAP_HEIGHT);
     let mut rows = Vec::new();
-    for k in GRIDS {
+    for &k in grids {
         tick("grid");
         let setting = format!("K={k} (vs K={GRID_REFERENCE})");
         rows.push(env.row(
@@ -794,7 +859,7 @@ fn skipped(scene: &Scene, rows: &[Row], repeats: usize, height: usize) -> Skippe
             .collect(),
         bounce_patches: stats.bounce_patches,
         raster_no_bounce_ms,
-        grid_needed: relight::default_grid(scene),
+        grid_needed: pipeline::default_grid(scene),
         grid3_prep_ms: grid_prep(3),
         grid1_prep_ms: grid_prep(1),
     }
@@ -898,12 +963,12 @@ fn machine() -> String {
 }
 
 /// Settings per environment, for the progress bar.
-fn steps_of(src: &Source, sizes: usize) -> usize {
+fn steps_of(src: &Source, sizes: usize, grids: usize) -> usize {
     // The artwork's full sweep, the twin's family sweep, the grid, four more ticks.
     let full = sizes + 3 + 2 * LIGHT_COUNTS.len() + MIN_ANGLES_DEG.len() + 1 + LIGHT_COUNTS.len();
     let twin = sizes + 3;
     let grid = match src.kind {
-        SourceKind::Scene(_) => GRIDS.len() + 1,
+        SourceKind::Scene(_) => grids + 1,
         SourceKind::Map(_) => 0,
     };
     full + twin + grid + 4
@@ -918,24 +983,20 @@ pub fn run(
     sources: &[Source],
     opts: &ReportOptions,
     progress: Progress,
-) -> Result<Report, RelightError> {
+) -> Result<Report, PipelineError> {
     let start = Instant::now();
     let sub = subsample(rti, opts.side);
     let full_px = rti.width() * rti.height();
     let (twin_rti, twin_info) = twin::twin(&sub, capture_lights)?;
     let is_ptm = matches!(rti, Rti::Ptm(_));
-    let art = Model { name: if is_ptm { "ptm" } else { "hsh" }, rti: &sub, encoding, full_px };
-    let other = Model {
-        name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
-        rti: &twin_rti,
-        encoding,
-        full_px,
-    };
+    let art_name = if is_ptm { "ptm" } else { "hsh" };
     let synthetic = if opts.synthetic { Some(twin::Synthetic::new()?) } else { None };
     let mut envs = Vec::new();
-    let mut total: usize = sources.iter().map(|s| steps_of(s, 5)).sum();
+    let grids = opts.grids.len();
+    let mut total: usize = sources.iter().map(|s| steps_of(s, 5, grids)).sum();
     let mut done = 0usize;
     for src in sources {
+        let mut encoding_here = encoding;
         let (base, frame, e_c, width, scene) = match &src.kind {
             SourceKind::Map(m) => {
                 let n = m.meta.artwork_normal.unwrap_or(DVec3::NEG_Z);
@@ -945,22 +1006,29 @@ pub fn run(
                 (m.clone(), frame, 1.0, m.meta.capture_width_rad, None)
             }
             SourceKind::Scene(s) => {
-                let o = RasterOptions { height: opts.map_height, ..RasterOptions::default() };
-                let map = rasterise(s, &o).0;
+                // The scene's own capture settings, through the one lighting pipeline.
+                let ov = pipeline::Overrides {
+                    map_height: Some(opts.map_height),
+                    ..pipeline::Overrides::default()
+                };
+                let st = pipeline::Settings::resolve(s, rti, encoding, &ov)?;
+                let map = rasterise(s, &st.raster()).0;
+                encoding_here = st.encoding;
                 let a = &s.artwork;
-                (
-                    map,
-                    ArtworkFrame::of(a),
-                    a.capture_illuminance_lux.unwrap_or(1.0),
-                    a.capture_angular_width_rad,
-                    Some(s),
-                )
+                (map, ArtworkFrame::of(a), st.capture_lux, a.capture_angular_width_rad, Some(s))
             }
+        };
+        let art = Model { name: art_name, rti: &sub, encoding: encoding_here, full_px };
+        let other = Model {
+            name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
+            rti: &twin_rti,
+            encoding: encoding_here,
+            full_px,
         };
         let capture_width_rad =
             opts.capture_width_rad.or(width).unwrap_or(DEFAULT_CAPTURE_WIDTH_DEG.to_radians());
         let sizes = map_sizes(&base);
-        total = total + steps_of(src, sizes.len()) - steps_of(src, 5);
+        total = total + steps_of(src, sizes.len(), grids) - steps_of(src, 5, grids);
         let env = Env {
             name: &src.name,
             base,
@@ -981,7 +1049,7 @@ pub fn run(
         let mut rows = sweep(&env, &art, &art_ref, true, &mut tick)?;
         rows.extend(sweep(&env, &other, &other_ref, false, &mut tick)?);
         if let Some(scene) = scene {
-            rows.extend(grid_sweep(&env, &art, scene, &mut tick)?);
+            rows.extend(grid_sweep(&env, &art, scene, &opts.grids, &mut tick)?);
         }
         tick("HSH claim");
         let ((ptm, ptm_ref), (hsh, hsh_ref)) = if is_ptm {
@@ -1020,11 +1088,11 @@ pub fn run(
     progress(total, total, "stiff cases");
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
     let normalisation = normalisation(if is_ptm { &twin_rti } else { &sub }, encoding)?;
-    let recommendation = recommend(&envs, art.name, None);
-    let live = recommend(&envs, art.name, Some(LIVE_FRAME_MS));
+    let recommendation = recommend(&envs, art_name, None);
+    let live = recommend(&envs, art_name, Some(LIVE_FRAME_MS));
     Ok(Report {
         artwork: artwork_name.to_string(),
-        artwork_model: art.name,
+        artwork_model: art_name,
         artwork_size: [rti.width(), rti.height()],
         evaluated_size: [sub.width(), sub.height()],
         encoding,

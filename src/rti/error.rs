@@ -33,8 +33,15 @@ pub enum RtiError {
     },
     #[error("{}: {message}", path.display())]
     Image { path: PathBuf, message: String },
+    /// The fit cannot go on: no lights, a bad ridge.
     #[error("fit: {0}")]
     Fit(String),
+    /// The capture's lights do not determine the model's coefficients.
+    #[error(
+        "fit: {0}; use a capture with more varied lights, a model with fewer terms, or \
+         regularise the fit (a ridge such as 1e-3)"
+    )]
+    Underdetermined(String),
     #[error("{0}")]
     Invalid(String),
 }

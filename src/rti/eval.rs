@@ -18,13 +18,32 @@ use rayon::prelude::*;
 use super::{Encoding, Rti};
 use crate::color;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+/// How a point-light image is decoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Decode {
     /// The format's arithmetic, in floats.
     Exact,
     /// RTIViewer's integer truncation of PTM coefficients and of output bytes.
     #[default]
     Viewer,
+}
+
+impl crate::choice::Choice for Decode {
+    const ALL: &'static [Self] = &[Self::Exact, Self::Viewer];
+
+    fn label(self) -> &'static str {
+        match self {
+            Self::Exact => "exact",
+            Self::Viewer => "viewer",
+        }
+    }
+
+    fn about(self) -> &'static str {
+        match self {
+            Self::Exact => "the format's arithmetic, in floats",
+            Self::Viewer => "RTIViewer's integer truncation of coefficients and output bytes",
+        }
+    }
 }
 
 /// The weights of one light direction for one RTI.

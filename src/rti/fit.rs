@@ -55,7 +55,7 @@ pub fn angular_radius_deg(lights: &[Vec3]) -> f32 {
 }
 
 /// The model to fit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Model {
     /// PTM_FORMAT_LRGB: one luminance polynomial and an RGB colour per pixel (9 bytes).
     PtmLrgb,
@@ -69,6 +69,26 @@ pub enum Model {
     Hsh9,
     /// Hemispherical harmonics, 16 terms per channel.
     Hsh16,
+}
+
+impl crate::choice::Choice for Model {
+    const ALL: &'static [Self] =
+        &[Self::PtmLrgb, Self::PtmRgb, Self::PtmLum, Self::Hsh4, Self::Hsh9, Self::Hsh16];
+
+    fn label(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn about(self) -> &'static str {
+        match self {
+            Self::PtmLrgb => "PTM LRGB: a luminance polynomial and an RGB colour per pixel",
+            Self::PtmRgb => "PTM RGB: a polynomial per channel",
+            Self::PtmLum => "PTM LUM: one polynomial of luminance, grey output",
+            Self::Hsh4 => "hemispherical harmonics, 4 terms per channel",
+            Self::Hsh9 => "hemispherical harmonics, 9 terms per channel",
+            Self::Hsh16 => "hemispherical harmonics, 16 terms per channel",
+        }
+    }
 }
 
 impl Model {
@@ -203,7 +223,7 @@ impl Projector {
         if let Some(l) = ridge {
             if !(l.is_finite() && l > 0.0) {
                 return Err(RtiError::Fit(format!(
-                    "--ridge {l}: give a positive number such as 1e-3"
+                    "a ridge of {l}: give a positive number such as 1e-3"
                 )));
             }
         }
@@ -225,10 +245,7 @@ impl Projector {
                     fmt_condition(condition_number)
                 )
             };
-            return Err(RtiError::Fit(format!(
-                "{why}; use a capture with more varied lights, a model with fewer terms, or \
-                 regularise with --ridge 1e-3"
-            )));
+            return Err(RtiError::Underdetermined(why));
         }
         // P = V diag(f(σ)) Uᵀ = Σ_j f(σ_j)/σ_j · v_j w_jᵀ with f(σ) = 1/σ, or σ/(σ²+λ)
         // under ridge; directions with σ_j = 0 contribute nothing.

@@ -10,16 +10,7 @@ use crate::fsutil::{self, with_appended_extension};
 
 /// How an RTI's values relate to light.
 #[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    Serialize,
-    Deserialize,
-    clap::ValueEnum,
-    schemars::JsonSchema,
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
 )]
 #[serde(rename_all = "lowercase")]
 pub enum Encoding {
@@ -28,6 +19,24 @@ pub enum Encoding {
     Srgb,
     /// Linear light, 255 = full scale.
     Linear,
+}
+
+impl crate::choice::Choice for Encoding {
+    const ALL: &'static [Self] = &[Self::Srgb, Self::Linear];
+
+    fn label(self) -> &'static str {
+        match self {
+            Self::Srgb => "srgb",
+            Self::Linear => "linear",
+        }
+    }
+
+    fn about(self) -> &'static str {
+        match self {
+            Self::Srgb => "sRGB-encoded, like the photographs the RTI was fitted from",
+            Self::Linear => "linear light, 255 = full scale",
+        }
+    }
 }
 
 /// Provenance of a fit, written by `vitrine fit`.

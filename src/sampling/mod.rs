@@ -86,7 +86,8 @@ impl RegionSums {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+/// How lights are sampled from a map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Debevec 2005, "A median cut algorithm for light probe sampling".
@@ -96,7 +97,23 @@ pub enum Method {
     Sis,
 }
 
+impl crate::choice::Choice for Method {
+    const ALL: &'static [Self] = &[Self::MedianCut, Self::Sis];
+
+    fn label(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn about(self) -> &'static str {
+        match self {
+            Self::MedianCut => "median cut (Debevec 2005): regions of equal energy",
+            Self::Sis => "structured importance sampling (Agarwal et al. 2003)",
+        }
+    }
+}
+
 impl Method {
+    /// The sampler's name in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::MedianCut => "median-cut",

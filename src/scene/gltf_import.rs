@@ -36,6 +36,8 @@ pub struct Imported {
     pub document: SceneFile,
     /// What was dropped, defaulted or approximated, one line each.
     pub notes: Vec<String>,
+    /// The file has no artwork node: the artwork is at the caller's placement.
+    pub artwork_placed: bool,
 }
 
 /// glTF holds f32: write world values rounded to a micrometre (and directions to 1e-9) so
@@ -331,9 +333,10 @@ pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, Scen
             notes.push(format!("{label}: camera dropped"));
         }
     }
+    let artwork_placed = artwork.is_none();
     let artwork = artwork.unwrap_or_else(|| {
         notes.push(format!(
-            "no artwork node: placed a 1 x 1 m artwork at {:?} facing {:?} (name a node 'artwork' or pass --artwork-at/--artwork-normal)",
+            "no artwork node: placed a 1 x 1 m artwork at {:?} facing {:?} (name a node 'artwork', or give its placement)",
             placement.center.tidy(),
             placement.normal.tidy()
         ));
@@ -353,6 +356,7 @@ pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, Scen
             presets: vec![PresetFile { name: "all on".into(), fixtures: Default::default() }],
         },
         notes,
+        artwork_placed,
     })
 }
 

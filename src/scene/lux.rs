@@ -202,6 +202,13 @@ pub fn illuminance(scene: &Scene, p: DVec3) -> f64 {
     scene.fixtures.iter().map(|f| fixture_illuminance(f, p, scene.artwork.normal)).sum()
 }
 
+/// Columns × rows of the lux grid over the artwork unless asked otherwise (`vitrine lux`'s
+/// and every board's figures).
+pub const DEFAULT_GRID: (usize, usize) = (5, 3);
+
+/// The lux figures of `scene` (with `preset` applied, named in the report) on a grid of
+/// `cols × rows` points over its artwork: centre, minimum, maximum, mean, uniformity and
+/// the CIE 157 verdict.
 pub fn lux_report(scene: &Scene, preset: Option<&str>, cols: usize, rows: usize) -> LuxReport {
     let a = &scene.artwork;
     let (cols, rows) = (cols.max(1), rows.max(1));

@@ -7,13 +7,19 @@ use vitrine::scene::document::*;
 use vitrine::scene::Scene;
 
 /// `../shared/data/<rel>` from the project root, or `None` (after saying why) when the
-/// shared data folder is absent, so tests that need real files skip instead of failing.
+/// shared data folder is absent, so tests that need real files skip instead of failing —
+/// except under `VITRINE_REQUIRE_DATA=1` (CI sets it), where an absent file fails the test.
 pub fn shared_data(rel: &str) -> Option<PathBuf> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
     let path = root.join(rel);
     if path.exists() {
         Some(path)
     } else {
+        assert!(
+            std::env::var("VITRINE_REQUIRE_DATA").map_or(true, |v| v != "1"),
+            "{} is absent and VITRINE_REQUIRE_DATA=1: the tests need ../shared/data",
+            path.display()
+        );
         eprintln!(
             "SKIP: {} is absent (the shared test data is not beside this checkout)",
             path.display()

@@ -1,0 +1,240 @@
+//! Arguments shared by several commands, and the value parsers that check every number
+//! before any work starts (before an artwork is loaded or a map rasterised). Ranges are the
+//! library's ([`vitrine::relight::pipeline`]), so the CLI and the app accept the same.
+
+use std::ffi::OsStr;
+use std::marker::PhantomData;
+use std::ops::RangeInclusive;
+
+use clap::builder::{PossibleValue, TypedValueParser};
+use glam::{DVec3, Vec3};
+use vitrine::choice::Choice;
+use vitrine::relight::pipeline::{self, Overrides};
+use vitrine::rti::Encoding;
+
+/// A clap value parser for any of the library's [`Choice`]s.
+#[derive(Clone)]
+pub struct ChoiceParser<T>(PhantomData<T>);
+
+/// The value parser of a flag whose values are `T`'s names.
+pub fn choice<T: Choice + Clone>() -> ChoiceParser<T> {
+    ChoiceParser(PhantomData)
+}
+
+impl<T: Choice + Clone> TypedValueParser for ChoiceParser<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<T, clap::Error> {
+        let name = value.to_string_lossy();
+        T::from_label(&name).ok_or_else(|| {
+            let mut e = clap::Error::new(clap::error::ErrorKind::InvalidValue).with_cmd(cmd);
+            if let Some(a) = arg {
+                e.insert(
+                    clap::error::ContextKind::InvalidArg,
+                    clap::error::ContextValue::String(a.to_string()),
+                );
+            }
+            e.insert(
+                clap::error::ContextKind::InvalidValue,
+                clap::error::ContextValue::String(name.into_owned()),
+            );
+            e.insert(
+                clap::error::ContextKind::ValidValue,
+                clap::error::ContextValue::Strings(
+                    T::ALL.iter().map(|c| c.label().to_string()).collect(),
+                ),
+            );
+            e
+        })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(T::ALL.iter().map(|c| PossibleValue::new(c.label()).help(c.about()))))
+    }
+}
+
+fn in_range(s: &str, range: &RangeInclusive<usize>, what: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|n| range.contains(n))
+        .ok_or_else(|| format!("'{s}': {what} must be {}..={}", range.start(), range.end()))
+}
+
+/// A map height (texels) in the pipeline's range.
+pub fn map_height(s: &str) -> Result<usize, String> {
+    in_range(s, &pipeline::MAP_HEIGHTS, "the map height (the width is twice it)")
+}
+
+/// K of the K × K grid of environments.
+pub fn env_grid(s: &str) -> Result<usize, String> {
+    in_range(s, &pipeline::ENV_GRIDS, "K of the K×K grid")
+}
+
+/// A number of lights to sample.
+pub fn light_count(s: &str) -> Result<usize, String> {
+    in_range(s, &pipeline::LIGHT_COUNTS, "the number of lights")
+}
+
+/// A finite number.
+pub fn finite(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("'{s}' is not a finite number"))
+}
+
+/// An angle in degrees, 0 up to (not including) 180.
+pub fn angle_deg(s: &str) -> Result<f64, String> {
+    finite(s)
+        .ok()
+        .filter(|d| (0.0..180.0).contains(d))
+        .ok_or_else(|| format!("'{s}': give an angle of 0 up to 180 degrees"))
+}
+
+/// A positive illuminance, lux.
+pub fn lux(s: &str) -> Result<f64, String> {
+    finite(s)
+        .ok()
+        .filter(|v| *v > 0.0)
+        .ok_or_else(|| format!("'{s}': give a positive illuminance in lux"))
+}
+
+/// A positive number (a ridge, a scale).
+pub fn positive(s: &str) -> Result<f64, String> {
+    finite(s)
+        .ok()
+        .filter(|v| *v > 0.0)
+        .ok_or_else(|| format!("'{s}': give a positive number such as 1e-3"))
+}
+
+/// A count of at least one.
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("'{s}': give a whole number of at least 1"))
+}
+
+/// A light direction `X,Y,Z` (normalised; not zero).
+pub fn light_vector(s: &str) -> Result<Vec3, String> {
+    let p = point(s)?;
+    p.as_vec3().try_normalize().ok_or_else(|| format!("'{s}': the light vector is zero"))
+}
+
+/// A direction `X,Y,Z` (normalised; not zero).
+pub fn direction(s: &str) -> Result<DVec3, String> {
+    point(s)?.try_normalize().ok_or_else(|| format!("'{s}': the direction is zero"))
+}
+
+/// A point `X,Y,Z` of finite numbers.
+pub fn point(s: &str) -> Result<DVec3, String> {
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| format!("'{s}': expected X,Y,Z with finite numbers, e.g. -0.5,0.2,0.8"))?;
+    match parts[..] {
+        [x, y, z] => Ok(DVec3::new(x, y, z)),
+        _ => Err(format!("'{s}': expected X,Y,Z, e.g. -0.5,0.2,0.8")),
+    }
+}
+
+/// `WxH` with both sides 1..=16384.
+pub fn size(s: &str) -> Result<(usize, usize), String> {
+    let (w, h) =
+        s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WxH, e.g. 256x256"))?;
+    let p = |t: &str| t.trim().parse::<usize>().ok().filter(|&n| (1..=16384).contains(&n));
+    match (p(w), p(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => Err(format!("'{s}': width and height must be 1..16384")),
+    }
+}
+
+/// A page `WxH` in pixels at 300 dpi.
+pub fn page(s: &str) -> Result<(usize, usize), String> {
+    let (w, h) = size(s).or_else(|_| {
+        s.split_once(['x', 'X'])
+            .and_then(|(w, h)| Some((w.trim().parse().ok()?, h.trim().parse().ok()?)))
+            .ok_or_else(|| format!("'{s}': expected WxH, e.g. 4961x3508"))
+    })?;
+    if w < 1200 || h < 800 || w > 20_000 || h > 20_000 {
+        return Err(format!(
+            "'{s}': give 1200x800 to 20000x20000 pixels (A3 landscape at 300 dpi is 4961x3508)"
+        ));
+    }
+    Ok((w, h))
+}
+
+/// How maps are rasterised from a scene: the preset, the height and the bounce
+/// (`envmap`, `sample`, `sh`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct MapArgs {
+    /// The scene's preset to light (default: the scene as saved).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Height of the maps rasterised from a scene, texels (the width is twice it).
+    #[arg(long, value_name = "TEXELS", default_value_t = pipeline::DEFAULT_MAP_HEIGHT, value_parser = map_height)]
+    pub map_height: usize,
+    /// Leave out the one bounce off the room's surfaces (direct light only).
+    #[arg(long)]
+    pub no_bounce: bool,
+}
+
+/// How an artwork is lit from a scene (`relight`, `board`): every setting of the one
+/// lighting pipeline, each defaulting to the library's.
+#[derive(clap::Args, Debug, Clone)]
+pub struct LightingArgs {
+    /// How the environment reaches the pixels (default: the exact sums the file takes,
+    /// moments for PTMs and hsh-direct for HSH; lights for a light list).
+    #[arg(long, value_parser = choice::<vitrine::relight::Method>())]
+    pub method: Option<vitrine::relight::Method>,
+    /// Lights to sample for the lights and per-light methods.
+    #[arg(long, default_value_t = pipeline::DEFAULT_LIGHT_COUNT, value_parser = light_count)]
+    pub count: usize,
+    /// How lights are sampled from a map.
+    #[arg(long, default_value = "median-cut", value_parser = choice::<vitrine::sampling::Method>())]
+    pub sampler: vitrine::sampling::Method,
+    /// Merge sampled lights closer than this, degrees (default: the capture light's
+    /// measured angular width where the scene or map states it, else no merge).
+    #[arg(long, value_name = "DEG", value_parser = angle_deg)]
+    pub min_angle: Option<f64>,
+    /// K of the K×K grid of environments over the artwork, scenes only (default: 3 when a
+    /// fixture is nearer than five artwork diagonals, else 1).
+    #[arg(long, value_name = "K", value_parser = env_grid)]
+    pub env_grid: Option<usize>,
+    /// Height of the maps rasterised from a scene, texels (the width is twice it).
+    #[arg(long, value_name = "TEXELS", default_value_t = pipeline::DEFAULT_MAP_HEIGHT, value_parser = map_height)]
+    pub map_height: usize,
+    /// Leave out the one bounce off the room's surfaces.
+    #[arg(long)]
+    pub no_bounce: bool,
+    /// How the file's values are encoded, over the scene's capture settings and the
+    /// file's sidecar.
+    #[arg(long, value_parser = choice::<Encoding>())]
+    pub encoding: Option<Encoding>,
+}
+
+impl LightingArgs {
+    /// These flags as the pipeline's overrides.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            method: self.method,
+            encoding: self.encoding,
+            min_angle_rad: self.min_angle.map(f64::to_radians),
+            env_grid: self.env_grid,
+            map_height: Some(self.map_height),
+            bounce: Some(!self.no_bounce),
+            count: Some(self.count),
+            sampler: Some(self.sampler),
+            ..Overrides::default()
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! Captures and files: `fit`, `synth`.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use vitrine::rti::capture::Capture;
+use vitrine::rti::fit::{fit as fit_capture, fmt_condition, FitOptions, Model};
+use vitrine::rti::synth::{SynthCapture, SynthOptions};
+
+use crate::args;
+use crate::report::bar;
+
+/// `vitrine fit`.
+#[derive(clap::Args)]
+pub struct FitArgs {
+    /// The capture's light positions (.lp); images are found beside it.
+    capture: PathBuf,
+    /// The model to fit.
+    #[arg(long, value_parser = args::choice::<Model>())]
+    model: Model,
+    /// Output file: .ptm for PTM models, .rti for HSH.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Tikhonov regularisation, added to the squared singular values (e.g. 1e-3).
+    #[arg(long, value_parser = args::positive)]
+    ridge: Option<f64>,
+    /// Fit in linear light (photographs decoded from sRGB first).
+    #[arg(long)]
+    linear: bool,
+}
+
+/// `vitrine synth`.
+#[derive(clap::Args)]
+pub struct SynthArgs {
+    /// Output folder for the images, synth.lp and the ground truth.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Lights of the capture.
+    #[arg(long, default_value_t = 48, value_parser = args::at_least_one)]
+    lights: usize,
+    /// Image size WxH in pixels.
+    #[arg(long, default_value = "256x256", value_parser = args::size)]
+    size: (usize, usize),
+    /// Seed of the random normals and albedo.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Fit a capture and save the RTI with its sidecar.
+pub fn fit(a: &FitArgs) -> Result<()> {
+    let want = a.model.extension();
+    if !a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case(want)) {
+        bail!(
+            "{}: model {} is written as .{want}; name the output accordingly",
+            a.output.display(),
+            a.model.name()
+        );
+    }
+    let entries = Capture::read_lp(&a.capture)?;
+    let bar = bar(entries.len(), "{msg:>10} [{bar:40}] {pos}/{len} {eta}");
+    bar.set_message("images");
+    let cap = Capture::load(&a.capture, &|| bar.inc(1))?;
+    bar.set_length(cap.height as u64);
+    bar.set_position(0);
+    bar.set_message("fitting");
+    let opts = FitOptions { model: a.model, ridge: a.ridge, linear: a.linear };
+    let (file, report) = fit_capture(&cap, &opts, &|done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    eprintln!("condition number {}", fmt_condition(report.condition_number));
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    file.save(&a.output)?;
+    eprintln!(
+        "RMS fit error {:.2} levels (8-bit) over {} lights; wrote {} and {}",
+        report.rms_error_levels,
+        cap.lights.len(),
+        a.output.display(),
+        vitrine::rti::Sidecar::path_for(&a.output).display()
+    );
+    Ok(())
+}
+
+/// Render and write a synthetic capture.
+pub fn synth(a: &SynthArgs) -> Result<()> {
+    let opts = SynthOptions { width: a.size.0, height: a.size.1, lights: a.lights, seed: a.seed };
+    SynthCapture::render(&opts).write(&a.output)?;
+    eprintln!("wrote {} images, synth.lp and ground truth to {}", a.lights, a.output.display());
+    Ok(())
+}

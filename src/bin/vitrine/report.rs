@@ -1,0 +1,300 @@
+//! Results for people: `report`, `board`, `bench`.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use vitrine::bench;
+use vitrine::rti::RtiFile;
+use vitrine::scene::Scene;
+
+use crate::args::{self, LightingArgs};
+
+/// `vitrine report`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// The artwork: a .ptm or .rti file.
+    artwork: PathBuf,
+    /// Environment maps (.exr, .hdr); repeat --env, or give several.
+    #[arg(long, num_args = 1..)]
+    env: Vec<PathBuf>,
+    /// Scenes; each with every preset and as saved, unless --preset.
+    #[arg(long, num_args = 1..)]
+    scene: Vec<PathBuf>,
+    /// The one preset of each scene to report on.
+    #[arg(long)]
+    preset: Option<String>,
+    /// Pixels on the longer side of the evaluation grid over the artwork.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u16).range(4..=1024))]
+    pixels: u16,
+    /// Timing repeats per setting (fewer where one run takes over 0.15 s).
+    #[arg(long, default_value_t = 3, value_parser = args::at_least_one)]
+    repeats: usize,
+    /// The capture light's angular width for the merge (degrees; default the scene's or
+    /// map's, else 3).
+    #[arg(long, value_name = "DEG", value_parser = args::angle_deg)]
+    capture_width: Option<f64>,
+    /// Height of the maps scenes are rasterised at: the sweep's largest map (width twice).
+    #[arg(long, value_name = "TEXELS", default_value_t = vitrine::relight::pipeline::DEFAULT_MAP_HEIGHT, value_parser = args::map_height)]
+    map_height: usize,
+    /// K of the K×K grids of environments the scenes' grid sweep measures, comma-separated
+    /// (default 1,2,3,4,5, each against a 7×7 grid).
+    #[arg(long, value_name = "K", value_delimiter = ',', value_parser = args::env_grid)]
+    env_grid: Vec<usize>,
+    /// Leave out the stiff cases.
+    #[arg(long)]
+    no_stiff: bool,
+    /// Output folder.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// `vitrine board`.
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("which").required(true).args(["presets", "all"])))]
+pub struct BoardArgs {
+    /// The scene file (*.scene.json).
+    scene: PathBuf,
+    /// The presets to compare, comma-separated, one panel each (`--presets "full,left only"`).
+    #[arg(long, value_delimiter = ',')]
+    presets: Vec<String>,
+    /// Every preset of the scene.
+    #[arg(long)]
+    all: bool,
+    /// The RTI (.ptm, .rti) to relight, instead of the one the scene names.
+    #[arg(long)]
+    artwork: Option<PathBuf>,
+    /// The illuminance (lux) that shows as the capture's level on every panel; default the
+    /// median of the panels' centres.
+    #[arg(long, conflicts_with = "own_exposure", allow_hyphen_values = true, value_parser = args::lux)]
+    exposure_lux: Option<f64>,
+    /// Expose each panel for its own centre instead (hides the brightness differences).
+    #[arg(long)]
+    own_exposure: bool,
+    /// Panels per row (default: one row up to four panels).
+    #[arg(long, value_parser = args::at_least_one)]
+    columns: Option<usize>,
+    #[command(flatten)]
+    lighting: LightingArgs,
+    /// Page size WxH in pixels at 300 dpi (default A3 landscape, 4961x3508).
+    #[arg(long, value_parser = args::page)]
+    page: Option<(usize, usize)>,
+    /// Output: BOARD.png or BOARD.pdf; the figures go to BOARD.json beside it.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// `vitrine bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// The hot path to measure.
+    #[arg(value_enum)]
+    what: BenchKind,
+    /// Print one JSON line (the default output is JSON too, pretty-printed).
+    #[arg(long)]
+    json: bool,
+    /// Repeats; the median is reported.
+    #[arg(long, default_value_t = 5, value_parser = args::at_least_one)]
+    repeats: usize,
+}
+
+/// What `vitrine bench` measures.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchKind {
+    /// Fit a synthetic capture.
+    Fit,
+    /// Relight the bundled artwork (display kernels, every build).
+    Relight,
+    /// Rasterise every preset of the bundled scenes at two sizes.
+    Envmap,
+    /// Sample 64, 256 and 1024 lights from a 1024×512 map, both methods.
+    Sample,
+    /// A board of every preset of each bundled scene (lighting, drawing, PNG encoding).
+    Board,
+    /// The app while dragging in a 20-fixture scene: the lighting thread's step and the
+    /// GPU preview's frame (4-megapixel artwork).
+    #[cfg(feature = "app")]
+    App,
+}
+
+/// A progress bar on standard error with `template`.
+pub fn bar(len: usize, template: &str) -> ProgressBar {
+    ProgressBar::new(len as u64)
+        .with_style(ProgressStyle::with_template(template).unwrap_or(ProgressStyle::default_bar()))
+}
+
+const STEPS: &str = "{msg:40} [{bar:30}] {pos}/{len} {elapsed}";
+
+/// `vitrine report`.
+pub fn report(a: &ReportArgs) -> Result<()> {
+    use vitrine::report::{Source, SourceKind};
+    if a.env.is_empty() && a.scene.is_empty() {
+        bail!("report needs at least one --env MAP or --scene SCENE");
+    }
+    if a.preset.is_some() && a.scene.is_empty() {
+        bail!("--preset applies to --scene");
+    }
+    if !a.env_grid.is_empty() && a.scene.is_empty() {
+        bail!("--env-grid applies to --scene: a map is one point");
+    }
+    let file = RtiFile::load(&a.artwork)?;
+    let mut sources = Vec::new();
+    for path in &a.env {
+        let map = vitrine::envmap::read_map(path)?;
+        sources.push(Source {
+            name: vitrine::report::map_source_name(path),
+            kind: SourceKind::Map(map),
+        });
+    }
+    for path in &a.scene {
+        let scene = Scene::load(path)?;
+        sources.extend(vitrine::report::scene_sources(&scene, a.preset.as_deref())?);
+    }
+    let opts = vitrine::report::ReportOptions {
+        side: a.pixels as usize,
+        repeats: a.repeats,
+        capture_width_rad: a.capture_width.map(f64::to_radians),
+        synthetic: true,
+        stiff: !a.no_stiff,
+        map_height: a.map_height,
+        grids: if a.env_grid.is_empty() {
+            vitrine::report::GRIDS.to_vec()
+        } else {
+            a.env_grid.clone()
+        },
+    };
+    let capture_lights = vitrine::report::capture_lights(&file, &a.artwork);
+    let bar = bar(1, STEPS);
+    let name = a.artwork.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
+    let report = vitrine::report::run(
+        &name,
+        &file.rti,
+        file.sidecar.encoding,
+        &capture_lights,
+        &sources,
+        &opts,
+        &|done, total, what| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+            bar.set_message(what.to_string());
+        },
+    )?;
+    bar.finish_and_clear();
+    let written = vitrine::report::output::write(&report, &a.output)?;
+    let failed: Vec<&str> =
+        report.stiff.iter().filter(|c| !c.holds()).map(|c| c.name.as_str()).collect();
+    eprintln!(
+        "wrote {} files to {} in {:.1} s ({} environments); live preview: {}; stills: {}",
+        written.len(),
+        a.output.display(),
+        report.total_s,
+        report.environments.len(),
+        report.live.setting.as_deref().unwrap_or("none"),
+        report.recommendation.setting.as_deref().unwrap_or("none")
+    );
+    if !failed.is_empty() {
+        bail!("stiff cases over their bound: {}", failed.join(", "));
+    }
+    Ok(())
+}
+
+/// `vitrine board`.
+pub fn board(a: &BoardArgs) -> Result<()> {
+    use vitrine::board::{self, BoardExposure, BoardOptions};
+    if board::Format::of(&a.output).is_none() {
+        bail!("{}: write the board as .png or .pdf", a.output.display());
+    }
+    let exposure = match (a.exposure_lux, a.own_exposure) {
+        (Some(l), _) => BoardExposure::Common(Some(l)),
+        (None, true) => BoardExposure::PerPanel,
+        (None, false) => BoardExposure::Common(None),
+    };
+    let scene = Scene::load(&a.scene)?;
+    let presets = board::resolve_presets(&scene, &a.presets, a.all)?;
+    let art_path = match (&a.artwork, &scene.artwork.rti) {
+        (Some(p), _) => p.clone(),
+        (None, Some(p)) => p.clone(),
+        (None, None) => bail!(
+            "{}: the scene names no artwork (artwork.rti): give --artwork FILE",
+            a.scene.display()
+        ),
+    };
+    let file = RtiFile::load(&art_path)?;
+    let opts = BoardOptions {
+        presets,
+        exposure,
+        columns: a.columns,
+        lighting: a.lighting.overrides(),
+        page: a.page.unwrap_or(board::A3_300DPI),
+        ..BoardOptions::default()
+    };
+    let bar = bar(1, STEPS);
+    let name = art_path.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
+    let built = board::build(&scene, &file, &name, &opts, &|done, total, what| {
+        bar.set_length(total as u64 + 1);
+        bar.set_position(done as u64);
+        bar.set_message(what.to_string());
+    })?;
+    bar.set_message("drawing and writing");
+    let written = board::write(&built, &a.output)?;
+    bar.finish_and_clear();
+    eprintln!(
+        "wrote {} ({}x{} px, {} panels) and {} in {:.1} s (lighting {:.1} s, drawing and writing {:.1} s)",
+        written.board.display(),
+        written.size_px.0,
+        written.size_px.1,
+        built.panels.len(),
+        written.sidecar.display(),
+        built.build_s + written.draw_s,
+        built.build_s,
+        written.draw_s
+    );
+    for p in &built.panels {
+        eprintln!(
+            "  {:<16} centre {:>7.1} lx  min {:>7.1}  max {:>7.1}  U0 {:.2}  {:>9} lx·h  {}",
+            p.label(),
+            p.lux.center_lux,
+            p.lux.min_lux,
+            p.lux.max_lux,
+            p.lux.uniformity_min_mean,
+            vitrine::scene::lux::thousands(p.lux.annual_lux_hours),
+            p.lux.verdict().words()
+        );
+    }
+    Ok(())
+}
+
+/// `vitrine bench`.
+pub fn bench(a: &BenchArgs) -> Result<()> {
+    let repeats = a.repeats;
+    let json = |v: Vec<serde_json::Value>| -> Result<Vec<serde_json::Value>> { Ok(v) };
+    let results = match a.what {
+        BenchKind::Fit => json(vec![serde_json::to_value(bench::bench_fit(repeats))?])?,
+        BenchKind::Relight => json(vec![serde_json::to_value(bench::bench_relight(repeats))?])?,
+        BenchKind::Envmap => bench::bench_envmap(repeats)?
+            .into_iter()
+            .map(serde_json::to_value)
+            .collect::<Result<_, _>>()?,
+        BenchKind::Board => bench::bench_board(repeats)
+            .map_err(anyhow::Error::msg)?
+            .into_iter()
+            .map(serde_json::to_value)
+            .collect::<Result<_, _>>()?,
+        BenchKind::Sample => bench::bench_sample(repeats)
+            .into_iter()
+            .map(serde_json::to_value)
+            .collect::<Result<_, _>>()?,
+        #[cfg(feature = "app")]
+        BenchKind::App => {
+            vec![serde_json::to_value(bench::bench_app(repeats).map_err(anyhow::Error::msg)?)?]
+        }
+    };
+    for result in results {
+        if a.json {
+            println!("{}", serde_json::to_string(&result)?);
+        } else {
+            println!("{}", serde_json::to_string_pretty(&result)?);
+        }
+    }
+    Ok(())
+}

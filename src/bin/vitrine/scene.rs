@@ -1,0 +1,319 @@
+//! Scenes and maps: `lux`, `import`, `preset`, `schema`, `envmap`, `sample`, `sh`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use glam::DVec3;
+use vitrine::envmap::raster::{rasterise, RasterOptions};
+use vitrine::envmap::LatLong;
+use vitrine::scene::lux::lux_report;
+use vitrine::scene::model::PresetChange;
+use vitrine::scene::Scene;
+
+use crate::args::{self, MapArgs};
+
+/// `vitrine lux`.
+#[derive(clap::Args)]
+pub struct LuxArgs {
+    /// The scene file (*.scene.json).
+    scene: PathBuf,
+    /// The preset to light (default: the scene as saved).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Columns x rows of the calculation grid over the artwork.
+    #[arg(long, default_value = "5x3", value_parser = args::size)]
+    grid: (usize, usize),
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `vitrine import`.
+#[derive(clap::Args)]
+pub struct ImportArgs {
+    /// The glTF room (.gltf or .glb).
+    room: PathBuf,
+    /// The scene file to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Where to place the artwork (world metres X,Y,Z) if the file has no artwork node.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::point, default_value = "0,0,0")]
+    artwork_at: DVec3,
+    /// Its normal (into the room), if the file has no artwork node.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::direction, default_value = "0,1,0")]
+    artwork_normal: DVec3,
+}
+
+/// `vitrine preset`.
+#[derive(clap::Args)]
+pub struct PresetArgs {
+    /// The scene file to update.
+    scene: PathBuf,
+    /// The preset's name (created if missing).
+    name: String,
+    /// Overrides: ID=on, ID=off, or ID=DIMMING (0..1). Repeatable.
+    #[arg(long = "set", value_name = "ID=on|off|DIMMING", value_parser = preset_change)]
+    set: Vec<(String, PresetChange)>,
+}
+
+/// `vitrine envmap`.
+#[derive(clap::Args)]
+pub struct EnvmapArgs {
+    /// The scene file (*.scene.json).
+    scene: PathBuf,
+    /// Where to look from (world metres X,Y,Z); the artwork's centre by default.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::point)]
+    at: Option<DVec3>,
+    #[command(flatten)]
+    map: MapArgs,
+    /// Output map: .exr (32-bit float) or .hdr (Radiance RGBE).
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// `vitrine sample`.
+#[derive(clap::Args)]
+pub struct SampleArgs {
+    /// A map (.exr, .hdr) or a scene (.json), rasterised as `vitrine envmap` does.
+    input: PathBuf,
+    /// Lights to sample.
+    #[arg(long, default_value_t = vitrine::relight::pipeline::DEFAULT_LIGHT_COUNT, value_parser = args::light_count)]
+    count: usize,
+    /// How lights are sampled.
+    #[arg(long, default_value = "median-cut", value_parser = args::choice::<vitrine::sampling::Method>())]
+    sampler: vitrine::sampling::Method,
+    /// Merge lights closer than this (degrees); default the capture light's angular
+    /// width where the scene or map states it, else no merge.
+    #[arg(long, value_name = "DEG", value_parser = args::angle_deg)]
+    min_angle: Option<f64>,
+    /// Normal of the plane for the illuminance figures; default the artwork's (−Z for a
+    /// bare map).
+    #[arg(long, allow_hyphen_values = true, value_parser = args::direction)]
+    normal: Option<DVec3>,
+    #[command(flatten)]
+    map: MapArgs,
+    /// Output lights (.json).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw the map with the lights as dots (.png).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+/// `vitrine sh`.
+#[derive(clap::Args)]
+pub struct ShArgs {
+    /// A map (.exr, .hdr) or a scene (.json).
+    input: PathBuf,
+    /// Number of bands: 3 (9 coefficients), 4 or 5.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=5))]
+    order: u8,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    map: MapArgs,
+}
+
+/// `ID=on`, `ID=off` or `ID=DIMMING` of `vitrine preset --set`.
+fn preset_change(s: &str) -> Result<(String, PresetChange), String> {
+    let (id, value) =
+        s.split_once('=').ok_or_else(|| format!("'{s}': expected ID=on, ID=off or ID=DIMMING"))?;
+    let change = match value {
+        "on" => PresetChange::On,
+        "off" => PresetChange::Off,
+        v => PresetChange::Dimming(
+            v.parse::<f64>()
+                .ok()
+                .filter(|d| d.is_finite())
+                .ok_or_else(|| format!("'{s}': '{v}' is not on, off or a dimming level 0..1"))?,
+        ),
+    };
+    Ok((id.to_string(), change))
+}
+
+/// Print a report as pretty JSON or as its text form.
+pub fn print_report(
+    report: &(impl serde::Serialize + std::fmt::Display),
+    json: bool,
+) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        println!("{report}");
+    }
+    Ok(())
+}
+
+/// A scene with `preset` applied.
+pub fn load_scene(path: &Path, preset: Option<&str>) -> Result<Scene> {
+    let loaded = Scene::load(path)?;
+    Ok(match preset {
+        Some(p) => loaded.with_preset(p)?,
+        None => loaded,
+    })
+}
+
+/// A map from a file, or rasterised from a scene (`.json`).
+fn load_environment(input: &Path, m: &MapArgs) -> Result<LatLong> {
+    if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        let scene = load_scene(input, m.preset.as_deref())?;
+        let opts = raster(m, None);
+        Ok(rasterise(&scene, &opts).0)
+    } else {
+        if m.preset.is_some() {
+            bail!("{}: --preset applies to scenes, not to maps", input.display());
+        }
+        Ok(vitrine::envmap::read_map(input)?)
+    }
+}
+
+fn raster(m: &MapArgs, at: Option<DVec3>) -> RasterOptions {
+    RasterOptions { height: m.map_height, at, bounce: !m.no_bounce, ..RasterOptions::default() }
+}
+
+/// `vitrine lux`.
+pub fn lux(a: &LuxArgs) -> Result<()> {
+    let scene = load_scene(&a.scene, a.preset.as_deref())?;
+    print_report(&lux_report(&scene, a.preset.as_deref(), a.grid.0, a.grid.1), a.json)
+}
+
+/// `vitrine import`.
+pub fn import(a: &ImportArgs) -> Result<()> {
+    let placement = vitrine::scene::gltf_import::ArtworkPlacement {
+        center: a.artwork_at,
+        normal: a.artwork_normal,
+    };
+    let imported = vitrine::scene::gltf_import::import(&a.room, placement)?;
+    for note in &imported.notes {
+        eprintln!("note: {note}");
+    }
+    if imported.artwork_placed {
+        eprintln!("note: place the artwork with --artwork-at X,Y,Z --artwork-normal X,Y,Z");
+    }
+    Scene::from_document(&a.output, imported.document.clone())?;
+    Scene::save_document(&imported.document, &a.output)?;
+    eprintln!("wrote {} ({} fixtures)", a.output.display(), imported.document.fixtures.len());
+    Ok(())
+}
+
+/// `vitrine preset`.
+pub fn preset(a: &PresetArgs) -> Result<()> {
+    let mut doc = Scene::load(&a.scene)?.document;
+    vitrine::scene::model::set_preset(&mut doc, &a.name, &a.set);
+    // Validate before anything touches the file.
+    Scene::from_document(&a.scene, doc.clone())?;
+    Scene::save_document(&doc, &a.scene)?;
+    eprintln!("saved preset '{}' in {}", a.name, a.scene.display());
+    Ok(())
+}
+
+/// `vitrine schema`.
+pub fn schema(output: Option<&Path>) -> Result<()> {
+    let schema = vitrine::scene::document::schema_json();
+    match output {
+        Some(path) => vitrine::fsutil::write_atomic(path, schema.as_bytes())?,
+        None => print!("{schema}"),
+    }
+    Ok(())
+}
+
+/// `vitrine envmap`.
+pub fn envmap(a: &EnvmapArgs) -> Result<()> {
+    if vitrine::envmap::io::MapFormat::of(&a.output).is_none() {
+        bail!(
+            "{}: write the map as .exr (32-bit float) or .hdr (Radiance RGBE)",
+            a.output.display()
+        );
+    }
+    let scene = load_scene(&a.scene, a.map.preset.as_deref())?;
+    let (map, stats) = rasterise(&scene, &raster(&a.map, a.at));
+    vitrine::envmap::write_map(&a.output, &map)?;
+    let n = scene.artwork.normal;
+    let lux = vitrine::envmap::luminance(map.illuminance(n));
+    let direct = vitrine::scene::lux::illuminance(&scene, a.at.unwrap_or(scene.artwork.center));
+    eprintln!(
+        "wrote {} ({}x{}): {:.1} lx on the artwork plane ({:.1} lx direct by `vitrine lux`{}), \
+         {} areas, {} point sources, {} of {} texels in front",
+        a.output.display(),
+        map.width(),
+        map.height(),
+        lux,
+        direct,
+        if stats.bounce_patches > 0 {
+            format!(", plus one bounce off {} patches", stats.bounce_patches)
+        } else {
+            String::new()
+        },
+        stats.areas,
+        stats.splats,
+        stats.texels_visited,
+        map.width() * map.height()
+    );
+    for s in &stats.skipped {
+        eprintln!("  skipped {}: {}", s.id, s.reason);
+    }
+    Ok(())
+}
+
+/// `vitrine sample`.
+pub fn sample(a: &SampleArgs) -> Result<()> {
+    let map = load_environment(&a.input, &a.map)?;
+    let min_angle = match a.min_angle {
+        Some(d) => d.to_radians(),
+        None => match map.meta.capture_width_rad {
+            Some(w) => w,
+            None => {
+                eprintln!("note: no --min-angle and no capture width known: lights are not merged");
+                0.0
+            }
+        },
+    };
+    let n = a.normal.unwrap_or_else(|| map.meta.artwork_normal.unwrap_or(DVec3::NEG_Z));
+    let set = vitrine::sampling::sample(&map, a.sampler, a.count, min_angle, n);
+    let mut bytes = serde_json::to_vec_pretty(&set)?;
+    bytes.push(b'\n');
+    vitrine::fsutil::write_atomic(&a.output, &bytes)?;
+    if let Some(plot) = &a.plot {
+        vitrine::sampling::plot::write_plot(plot, &map, &set.lights)?;
+        eprintln!("wrote the plot to {}", plot.display());
+    }
+    eprintln!(
+        "wrote {} lights to {} ({}, {} asked, merged at {:.2}°): {:.2} lx from the lights, {:.2} lx from the map",
+        set.lights.len(),
+        a.output.display(),
+        a.sampler.name(),
+        a.count,
+        min_angle.to_degrees(),
+        set.lights_illuminance_lux,
+        set.map_illuminance_lux
+    );
+    Ok(())
+}
+
+/// `vitrine sh` output.
+#[derive(serde::Serialize)]
+struct ShReport {
+    order: usize,
+    coefficients: Vec<DVec3>,
+}
+
+impl std::fmt::Display for ShReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "order {} ({} coefficients, RGB):", self.order, self.coefficients.len())?;
+        for l in 0..self.order {
+            for m in -(l as i64)..=(l as i64) {
+                let c = self.coefficients[((l * l + l) as i64 + m) as usize];
+                writeln!(f, "  Y{l}{m:<3} {:>12.5} {:>12.5} {:>12.5}", c.x, c.y, c.z)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `vitrine sh`.
+pub fn sh(a: &ShArgs) -> Result<()> {
+    let map = load_environment(&a.input, &a.map)?;
+    let coefficients = vitrine::envmap::sh::project(&map, a.order as usize);
+    print_report(&ShReport { order: a.order as usize, coefficients }, a.json)
+}

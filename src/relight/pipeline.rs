@@ -1,0 +1,493 @@
+//! The one path that lights a preset of a scene: every caller (`vitrine relight --scene`,
+//! `vitrine board`, `vitrine report` and the app's lighting thread) resolves its settings
+//! here ([`Settings::resolve`]) and lights through [`light_preset`], so they cannot
+//! disagree on an encoding, a merge angle, a grid or a map height.
+//!
+//! Defaults are stated once, here: [`DEFAULT_MAP_HEIGHT`], [`DEFAULT_LIGHT_COUNT`], the
+//! merge at the capture light's measured width (the paper's §III-B), the grid each preset
+//! needs ([`default_grid`]), the bounce on, the scene's capture encoding over the
+//! file's sidecar. Ranges ([`MAP_HEIGHTS`], [`ENV_GRIDS`], [`LIGHT_COUNTS`]) are checked
+//! here too; the CLI checks the same constants before it loads anything.
+
+use std::ops::RangeInclusive;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::render::SumGrid;
+use super::sums::Sums;
+use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, RelightError, Relit};
+use crate::envmap::{luminance, LatLong, RasterOptions};
+use crate::rti::{Encoding, Rti};
+use crate::sampling::{self, DirLight};
+use crate::scene::lux::{lux_report, LuxReport};
+use crate::scene::model::SceneError;
+use crate::scene::Scene;
+
+/// Height (texels; the width is twice it) of the maps rasterised from a scene, unless a
+/// caller asks otherwise: the report's probes are 128 high, and the report measures the
+/// error of every method at this size.
+pub const DEFAULT_MAP_HEIGHT: usize = 128;
+/// The app's live map height: half the default, a quarter of the rasterising time.
+pub const LIVE_MAP_HEIGHT: usize = 64;
+/// Map heights a scene may be rasterised at (a 2048-high map is 50 MB of f32 RGB).
+pub const MAP_HEIGHTS: RangeInclusive<usize> = 8..=2048;
+/// K of the K × K grid of environments over the artwork.
+pub const ENV_GRIDS: RangeInclusive<usize> = 1..=9;
+/// Lights sampled from a map for `lights` and `per-light` (the paper's 256).
+pub const DEFAULT_LIGHT_COUNT: usize = 256;
+/// Lights a map may be sampled into.
+pub const LIGHT_COUNTS: RangeInclusive<usize> = 1..=65_536;
+/// Bands of the SH projection for `hsh-sh` (the paper's 3).
+pub const DEFAULT_SH_ORDER: usize = 3;
+/// SH orders the projection supports.
+pub const SH_ORDERS: RangeInclusive<usize> = 1..=8;
+
+/// Why a preset could not be lit.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The scene or its preset is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The relighting itself failed.
+    #[error(transparent)]
+    Relight(#[from] RelightError),
+    /// A setting outside its range, or one the artwork cannot take.
+    #[error("{scene}: {why}")]
+    Setting {
+        /// The scene file.
+        scene: String,
+        /// What is wrong and what would do.
+        why: String,
+    },
+}
+
+/// What a caller asks for instead of the defaults; `None` everywhere is the defaults.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides {
+    /// The relighting method (default: the exact sums the file takes, [`default_method`]).
+    pub method: Option<Method>,
+    /// How the file's values are encoded (default: the scene's capture settings, else the
+    /// file's sidecar).
+    pub encoding: Option<Encoding>,
+    /// Merge sampled lights closer than this, radians (default: the capture light's
+    /// angular width where the scene states it, else no merge).
+    pub min_angle_rad: Option<f64>,
+    /// K of the K × K grid (default: what each preset needs).
+    pub env_grid: Option<usize>,
+    /// Map height in texels (default [`DEFAULT_MAP_HEIGHT`]).
+    pub map_height: Option<usize>,
+    /// The one bounce off the room's surfaces (default on).
+    pub bounce: Option<bool>,
+    /// Lights sampled for `lights` and `per-light` (default [`DEFAULT_LIGHT_COUNT`]).
+    pub count: Option<usize>,
+    /// How lights are sampled (default median cut).
+    pub sampler: Option<sampling::Method>,
+    /// SH bands for `hsh-sh` (default [`DEFAULT_SH_ORDER`]).
+    pub sh_order: Option<usize>,
+    /// `E_c`, the capture light's illuminance at normal incidence in lux (default: the
+    /// scene's capture settings, else 1).
+    pub capture_lux: Option<f64>,
+    /// The display exposure (default: each image exposed for its own centre).
+    pub exposure: Option<Exposure>,
+}
+
+/// Settings resolved for one scene and artwork: what every caller lights with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// The method, one the artwork takes.
+    pub method: Method,
+    /// How the file's values are encoded.
+    pub encoding: Encoding,
+    /// Merge angle of sampled lights, radians (0: no merge).
+    pub min_angle_rad: f64,
+    /// K of the K × K grid; `None`: what each preset needs ([`default_grid`]).
+    pub env_grid: Option<usize>,
+    /// Map height in texels (width twice).
+    pub map_height: usize,
+    /// The one bounce off the room's surfaces.
+    pub bounce: bool,
+    /// Lights sampled for `lights` and `per-light`.
+    pub count: usize,
+    /// How lights are sampled.
+    pub sampler: sampling::Method,
+    /// SH bands for `hsh-sh`.
+    pub sh_order: usize,
+    /// `E_c` in lux: the illuminance the capture's light gave at normal incidence.
+    pub capture_lux: f64,
+    /// Whether `capture_lux` was stated (by the scene or the caller) rather than assumed.
+    pub capture_lux_known: bool,
+    /// The display exposure.
+    pub exposure: Exposure,
+}
+
+/// The exact method a file takes: `moments` for PTMs, `hsh-direct` for HSH.
+pub fn default_method(rti: &Rti) -> Method {
+    Method::Moments.applicable(rti)
+}
+
+/// The encoding an artwork is lit with: what the scene's capture settings state
+/// (`capture.encoding`), else what the file's sidecar says.
+pub fn encoding_of(scene_states: Option<Encoding>, file_encoding: Encoding) -> Encoding {
+    scene_states.unwrap_or(file_encoding)
+}
+
+fn in_range<T: PartialOrd + std::fmt::Display>(
+    scene: &Scene,
+    what: &str,
+    v: T,
+    range: &RangeInclusive<T>,
+) -> Result<T, PipelineError> {
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(PipelineError::Setting {
+            scene: scene.path.display().to_string(),
+            why: format!("{what} {v} is outside {}..={}", range.start(), range.end()),
+        })
+    }
+}
+
+impl Settings {
+    /// Resolve `ov` against the scene's capture settings and the artwork (`rti`, whose
+    /// sidecar states `file_encoding`). A method the file cannot take, or a value out of
+    /// range, is an error naming the scene.
+    pub fn resolve(
+        scene: &Scene,
+        rti: &Rti,
+        file_encoding: Encoding,
+        ov: &Overrides,
+    ) -> Result<Self, PipelineError> {
+        let setting =
+            |why: String| PipelineError::Setting { scene: scene.path.display().to_string(), why };
+        let method = ov.method.unwrap_or_else(|| default_method(rti));
+        if method.applicable(rti) != method {
+            let (is, for_) =
+                if matches!(rti, Rti::Hsh(_)) { ("HSH", "PTMs") } else { ("PTM", "HSH files") };
+            return Err(setting(format!(
+                "method {} is for {for_}, and this artwork is {is} (try {})",
+                method.name(),
+                method.applicable(rti).name()
+            )));
+        }
+        let env_grid = match ov.env_grid {
+            Some(k) => Some(in_range(scene, "the environment grid", k, &ENV_GRIDS)?),
+            None => None,
+        };
+        if method.is_per_light() && env_grid.is_some_and(|k| k > 1) {
+            return Err(setting(format!(
+                "method {} evaluates one environment: use a 1 × 1 grid",
+                method.name()
+            )));
+        }
+        let min_angle_rad = match ov.min_angle_rad {
+            Some(a) if a.is_finite() && (0.0..std::f64::consts::PI).contains(&a) => a,
+            Some(a) => {
+                return Err(setting(format!(
+                    "merge angle {:.3}° is outside 0..180°",
+                    a.to_degrees()
+                )))
+            }
+            None => scene.artwork.capture_angular_width_rad.unwrap_or(0.0),
+        };
+        let capture_lux = match ov.capture_lux.or(scene.artwork.capture_illuminance_lux) {
+            Some(l) if l.is_finite() && l > 0.0 => l,
+            Some(l) => return Err(setting(format!("capture illuminance {l} lx must be positive"))),
+            None => 1.0,
+        };
+        let exposure = ov.exposure.unwrap_or(Exposure::Auto { ev: 0.0 });
+        match exposure {
+            Exposure::Lux(l) if !(l.is_finite() && l > 0.0) => {
+                return Err(setting(format!("exposure {l} lx must be positive")))
+            }
+            Exposure::Auto { ev } if !ev.is_finite() => {
+                return Err(setting(format!("exposure {ev} EV must be finite")))
+            }
+            _ => {}
+        }
+        Ok(Self {
+            method,
+            encoding: ov
+                .encoding
+                .unwrap_or_else(|| encoding_of(scene.artwork.encoding, file_encoding)),
+            min_angle_rad,
+            env_grid,
+            map_height: in_range(
+                scene,
+                "the map height",
+                ov.map_height.unwrap_or(DEFAULT_MAP_HEIGHT),
+                &MAP_HEIGHTS,
+            )?,
+            bounce: ov.bounce.unwrap_or(true),
+            count: in_range(
+                scene,
+                "the light count",
+                ov.count.unwrap_or(DEFAULT_LIGHT_COUNT),
+                &LIGHT_COUNTS,
+            )?,
+            sampler: ov.sampler.unwrap_or(sampling::Method::MedianCut),
+            sh_order: in_range(
+                scene,
+                "the SH order",
+                ov.sh_order.unwrap_or(DEFAULT_SH_ORDER),
+                &SH_ORDERS,
+            )?,
+            capture_lux,
+            capture_lux_known: ov.capture_lux.is_some()
+                || scene.artwork.capture_illuminance_lux.is_some(),
+            exposure,
+        })
+    }
+
+    /// The relighting options these settings give.
+    pub fn relight_options(&self) -> Options {
+        Options {
+            method: self.method,
+            count: self.count,
+            sampler: self.sampler,
+            min_angle_rad: self.min_angle_rad,
+            encoding: self.encoding,
+            capture_lux: self.capture_lux,
+            rotate_rad: 0.0,
+            sh_order: self.sh_order,
+        }
+    }
+
+    /// How maps are rasterised (at the artwork's centre; [`environments`] moves it).
+    pub fn raster(&self) -> RasterOptions {
+        RasterOptions { height: self.map_height, bounce: self.bounce, ..RasterOptions::default() }
+    }
+
+    /// K of the grid `scene` (a preset applied) is lit with: 1 for the per-light methods,
+    /// else the asked grid or what the scene needs.
+    pub fn grid_for(&self, scene: &Scene) -> usize {
+        if self.method.is_per_light() {
+            1
+        } else {
+            self.env_grid.unwrap_or_else(|| default_grid(scene))
+        }
+    }
+}
+
+/// What a caller needs from [`light_preset`] beyond the figures every caller gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Want {
+    /// The relit image at the artwork's resolution ([`Lit::relit`]).
+    pub image: bool,
+    /// Each grid node's sums ([`Lit::nodes`]; sum-based methods only).
+    pub nodes: bool,
+    /// Lights sampled at the centre node: `Some(n)` for `n` median-cut lights merged at the
+    /// settings' angle (thumbnails), `None` for the method's own (none for the methods that
+    /// sample none).
+    pub centre_lights: Option<usize>,
+    /// Columns × rows of the lux grid over the artwork.
+    pub lux_grid: (usize, usize),
+}
+
+impl Default for Want {
+    fn default() -> Self {
+        Self {
+            image: true,
+            nodes: false,
+            centre_lights: None,
+            lux_grid: crate::scene::lux::DEFAULT_GRID,
+        }
+    }
+}
+
+/// Where the time of one [`light_preset`] went, milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// Rasterising the K × K maps.
+    pub raster_ms: f64,
+    /// Sampling, sums and the relit image.
+    pub relight_ms: f64,
+    /// The lux figures.
+    pub lux_ms: f64,
+}
+
+/// One preset lit: what every caller reads.
+#[derive(Debug, Clone)]
+pub struct Lit {
+    /// The preset (`None`: the scene as saved).
+    pub preset: Option<String>,
+    /// The scene with the preset applied.
+    pub scene: Scene,
+    /// K of the K × K grid of environments.
+    pub k: usize,
+    /// The environments at the grid's nodes, rows from the top ([`SumGrid::node_position`]).
+    pub environments: Vec<Environment>,
+    /// The relit artwork, when asked ([`Want::image`]).
+    pub relit: Option<Relit>,
+    /// The sums of each node, when asked and the method has sums ([`Want::nodes`]).
+    pub nodes: Vec<Sums>,
+    /// The artwork centre's illuminance by its environment over `E_c` (luminance).
+    pub centre_ratio: f64,
+    /// Lights sampled at the centre node ([`Want::centre_lights`]).
+    pub centre_lights: Vec<DirLight>,
+    /// The centre's illuminance by its environment map (bounce included), lux.
+    pub centre_map_lux: f64,
+    /// `vitrine lux` for this preset on the asked grid.
+    pub lux: LuxReport,
+    /// Fixtures on, of [`Lit::fixtures`].
+    pub fixtures_on: usize,
+    /// Fixtures in the scene.
+    pub fixtures: usize,
+    /// Electrical power of the electric fixtures on, dimmed (W).
+    pub power_w: f64,
+    /// Whether every fixture on states its power.
+    pub power_known: bool,
+    /// Where the time went.
+    pub timings: Timings,
+}
+
+impl Lit {
+    /// The centre node's environment.
+    pub fn centre(&self) -> &Environment {
+        &self.environments[centre_index(self.k)]
+    }
+
+    /// The centre node's map (a scene's environments are maps).
+    pub fn centre_map(&self) -> Option<&LatLong> {
+        match self.centre() {
+            Environment::Map(m) => Some(m),
+            Environment::Lights(_) => None,
+        }
+    }
+}
+
+/// Fixtures nearer than this many artwork diagonals make the light vary across it.
+pub const NEAR_DIAGONALS: f64 = 5.0;
+
+/// The grid a scene needs: 3 × 3 when a fixture is nearer than [`NEAR_DIAGONALS`] artwork
+/// diagonals to its centre (falloff across the artwork shows), else 1 × 1 (the paper's
+/// single point).
+pub fn default_grid(scene: &Scene) -> usize {
+    use crate::scene::model::Light;
+    let a = &scene.artwork;
+    let reach = NEAR_DIAGONALS * (a.width_m * a.width_m + a.height_m * a.height_m).sqrt();
+    let centroid = |p: &[DVec3]| p.iter().sum::<DVec3>() / p.len().max(1) as f64;
+    let near = scene.fixtures.iter().filter(|f| f.output() > 0.0).any(|f| {
+        let at = match &f.light {
+            Light::Track { position, .. } => Some(*position),
+            Light::Area { polygon, .. } => Some(centroid(polygon)),
+            Light::Skylight(s) => Some(centroid(&s.polygon)),
+            Light::Distant { .. } => None,
+        };
+        at.is_some_and(|p| p.distance(a.center) < reach)
+    });
+    if near {
+        3
+    } else {
+        1
+    }
+}
+
+/// The index of the grid's centre node (the top-left of the middle four for even K).
+pub fn centre_index(k: usize) -> usize {
+    (k / 2) * k + k / 2
+}
+
+/// Maps of `scene` rasterised at the nodes of a `k × k` grid over its artwork (rows from
+/// the top, [`SumGrid::node_position`]).
+pub fn environments(scene: &Scene, k: usize, raster: &RasterOptions) -> Vec<Environment> {
+    let k = k.max(1);
+    (0..k * k)
+        .map(|n| {
+            let (s, t) = SumGrid::node_position(k, n / k, n % k);
+            let opts = RasterOptions { at: Some(scene.artwork.point(s, t)), ..raster.clone() };
+            Environment::Map(crate::envmap::rasterise(scene, &opts).0)
+        })
+        .collect()
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Light `preset` of `base` (`None`: the scene as saved) on `rti` with `settings`.
+pub fn light_preset(
+    base: &Scene,
+    preset: Option<&str>,
+    rti: &Rti,
+    settings: &Settings,
+    want: &Want,
+) -> Result<Lit, PipelineError> {
+    let scene = match preset {
+        Some(p) => base.with_preset(p)?,
+        None => base.clone(),
+    };
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let opts = settings.relight_options();
+    let k = settings.grid_for(&scene);
+    let mut timings = Timings::default();
+
+    let t = Instant::now();
+    let environments = environments(&scene, k, &settings.raster());
+    timings.raster_ms = ms(t);
+
+    let t = Instant::now();
+    let centre = &environments[centre_index(k)];
+    let centre_lights = match want.centre_lights {
+        Some(n) => super::lights_of(
+            centre,
+            frame.normal,
+            &Options { count: n.max(1), sampler: sampling::Method::MedianCut, ..opts.clone() },
+        ),
+        None if matches!(settings.method, Method::Lights | Method::PerLight) => {
+            super::lights_of(centre, frame.normal, &opts)
+        }
+        None => Vec::new(),
+    };
+    let mut nodes = Vec::new();
+    let (relit, centre_ratio) = if settings.method.is_per_light() {
+        let relit = super::relight(rti, std::slice::from_ref(centre), &frame, &opts)?;
+        let ratio = relit.centre_ratio;
+        (Some(relit), ratio)
+    } else {
+        let mut lights_per_node = 0;
+        for env in &environments {
+            let (s, n) = super::sums_of(rti, env, &frame, &opts)?;
+            lights_per_node = n;
+            nodes.push(s);
+        }
+        let ratio = super::centre_ratio_of(&nodes, k);
+        let relit = want.image.then(|| {
+            super::relit_from_grid(rti, SumGrid { k, nodes: nodes.clone() }, lights_per_node, &opts)
+        });
+        if !want.nodes {
+            nodes.clear();
+        }
+        (relit, ratio)
+    };
+    let relit = if want.image { relit } else { None };
+    timings.relight_ms = ms(t);
+
+    let centre_map_lux = match centre {
+        Environment::Map(m) => luminance(m.illuminance(frame.normal)),
+        Environment::Lights(l) => luminance(
+            l.iter().map(|l| l.rgb * l.direction.dot(frame.normal).max(0.0)).sum::<DVec3>(),
+        ),
+    };
+    let t = Instant::now();
+    let lux = lux_report(&scene, preset, want.lux_grid.0, want.lux_grid.1);
+    timings.lux_ms = ms(t);
+    let (power_w, power_known) = scene.power_w();
+    Ok(Lit {
+        preset: preset.map(str::to_string),
+        fixtures_on: scene.fixtures_on(),
+        fixtures: scene.fixtures.len(),
+        scene,
+        k,
+        environments,
+        relit,
+        nodes,
+        centre_ratio,
+        centre_lights,
+        centre_map_lux,
+        lux,
+        power_w,
+        power_known,
+        timings,
+    })
+}
