@@ -23,7 +23,33 @@ impl FileError {
 /// Write `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
 /// A crash mid-write leaves the previous file intact.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    write_atomic_with(path, |file| file.write_all(bytes))
+    write_atomic_with(path, |file| {
+        if fault() == Some(Fault::MidWrite) {
+            file.write_all(&bytes[..bytes.len() / 2])?;
+            file.sync_all()?;
+            std::process::abort();
+        }
+        file.write_all(bytes)
+    })
+}
+
+/// Where a save is made to die, for the tests that check what a crash leaves on disk
+/// (`VITRINE_FAULT_SAVE=mid-write|before-rename`): the process aborts there, as a SIGKILL
+/// or a power cut would stop it, leaving its temporary file behind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fault {
+    /// Half of the bytes written to the temporary file.
+    MidWrite,
+    /// The temporary file whole and synced, not yet renamed over the target.
+    BeforeRename,
+}
+
+fn fault() -> Option<Fault> {
+    match std::env::var("VITRINE_FAULT_SAVE").ok()?.as_str() {
+        "mid-write" => Some(Fault::MidWrite),
+        "before-rename" => Some(Fault::BeforeRename),
+        _ => None,
+    }
 }
 
 /// Like [`write_atomic`], for writers that stream into the file.
@@ -51,6 +77,9 @@ pub fn write_atomic_with(
         tmp.as_file().set_permissions(fs::Permissions::from_mode(mode)).map_err(err)?;
     }
     tmp.as_file().sync_all().map_err(err)?;
+    if fault() == Some(Fault::BeforeRename) {
+        std::process::abort();
+    }
     tmp.persist(path).map_err(|e| err(e.error))?;
     // Make the rename itself durable where the platform allows opening a directory.
     if let Ok(d) = fs::File::open(&dir) {

@@ -15,6 +15,9 @@ use vitrine::relight::{frame::ArtworkFrame, Method, Options};
 use vitrine::scene::Scene;
 use vitrine::{DEFAULT_SCENE, SAMPLE_ARTWORK};
 
+/// A page where the A3 size is not the point: a tenth of its pixels, the same aspect.
+const SMALL_PAGE: &str = "1600x1131";
+
 fn sidecar(path: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
@@ -136,6 +139,8 @@ fn presets_can_be_chosen_and_exposed_as_asked() {
         "100",
         "--map-height",
         "32",
+        "--page",
+        SMALL_PAGE,
         "-o",
         o,
     ]);
@@ -154,6 +159,8 @@ fn presets_can_be_chosen_and_exposed_as_asked() {
         "--own-exposure",
         "--map-height",
         "32",
+        "--page",
+        SMALL_PAGE,
         "-o",
         o,
     ]);
@@ -218,11 +225,12 @@ fn bad_board_requests_are_one_line_errors_and_write_nothing() {
         &["a-small-gallery.scene.json", "\"dusk\"", "no such preset"],
     );
     expect_error(&["board", DEFAULT_SCENE, "--all", "-o", "b.jpg"], &["b.jpg", ".png or .pdf"]);
-    expect_error(
+    expect_usage_error(
         &["board", DEFAULT_SCENE, "--all", "--exposure-lux", "-3", "-o", p],
-        &["--exposure-lux"],
+        "--exposure-lux",
     );
-    expect_error(&["board", DEFAULT_SCENE, "--all", "--columns", "0", "-o", p], &["--columns"]);
+    expect_usage_error(&["board", DEFAULT_SCENE, "--all", "--columns", "0", "-o", p], "--columns");
+    expect_usage_error(&["board", DEFAULT_SCENE, "--all", "--page", "800x600", "-o", p], "--page");
     expect_error(
         &["board", DEFAULT_SCENE, "--all", "--artwork", "missing.ptm", "-o", p],
         &["missing.ptm"],
@@ -339,6 +347,8 @@ fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
         "full,left only",
         "--map-height",
         "32",
+        "--page",
+        SMALL_PAGE,
         "-o",
         o,
     ]);

@@ -157,7 +157,7 @@ fn lights_within_five_degrees_warn_or_refuse() {
                 }
                 assert!(all_finite(&file) && report.rms_error_levels.is_finite());
             }
-            Err(e) => assert!(e.to_string().contains("--ridge"), "{e}"),
+            Err(e) => assert!(e.to_string().contains("a ridge such as 1e-3"), "{e}"),
         }
         let (file, report) = fit_with(&capture_with(ls.clone()), model, Some(1e-3)).unwrap();
         assert!(all_finite(&file) && report.rms_error_levels.is_finite());

@@ -381,40 +381,35 @@ fn lux_command_reports_json_and_presets() {
     assert!(err.contains("no such preset") && err.contains("conservation"), "{err}");
 }
 
-/// Kill `vitrine preset` at random moments while it saves a large scene: the file on disk is
-/// always a whole scene, the old one or the new one.
+/// A `vitrine preset` save that dies mid-write, or with its temporary file whole but not
+/// yet renamed (the process aborts there, as a SIGKILL or a power cut would stop it), leaves
+/// the old scene byte for byte; the next save succeeds and writes the new one whole.
 #[test]
-fn killing_a_preset_save_leaves_a_whole_file() {
+fn a_save_that_dies_leaves_the_old_scene_whole() {
     let dir = tempfile::tempdir().unwrap();
     let path = write_scene(dir.path(), "big.scene.json", |v| {
-        v["description"] = serde_json::Value::String("x".repeat(40 << 20));
+        v["description"] = serde_json::Value::String("x".repeat(1 << 20));
     });
     // Canonical first, so "old" has a known form.
     let scene = Scene::load(Path::new(&path)).unwrap();
     Scene::save_document(&scene.document, Path::new(&path)).unwrap();
-    let mut before = std::fs::read(&path).unwrap();
-    let mut killed = 0;
-    for i in 0..16u64 {
-        let mut child = std::process::Command::new(common::vitrine_bin())
-            .args(["preset", &path, &format!("p{i}"), "--set", "spot-left=off"])
+    let before = std::fs::read(&path).unwrap();
+    for fault in ["mid-write", "before-rename"] {
+        let status = std::process::Command::new(common::vitrine_bin())
+            .args(["preset", &path, "dying", "--set", "spot-left=off"])
+            .env("VITRINE_FAULT_SAVE", fault)
             .stderr(std::process::Stdio::null())
-            .spawn()
+            .status()
             .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(10 + (i * 53) % 600));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap();
-            killed += 1;
-        }
-        child.wait().unwrap();
-        let now = std::fs::read(&path).unwrap();
-        let scene = Scene::load(Path::new(&path)).unwrap_or_else(|e| panic!("after kill {i}: {e}"));
-        // Either untouched, or the whole new state with preset p{i} added.
-        let saved = scene.document.presets.iter().any(|p| p.name == format!("p{i}"));
-        assert!(now == before || saved, "kill {i}: neither the old file nor the new one");
-        before = now;
+        assert!(!status.success(), "{fault}: the save was made to die");
+        assert_eq!(std::fs::read(&path).unwrap(), before, "{fault}: the old scene, whole");
     }
-    eprintln!("{killed} of 16 saves killed mid-way");
-    assert!(killed > 0, "no save was interrupted: the test proved nothing");
+    let (code, _, err) =
+        common::run_vitrine(&["preset", &path, "lived", "--set", "spot-left=off"]);
+    assert_eq!(code, 0, "{err}");
+    let scene = Scene::load(Path::new(&path)).unwrap();
+    assert!(scene.document.presets.iter().any(|p| p.name == "lived"));
+    assert!(!scene.document.presets.iter().any(|p| p.name == "dying"));
 }
 
 /// The sun from place and time: due south at solar noon in the northern hemisphere, at

@@ -204,7 +204,7 @@ pub struct LightingArgs {
     pub sampler: vitrine::sampling::Method,
     /// Merge sampled lights closer than this, degrees (default: the capture light's
     /// measured angular width where the scene or map states it, else no merge).
-    #[arg(long, value_name = "DEG", value_parser = angle_deg)]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = angle_deg)]
     pub min_angle: Option<f64>,
     /// K of the K×K grid of environments over the artwork, scenes only (default: 3 when a
     /// fixture is nearer than five artwork diagonals, else 1).

@@ -49,14 +49,14 @@ pub struct RelightArgs {
     normal: Option<DVec3>,
     /// PNG exposure: this illuminance (lux) shows as the capture did. A fixed value makes
     /// presets comparable; by default each image is exposed for its own centre.
-    #[arg(long, conflicts_with = "exposure_ev", value_parser = args::lux)]
+    #[arg(long, value_name = "LUX", conflicts_with = "exposure_ev", allow_negative_numbers = true, value_parser = args::lux)]
     exposure_lux: Option<f64>,
     /// PNG exposure in stops relative to the automatic one (+1 is twice as bright).
     #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
     exposure_ev: Option<f64>,
     /// The capture light's illuminance at normal incidence, in the environment's units
     /// (default: the scene's capture settings, else 1).
-    #[arg(long, value_parser = args::lux)]
+    #[arg(long, value_name = "LUX", allow_negative_numbers = true, value_parser = args::lux)]
     capture_lux: Option<f64>,
     /// Output: .png (display: exposure, filmic curve, sRGB) or .exr (linear light,
     /// 1.0 = full scale under the capture light, before exposure).

@@ -32,7 +32,7 @@ pub struct ReportArgs {
     repeats: usize,
     /// The capture light's angular width for the merge (degrees; default the scene's or
     /// map's, else 3).
-    #[arg(long, value_name = "DEG", value_parser = args::angle_deg)]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = args::angle_deg)]
     capture_width: Option<f64>,
     /// Height of the maps scenes are rasterised at: the sweep's largest map (width twice).
     #[arg(long, value_name = "TEXELS", default_value_t = vitrine::relight::pipeline::DEFAULT_MAP_HEIGHT, value_parser = args::map_height)]
@@ -66,7 +66,7 @@ pub struct BoardArgs {
     artwork: Option<PathBuf>,
     /// The illuminance (lux) that shows as the capture's level on every panel; default the
     /// median of the panels' centres.
-    #[arg(long, conflicts_with = "own_exposure", allow_hyphen_values = true, value_parser = args::lux)]
+    #[arg(long, value_name = "LUX", conflicts_with = "own_exposure", allow_negative_numbers = true, value_parser = args::lux)]
     exposure_lux: Option<f64>,
     /// Expose each panel for its own centre instead (hides the brightness differences).
     #[arg(long)]

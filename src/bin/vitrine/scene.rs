@@ -84,7 +84,7 @@ pub struct SampleArgs {
     sampler: vitrine::sampling::Method,
     /// Merge lights closer than this (degrees); default the capture light's angular
     /// width where the scene or map states it, else no merge.
-    #[arg(long, value_name = "DEG", value_parser = args::angle_deg)]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = args::angle_deg)]
     min_angle: Option<f64>,
     /// Normal of the plane for the illuminance figures; default the artwork's (−Z for a
     /// bare map).
