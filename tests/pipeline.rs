@@ -178,7 +178,10 @@ fn settings_resolve_from_the_scene_and_overrides() {
     assert!(s.capture_lux_known);
     // Per-light methods light one environment.
     let pl = Overrides { method: Some(Method::PerLight), ..Overrides::default() };
-    assert_eq!(Settings::resolve(&scene, &art.rti, Encoding::Srgb, &pl).unwrap().grid_for(&scene), 1);
+    assert_eq!(
+        Settings::resolve(&scene, &art.rti, Encoding::Srgb, &pl).unwrap().grid_for(&scene),
+        1
+    );
     // Refusals name the scene and the setting.
     for (ov, needle) in [
         (Overrides { env_grid: Some(10), ..Overrides::default() }, "grid"),
@@ -189,11 +192,7 @@ fn settings_resolve_from_the_scene_and_overrides() {
         (Overrides { exposure: Some(Exposure::Lux(0.0)), ..Overrides::default() }, "exposure"),
         (Overrides { method: Some(Method::HshSh), ..Overrides::default() }, "HSH"),
         (
-            Overrides {
-                method: Some(Method::PerLight),
-                env_grid: Some(3),
-                ..Overrides::default()
-            },
+            Overrides { method: Some(Method::PerLight), env_grid: Some(3), ..Overrides::default() },
             "one environment",
         ),
     ] {
@@ -217,7 +216,8 @@ fn bad_values_are_refused_before_any_work() {
         (vec!["--sampler", "best"], "--sampler"),
         (vec!["--method", "fast"], "--method"),
     ] {
-        let mut all = vec!["relight", "missing.ptm", "--scene", "missing.scene.json", "-o", "x.png"];
+        let mut all =
+            vec!["relight", "missing.ptm", "--scene", "missing.scene.json", "-o", "x.png"];
         all.extend(args);
         common::expect_usage_error(&all, needle);
     }
@@ -229,5 +229,8 @@ fn bad_values_are_refused_before_any_work() {
         &["sample", "missing.exr", "--sampler", "x", "-o", "l.json"],
         "--sampler",
     );
-    common::expect_usage_error(&["envmap", "missing.json", "--map-height", "0", "-o", "m.exr"], "--map-height");
+    common::expect_usage_error(
+        &["envmap", "missing.json", "--map-height", "0", "-o", "m.exr"],
+        "--map-height",
+    );
 }

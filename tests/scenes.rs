@@ -404,8 +404,7 @@ fn a_save_that_dies_leaves_the_old_scene_whole() {
         assert!(!status.success(), "{fault}: the save was made to die");
         assert_eq!(std::fs::read(&path).unwrap(), before, "{fault}: the old scene, whole");
     }
-    let (code, _, err) =
-        common::run_vitrine(&["preset", &path, "lived", "--set", "spot-left=off"]);
+    let (code, _, err) = common::run_vitrine(&["preset", &path, "lived", "--set", "spot-left=off"]);
     assert_eq!(code, 0, "{err}");
     let scene = Scene::load(Path::new(&path)).unwrap();
     assert!(scene.document.presets.iter().any(|p| p.name == "lived"));

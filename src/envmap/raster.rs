@@ -32,18 +32,22 @@ use super::latlong::{luminance, LatLong, MapMeta};
 use crate::scene::lux::{c_plane_frame, fixture_illuminance_with};
 use crate::scene::model::{Fixture, Light, Scene, Surface};
 use crate::scene::photometry::{
-    clip_to_halfspace, polygon_solid_angle, polygon_solid_integral, SkyShape,
+    clip_to_halfspace, disc_fraction, polygon_solid_angle, polygon_solid_integral, SkyShape,
+    SUN_ANGULAR_RADIUS_RAD,
 };
 
-/// The default map height (texels; the width is twice it).
-pub const DEFAULT_HEIGHT: usize = 256;
+/// The map height (texels; the width is twice it) a scene is rasterised at unless asked
+/// otherwise: the report's probes are 128 high, and it measures every method's error at
+/// this size. The one default of every command and of the lighting pipeline.
+pub const DEFAULT_HEIGHT: usize = 128;
 
-/// Quadrature order per fan triangle for a sky's `∫ L dω` over an opening.
-const SKY_ORDER: usize = 32;
+/// Quadrature order per triangle (of the opening, subdivided toward the artwork) for a
+/// sky's `∫ L dω` over an opening.
+const SKY_ORDER: usize = 16;
 
-/// The same for the direct light on a bounce patch: patches are coarse already, and 8²
-/// nodes per triangle hold a smooth sky to well under 1 %.
-const BOUNCE_SKY_ORDER: usize = 8;
+/// The same for the direct light on a bounce patch: patches are coarse already, and 6²
+/// nodes per subdivided triangle hold a smooth sky to well under 1 %.
+const BOUNCE_SKY_ORDER: usize = 6;
 
 #[derive(Debug, Clone)]
 pub struct RasterOptions {
@@ -275,9 +279,11 @@ fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
                 let target = out * (s.transmittance * s.zenith_nits * rel);
                 e.areas.push(Area { shape, sky: Some(s.sky), target, outline });
                 if let Some((sun, e_sun)) = s.sun {
-                    let through = Shape::polygon(&s.polygon, s.normal).hit(p, sun);
-                    if sun.y > 0.0 && !behind(n.dot(sun)) && through {
-                        e.points.push((sun, out * (s.transmittance * e_sun)));
+                    // The part of the sun's disc seen through the opening.
+                    let opening = Shape::polygon(&s.polygon, s.normal);
+                    let seen = disc_fraction(sun, SUN_ANGULAR_RADIUS_RAD, |d| opening.hit(p, d));
+                    if sun.y > 0.0 && !behind(n.dot(sun)) && seen > 0.0 {
+                        e.points.push((sun, out * (s.transmittance * e_sun * seen)));
                     }
                 }
             }

@@ -25,9 +25,8 @@ use crate::scene::model::SceneError;
 use crate::scene::Scene;
 
 /// Height (texels; the width is twice it) of the maps rasterised from a scene, unless a
-/// caller asks otherwise: the report's probes are 128 high, and the report measures the
-/// error of every method at this size.
-pub const DEFAULT_MAP_HEIGHT: usize = 128;
+/// caller asks otherwise ([`crate::envmap::raster::DEFAULT_HEIGHT`]: 128).
+pub const DEFAULT_MAP_HEIGHT: usize = crate::envmap::raster::DEFAULT_HEIGHT;
 /// The app's live map height: half the default, a quarter of the rasterising time.
 pub const LIVE_MAP_HEIGHT: usize = 64;
 /// Map heights a scene may be rasterised at (a 2048-high map is 50 MB of f32 RGB).

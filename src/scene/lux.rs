@@ -15,10 +15,13 @@ use serde::Serialize;
 
 use super::document::Conservation;
 use super::model::{conservation_limits, Fixture, Light, Scene, Skylight};
-use super::photometry::{polygon_integral, polygon_irradiance, SkyShape};
+use super::photometry::{
+    disc_fraction, polygon_integral, polygon_irradiance, SkyShape, SUN_ANGULAR_RADIUS_RAD,
+};
 
-/// Quadrature order per triangle of a skylight opening (Gauss–Legendre, squared).
-const SKY_ORDER: usize = 24;
+/// Quadrature order per triangle of a skylight opening (Gauss–Legendre, squared), the
+/// opening subdivided toward the point lit ([`super::photometry::polygon_solid_integral`]).
+const SKY_ORDER: usize = 16;
 
 /// The frame of a track light: (C0, C90) orthogonal to the aim.
 pub fn c_plane_frame(aim: DVec3) -> (DVec3, DVec3) {
@@ -83,13 +86,15 @@ fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f
             polygon_integral(p, n, &s.polygon, sky_order, |omega| shape.relative_luminance(omega))
         }
     };
+    // The sun's disc, the part of it seen through the opening.
     let sun = s.sun.map_or(0.0, |(dir, e)| {
         let cos = n.dot(dir);
-        if cos <= 0.0 || dir.y <= 0.0 || !ray_hits_rectangle(p, dir, &s.polygon) {
-            0.0
-        } else {
-            e * cos
+        if cos <= 0.0 || dir.y <= 0.0 {
+            return 0.0;
         }
+        let seen =
+            disc_fraction(dir, SUN_ANGULAR_RADIUS_RAD, |d| ray_hits_rectangle(p, d, &s.polygon));
+        e * cos * seen
     });
     s.transmittance * (s.zenith_nits * sky + sun)
 }

@@ -138,9 +138,15 @@ pub fn polygon_integral(
 }
 
 /// `∫ f(ω) dω` over the directions from `p` through a planar polygon, integrated over its
-/// area with the Jacobian `cos β / r²` by Gauss–Legendre quadrature on the triangles of a
-/// fan (Duffy's collapse maps each to a square). Smooth integrands converge exponentially
-/// in `order`.
+/// area with the Jacobian `cos β / r²` by Gauss–Legendre quadrature (`order` nodes a side)
+/// on the triangles of a fan (Duffy's collapse maps each to a square).
+///
+/// The Jacobian varies on the scale of the distance from `p`, so a triangle is quartered
+/// (at its edges' midpoints) while it is larger than [`SUBDIVIDE_RATIO`] times its distance
+/// from `p`: the triangles shrink toward the foot of the perpendicular from `p`, and an
+/// opening 20 km wide 1 m above `p` is integrated as well as one 2 m wide (a fixed rule
+/// over the area put almost no nodes where the opening is nearest). Smooth integrands
+/// converge exponentially in `order` on every triangle.
 pub fn polygon_solid_integral(
     p: DVec3,
     polygon: &[DVec3],
@@ -150,33 +156,91 @@ pub fn polygon_solid_integral(
     if polygon.len() < 3 {
         return 0.0;
     }
-    let (x, w) = gauss_legendre(order);
-    let mut total = 0.0;
+    let rule = gauss_legendre(order);
     let a = polygon[0];
+    let mut total = 0.0;
     for i in 1..polygon.len() - 1 {
-        let (b, c) = (polygon[i], polygon[i + 1]);
-        let normal2 = (b - a).cross(c - a);
-        let area2 = normal2.length();
-        if area2 < 1e-300 {
-            continue;
-        }
-        let plane_n = normal2 / area2;
-        for (xi, wi) in x.iter().zip(&w) {
-            let u = 0.5 * (xi + 1.0);
-            for (xj, wj) in x.iter().zip(&w) {
-                let v = 0.5 * (xj + 1.0);
-                // Duffy: (u, v) in the square to the triangle; Jacobian u.
-                let q = a + (b - a) * u * (1.0 - v) + (c - a) * u * v;
-                let d = q - p;
-                let r2 = d.length_squared();
-                let omega = d / r2.sqrt();
-                let cos_emitter = plane_n.dot(omega).abs();
-                let jac = area2 * u * 0.25;
-                total += wi * wj * jac * f(omega) * cos_emitter / r2;
+        total += triangle_solid_integral(p, [a, polygon[i], polygon[i + 1]], &rule, &f, 0);
+    }
+    total
+}
+
+/// A triangle is quartered while its circumradius (about its centroid) exceeds this
+/// fraction of its least distance from the point it is seen from.
+pub const SUBDIVIDE_RATIO: f64 = 0.5;
+
+/// Quarterings at most (an opening 10⁸ times its distance still resolves).
+const MAX_SUBDIVISIONS: usize = 40;
+
+fn triangle_solid_integral(
+    p: DVec3,
+    [a, b, c]: [DVec3; 3],
+    rule: &(Vec<f64>, Vec<f64>),
+    f: &impl Fn(DVec3) -> f64,
+    depth: usize,
+) -> f64 {
+    let normal2 = (b - a).cross(c - a);
+    let area2 = normal2.length();
+    if area2.is_nan() || area2 <= 1e-300 {
+        return 0.0;
+    }
+    let plane_n = normal2 / area2;
+    let centroid = (a + b + c) / 3.0;
+    let radius = [a, b, c].iter().map(|v| v.distance(centroid)).fold(0.0, f64::max);
+    let height = plane_n.dot(p - a).abs();
+    let near = (p.distance(centroid) - radius).max(height);
+    if radius > SUBDIVIDE_RATIO * near && depth < MAX_SUBDIVISIONS {
+        let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+        return [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+            .into_iter()
+            .map(|t| triangle_solid_integral(p, t, rule, f, depth + 1))
+            .sum();
+    }
+    let (x, w) = rule;
+    let mut total = 0.0;
+    for (xi, wi) in x.iter().zip(w) {
+        let u = 0.5 * (xi + 1.0);
+        for (xj, wj) in x.iter().zip(w) {
+            let v = 0.5 * (xj + 1.0);
+            // Duffy: (u, v) in the square to the triangle; Jacobian u.
+            let q = a + (b - a) * u * (1.0 - v) + (c - a) * u * v;
+            let d = q - p;
+            let r2 = d.length_squared();
+            if r2.is_nan() || r2 <= 0.0 {
+                continue;
             }
+            let omega = d / r2.sqrt();
+            let cos_emitter = plane_n.dot(omega).abs();
+            let jac = area2 * u * 0.25;
+            total += wi * wj * jac * f(omega) * cos_emitter / r2;
         }
     }
     total
+}
+
+/// The sun's mean angular radius (half its 0.533° diameter, the Astronomical Almanac's
+/// mean), radians.
+pub const SUN_ANGULAR_RADIUS_RAD: f64 = 0.2666 * PI / 180.0;
+
+/// Points of the disc pattern of [`disc_fraction`].
+const DISC_POINTS: usize = 64;
+
+/// The fraction of a disc of angular radius `radius_rad` around the unit direction
+/// `centre` whose directions pass `hit` (the part of the sun seen through an opening):
+/// [`DISC_POINTS`] directions in a sunflower pattern of equal areas, so a disc cut by an
+/// opening's edge counts the part inside to within 1/64.
+pub fn disc_fraction(centre: DVec3, radius_rad: f64, hit: impl Fn(DVec3) -> bool) -> f64 {
+    let (t, b) = centre.any_orthonormal_pair();
+    let golden = PI * (3.0 - 5f64.sqrt());
+    let inside = (0..DISC_POINTS)
+        .filter(|&i| {
+            let r = radius_rad * ((i as f64 + 0.5) / DISC_POINTS as f64).sqrt();
+            let a = golden * i as f64;
+            let d = (centre + (t * a.cos() + b * a.sin()) * r.tan()).normalize_or_zero();
+            hit(d)
+        })
+        .count();
+    inside as f64 / DISC_POINTS as f64
 }
 
 /// Solid angle (sr) of a planar polygon seen from `p`: Van Oosterom & Strackee's triangle
