@@ -12,6 +12,7 @@ use crate::rti::fit::{fit, FitOptions, Model};
 use crate::rti::ptm::{Ptm, PtmFormat, PtmVersion};
 use crate::rti::synth::{SynthCapture, SynthOptions};
 use crate::rti::Rti;
+use crate::stats::median;
 
 /// One benchmark figure, printed as one JSON line.
 #[derive(Debug, Clone, Serialize)]
@@ -27,25 +28,9 @@ pub struct BenchResult {
     pub times_ms: Vec<f64>,
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 fn measure(name: &str, w: usize, h: usize, repeats: usize, mut f: impl FnMut()) -> BenchResult {
     f(); // warm-up
-    let mut times: Vec<f64> = (0..repeats)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
+    let mut times = crate::stats::times_ms(repeats, &mut f);
     let times_ms = times.clone();
     let med = median(&mut times);
     BenchResult {

@@ -1,8 +1,22 @@
-//! Colour transfer functions.
+//! Colour transfer functions and luminance, shared by every stage.
 //!
 //! Photographs and most RTI files hold sRGB-encoded values (IEC 61966-2-1); every light
 //! sum in Vitrine happens in linear light. The curves here extend past 1.0 by the same
-//! formula so HDR values survive a round trip.
+//! formula so HDR values survive a round trip. Linear RGB is Rec. 709 / sRGB primaries
+//! with a D65 white throughout, so [`luminance`] is the one Y of the whole pipeline.
+
+use glam::DVec3;
+
+/// Rec. 709 luminance weights (linear R, G, B → Y): ITU-R BT.709-6, item 3.2 (the
+/// weights of the D65 white's primaries; IEC 61966-2-1 uses the same for sRGB).
+pub const LUMA: DVec3 = DVec3::new(0.2126, 0.7152, 0.0722);
+
+/// Rec. 709 luminance Y of linear RGB ([`LUMA`] · rgb). Same units as the input: for
+/// radiance in the maps of a scene, cd/m²; for a light's `∫ L dω`, lux.
+#[inline]
+pub fn luminance(rgb: DVec3) -> f64 {
+    rgb.dot(LUMA)
+}
 
 /// sRGB encoded value (0..1 for the display range) to linear light (0..1 = full scale).
 /// IEC 61966-2-1:1999, section 5.2. Negative inputs map to 0.
@@ -73,6 +87,13 @@ mod tests {
         // The two branches meet at the threshold.
         let t = 0.040_45f32;
         assert!((t / 12.92 - ((t + 0.055) / 1.055).powf(2.4)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn luminance_of_white_is_one_and_green_dominates() {
+        assert!((luminance(DVec3::ONE) - 1.0).abs() < 1e-12);
+        assert_eq!(luminance(DVec3::Y), 0.7152);
+        assert_eq!(luminance(DVec3::ZERO), 0.0);
     }
 
     #[test]

@@ -13,11 +13,12 @@
 //!   sampled lights, per-light evaluation, the HSH pipelines, light across the artwork.
 //! - `gpu` (feature `gpu`): the wgpu compute relighter; WGSL in `shaders/`.
 //! - [`choice`]: the named choices (methods, samplers, models, encodings) of files and flags.
-//! - [`color`]: transfer functions shared by every stage.
+//! - [`color`]: transfer functions and Rec. 709 luminance, shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
+//! - [`stats`]: medians, quantiles and repeated timing for every figure quoted.
 
 /// The bundled default scene: the sample artwork in a small gallery lit by two spots.
 pub const DEFAULT_SCENE: &str =
@@ -44,3 +45,4 @@ pub mod report;
 pub mod rti;
 pub mod sampling;
 pub mod scene;
+pub mod stats;

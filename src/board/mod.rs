@@ -314,15 +314,11 @@ fn front_half((w, h, rgb): (usize, usize, Vec<u8>)) -> (usize, usize, Vec<u8>) {
     (x1 - x0, h, out)
 }
 
-/// The median of the panels' centre illuminances (by their maps).
+/// The median of the panels' centre illuminances (by their maps), dark and non-finite
+/// ones left out; `None` where none is left.
 fn median(mut v: Vec<f64>) -> Option<f64> {
     v.retain(|x| x.is_finite() && *x > 0.0);
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+    (!v.is_empty()).then(|| crate::stats::median(&mut v))
 }
 
 /// The presets of `scene` by name, checked (`all`: every preset, or the scene as saved

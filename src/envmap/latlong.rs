@@ -21,13 +21,7 @@ use std::f64::consts::{PI, TAU};
 
 use glam::{DVec3, Vec3};
 
-/// Rec. 709 luminance weights (linear RGB → Y).
-pub const LUMA: DVec3 = DVec3::new(0.2126, 0.7152, 0.0722);
-
-/// Rec. 709 luminance of linear RGB.
-pub fn luminance(rgb: DVec3) -> f64 {
-    rgb.dot(LUMA)
-}
+pub use crate::color::{luminance, LUMA};
 
 /// What a map knows about where it came from (kept in the file's header).
 #[derive(Debug, Clone, Default, PartialEq)]

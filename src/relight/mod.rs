@@ -21,7 +21,8 @@ pub mod tone;
 use glam::{DMat3, DVec3};
 use serde::Serialize;
 
-use crate::envmap::{luminance, sh, LatLong};
+use crate::color::luminance;
+use crate::envmap::{sh, LatLong};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
 use frame::ArtworkFrame;

@@ -20,7 +20,8 @@
 use glam::DVec3;
 
 use super::frame::ArtworkFrame;
-use crate::envmap::{luminance, sh, LatLong};
+use crate::color::luminance;
+use crate::envmap::{sh, LatLong};
 use crate::quadrature::gauss_legendre;
 use crate::rti::basis::{hsh_basis_angles, Basis};
 use crate::sampling::DirLight;

@@ -6,8 +6,9 @@ use palette::color_difference::Ciede2000;
 use palette::{IntoColor, Lab, Srgb};
 use serde::Serialize;
 
-use crate::envmap::luminance;
+use crate::color::luminance;
 use crate::relight::render::display_from_linear;
+pub use crate::stats::quantile;
 
 /// A reference image prepared once for many comparisons.
 pub struct Reference {
@@ -53,15 +54,6 @@ fn image_luminance(linear: &[f32]) -> f64 {
         .sum()
 }
 
-/// The `q` quantile (0..1) of `v` by the nearest rank; 0 for an empty slice.
-pub fn quantile(v: &mut [f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
-}
 
 impl Reference {
     /// `exposure` multiplies the linear image before the display curve.
@@ -133,12 +125,5 @@ mod tests {
         let b = Lab::new(50.0, 0.0, -82.7485);
         let de: f32 = a.difference(b);
         assert!((de - 2.0425).abs() < 1e-3, "{de}");
-    }
-
-    #[test]
-    fn quantile_by_nearest_rank() {
-        let mut v: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(quantile(&mut v, 0.95), 95.0);
-        assert_eq!(quantile(&mut [], 0.95), 0.0);
     }
 }

@@ -25,7 +25,8 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::envmap::{luminance, rasterise, LatLong, RasterOptions};
+use crate::color::luminance;
+use crate::envmap::{rasterise, LatLong, RasterOptions};
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::pipeline::{self, PipelineError};
 use crate::relight::render::{linear_image, per_light_image, SumGrid};
@@ -355,19 +356,7 @@ pub fn subsample(rti: &Rti, side: usize) -> Rti {
     }
 }
 
-/// The median of `repeats` runs (fewer once 0.15 s have passed), in ms, and the last result.
-pub fn timed<T>(repeats: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let start = Instant::now();
-    let t = Instant::now();
-    let mut last = f();
-    let mut times = vec![t.elapsed().as_secs_f64() * 1e3];
-    while times.len() < repeats && start.elapsed().as_secs_f64() < 0.15 {
-        let t = Instant::now();
-        last = f();
-        times.push(t.elapsed().as_secs_f64() * 1e3);
-    }
-    (metrics::quantile(&mut times, 0.5), last)
-}
+pub use crate::stats::timed;
 
 /// What a method prepares before the per-pixel work.
 enum Prepared {

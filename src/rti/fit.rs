@@ -466,7 +466,8 @@ impl FitData<'_> {
                         }
                         Model::PtmLum => {
                             for x in 0..w {
-                                target[x] = 0.2126 * r[x] + 0.7152 * gr[x] + 0.0722 * b[x];
+                                let rgb = Vec3::new(r[x], gr[x], b[x]).as_dvec3();
+                                target[x] = crate::color::luminance(rgb) as f32;
                             }
                         }
                         _ => target.copy_from_slice(planes),

@@ -24,6 +24,7 @@ use glam::{DMat4, DVec3};
 
 use super::document::*;
 use super::model::SceneError;
+use crate::color::luminance;
 
 /// Where to put the artwork when the file has no artwork node.
 #[derive(Debug, Clone, Copy)]
@@ -57,14 +58,10 @@ fn err(path: &Path, message: impl Into<String>) -> SceneError {
     SceneError::Syntax { file: path.to_path_buf(), message: message.into() }
 }
 
-fn luminance(rgb: [f64; 3]) -> f64 {
-    0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]
-}
-
 /// Colour of a glTF light as a scene colour (linear RGB; the scene normalises luminance).
 fn color_of(rgb: [f32; 3]) -> Option<ColorFile> {
     let c = rgb.map(f64::from);
-    if c == [1.0, 1.0, 1.0] || luminance(c) <= 0.0 {
+    if c == [1.0, 1.0, 1.0] || luminance(DVec3::from(c)) <= 0.0 {
         None
     } else {
         Some(ColorFile::Rgb(c))
@@ -271,7 +268,7 @@ pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, Scen
                 let mat = prim.material();
                 let e = mat.emissive_factor().map(f64::from);
                 let strength = mat.emissive_strength().map_or(1.0, f64::from);
-                let nits = luminance(e) * strength;
+                let nits = luminance(DVec3::from(e)) * strength;
                 if nits <= 0.0 {
                     continue;
                 }

@@ -517,7 +517,7 @@ impl Scene {
                 }
                 Some(ColorFile::Rgb(rgb)) => {
                     let v = c.point(&format!("{p}.color.rgb"), *rgb)?;
-                    let y = 0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z;
+                    let y = crate::color::luminance(v);
                     if v.min_element() < 0.0 || y <= 0.0 {
                         return Err(c.err(
                             &format!("{p}.color.rgb"),

@@ -326,8 +326,7 @@ mod tests {
         assert!((d65 / d65.max_element() - DVec3::ONE).abs().max_element() < 0.07, "{d65}");
         let warm = cct_to_rgb(3000.0);
         assert!(warm.x > warm.y && warm.y > warm.z);
-        let y = |c: DVec3| 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z;
-        assert!((y(warm) - 1.0).abs() < 1e-3);
+        assert!((crate::color::luminance(warm) - 1.0).abs() < 1e-3);
     }
 
     #[test]
