@@ -130,7 +130,7 @@ pub struct BuildFigure {
 
 /// [`RelightBench::in_cache_ns_per_px`]: the median of nine rounds of 200 frames of one
 /// 4096 × 2 image on a one-thread pool.
-fn bench_builds(weights: &crate::relight::render::Weights, exposure: f64) -> Vec<BuildFigure> {
+fn bench_builds(weights: &crate::relight::weights::Weights, exposure: f64) -> Vec<BuildFigure> {
     use crate::relight::fast::{Build, LrgbKernel, LrgbPlanes};
     let (w, h) = (4096, 2);
     let rti = relight_workload(w, h);
@@ -180,7 +180,9 @@ pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
 pub fn bench_relight(repeats: usize) -> RelightBench {
     use crate::relight::fast::{LrgbKernel, LrgbPlanes};
     use crate::relight::frame::ArtworkFrame;
-    use crate::relight::render::{display_image_into, linear_image, SumGrid, Weights};
+    use crate::relight::display::display_image_into;
+    use crate::relight::grid::{linear_image, SumGrid};
+    use crate::relight::weights::Weights;
     use crate::relight::sums::Sums;
     let (w, h) = (4096, 4096);
     let rti = relight_workload(w, h);
@@ -304,7 +306,7 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
 #[cfg(feature = "gpu")]
 fn bench_gpu(
     rti: &Rti,
-    weights: &crate::relight::render::Weights,
+    weights: &crate::relight::weights::Weights,
     exposure: f64,
     repeats: usize,
 ) -> (Option<f64>, Option<String>) {
@@ -325,7 +327,7 @@ fn bench_gpu(
 #[cfg(not(feature = "gpu"))]
 fn bench_gpu(
     _: &Rti,
-    _: &crate::relight::render::Weights,
+    _: &crate::relight::weights::Weights,
     _: f64,
     _: usize,
 ) -> (Option<f64>, Option<String>) {

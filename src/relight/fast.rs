@@ -28,7 +28,7 @@
 
 use rayon::prelude::*;
 
-use super::render::Weights;
+use super::weights::Weights;
 use super::tone::{DisplayLut, LUT_SIZE};
 use crate::rti::Rti;
 

@@ -11,12 +11,16 @@
 //! `hsh-direct` (the paper's HSH pipeline and its exact variant), `reference` (every
 //! texel a light through `per-light`).
 
+pub mod display;
 pub mod fast;
 pub mod frame;
+pub mod grid;
+pub mod per_light;
 pub mod pipeline;
 pub mod render;
 pub mod sums;
 pub mod tone;
+pub mod weights;
 
 use glam::{DMat3, DVec3};
 use serde::Serialize;
@@ -26,7 +30,7 @@ use crate::envmap::{sh, LatLong};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
 use frame::ArtworkFrame;
-use render::SumGrid;
+use grid::SumGrid;
 use sums::Sums;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -198,7 +202,7 @@ impl Relit {
 
     /// RGBA8 for display.
     pub fn display(&self, exposure: Exposure, capture_lux: f64) -> Vec<u8> {
-        render::display_from_linear(&self.linear, self.exposure_factor(exposure, capture_lux))
+        display::display_from_linear(&self.linear, self.exposure_factor(exposure, capture_lux))
     }
 }
 
@@ -385,7 +389,7 @@ pub fn relight(
             Ok(Relit {
                 width: w,
                 height: h,
-                linear: render::per_light_image(rti, &in_art, opts.encoding),
+                linear: per_light::per_light_image(rti, &in_art, opts.encoding),
                 centre_ratio,
                 lights_per_node: lights.len(),
                 method: opts.method,
@@ -420,7 +424,7 @@ pub fn relit_from_grid(rti: &Rti, grid: SumGrid, lights_per_node: usize, opts: &
     Relit {
         width: rti.width(),
         height: rti.height(),
-        linear: render::linear_image(rti, &grid, opts.encoding),
+        linear: grid::linear_image(rti, &grid, opts.encoding),
         centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
         lights_per_node,
         method: opts.method,

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::render::SumGrid;
+use super::grid::SumGrid;
 use super::sums::Sums;
 use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, RelightError, Relit};
 use crate::envmap::{luminance, LatLong, RasterOptions};

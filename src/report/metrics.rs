@@ -7,7 +7,7 @@ use palette::{IntoColor, Lab, Srgb};
 use serde::Serialize;
 
 use crate::color::luminance;
-use crate::relight::render::display_from_linear;
+use crate::relight::display::display_from_linear;
 pub use crate::stats::quantile;
 
 /// A reference image prepared once for many comparisons.

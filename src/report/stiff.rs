@@ -10,7 +10,8 @@ use serde::Serialize;
 
 use crate::envmap::LatLong;
 use crate::relight::frame::ArtworkFrame;
-use crate::relight::render::{linear_image, per_light_image, SumGrid};
+use crate::relight::grid::{linear_image, SumGrid};
+use crate::relight::per_light::per_light_image;
 use crate::relight::sums::Sums;
 use crate::relight::{self, relight, Environment, Method, Options};
 use crate::rti::basis::{hsh_basis, ptm_basis, HSH_HORIZON_GUARD_RAD};
