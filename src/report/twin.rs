@@ -16,7 +16,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::metrics::Reference;
-use super::{illuminance_ratio, in_artwork, SynthRow};
+use super::sweep::{illuminance_ratio, in_artwork};
+use super::SynthRow;
 use crate::envmap::LatLong;
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::grid::{linear_image, SumGrid};

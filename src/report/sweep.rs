@@ -1,0 +1,393 @@
+//! The sweep: every method and setting of [`crate::relight`] on one model (the artwork or
+//! its twin) under one environment, timed and compared with `reference`, and for scenes the
+//! grid sweep of K × K environments across the artwork. One [`Row`] per setting.
+
+use glam::DVec3;
+
+use super::metrics::{Errors, Reference};
+use super::{Row, GRID_MAP_HEIGHT, GRID_REFERENCE, LIGHT_COUNTS, MIN_ANGLES_DEG, MIN_MAP_WIDTH};
+use crate::color::luminance;
+use crate::envmap::{LatLong, RasterOptions};
+use crate::relight::frame::ArtworkFrame;
+use crate::relight::grid::{linear_image, SumGrid};
+use crate::relight::per_light::per_light_image;
+use crate::relight::pipeline;
+use crate::relight::{self, Environment, Method, Options, RelightError};
+use crate::rti::{Encoding, Rti};
+use crate::sampling::{self, DirLight};
+use crate::scene::Scene;
+use crate::stats::timed;
+
+/// Every `step`-th pixel of `rti` (rows and columns) as an RTI of its own, so that any
+/// method runs on it unchanged; `step` is chosen so the grid has about `side` pixels on its
+/// longer edge.
+pub fn subsample(rti: &Rti, side: usize) -> Rti {
+    let (w, h) = (rti.width(), rti.height());
+    let step = w.max(h).div_ceil(side.max(1)).max(1);
+    let xs: Vec<usize> = (0..w).step_by(step).map(|x| x + (step / 2).min(w - 1 - x)).collect();
+    let ys: Vec<usize> = (0..h).step_by(step).map(|y| y + (step / 2).min(h - 1 - y)).collect();
+    let pick = |bytes: &[u8], per: usize| -> Vec<u8> {
+        let mut out = Vec::with_capacity(xs.len() * ys.len() * per);
+        for &y in &ys {
+            for &x in &xs {
+                let i = (y * w + x) * per;
+                out.extend_from_slice(&bytes[i..i + per]);
+            }
+        }
+        out
+    };
+    match rti {
+        Rti::Ptm(p) => {
+            let mut q = p.clone();
+            q.width = xs.len();
+            q.height = ys.len();
+            q.coeffs = pick(&p.coeffs, p.coeffs_per_pixel());
+            q.rgb = if p.rgb.is_empty() { Vec::new() } else { pick(&p.rgb, 3) };
+            Rti::Ptm(q)
+        }
+        Rti::Hsh(hs) => {
+            let mut q = hs.clone();
+            q.width = xs.len();
+            q.height = ys.len();
+            q.data = pick(&hs.data, 3 * hs.terms);
+            Rti::Hsh(q)
+        }
+    }
+}
+
+/// What a method prepares before the per-pixel work.
+pub(super) enum Prepared {
+    /// Sums at a K × K grid of nodes (K = 1 for a single map), for the pixel dot product.
+    Grid(SumGrid),
+    /// Lights for `per-light`: `(direction in the artwork frame, rgb / E_c)`.
+    Lights(Vec<(DVec3, DVec3)>),
+}
+
+/// One model (the artwork or its twin) on its evaluation grid.
+pub(super) struct Model<'a> {
+    /// The rows' `model`: `ptm`, `hsh` (the artwork) or `hsh-twin`, `ptm-twin`.
+    pub(super) name: &'static str,
+    /// The model subsampled to the evaluation grid.
+    pub(super) rti: &'a Rti,
+    /// Whether its values are sRGB-encoded or linear.
+    pub(super) encoding: Encoding,
+    /// Pixels of the whole artwork, for the frame time.
+    pub(super) full_px: usize,
+}
+
+impl Model<'_> {
+    /// The linear image (RGB floats, rows top-down) of what `p` prepared.
+    pub(super) fn pixels(&self, p: &Prepared) -> Vec<f32> {
+        match p {
+            Prepared::Grid(g) => linear_image(self.rti, g, self.encoding),
+            Prepared::Lights(l) => per_light_image(self.rti, l, self.encoding),
+        }
+    }
+}
+
+/// `reference` on a map: every texel a light through `per-light`, displayed at the
+/// exposure that shows its own centre at the capture's level (the display comparison's
+/// one exposure).
+fn reference(
+    rti: &Rti,
+    encoding: Encoding,
+    map: &LatLong,
+    frame: &ArtworkFrame,
+    e_c: f64,
+) -> Reference {
+    let lights = in_artwork(&relight::texel_lights(map, frame.normal), frame, e_c);
+    let ratio = illuminance_ratio(&lights);
+    let linear = per_light_image(rti, &lights, encoding);
+    let exposure = if ratio > 0.0 && ratio.is_finite() { 1.0 / ratio } else { 1.0 };
+    Reference::new(linear, exposure)
+}
+
+/// The error of `opts` (its method and settings) on one map against `reference` on the
+/// same map, over the report's evaluation grid of `side` pixels: the figure a report row
+/// gives for this setting under this map. Boards print it per panel.
+pub fn method_error(
+    rti: &Rti,
+    map: &LatLong,
+    frame: &ArtworkFrame,
+    opts: &Options,
+    side: usize,
+) -> Result<Errors, RelightError> {
+    let sub = subsample(rti, side);
+    let truth = reference(&sub, opts.encoding, map, frame, opts.capture_lux);
+    let relit = relight::relight(&sub, &[Environment::Map(map.clone())], frame, opts)?;
+    Ok(truth.compare(&relit.linear))
+}
+
+/// Lights in the artwork frame, divided by `E_c`.
+pub(super) fn in_artwork(lights: &[DirLight], frame: &ArtworkFrame, e_c: f64) -> Vec<(DVec3, DVec3)> {
+    lights.iter().map(|l| (frame.to_artwork(l.direction), l.rgb / e_c)).collect()
+}
+
+/// The illuminance of artwork-frame lights over `E_c` (luminance).
+pub(super) fn illuminance_ratio(lights: &[(DVec3, DVec3)]) -> f64 {
+    luminance(lights.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum())
+}
+
+/// The map at every size from `base` down to [`MIN_MAP_WIDTH`] wide.
+pub(super) fn map_sizes(base: &LatLong) -> Vec<LatLong> {
+    let mut out = vec![base.clone()];
+    while let Some(m) =
+        out.last().filter(|m| m.width() / 2 >= MIN_MAP_WIDTH).and_then(LatLong::halved)
+    {
+        out.push(m);
+    }
+    out
+}
+
+/// A map's size as the tables give it: `512x256`.
+pub(super) fn size_of(m: &LatLong) -> String {
+    format!("{}x{}", m.width(), m.height())
+}
+
+/// One environment's context shared by its settings.
+pub(super) struct Env<'a> {
+    /// The environment's name in the tables (`grace`, `a-small-gallery/evening`).
+    pub(super) name: &'a str,
+    /// The map at its full size (a map file's, or the scene rasterised at the artwork).
+    pub(super) base: LatLong,
+    /// [`map_sizes`] of `base`: every size the sums are swept at.
+    pub(super) sizes: Vec<LatLong>,
+    /// The artwork's frame (x right, y up, z its normal).
+    pub(super) frame: ArtworkFrame,
+    /// The capture's illuminance `E_c`: every light enters as `E_k / E_c` (a scene's
+    /// `capture.illuminance_lux` in lux, else 1; 1 for maps, whose units are the file's).
+    pub(super) e_c: f64,
+    /// The capture light's angular width, the merge angle of the claim's rows (radians;
+    /// the bundled scenes' 3° is 0.052).
+    pub(super) capture_width_rad: f64,
+    /// Timing repeats per setting.
+    pub(super) repeats: usize,
+}
+
+impl Env<'_> {
+    /// Options of `method` at this environment's capture illuminance.
+    pub(super) fn options(&self, method: Method, encoding: Encoding) -> Options {
+        Options::new(method, encoding, self.e_c)
+    }
+
+    /// `reference` for a model on a map: the image, its time and the exposure of the
+    /// display comparison (the reference's own centre at the capture's level).
+    pub(super) fn reference(&self, model: &Model, map: &LatLong) -> (Reference, f64) {
+        let (ms, r) = timed(1, || reference(model.rti, model.encoding, map, &self.frame, self.e_c));
+        (r, ms)
+    }
+
+    /// One row: `prepare` timed (light preparation), then the per-pixel work timed and
+    /// compared with `reference`.
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &self,
+        model: &Model,
+        reference: &Reference,
+        method: Method,
+        curve: &str,
+        setting: String,
+        map: String,
+        grid: usize,
+        mut prepare: impl FnMut() -> Result<(Prepared, usize), RelightError>,
+    ) -> Result<Row, RelightError> {
+        let (prep_ms, prepared) = timed(self.repeats, &mut prepare);
+        let (prepared, lights) = prepared?;
+        let (pixel_ms, linear) = timed(self.repeats, || model.pixels(&prepared));
+        let px = (model.rti.width() * model.rti.height()).max(1) as f64;
+        let pixel_ns = pixel_ms * 1e6 / px;
+        Ok(Row {
+            environment: self.name.to_string(),
+            model: model.name,
+            method: method.name(),
+            curve: curve.to_string(),
+            setting,
+            map,
+            lights,
+            grid,
+            prep_ms,
+            pixel_ns,
+            frame_ms: prep_ms + pixel_ns * model.full_px as f64 * 1e-6,
+            errors: reference.compare(&linear),
+        })
+    }
+
+    /// The row of a method whose preparation is a single set of sums on `map`.
+    pub(super) fn sums_row(
+        &self,
+        model: &Model,
+        reference: &Reference,
+        opts: &Options,
+        map: &LatLong,
+        curve: &str,
+        setting: String,
+    ) -> Result<Row, RelightError> {
+        let env = Environment::Map(map.clone());
+        self.row(model, reference, opts.method, curve, setting, size_of(map), 1, || {
+            let (s, n) = relight::sums_of(model.rti, &env, &self.frame, opts)?;
+            Ok((Prepared::Grid(SumGrid::single(s)), n))
+        })
+    }
+
+    /// The row of `per-light` with `opts`'s sampled lights on the base map.
+    fn per_light_row(
+        &self,
+        model: &Model,
+        reference: &Reference,
+        opts: &Options,
+        setting: String,
+    ) -> Result<Row, RelightError> {
+        let env = Environment::Map(self.base.clone());
+        self.row(
+            model,
+            reference,
+            Method::PerLight,
+            "per-light",
+            setting,
+            size_of(&self.base),
+            1,
+            || {
+                let lights = relight::lights_of(&env, self.frame.normal, opts);
+                let n = lights.len();
+                Ok((Prepared::Lights(in_artwork(&lights, &self.frame, self.e_c)), n))
+            },
+        )
+    }
+}
+
+/// An angle in a setting's label (degrees, as few digits as it needs).
+pub(super) fn degrees(a: f64) -> String {
+    let r = (a * 10.0).round() / 10.0;
+    format!("{r}°")
+}
+
+/// A sampler as the settings name it.
+fn sampler_name(s: sampling::Method) -> &'static str {
+    match s {
+        sampling::Method::MedianCut => "median cut",
+        sampling::Method::Sis => "SIS",
+    }
+}
+
+/// The exact sum method of a model's family: `moments` for PTMs, `hsh-direct` for HSH.
+fn exact_method(rti: &Rti) -> Method {
+    match rti {
+        Rti::Ptm(_) => Method::Moments,
+        Rti::Hsh(_) => Method::HshDirect,
+    }
+}
+
+/// The sweep of one model under one environment: its family's sums (PTM: `moments` at
+/// every map size; HSH: `hsh-sh` at SH orders 3–5 and `hsh-direct` at every map size),
+/// then for the artwork (`full`) sampled lights by both samplers, merge angles and
+/// `per-light`; a PTM twin gets only the two `lights` rows the claim table reads.
+pub(super) fn method_sweep(
+    env: &Env,
+    model: &Model,
+    reference: &Reference,
+    full: bool,
+    tick: &mut dyn FnMut(&str),
+) -> Result<Vec<Row>, RelightError> {
+    let mut rows = Vec::new();
+    let exact = exact_method(model.rti);
+    let base = env.options(exact, model.encoding);
+    if exact == Method::HshDirect {
+        for order in 3..=5 {
+            tick("hsh-sh");
+            let o = Options { sh_order: order, ..env.options(Method::HshSh, model.encoding) };
+            let setting = format!("order {order}");
+            rows.push(env.sums_row(model, reference, &o, &env.base, "hsh-sh", setting)?);
+        }
+    }
+    for m in &env.sizes {
+        tick(exact.name());
+        let setting = format!("map {}", size_of(m));
+        rows.push(env.sums_row(model, reference, &base, m, exact.name(), setting)?);
+    }
+    let cw = env.capture_width_rad.to_degrees();
+    let merged = |a: f64| {
+        let o = Options { method: Method::Lights, min_angle_rad: a.to_radians(), ..base.clone() };
+        let setting = format!("N=256, median cut, {}", degrees(a));
+        env.sums_row(model, reference, &o, &env.base, "lights (merge angle)", setting)
+    };
+    if !full {
+        if exact == Method::Moments {
+            for a in [0.0, cw] {
+                tick("lights");
+                rows.push(merged(a)?);
+            }
+        }
+        return Ok(rows);
+    }
+    for sampler in [sampling::Method::MedianCut, sampling::Method::Sis] {
+        for n in LIGHT_COUNTS {
+            tick("lights");
+            let o = Options { method: Method::Lights, count: n, sampler, ..base.clone() };
+            let curve = format!("lights ({})", sampler_name(sampler));
+            let setting = format!("N={n}, {}, {}", sampler_name(sampler), degrees(0.0));
+            rows.push(env.sums_row(model, reference, &o, &env.base, &curve, setting)?);
+        }
+    }
+    let mut angles: Vec<f64> = MIN_ANGLES_DEG.to_vec();
+    if cw > 0.0 && !angles.iter().any(|a| degrees(*a) == degrees(cw)) {
+        angles.push(cw);
+        angles.sort_by(f64::total_cmp);
+    }
+    for a in angles {
+        tick("merge");
+        rows.push(merged(a)?);
+    }
+    for n in LIGHT_COUNTS {
+        tick("per-light");
+        let o = Options { method: Method::PerLight, count: n, ..base.clone() };
+        rows.push(env.per_light_row(model, reference, &o, format!("N={n}, median cut"))?);
+    }
+    Ok(rows)
+}
+
+/// The grid sweep of a scene: the exact sums (`moments`, `hsh-direct`) at K × K nodes (each
+/// node's map rasterised), against [`GRID_REFERENCE`].
+pub(super) fn grid_sweep(
+    env: &Env,
+    model: &Model,
+    scene: &Scene,
+    grids: &[usize],
+    tick: &mut dyn FnMut(&str),
+) -> Result<Vec<Row>, RelightError> {
+    let raster = RasterOptions { height: GRID_MAP_HEIGHT, ..RasterOptions::default() };
+    let exact = exact_method(model.rti);
+    let opts = env.options(exact, model.encoding);
+    let image = |k: usize| -> Result<Prepared, RelightError> {
+        let envs = pipeline::environments(scene, k, &raster);
+        let nodes = envs
+            .iter()
+            .map(|e| relight::sums_of(model.rti, e, &env.frame, &opts).map(|s| s.0))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Prepared::Grid(SumGrid { k, nodes }))
+    };
+    tick("grid reference");
+    let truth = model.pixels(&image(GRID_REFERENCE)?);
+    let exposure = 1.0
+        / relight::sums_of(model.rti, &Environment::Map(env.base.clone()), &env.frame, &opts)
+            .map(|s| s.0.illuminance_ratio())
+            .unwrap_or(1.0)
+            .max(f64::MIN_POSITIVE);
+    let reference = Reference::new(truth, exposure);
+    let map = format!("{}x{}", 2 * GRID_MAP_HEIGHT, GRID_MAP_HEIGHT);
+    let mut rows = Vec::new();
+    for &k in grids {
+        tick("grid");
+        let setting = format!("K={k} (vs K={GRID_REFERENCE})");
+        rows.push(env.row(
+            model,
+            &reference,
+            exact,
+            &format!("grid ({})", exact.name()),
+            setting,
+            map.clone(),
+            k,
+            || Ok((image(k)?, 0)),
+        )?);
+    }
+    Ok(rows)
+}
