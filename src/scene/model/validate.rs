@@ -1,6 +1,7 @@
-//! The validated scene: [`super::document`]'s file types checked and converted into the
-//! types the pipeline uses (glam `DVec3`, radians, resolved photometry). Every error names
-//! the file, the JSON path, the value and the allowed range.
+//! Validation: a [`SceneFile`] as read from disk checked field by field and converted
+//! into the typed [`Scene`] (glam `DVec3`, unit vectors, radians, resolved photometry,
+//! luminance-normalised colours). Every error names the file, the JSON path, the value and
+//! the allowed range; nothing is clamped or guessed.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -8,230 +9,13 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
-use super::document::*;
-use super::ies::Ies;
-use super::photometry::{cct_to_rgb, BeamModel, SkyShape};
+use super::library::{library_path, load_library, Library, LibraryLight};
+use super::{parse_json, Artwork, Fixture, Light, Photometry, Scene, SceneError, Skylight, Surface};
+use crate::color::luminance;
 use crate::fsutil;
-
-/// Limits of CIE 157:2004 by category: (lux, lx·h per year).
-pub fn conservation_limits(c: Conservation) -> Option<(f64, f64)> {
-    match c {
-        Conservation::High => Some((50.0, 15_000.0)),
-        Conservation::Medium => Some((50.0, 150_000.0)),
-        Conservation::Low => Some((200.0, 600_000.0)),
-        Conservation::None => None,
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum SceneError {
-    #[error(transparent)]
-    File(#[from] fsutil::FileError),
-    /// `gallery.scene.json: fixtures[3].beam_angle_deg = 190: must be in (0, 180)`
-    #[error("{}: {path} = {value}: {problem}", file.display())]
-    Invalid { file: PathBuf, path: String, value: String, problem: String },
-    #[error("{}: {message}", file.display())]
-    Syntax { file: PathBuf, message: String },
-}
-
-#[derive(Debug, Clone)]
-pub struct Artwork {
-    pub center: DVec3,
-    /// Unit normal into the room.
-    pub normal: DVec3,
-    /// Unit up, orthogonal to the normal.
-    pub up: DVec3,
-    /// Unit right = up × normal (image x).
-    pub right: DVec3,
-    pub width_m: f64,
-    pub height_m: f64,
-    pub rti: Option<PathBuf>,
-    pub capture_angular_width_rad: Option<f64>,
-    pub capture_illuminance_lux: Option<f64>,
-    pub encoding: Option<crate::rti::Encoding>,
-    pub conservation: Conservation,
-    pub display_hours_per_year: f64,
-}
-
-impl Artwork {
-    /// The point at (s, t) ∈ [−½, ½]² of the artwork (s right, t up).
-    pub fn point(&self, s: f64, t: f64) -> DVec3 {
-        self.center + self.right * (s * self.width_m) + self.up * (t * self.height_m)
-    }
-}
-
-#[derive(Debug, Clone)]
-pub enum Photometry {
-    Beam(BeamModel),
-    Ies(Arc<Ies>),
-    Isotropic(f64),
-}
-
-impl Photometry {
-    /// Intensity (cd) at angle `theta` from the axis in C-plane `phi` (radians).
-    pub fn intensity_cd(&self, theta: f64, phi: f64) -> f64 {
-        match self {
-            Self::Beam(b) => b.intensity_cd(theta),
-            Self::Ies(ies) => ies.intensity_cd(theta.to_degrees(), phi.to_degrees()),
-            Self::Isotropic(cd) => *cd,
-        }
-    }
-}
-
-#[derive(Debug, Clone)]
-pub enum Light {
-    Track {
-        position: DVec3,
-        /// Unit aim direction (the photometric axis, C-plane θ = 0).
-        aim: DVec3,
-        aperture_diameter_m: f64,
-        photometry: Photometry,
-        /// Multiplies the photometry's intensities.
-        intensity_scale: f64,
-    },
-    Area {
-        /// Vertices, counter-clockwise seen from the front.
-        polygon: Vec<DVec3>,
-        normal: DVec3,
-        luminance_nits: f64,
-        two_sided: bool,
-    },
-    Distant {
-        /// Unit direction the light travels.
-        direction: DVec3,
-        illuminance_lux: f64,
-    },
-    Skylight(Skylight),
-}
-
-#[derive(Debug, Clone)]
-pub struct Skylight {
-    pub polygon: Vec<DVec3>,
-    /// Unit normal into the room.
-    pub normal: DVec3,
-    pub sky: SkyShape,
-    pub zenith_nits: f64,
-    /// Toward the sun and its direct normal illuminance (clear sky only).
-    pub sun: Option<(DVec3, f64)>,
-    pub transmittance: f64,
-    pub diffusing: bool,
-}
-
-impl Skylight {
-    /// Horizontal illuminance outside: sky plus sun.
-    pub fn horizontal_lux(&self) -> f64 {
-        let sky = self.zenith_nits * self.sky.horizontal_illuminance_per_zenith_nit();
-        let sun = self.sun.map_or(0.0, |(d, e)| e * d.y.max(0.0));
-        sky + sun
-    }
-}
-
-#[derive(Debug, Clone)]
-pub struct Fixture {
-    pub id: String,
-    pub name: String,
-    pub on: bool,
-    pub dimming: f64,
-    /// Linear RGB of unit luminance.
-    pub color: DVec3,
-    pub power_w: Option<f64>,
-    pub light: Light,
-}
-
-impl Fixture {
-    /// The factor on its photometry: 0 when off.
-    pub fn output(&self) -> f64 {
-        if self.on {
-            self.dimming
-        } else {
-            0.0
-        }
-    }
-}
-
-#[derive(Debug, Clone)]
-pub struct Surface {
-    pub name: String,
-    pub corner: DVec3,
-    pub edge_u: DVec3,
-    pub edge_v: DVec3,
-    pub reflectance: f64,
-}
-
-#[derive(Debug, Clone)]
-pub struct Scene {
-    /// The file it was read from.
-    pub path: PathBuf,
-    pub name: String,
-    pub room: Vec<Surface>,
-    pub artwork: Artwork,
-    pub fixtures: Vec<Fixture>,
-    /// The document as read, for saving.
-    pub document: SceneFile,
-}
-
-/// A fixture type of the library (scenes/fixtures.json): what a gallery buys, with the
-/// photometry and figures the app and boards use. Scenes refer to track types by id
-/// (`"photometry": {"library": "track-spot-24"}`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LibraryEntry {
-    pub id: String,
-    pub name: String,
-    /// Correlated colour temperature, kelvin.
-    pub cct_k: f64,
-    /// Electrical power, watts (none for daylight openings).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub power_w: Option<f64>,
-    pub light: LibraryLight,
-}
-
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, rename_all = "snake_case")]
-pub enum LibraryLight {
-    /// Track spots, wall-washers, framing projectors.
-    Track { photometry: PhotometryFile, aperture_diameter_m: f64 },
-    /// LED panels and other area emitters.
-    Panel { width_m: f64, height_m: f64, luminance_nits: f64 },
-    /// Roof lights.
-    Skylight { width_m: f64, height_m: f64, transmittance: f64, diffusing: bool },
-}
-
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Library {
-    pub fixtures: Vec<LibraryEntry>,
-}
-
-/// The fixture library beside a scene (`fixtures.json` in the scene's folder).
-pub fn library_path(scene_path: &Path) -> PathBuf {
-    scene_path.parent().unwrap_or(Path::new("")).join("fixtures.json")
-}
-
-pub fn parse_json<T: serde::de::DeserializeOwned>(
-    path: &Path,
-    bytes: &[u8],
-) -> Result<T, SceneError> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let at = e.path().to_string();
-        let inner = e.into_inner();
-        SceneError::Syntax {
-            file: path.to_path_buf(),
-            message: format!(
-                "{}line {} column {}: {inner}",
-                if at == "." { String::new() } else { format!("{at}: ") },
-                inner.line(),
-                inner.column()
-            ),
-        }
-    })
-}
-
-pub fn load_library(path: &Path) -> Result<Library, SceneError> {
-    let bytes = fsutil::read(path)?;
-    parse_json(path, &bytes)
-}
+use crate::scene::document::*;
+use crate::scene::ies::Ies;
+use crate::scene::photometry::{cct_to_rgb, BeamModel, SkyShape};
 
 /// Validation context: the file and a JSON path being built.
 struct Check<'a> {
@@ -348,6 +132,9 @@ impl Scene {
         Self::from_document(path, document)
     }
 
+    /// Validate `document`, read from `path` (which relative paths in it are resolved
+    /// against, and errors name), into a scene. The fixture library beside the scene is
+    /// read where a fixture names a library type.
     pub fn from_document(path: &Path, document: SceneFile) -> Result<Self, SceneError> {
         let c = Check { file: path };
         let library = if document.fixtures.iter().any(|f| matches!(&f.light, LightFile::Track(t) if matches!(t.photometry, PhotometryFile::Library(_)))) {
@@ -517,7 +304,7 @@ impl Scene {
                 }
                 Some(ColorFile::Rgb(rgb)) => {
                     let v = c.point(&format!("{p}.color.rgb"), *rgb)?;
-                    let y = crate::color::luminance(v);
+                    let y = luminance(v);
                     if v.min_element() < 0.0 || y <= 0.0 {
                         return Err(c.err(
                             &format!("{p}.color.rgb"),
@@ -576,91 +363,6 @@ impl Scene {
             document,
         })
     }
-
-    /// Fixtures giving light (on, dimmed above zero).
-    pub fn fixtures_on(&self) -> usize {
-        self.fixtures.iter().filter(|f| f.output() > 0.0).count()
-    }
-
-    /// Electrical power of the electric fixtures giving light (track and area lights;
-    /// daylight draws none), dimmed (W; dimming taken as linear in power), and whether
-    /// every one of them states its power.
-    pub fn power_w(&self) -> (f64, bool) {
-        let on = self.fixtures.iter().filter(|f| {
-            f.output() > 0.0 && matches!(f.light, Light::Track { .. } | Light::Area { .. })
-        });
-        let all_known = on.clone().all(|f| f.power_w.is_some());
-        (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
-    }
-
-    /// The scene in the lighting state of preset `name`.
-    pub fn with_preset(&self, name: &str) -> Result<Self, SceneError> {
-        let Some(preset) = self.document.presets.iter().find(|p| p.name == name) else {
-            let names: Vec<&str> = self.document.presets.iter().map(|p| p.name.as_str()).collect();
-            return Err(SceneError::Invalid {
-                file: self.path.clone(),
-                path: "presets".into(),
-                value: format!("\"{name}\""),
-                problem: format!("no such preset (the scene has: {})", names.join(", ")),
-            });
-        };
-        let mut doc = self.document.clone();
-        for f in doc.fixtures.iter_mut() {
-            if let Some(o) = preset.fixtures.get(&f.id) {
-                if let Some(on) = o.on {
-                    f.on = on;
-                }
-                if let Some(d) = o.dimming {
-                    f.dimming = d;
-                }
-                if let (Some(aim), LightFile::Track(t)) = (&o.aim, &mut f.light) {
-                    t.aim = aim.clone();
-                }
-            }
-        }
-        Self::from_document(&self.path, doc)
-    }
-
-    /// Write the scene document atomically (temporary file, fsync, rename).
-    pub fn save_document(document: &SceneFile, path: &Path) -> Result<(), SceneError> {
-        fsutil::write_atomic(path, &document_bytes(document))?;
-        Ok(())
-    }
-}
-
-/// One change of `vitrine preset --set`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum PresetChange {
-    On,
-    Off,
-    Dimming(f64),
-}
-
-/// Add preset `name` (if missing) to `doc` and apply `changes` to it by fixture id. The
-/// result is unvalidated: pass it through [`Scene::from_document`] before saving.
-pub fn set_preset(doc: &mut SceneFile, name: &str, changes: &[(String, PresetChange)]) {
-    let index = match doc.presets.iter().position(|p| p.name == name) {
-        Some(i) => i,
-        None => {
-            doc.presets.push(PresetFile { name: name.to_string(), fixtures: Default::default() });
-            doc.presets.len() - 1
-        }
-    };
-    for (id, change) in changes {
-        let entry = doc.presets[index].fixtures.entry(id.clone()).or_default();
-        match *change {
-            PresetChange::On => entry.on = Some(true),
-            PresetChange::Off => entry.on = Some(false),
-            PresetChange::Dimming(d) => entry.dimming = Some(d),
-        }
-    }
-}
-
-/// The canonical bytes of a scene document: pretty JSON and a final newline.
-pub fn document_bytes(document: &SceneFile) -> Vec<u8> {
-    let mut bytes = serde_json::to_vec_pretty(document).unwrap_or_default();
-    bytes.push(b'\n');
-    bytes
 }
 
 fn aim_direction(

@@ -1,0 +1,311 @@
+//! The validated scene: [`super::document`]'s file types checked and converted into the
+//! types the pipeline uses (glam `DVec3`, radians, resolved photometry). Every error names
+//! the file, the JSON path, the value and the allowed range.
+//!
+//! This file holds the types, the JSON parsing every file of a scene shares and the
+//! canonical, atomic save; `validate` turns a document into a [`Scene`], `library` reads
+//! the fixture library, `presets` applies and edits presets. Units as in the files:
+//! metres, candela, cd/m², lux; angles in radians once validated.
+
+mod library;
+mod presets;
+mod validate;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use super::document::{Conservation, SceneFile};
+use super::ies::Ies;
+use super::photometry::{BeamModel, SkyShape};
+use crate::fsutil;
+
+pub use library::{library_path, load_library, Library, LibraryEntry, LibraryLight};
+pub use presets::{set_preset, PresetChange};
+pub use validate::{disc_polygon, sun_world_direction};
+
+/// Limits of CIE 157:2004 by category: (lux, lx·h per year).
+pub fn conservation_limits(c: Conservation) -> Option<(f64, f64)> {
+    match c {
+        Conservation::High => Some((50.0, 15_000.0)),
+        Conservation::Medium => Some((50.0, 150_000.0)),
+        Conservation::Low => Some((200.0, 600_000.0)),
+        Conservation::None => None,
+    }
+}
+
+/// What can go wrong reading, validating or saving a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// Reading or writing the file failed (missing, unreadable, too large, disk full).
+    #[error(transparent)]
+    File(#[from] fsutil::FileError),
+    /// A value out of range or inconsistent with another:
+    /// `gallery.scene.json: fixtures[3].beam_angle_deg = 190: must be in (0, 180)`
+    #[error("{}: {path} = {value}: {problem}", file.display())]
+    Invalid {
+        /// The scene (or fixture library) file.
+        file: PathBuf,
+        /// The JSON path of the value: `fixtures[3].light.track.aim`.
+        path: String,
+        /// The value as written.
+        value: String,
+        /// What is wrong and what is allowed.
+        problem: String,
+    },
+    /// The file is not JSON of the scene format (a typo in a field name, a missing field).
+    #[error("{}: {message}", file.display())]
+    Syntax {
+        /// The file.
+        file: PathBuf,
+        /// serde's message with the JSON path, line and column.
+        message: String,
+    },
+}
+
+/// The artwork on its wall: where it hangs, which way it faces, and what its capture and
+/// conservation category say about lighting it.
+#[derive(Debug, Clone)]
+pub struct Artwork {
+    /// Centre of the artwork's surface (world, metres).
+    pub center: DVec3,
+    /// Unit normal into the room.
+    pub normal: DVec3,
+    /// Unit up, orthogonal to the normal.
+    pub up: DVec3,
+    /// Unit right = up × normal (image x).
+    pub right: DVec3,
+    /// Width along `right`, metres (the bundled scenes' artwork: 0.8).
+    pub width_m: f64,
+    /// Height along `up`, metres.
+    pub height_m: f64,
+    /// The RTI file (.ptm or .rti), resolved beside the scene file and checked to exist.
+    pub rti: Option<PathBuf>,
+    /// The capture light's angular width as the artwork saw it, radians (a 50 mm flash at
+    /// 1 m: about 3°, 0.05 rad).
+    pub capture_angular_width_rad: Option<f64>,
+    /// The capture light's illuminance at the artwork at normal incidence, lux, where
+    /// known: relit values are in units of it (the pipeline takes 1 where it is absent).
+    pub capture_illuminance_lux: Option<f64>,
+    /// Overrides the RTI sidecar's encoding (sRGB or linear values).
+    pub encoding: Option<crate::rti::Encoding>,
+    /// The CIE 157 responsivity category ([`conservation_limits`]).
+    pub conservation: Conservation,
+    /// Hours on display per year, 0..8 784 (a museum open 8 h a day, 6 days a week: about
+    /// 2 500).
+    pub display_hours_per_year: f64,
+}
+
+impl Artwork {
+    /// The point at (s, t) ∈ [−½, ½]² of the artwork (s right, t up).
+    pub fn point(&self, s: f64, t: f64) -> DVec3 {
+        self.center + self.right * (s * self.width_m) + self.up * (t * self.height_m)
+    }
+}
+
+/// How a track light's intensity varies with direction.
+#[derive(Debug, Clone)]
+pub enum Photometry {
+    /// A smooth beam through its datasheet's beam (50 %) and field (10 %) angles.
+    Beam(BeamModel),
+    /// An IES LM-63 file's candela table, read once and shared.
+    Ies(Arc<Ies>),
+    /// The same intensity in every direction, candela (glTF point lights).
+    Isotropic(f64),
+}
+
+impl Photometry {
+    /// Intensity (cd) at angle `theta` from the axis in C-plane `phi` (radians).
+    pub fn intensity_cd(&self, theta: f64, phi: f64) -> f64 {
+        match self {
+            Self::Beam(b) => b.intensity_cd(theta),
+            Self::Ies(ies) => ies.intensity_cd(theta.to_degrees(), phi.to_degrees()),
+            Self::Isotropic(cd) => *cd,
+        }
+    }
+}
+
+/// A fixture's emitter, in world coordinates.
+#[derive(Debug, Clone)]
+pub enum Light {
+    /// A spot, wall-washer or projector on the track: a small disc with photometry.
+    Track {
+        /// Centre of the lamp's aperture (world, metres).
+        position: DVec3,
+        /// Unit aim direction (the photometric axis, C-plane θ = 0).
+        aim: DVec3,
+        /// Diameter of the lamp's visible disc, metres (an MR16 about 0.05).
+        aperture_diameter_m: f64,
+        /// Intensity by direction.
+        photometry: Photometry,
+        /// Multiplies the photometry's intensities.
+        intensity_scale: f64,
+    },
+    /// A Lambertian emitter of uniform luminance: an LED panel, a light box.
+    Area {
+        /// Vertices, counter-clockwise seen from the front.
+        polygon: Vec<DVec3>,
+        /// Unit normal of the emitting (front) side.
+        normal: DVec3,
+        /// Luminance, cd/m² (an LED panel about 3 000 cd/m²).
+        luminance_nits: f64,
+        /// Whether the back emits as well.
+        two_sided: bool,
+    },
+    /// A light from infinitely far: parallel rays of one illuminance.
+    Distant {
+        /// Unit direction the light travels.
+        direction: DVec3,
+        /// Illuminance on a surface facing the light, lux (sunlight about 100 000 lx).
+        illuminance_lux: f64,
+    },
+    /// An opening to the sky.
+    Skylight(Skylight),
+}
+
+/// A roof light or window: a rectangle of glazing through which a sky model (and, for a
+/// clear sky, the sun) shines into the room.
+#[derive(Debug, Clone)]
+pub struct Skylight {
+    /// The opening's corners (world, metres), counter-clockwise seen from the room.
+    pub polygon: Vec<DVec3>,
+    /// Unit normal into the room.
+    pub normal: DVec3,
+    /// The sky's luminance relative to its zenith.
+    pub sky: SkyShape,
+    /// Zenith luminance, cd/m² (an overcast sky about 3 000 cd/m²).
+    pub zenith_nits: f64,
+    /// Toward the sun and its direct normal illuminance (clear sky only).
+    pub sun: Option<(DVec3, f64)>,
+    /// Glazing transmittance, 0..1 (clear double glazing about 0.75).
+    pub transmittance: f64,
+    /// Diffusing glazing: the opening glows as a Lambertian area of luminance τ·E_h/π.
+    pub diffusing: bool,
+}
+
+impl Skylight {
+    /// Horizontal illuminance outside: sky plus sun.
+    pub fn horizontal_lux(&self) -> f64 {
+        let sky = self.zenith_nits * self.sky.horizontal_illuminance_per_zenith_nit();
+        let sun = self.sun.map_or(0.0, |(d, e)| e * d.y.max(0.0));
+        sky + sun
+    }
+}
+
+/// One fixture of the scene: its emitter, colour, state and power.
+#[derive(Debug, Clone)]
+pub struct Fixture {
+    /// Unique within the scene; presets refer to it.
+    pub id: String,
+    /// Shown in the app and on boards.
+    pub name: String,
+    /// Switched on.
+    pub on: bool,
+    /// Fraction of full output, 0..1.
+    pub dimming: f64,
+    /// Linear RGB of unit luminance.
+    pub color: DVec3,
+    /// Electrical power at full output, watts (an LED track spot about 12 W), where known.
+    pub power_w: Option<f64>,
+    /// The emitter.
+    pub light: Light,
+}
+
+impl Fixture {
+    /// The factor on its photometry: 0 when off.
+    pub fn output(&self) -> f64 {
+        if self.on {
+            self.dimming
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A diffuse rectangle of the room (for the bounce): `corner + u·edge_u + v·edge_v` for
+/// u, v ∈ [0, 1], its front facing `edge_u × edge_v`.
+#[derive(Debug, Clone)]
+pub struct Surface {
+    /// `floor`, `wall -x`, or the name in the file.
+    pub name: String,
+    /// One corner (world, metres).
+    pub corner: DVec3,
+    /// The first edge from the corner, metres.
+    pub edge_u: DVec3,
+    /// The second edge from the corner, metres.
+    pub edge_v: DVec3,
+    /// Diffuse reflectance, 0..1 (a white gallery wall about 0.8).
+    pub reflectance: f64,
+}
+
+/// A validated scene: the room, the artwork and its fixtures, in the types the pipeline
+/// uses, with the document it came from.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// Shown in the app and on boards.
+    pub name: String,
+    /// The room's diffuse surfaces (empty: no bounce).
+    pub room: Vec<Surface>,
+    /// The artwork.
+    pub artwork: Artwork,
+    /// Every fixture, in the file's order (off ones too).
+    pub fixtures: Vec<Fixture>,
+    /// The document as read, for saving.
+    pub document: SceneFile,
+}
+
+/// Parse `bytes` of the file at `path` as JSON of type `T`; a syntax error or an unknown
+/// field names the JSON path, line and column.
+pub fn parse_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<T, SceneError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let at = e.path().to_string();
+        let inner = e.into_inner();
+        SceneError::Syntax {
+            file: path.to_path_buf(),
+            message: format!(
+                "{}line {} column {}: {inner}",
+                if at == "." { String::new() } else { format!("{at}: ") },
+                inner.line(),
+                inner.column()
+            ),
+        }
+    })
+}
+
+impl Scene {
+    /// Fixtures giving light (on, dimmed above zero).
+    pub fn fixtures_on(&self) -> usize {
+        self.fixtures.iter().filter(|f| f.output() > 0.0).count()
+    }
+
+    /// Electrical power of the electric fixtures giving light (track and area lights;
+    /// daylight draws none), dimmed (W; dimming taken as linear in power), and whether
+    /// every one of them states its power.
+    pub fn power_w(&self) -> (f64, bool) {
+        let on = self.fixtures.iter().filter(|f| {
+            f.output() > 0.0 && matches!(f.light, Light::Track { .. } | Light::Area { .. })
+        });
+        let all_known = on.clone().all(|f| f.power_w.is_some());
+        (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
+    }
+
+    /// Write the scene document atomically (temporary file, fsync, rename).
+    pub fn save_document(document: &SceneFile, path: &Path) -> Result<(), SceneError> {
+        fsutil::write_atomic(path, &document_bytes(document))?;
+        Ok(())
+    }
+}
+
+/// The canonical bytes of a scene document: pretty JSON and a final newline.
+pub fn document_bytes(document: &SceneFile) -> Vec<u8> {
+    let mut bytes = serde_json::to_vec_pretty(document).unwrap_or_default();
+    bytes.push(b'\n');
+    bytes
+}
