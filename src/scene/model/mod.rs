@@ -62,6 +62,14 @@ pub enum SceneError {
         /// serde's message with the JSON path, line and column.
         message: String,
     },
+    /// The document could not be written as JSON; nothing was saved.
+    #[error("{}: not saved: the scene cannot be written as JSON ({message})", file.display())]
+    Serialise {
+        /// The file that was to be written.
+        file: PathBuf,
+        /// serde_json's message.
+        message: String,
+    },
 }
 
 /// The artwork on its wall: where it hangs, which way it faces, and what its capture and
@@ -296,16 +304,24 @@ impl Scene {
         (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
     }
 
-    /// Write the scene document atomically (temporary file, fsync, rename).
+    /// Write the scene document atomically (temporary file, fsync, rename) in its
+    /// canonical form ([`document_bytes`]). If it cannot be serialised, nothing is written
+    /// and the file at `path` is left as it was.
     pub fn save_document(document: &SceneFile, path: &Path) -> Result<(), SceneError> {
-        fsutil::write_atomic(path, &document_bytes(document))?;
+        let bytes = document_bytes(document).map_err(|e| SceneError::Serialise {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        fsutil::write_atomic(path, &bytes)?;
         Ok(())
     }
 }
 
-/// The canonical bytes of a scene document: pretty JSON and a final newline.
-pub fn document_bytes(document: &SceneFile) -> Vec<u8> {
-    let mut bytes = serde_json::to_vec_pretty(document).unwrap_or_default();
+/// The canonical bytes of a scene document: pretty JSON and a final newline, so save →
+/// load → save is byte-identical. Fails (rather than giving empty bytes) where the
+/// document cannot be written as JSON.
+pub fn document_bytes(document: &SceneFile) -> Result<Vec<u8>, serde_json::Error> {
+    let mut bytes = serde_json::to_vec_pretty(document)?;
     bytes.push(b'\n');
-    bytes
+    Ok(bytes)
 }
