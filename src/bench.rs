@@ -178,12 +178,12 @@ pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
 }
 
 pub fn bench_relight(repeats: usize) -> RelightBench {
+    use crate::relight::display::display_image_into;
     use crate::relight::fast::{LrgbKernel, LrgbPlanes};
     use crate::relight::frame::ArtworkFrame;
-    use crate::relight::display::display_image_into;
     use crate::relight::grid::{linear_image, SumGrid};
-    use crate::relight::weights::Weights;
     use crate::relight::sums::Sums;
+    use crate::relight::weights::Weights;
     let (w, h) = (4096, 4096);
     let rti = relight_workload(w, h);
     let map = sample_workload_small();

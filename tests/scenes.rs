@@ -242,7 +242,12 @@ fn every_bundled_scene_loads_with_every_preset_and_saves_identically() {
         assert!(distinct.len() >= 2, "{}: presets give the same light", path.display());
         // save → load → save is byte-identical, and the committed file is canonical.
         let bytes = std::fs::read(&path).unwrap();
-        assert_eq!(document_bytes(&scene.document).unwrap(), bytes, "{} is not canonical", path.display());
+        assert_eq!(
+            document_bytes(&scene.document).unwrap(),
+            bytes,
+            "{} is not canonical",
+            path.display()
+        );
         let tmp = tempfile::tempdir().unwrap();
         let copy = tmp.path().join("copy.scene.json");
         Scene::save_document(&scene.document, &copy).unwrap();

@@ -28,8 +28,8 @@
 
 use rayon::prelude::*;
 
-use super::weights::Weights;
 use super::tone::{DisplayLut, LUT_SIZE};
+use super::weights::Weights;
 use crate::rti::Rti;
 
 /// Pixels per widest SIMD step; plane rows are padded to a multiple of it.
@@ -53,8 +53,11 @@ type Pieces = [[f32; PIECES]; 4];
 /// Which build of the kernel runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Build {
+    /// AVX-512 F, BW and VNNI: sixteen pixels per step, `vpdpwssd` sums, cubic tone pieces.
     Avx512,
+    /// AVX2 and FMA: eight pixels per step, `vpmaddwd` sums, table gathers.
     Avx2,
+    /// Any CPU: float sums and the tables, per pixel.
     Portable,
 }
 
@@ -88,9 +91,11 @@ pub struct LrgbKernel {
     /// Per channel the six weights in eight lanes (two zero), and the offsets (the GPU
     /// path's and [`relight_pixel`]'s form).
     pub(crate) w8: [[f32; 8]; 3],
+    /// Per channel the offset `c0` of the dot product (the fourth lane zero).
     pub(crate) c0: [f32; 4],
     /// Per channel the display-table scale, the colour byte's 1/255 included.
     pub(crate) inv: [f32; 4],
+    /// Per channel the display table's bytes ([`DisplayLut::table`]).
     pub(crate) lut: [[u8; LUT_SIZE]; 3],
     /// The portable build's form: weights and offsets times `inv`, so a channel's table
     /// index is `√(max(0, t·rgb))`.
@@ -184,7 +189,7 @@ fn pairs(w: [f32; 6]) -> [i32; 3] {
 }
 
 /// Least-squares cubics in `m` over each octave, through the levels at `v` (the table's
-/// index is `√v·(N − 1)`, interpolated).
+/// index is `√v·(N − 1)`, interpolated), from 65 samples of `m` ∈ [1, 2] per octave.
 fn fit_pieces(levels: &[f32]) -> Pieces {
     const SAMPLES: usize = 64;
     let last = (levels.len() - 1) as f64;
@@ -218,8 +223,10 @@ fn fit_pieces(levels: &[f32]) -> Pieces {
     out
 }
 
-/// Gaussian elimination with partial pivoting on an augmented 4×4 system (well
-/// conditioned here: u spans [0, 1] with a hundred points).
+/// Gaussian elimination with partial pivoting on an augmented 4×4 system. Here it solves
+/// [`fit_pieces`]' normal equations of a cubic in `m` over [1, 2] (65 samples), which are
+/// poorly conditioned (about 5·10⁶: the monomials are nearly parallel on [1, 2]); in f64
+/// that still leaves some nine digits, far more than the f32 pieces keep.
 fn solve4(mut m: [[f64; 5]; 4]) -> [f64; 4] {
     for col in 0..4 {
         let pivot = (col..4).max_by(|a, b| m[*a][col].abs().total_cmp(&m[*b][col].abs()));
@@ -269,7 +276,9 @@ pub fn relight_pixel(k: &LrgbKernel, a: &[u8; 6], colour: &[u8; 3]) -> [u8; 4] {
 /// zero padding. Built once per artwork (one pass over the file's bytes); the same size
 /// as the file.
 pub struct LrgbPlanes {
+    /// The artwork's width, pixels (the planes' rows are padded past it).
     pub width: usize,
+    /// The artwork's height, pixels.
     pub height: usize,
     stride: usize,
     bytes: Vec<u8>,

@@ -5,6 +5,8 @@ use glam::{DMat3, DVec3};
 
 use crate::scene::model::Artwork;
 
+/// An orthonormal, right-handed frame at the artwork, in world directions: the frame RTI
+/// light vectors are written in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArtworkFrame {
     /// World direction of image x.
@@ -35,6 +37,7 @@ impl ArtworkFrame {
         DMat3::from_cols(self.right, self.up, self.normal).transpose()
     }
 
+    /// A world direction in the artwork frame (`artwork_from_world · world`).
     pub fn to_artwork(&self, world: DVec3) -> DVec3 {
         DVec3::new(world.dot(self.right), world.dot(self.up), world.dot(self.normal))
     }

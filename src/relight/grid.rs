@@ -13,11 +13,14 @@ use crate::rti::{Encoding, Rti};
 /// grid spans the artwork edge to edge and pixels between nodes blend them bilinearly.
 #[derive(Debug, Clone)]
 pub struct SumGrid {
+    /// K: nodes per side (1: one set of sums for the whole artwork).
     pub k: usize,
+    /// K × K sums, row by row from the top, left to right.
     pub nodes: Vec<Sums>,
 }
 
 impl SumGrid {
+    /// A 1 × 1 grid: `sums` for every pixel.
     pub fn single(sums: Sums) -> Self {
         Self { k: 1, nodes: vec![sums] }
     }

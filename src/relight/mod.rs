@@ -33,6 +33,7 @@ use frame::ArtworkFrame;
 use grid::SumGrid;
 use sums::Sums;
 
+/// How the RTI is relit by its environment (`--method`; see the module's docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
@@ -120,18 +121,24 @@ pub enum RelightError {
 /// What lights the artwork at one point.
 #[derive(Debug, Clone)]
 pub enum Environment {
+    /// An environment map (world directions, linear RGB radiance; cd/m² for scenes).
     Map(LatLong),
+    /// Directional lights already sampled (or a light list from a file).
     Lights(Vec<DirLight>),
 }
 
+/// A method and its settings.
 #[derive(Debug, Clone)]
 pub struct Options {
+    /// The method.
     pub method: Method,
     /// Lights sampled for `lights` and `per-light` from a map.
     pub count: usize,
+    /// How lights are sampled from a map (median cut or SIS).
     pub sampler: sampling::Method,
     /// Merge sampled lights closer than this (0: no merge).
     pub min_angle_rad: f64,
+    /// Whether the RTI's values are sRGB-encoded or linear.
     pub encoding: Encoding,
     /// `E_c`, in the environment's units (lux for scenes).
     pub capture_lux: f64,
@@ -163,7 +170,10 @@ impl Options {
 pub enum Exposure {
     /// The artwork centre's illuminance shows as the capture's (`E_c / E_centre`), shifted
     /// by `ev` stops: every preset looks correctly exposed.
-    Auto { ev: f64 },
+    Auto {
+        /// Stops above (positive) or below the automatic exposure.
+        ev: f64,
+    },
     /// A fixed illuminance shows as the capture's (`E_c / lux`): presets keep their
     /// differences, so they can be compared.
     Lux(f64),
@@ -172,7 +182,9 @@ pub enum Exposure {
 /// A relit artwork.
 #[derive(Debug, Clone)]
 pub struct Relit {
+    /// Width of the image, pixels (the RTI's).
     pub width: usize,
+    /// Height of the image, pixels.
     pub height: usize,
     /// Linear RGB, rows top-down, 1.0 = full scale under `E_c`.
     pub linear: Vec<f32>,
@@ -180,6 +192,7 @@ pub struct Relit {
     pub centre_ratio: f64,
     /// Lights used per grid node (0 for methods that sample none).
     pub lights_per_node: usize,
+    /// The method that made it (the options' method).
     pub method: Method,
 }
 

@@ -29,6 +29,7 @@ use crate::sampling::DirLight;
 /// Light sums for one RTI basis, RGB, already divided by `E_c`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sums {
+    /// The basis the terms are of (the six PTM monomials, or HSH of 4, 9 or 16 terms).
     pub basis: Basis,
     /// `S_i` per basis function (PTM: u², v², uv, u, v, 1; HSH: RTIViewer's order).
     pub terms: Vec<DVec3>,

@@ -18,12 +18,18 @@ pub fn filmic_white() -> f64 {
     (0.56 + (0.56f64 * 0.56 + 4.0 * 0.08 * 0.14).sqrt()) / 0.16 / 0.6
 }
 
-/// Entries per channel table; indexed by `√(t / t_max)` so dark tones get fine steps.
+/// Entries per channel table; indexed by `√(t / t_max)` so dark tones get fine steps. A
+/// power of two: the portable LRGB kernel masks its index with `LUT_SIZE − 1`.
 pub const LUT_SIZE: usize = 4096;
 
-/// A display table over `t ∈ [0, t_max]`: `byte = table[round(√(t/t_max)·(N−1))]`.
+/// A display table for one channel over its byte-scale sum `t ∈ [0, t_max]`, spaced in
+/// `√t` so dark tones get fine steps: entry `k` of the `N` ([`LUT_SIZE`]) holds the display
+/// byte of `t_k = (k / (N − 1))² · t_max`, and [`DisplayLut::get`] returns entry
+/// `⌊√(t / t_max) · (N − 1)⌋` (truncated, not rounded, as the SIMD kernels and the shader
+/// index it too), the last entry for every `t ≥ t_max`.
 #[derive(Debug, Clone)]
 pub struct DisplayLut {
+    /// The display bytes (sRGB-encoded 0..=255), `N` entries: `levels` rounded half up.
     pub table: Vec<u8>,
     /// The same levels before rounding (0 ..= 255), for kernels that fit a curve to them.
     pub levels: Vec<f32>,
@@ -32,8 +38,10 @@ pub struct DisplayLut {
 }
 
 impl DisplayLut {
-    /// A table for a channel whose linear value is `linear(t)`, increasing, reaching
-    /// `lin_white` (the value that tone-maps to white after `exposure`) at `t_max`.
+    /// The table of a channel whose linear value at sum `t` is `linear(t)`: entry `k`'s
+    /// level is `255 · srgb(filmic(exposure · linear(t_k)))`. Callers choose `t_max` where
+    /// that reaches white ([`filmic_white`]), so the last entry is white and no entries are
+    /// spent past it; a `t_max` that is not finite and positive is taken as 1.
     pub fn new(t_max: f64, exposure: f64, linear: impl Fn(f64) -> f64 + Sync) -> Self {
         use rayon::prelude::*;
         let n = LUT_SIZE;
@@ -53,7 +61,8 @@ impl DisplayLut {
         Self { table, levels, inv: (((n - 1) * (n - 1)) as f64 / t_max) as f32 }
     }
 
-    /// The byte for `t` (negative and NaN give black, past `t_max` white's entry).
+    /// The byte for `t`: entry `⌊√(t · inv)⌋`; negative and NaN `t` give entry 0 (that of
+    /// `t = 0`, black for every table here), `t ≥ t_max` the last entry.
     #[inline(always)]
     pub fn get(&self, t: f32) -> u8 {
         let k = (t.max(0.0) * self.inv).sqrt() as usize;

@@ -21,13 +21,17 @@ use crate::rti::{Encoding, PtmFormat, Rti};
 pub struct Weights {
     /// `w[c][i]`, as f32 for the pixel loops.
     pub w: [Vec<f32>; 3],
+    /// `c0[c]`: the offset of channel `c`'s dot product, on the 0..255 scale.
     pub c0: [f32; 3],
     /// The sRGB normaliser `W_c` (1 for linear files).
     pub norm: [f32; 3],
+    /// How the file's values decode to linear light.
     pub encoding: Encoding,
 }
 
 impl Weights {
+    /// The weights of `rti`'s layout (its scales and biases folded in) for `sums`, with the
+    /// sRGB normaliser where `encoding` is sRGB.
     pub fn new(rti: &Rti, sums: &Sums, encoding: Encoding) -> Self {
         let norm: [f64; 3] = match encoding {
             Encoding::Linear => [1.0; 3],

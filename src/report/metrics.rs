@@ -12,6 +12,8 @@ pub use crate::stats::quantile;
 
 /// A reference image prepared once for many comparisons.
 pub struct Reference {
+    /// The reference image in linear light (RGB floats, rows top-down, 1.0 = full scale
+    /// under `E_c`).
     pub linear: Vec<f32>,
     /// The multiplier every compared image is displayed with (one fixed exposure).
     pub exposure: f64,
@@ -30,11 +32,13 @@ pub struct Errors {
     pub max_error: f64,
     /// 95th percentile of CIEDE2000 between the display images (below 1: invisible).
     pub de95: f64,
+    /// Mean CIEDE2000 between the display images.
     pub de_mean: f64,
     /// Mean luminance of the image over the reference's (1: as bright).
     pub brightness_ratio: f64,
-    /// Mean Δa*, Δb* of the display images (image − reference): the colour shift.
+    /// Mean Δa* of the display images (image − reference): the red–green shift.
     pub da: f64,
+    /// Mean Δb* of the display images (image − reference): the yellow–blue shift.
     pub db: f64,
     /// Every value finite.
     pub finite: bool,
@@ -54,7 +58,6 @@ fn image_luminance(linear: &[f32]) -> f64 {
         .sum()
 }
 
-
 impl Reference {
     /// `exposure` multiplies the linear image before the display curve.
     pub fn new(linear: Vec<f32>, exposure: f64) -> Self {
@@ -65,6 +68,9 @@ impl Reference {
         Self { linear, exposure, lab, sum_sq, peak, luminance_sum }
     }
 
+    /// The errors of `image` (linear RGB, the reference's size) against the reference, both
+    /// displayed at the reference's exposure for the CIELAB figures. An image of another
+    /// size or with a non-finite value gives `finite: false` and zeros.
     pub fn compare(&self, image: &[f32]) -> Errors {
         let finite = image.iter().all(|v| v.is_finite());
         if !finite || image.len() != self.linear.len() {

@@ -11,12 +11,21 @@ use plotters::prelude::*;
 use super::{EnvReport, Report, Row, INVISIBLE_DE};
 use crate::fsutil::{self, FileError};
 
+/// What can go wrong writing a report.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// Creating a folder or writing a file failed.
     #[error(transparent)]
     File(#[from] FileError),
+    /// plotters could not draw a plot.
     #[error("{path}: drawing the plot failed ({why})")]
-    Plot { path: PathBuf, why: String },
+    Plot {
+        /// The plot's file.
+        path: PathBuf,
+        /// plotters' message.
+        why: String,
+    },
+    /// The report could not be encoded as JSON (serde_json's message).
     #[error("{0}")]
     Encode(String),
 }
@@ -38,8 +47,10 @@ fn csv_field(s: &str) -> String {
     }
 }
 
+/// The header line of `rows.csv`: [`Row`]'s fields, the errors flattened.
 pub const CSV_HEADER: &str = "environment,model,method,curve,setting,map,lights,grid,prep_ms,pixel_ns,frame_ms,rel_rmse,max_error,de95,de_mean,brightness_ratio,da,db,finite";
 
+/// `rows.csv`: [`CSV_HEADER`], then one line per row of every environment.
 pub fn rows_csv(report: &Report) -> String {
     let mut out = String::from(CSV_HEADER);
     out.push('\n');

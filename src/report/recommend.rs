@@ -14,7 +14,11 @@ pub(super) fn candidates<'a>(rows: &'a [Row], artwork: &'a str) -> impl Iterator
 /// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
 /// settings within it under every environment, the one with the smallest mean ΔE95 (the
 /// worst is often one environment's, shared by every fast setting).
-pub(super) fn recommend(envs: &[EnvReport], artwork: &str, max_frame_ms: Option<f64>) -> Recommendation {
+pub(super) fn recommend(
+    envs: &[EnvReport],
+    artwork: &str,
+    max_frame_ms: Option<f64>,
+) -> Recommendation {
     use std::collections::BTreeMap;
     // setting -> (worst ΔE95, worst frame ms, environments seen, summed ΔE95)
     let mut by: BTreeMap<String, (f64, f64, usize, f64)> = BTreeMap::new();

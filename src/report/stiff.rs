@@ -19,8 +19,11 @@ use crate::rti::ptm::PtmVersion;
 use crate::rti::{Encoding, Hsh, Ptm, PtmFormat, Rti};
 use crate::sampling::{self, DirLight};
 
+/// One stiff or extreme case: the error it reached against its independent answer and
+/// the bound it must keep.
 #[derive(Debug, Clone, Serialize)]
 pub struct StiffCase {
+    /// What the case is: `sun 1e4 × sky, moments`.
     pub name: String,
     /// Every output value finite.
     pub finite: bool,
@@ -28,10 +31,12 @@ pub struct StiffCase {
     pub error: f64,
     /// The bound the report states and the tests assert.
     pub bound: f64,
+    /// What the error measures and against what.
     pub what: String,
 }
 
 impl StiffCase {
+    /// Every value finite and the error within the bound.
     pub fn holds(&self) -> bool {
         self.finite && self.error <= self.bound
     }

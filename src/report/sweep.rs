@@ -119,7 +119,11 @@ pub fn method_error(
 }
 
 /// Lights in the artwork frame, divided by `E_c`.
-pub(super) fn in_artwork(lights: &[DirLight], frame: &ArtworkFrame, e_c: f64) -> Vec<(DVec3, DVec3)> {
+pub(super) fn in_artwork(
+    lights: &[DirLight],
+    frame: &ArtworkFrame,
+    e_c: f64,
+) -> Vec<(DVec3, DVec3)> {
     lights.iter().map(|l| (frame.to_artwork(l.direction), l.rgb / e_c)).collect()
 }
 

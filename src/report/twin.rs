@@ -34,9 +34,12 @@ use crate::rti::{Encoding, Rti};
 pub struct TwinInfo {
     /// `hsh9` or `ptm-lrgb`.
     pub model: &'static str,
+    /// The light directions it was fitted at.
     pub lights: usize,
     /// `capture` (the artwork's own capture directions) or `dome` (72 dome lights, 15–80°).
     pub lights_from: &'static str,
+    /// σ_max / σ_min of the fit's design matrix at those lights (infinite when they do
+    /// not determine the coefficients).
     pub condition_number: f64,
     /// RMS of the twin against the PTM's renderings at those lights (8-bit levels).
     pub rms_error_levels: f64,
@@ -100,9 +103,10 @@ pub fn twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), Relig
     Ok((file.rti, info))
 }
 
-/// Size of the synthetic capture and of the map it is lit by (the truth marches a shadow
-/// ray per pixel per texel).
+/// Pixels per side of the synthetic capture (the truth marches a shadow ray per pixel per
+/// texel, so it stays small).
 pub const SYNTH_SIDE: usize = 32;
+/// Height of the map the synthetic capture is lit by, texels (the width is twice).
 pub const SYNTH_MAP_HEIGHT: usize = 16;
 
 /// The synthetic capture and its PTM and HSH fits, made once for every environment.
@@ -112,6 +116,8 @@ pub struct Synthetic {
 }
 
 impl Synthetic {
+    /// Render the synthetic capture (48 lights, seed 1) and fit a PTM LRGB and an
+    /// HSH of 9 terms to it.
     pub fn new() -> Result<Self, RelightError> {
         let synth = SynthCapture::render(&SynthOptions {
             width: SYNTH_SIDE,

@@ -10,7 +10,9 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use super::library::{library_path, load_library, Library, LibraryLight};
-use super::{parse_json, Artwork, Fixture, Light, Photometry, Scene, SceneError, Skylight, Surface};
+use super::{
+    parse_json, Artwork, Fixture, Light, Photometry, Scene, SceneError, Skylight, Surface,
+};
 use crate::color::luminance;
 use crate::fsutil;
 use crate::scene::document::*;
