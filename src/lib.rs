@@ -19,6 +19,7 @@
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
 //! - [`stats`]: medians, quantiles and repeated timing for every figure quoted.
+#![warn(missing_docs)]
 
 /// The bundled default scene: the sample artwork in a small gallery lit by two spots.
 pub const DEFAULT_SCENE: &str =
