@@ -12,6 +12,7 @@ use crate::rti::fit::{fit, FitOptions, Model};
 use crate::rti::ptm::{Ptm, PtmFormat, PtmVersion};
 use crate::rti::synth::{SynthCapture, SynthOptions};
 use crate::rti::Rti;
+use crate::stats::median;
 
 /// One benchmark figure, printed as one JSON line.
 #[derive(Debug, Clone, Serialize)]
@@ -27,25 +28,9 @@ pub struct BenchResult {
     pub times_ms: Vec<f64>,
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 fn measure(name: &str, w: usize, h: usize, repeats: usize, mut f: impl FnMut()) -> BenchResult {
     f(); // warm-up
-    let mut times: Vec<f64> = (0..repeats)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
+    let mut times = crate::stats::times_ms(repeats, &mut f);
     let times_ms = times.clone();
     let med = median(&mut times);
     BenchResult {
@@ -145,7 +130,7 @@ pub struct BuildFigure {
 
 /// [`RelightBench::in_cache_ns_per_px`]: the median of nine rounds of 200 frames of one
 /// 4096 × 2 image on a one-thread pool.
-fn bench_builds(weights: &crate::relight::render::Weights, exposure: f64) -> Vec<BuildFigure> {
+fn bench_builds(weights: &crate::relight::weights::Weights, exposure: f64) -> Vec<BuildFigure> {
     use crate::relight::fast::{Build, LrgbKernel, LrgbPlanes};
     let (w, h) = (4096, 2);
     let rti = relight_workload(w, h);
@@ -193,10 +178,12 @@ pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
 }
 
 pub fn bench_relight(repeats: usize) -> RelightBench {
+    use crate::relight::display::display_image_into;
     use crate::relight::fast::{LrgbKernel, LrgbPlanes};
     use crate::relight::frame::ArtworkFrame;
-    use crate::relight::render::{display_image_into, linear_image, SumGrid, Weights};
+    use crate::relight::grid::{linear_image, SumGrid};
     use crate::relight::sums::Sums;
+    use crate::relight::weights::Weights;
     let (w, h) = (4096, 4096);
     let rti = relight_workload(w, h);
     let map = sample_workload_small();
@@ -319,7 +306,7 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
 #[cfg(feature = "gpu")]
 fn bench_gpu(
     rti: &Rti,
-    weights: &crate::relight::render::Weights,
+    weights: &crate::relight::weights::Weights,
     exposure: f64,
     repeats: usize,
 ) -> (Option<f64>, Option<String>) {
@@ -340,7 +327,7 @@ fn bench_gpu(
 #[cfg(not(feature = "gpu"))]
 fn bench_gpu(
     _: &Rti,
-    _: &crate::relight::render::Weights,
+    _: &crate::relight::weights::Weights,
     _: f64,
     _: usize,
 ) -> (Option<f64>, Option<String>) {

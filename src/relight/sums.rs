@@ -20,7 +20,8 @@
 use glam::DVec3;
 
 use super::frame::ArtworkFrame;
-use crate::envmap::{luminance, sh, LatLong};
+use crate::color::luminance;
+use crate::envmap::{sh, LatLong};
 use crate::quadrature::gauss_legendre;
 use crate::rti::basis::{hsh_basis_angles, Basis};
 use crate::sampling::DirLight;
@@ -28,6 +29,7 @@ use crate::sampling::DirLight;
 /// Light sums for one RTI basis, RGB, already divided by `E_c`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sums {
+    /// The basis the terms are of (the six PTM monomials, or HSH of 4, 9 or 16 terms).
     pub basis: Basis,
     /// `S_i` per basis function (PTM: u², v², uv, u, v, 1; HSH: RTIViewer's order).
     pub terms: Vec<DVec3>,

@@ -6,11 +6,14 @@ use palette::color_difference::Ciede2000;
 use palette::{IntoColor, Lab, Srgb};
 use serde::Serialize;
 
-use crate::envmap::luminance;
-use crate::relight::render::display_from_linear;
+use crate::color::luminance;
+use crate::relight::display::display_from_linear;
+pub use crate::stats::quantile;
 
 /// A reference image prepared once for many comparisons.
 pub struct Reference {
+    /// The reference image in linear light (RGB floats, rows top-down, 1.0 = full scale
+    /// under `E_c`).
     pub linear: Vec<f32>,
     /// The multiplier every compared image is displayed with (one fixed exposure).
     pub exposure: f64,
@@ -29,11 +32,13 @@ pub struct Errors {
     pub max_error: f64,
     /// 95th percentile of CIEDE2000 between the display images (below 1: invisible).
     pub de95: f64,
+    /// Mean CIEDE2000 between the display images.
     pub de_mean: f64,
     /// Mean luminance of the image over the reference's (1: as bright).
     pub brightness_ratio: f64,
-    /// Mean Δa*, Δb* of the display images (image − reference): the colour shift.
+    /// Mean Δa* of the display images (image − reference): the red–green shift.
     pub da: f64,
+    /// Mean Δb* of the display images (image − reference): the yellow–blue shift.
     pub db: f64,
     /// Every value finite.
     pub finite: bool,
@@ -53,16 +58,6 @@ fn image_luminance(linear: &[f32]) -> f64 {
         .sum()
 }
 
-/// The `q` quantile (0..1) of `v` by the nearest rank; 0 for an empty slice.
-pub fn quantile(v: &mut [f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
-}
-
 impl Reference {
     /// `exposure` multiplies the linear image before the display curve.
     pub fn new(linear: Vec<f32>, exposure: f64) -> Self {
@@ -73,6 +68,9 @@ impl Reference {
         Self { linear, exposure, lab, sum_sq, peak, luminance_sum }
     }
 
+    /// The errors of `image` (linear RGB, the reference's size) against the reference, both
+    /// displayed at the reference's exposure for the CIELAB figures. An image of another
+    /// size or with a non-finite value gives `finite: false` and zeros.
     pub fn compare(&self, image: &[f32]) -> Errors {
         let finite = image.iter().all(|v| v.is_finite());
         if !finite || image.len() != self.linear.len() {
@@ -133,12 +131,5 @@ mod tests {
         let b = Lab::new(50.0, 0.0, -82.7485);
         let de: f32 = a.difference(b);
         assert!((de - 2.0425).abs() < 1e-3, "{de}");
-    }
-
-    #[test]
-    fn quantile_by_nearest_rank() {
-        let mut v: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(quantile(&mut v, 0.95), 95.0);
-        assert_eq!(quantile(&mut [], 0.95), 0.0);
     }
 }
