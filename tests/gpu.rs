@@ -12,7 +12,8 @@ use vitrine::gpu::relight::ParamsGpu;
 use vitrine::gpu::{shaders, GpuContext, GpuRelighter};
 use vitrine::relight::fast::{relight_pixel, LrgbKernel};
 use vitrine::relight::frame::ArtworkFrame;
-use vitrine::relight::render::{display_image, Weights};
+use vitrine::relight::display::display_image;
+use vitrine::relight::weights::Weights;
 use vitrine::relight::sums::Sums;
 use vitrine::rti::ptm::{Ptm, PtmFormat, PtmVersion};
 use vitrine::rti::{Encoding, Rti};
@@ -201,7 +202,8 @@ fn preview_layouts_match_naga() {
 fn gpu_preview_equals_the_cpu_relight() {
     use vitrine::envmap::raster::RasterOptions;
     use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
-    use vitrine::relight::render::{display_from_linear, linear_image, SumGrid};
+    use vitrine::relight::display::display_from_linear;
+    use vitrine::relight::grid::{linear_image, SumGrid};
     use vitrine::rti::hsh::Hsh;
     use vitrine::rti::RtiFile;
     let Some(ctx) = context() else { return };

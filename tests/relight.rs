@@ -531,7 +531,7 @@ fn relight_command_from_maps_lights_and_scenes() {
 #[test]
 fn every_kernel_build_agrees_with_the_tables() {
     use vitrine::relight::fast::{Build, LrgbKernel, LrgbPlanes};
-    use vitrine::relight::render::Weights;
+    use vitrine::relight::weights::Weights;
     let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
     let map =
         LatLong::from_fn(64, 32, |d| DVec3::new(1.0 + d.y.max(0.0) * 3.0, 1.2, 0.8 + d.x.abs()));
@@ -598,7 +598,7 @@ fn every_kernel_build_agrees_with_the_tables() {
 #[test]
 fn kernel_builds_hold_on_extreme_weights() {
     use vitrine::relight::fast::{Build, LrgbKernel, LrgbPlanes};
-    use vitrine::relight::render::Weights;
+    use vitrine::relight::weights::Weights;
     let rti = random_ptm(37, 5, PtmFormat::Lrgb, 11);
     let planes = LrgbPlanes::new(&rti).unwrap();
     let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
@@ -639,9 +639,9 @@ fn kernel_builds_hold_on_extreme_weights() {
 /// general path (linear image, then exposure, tone curve and sRGB), odd widths included.
 #[test]
 fn display_kernel_matches_the_general_path() {
-    use vitrine::relight::render::{
-        display_from_linear, display_image, linear_image, SumGrid, Weights,
-    };
+    use vitrine::relight::display::{display_from_linear, display_image};
+    use vitrine::relight::grid::{linear_image, SumGrid};
+    use vitrine::relight::weights::Weights;
     let frame = ArtworkFrame::facing(DVec3::NEG_Z, DVec3::Y).unwrap();
     let map =
         LatLong::from_fn(64, 32, |d| DVec3::new(1.0 + d.y.max(0.0) * 3.0, 1.2, 0.8 + d.x.abs()));

@@ -11,7 +11,7 @@ use wgpu::util::DeviceExt;
 
 use super::relight::words;
 use super::GpuError;
-use crate::relight::render::Weights;
+use crate::relight::weights::Weights;
 use crate::relight::sums::Sums;
 use crate::rti::{Encoding, PtmFormat, Rti};
 

@@ -17,7 +17,6 @@ pub mod frame;
 pub mod grid;
 pub mod per_light;
 pub mod pipeline;
-pub mod render;
 pub mod sums;
 pub mod tone;
 pub mod weights;

@@ -58,8 +58,6 @@ pub const GRIDS: [usize; 5] = [1, 2, 3, 4, 5];
 pub const GRID_REFERENCE: usize = 7;
 /// Map height of the grid sweep's rasterisations, texels (the width is twice).
 pub const GRID_MAP_HEIGHT: usize = 64;
-/// Map height scenes are rasterised at for the sweep by default, texels (the probes' 128).
-pub const SCENE_MAP_HEIGHT: usize = 128;
 /// The merge angle used where neither the scene nor the map states the capture light's
 /// width (the bundled scenes' 3°).
 pub const DEFAULT_CAPTURE_WIDTH_DEG: f64 = 3.0;
@@ -166,7 +164,7 @@ impl Default for ReportOptions {
             capture_width_rad: None,
             synthetic: true,
             stiff: true,
-            map_height: SCENE_MAP_HEIGHT,
+            map_height: pipeline::DEFAULT_MAP_HEIGHT,
             grids: GRIDS.to_vec(),
         }
     }
