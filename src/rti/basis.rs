@@ -10,9 +10,10 @@
 //! efficient rendering", EGSR 2004: the real spherical harmonics with cos θ replaced by
 //! 2 cos θ − 1, scaled by √2 so they are orthonormal over the upper hemisphere. Vitrine uses
 //! exactly the functions RTIViewer evaluates (`hshrti.cpp`), which differ from Gautron's
-//! paper in the sign of the |m| = 2 terms, which carry (cos²θ − cos θ). Within band l the index is l² + l + m;
-//! m < 0 are the cos(|m|φ) terms, m > 0 the sin(mφ) terms. φ = atan2(l_y, l_x) in [0, 2π),
-//! θ = acos(l_z) clamped to at most π/2 − 0.04 (RTIViewer's guard against the horizon).
+//! paper in the sign of the |m| = 2 terms, which carry (cos²θ − cos θ). Within band l the
+//! index is l² + l + m; m < 0 are the cos(|m|φ) terms, m > 0 the sin(mφ) terms.
+//! φ = atan2(l_y, l_x) in [0, 2π), θ = acos(l_z) clamped to at most π/2 − 0.04 (RTIViewer's
+//! guard against the horizon).
 //! With c = cos θ, s = √(c − c²):
 //!
 //! | k | l, m | H_k |
@@ -49,10 +50,14 @@ pub enum Basis {
     /// The six PTM monomials (u², v², uv, u, v, 1).
     Ptm,
     /// Hemispherical harmonics with 4, 9 or 16 terms (orders 2, 3, 4).
-    Hsh { terms: usize },
+    Hsh {
+        /// Number of coefficients per colour channel: 4, 9 or 16 (`order²`).
+        terms: usize,
+    },
 }
 
 impl Basis {
+    /// Coefficients per colour channel: 6 for PTM, the term count for HSH.
     pub fn terms(self) -> usize {
         match self {
             Self::Ptm => 6,

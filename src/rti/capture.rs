@@ -94,8 +94,11 @@ pub fn parse_lp(text: &str) -> Result<Vec<LightEntry>, ParseError> {
 
 /// Photographs of a capture, decoded. Values are the photographs' own (sRGB-encoded) levels.
 pub struct Capture {
+    /// The `.lp` file it was read from; image paths are relative to its folder.
     pub lp_path: PathBuf,
+    /// Width of every photograph in pixels (all must match the first).
     pub width: usize,
+    /// Height of every photograph in pixels.
     pub height: usize,
     /// Unit vectors toward each light.
     pub lights: Vec<Vec3>,

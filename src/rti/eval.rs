@@ -206,15 +206,21 @@ impl<'a> PointLight<'a> {
 /// pixel x, on the 0..255 scale, so that a light with basis values φ gives
 /// `Σ_j φ_j · coeffs[j][g·w + x]` (PTM LRGB: times `rgb[x·3 + c] / 255`).
 pub struct PlanarRow {
+    /// Polynomial groups G per pixel: 3 for PTM RGB and HSH (one per channel), 1 for PTM
+    /// LRGB and LUM.
     pub groups: usize,
+    /// Basis terms per group: 6 for PTM, 4, 9 or 16 for HSH.
     pub terms: usize,
+    /// Pixels in the row (the RTI's width in texels).
     pub width: usize,
+    /// `terms · groups · width` dequantised coefficients, term-major as above, 0..255 scale.
     pub coeffs: Vec<f32>,
     /// LRGB only: per pixel R, G, B bytes as floats; empty otherwise.
     pub rgb: Vec<f32>,
 }
 
 impl PlanarRow {
+    /// A zeroed row sized for `rti`; fill it with [`PlanarRow::load`].
     pub fn new(rti: &Rti) -> Self {
         let (groups, terms) = match rti {
             Rti::Ptm(p) => (p.format.polynomials(), 6),

@@ -92,6 +92,7 @@ impl crate::choice::Choice for Model {
 }
 
 impl Model {
+    /// The basis whose coefficients this model fits.
     pub fn basis(self) -> Basis {
         match self {
             Self::PtmLrgb | Self::PtmRgb | Self::PtmLum => Basis::Ptm,
@@ -101,6 +102,7 @@ impl Model {
         }
     }
 
+    /// The model's name in `--model` and in the sidecar's fit record ("ptm-lrgb", "hsh9").
     pub fn name(self) -> &'static str {
         match self {
             Self::PtmLrgb => "ptm-lrgb",
@@ -124,10 +126,13 @@ impl Model {
 /// The least-squares projector of one light set.
 #[derive(Debug, Clone)]
 pub struct Projector {
+    /// The basis the design matrix was built from.
     pub basis: Basis,
     /// `terms × lights`, row-major: coefficient t = Σ_k p[t·n + k] · observation_k.
     pub p: Vec<f64>,
+    /// Number of lights n, the length of an observation vector.
     pub lights: usize,
+    /// The design matrix's singular values σ_j, one per term, in no particular order.
     pub singular_values: Vec<f64>,
     /// σ_max / σ_min (infinite when rank-deficient).
     pub condition_number: f64,
@@ -136,8 +141,11 @@ pub struct Projector {
 /// A dense row-major matrix, just enough for the design matrix of a light set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Matrix {
+    /// Number of rows (lights, for a design matrix).
     pub rows: usize,
+    /// Number of columns (basis terms, for a design matrix).
     pub cols: usize,
+    /// `rows × cols` entries, row-major: entry (r, c) is `data[r·cols + c]`.
     pub data: Vec<f64>,
 }
 
@@ -287,9 +295,13 @@ pub fn fmt_condition(c: f64) -> String {
     }
 }
 
+/// How to fit a capture: `vitrine fit`'s `--model`, `--ridge` and `--linear`.
 #[derive(Debug, Clone)]
 pub struct FitOptions {
+    /// The model, and so the file format written.
     pub model: Model,
+    /// Tikhonov λ added to σ² (on the scale of the squared basis values; the error
+    /// messages suggest 1e-3); `None` fits exactly and refuses rank-deficient light sets.
     pub ridge: Option<f64>,
     /// Fit in linear light (photographs decoded from sRGB first).
     pub linear: bool,
@@ -298,7 +310,11 @@ pub struct FitOptions {
 /// What a fit measured.
 #[derive(Debug, Clone)]
 pub struct FitReport {
+    /// σ_max / σ_min of the design matrix (infinite when rank-deficient). The 72-light
+    /// dome of the bundled `gilded-icon.ptm` gives 6.6; above [`WARN_CONDITION`] the fit warns.
     pub condition_number: f64,
+    /// RMS difference between the quantised fit and the photographs, in levels of the
+    /// 0..255 scale; `gilded-icon.ptm`'s PTM LRGB fit of a shiny gilded icon is 23.9.
     pub rms_error_levels: f64,
     /// Human-readable warnings (ill-conditioning).
     pub warnings: Vec<String>,

@@ -14,15 +14,22 @@ use super::ptm::MAX_SIDE;
 /// RTI type of hemispherical harmonics in RTIBuilder's numbering.
 pub const RTI_TYPE_HSH: usize = 3;
 
+/// An HSH `.rti` held as its quantised bytes, so that write → read → write is
+/// byte-identical.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hsh {
+    /// Width in texels, at most [`MAX_SIDE`].
     pub width: usize,
+    /// Height in texels, at most [`MAX_SIDE`].
     pub height: usize,
     /// 4, 9 or 16.
     pub terms: usize,
     /// The basis-type field of the header (RTIBuilder writes 2).
     pub basis_type: u32,
+    /// Per-term scale of `value_k = byte / 255 · scale_k + bias_k` (`terms` entries):
+    /// the span hi − lo of term k's values on the file's 0..1 scale.
     pub scale: Vec<f32>,
+    /// Per-term offset (`terms` entries): the lowest value lo of term k, 0..1 scale.
     pub bias: Vec<f32>,
     /// Rows top-down; per pixel `3 × terms` bytes (R terms, G terms, B terms).
     pub data: Vec<u8>,
@@ -35,6 +42,7 @@ impl Hsh {
         byte as f32 / 255.0 * self.scale[k] + self.bias[k]
     }
 
+    /// Parse an HSH `.rti` file's bytes, checking the header's sizes against the payload.
     pub fn parse(bytes: &[u8]) -> Result<Self, ParseError> {
         let mut r = HeaderReader::new(bytes);
         let mut saw_magic = false;
@@ -115,6 +123,7 @@ impl Hsh {
         Ok(Self { width, height, terms, basis_type, scale, bias, data })
     }
 
+    /// The file bytes: a `#HSH1.2` header, element size 1, then scale, bias and payload.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.data.len() + 64 + 8 * self.terms);
         out.extend_from_slice(

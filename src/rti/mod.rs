@@ -26,7 +26,9 @@ use crate::fsutil;
 /// An RTI of either family, held as its quantised bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Rti {
+    /// A Polynomial Texture Map (`.ptm`, Malzbender et al. 2001).
     Ptm(Ptm),
+    /// An RTIViewer hemispherical-harmonics file (`.rti`, `#HSH1.2`).
     Hsh(Hsh),
 }
 
@@ -47,6 +49,7 @@ impl Rti {
         }
     }
 
+    /// The file's bytes, in the format it was parsed from (what [`Rti::parse`] reads back).
     pub fn to_bytes(&self) -> Vec<u8> {
         match self {
             Rti::Ptm(p) => p.to_bytes(),
@@ -54,6 +57,7 @@ impl Rti {
         }
     }
 
+    /// Width of the image in texels.
     pub fn width(&self) -> usize {
         match self {
             Rti::Ptm(p) => p.width,
@@ -61,6 +65,7 @@ impl Rti {
         }
     }
 
+    /// Height of the image in texels (rows, stored top-down in memory).
     pub fn height(&self) -> usize {
         match self {
             Rti::Ptm(p) => p.height,
@@ -68,6 +73,7 @@ impl Rti {
         }
     }
 
+    /// The reflectance basis its coefficients weight: PTM, or HSH with the file's term count.
     pub fn basis(&self) -> Basis {
         match self {
             Rti::Ptm(_) => Basis::Ptm,
@@ -87,7 +93,10 @@ impl Rti {
 /// An RTI file with what its sidecar says about it.
 #[derive(Debug, Clone)]
 pub struct RtiFile {
+    /// The RTI itself, its coefficients on the file's 0..255 scale.
     pub rti: Rti,
+    /// `FILE.json` beside it: the values' encoding and the fit's provenance; the default
+    /// (sRGB, no fit record) where the file has none.
     pub sidecar: Sidecar,
 }
 

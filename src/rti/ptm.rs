@@ -19,10 +19,13 @@ use super::ptm_jpeg;
 /// ten thousand pixels wide; anything larger is a corrupt or lying header.
 pub const MAX_SIDE: usize = 1 << 16;
 
+/// The version line a PTM file starts with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum PtmVersion {
+    /// `PTM_1.1`: LRGB pixels interleave 6 coefficients and R, G, B (9 bytes each).
     #[serde(rename = "PTM_1.1")]
     V1_1,
+    /// `PTM_1.2`: LRGB stores the coefficient block, then the RGB block.
     #[serde(rename = "PTM_1.2")]
     V1_2,
 }
@@ -30,17 +33,22 @@ pub enum PtmVersion {
 /// The pixel formats Vitrine reads. `JpegLrgb` is read only; it is written as `Lrgb`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum PtmFormat {
+    /// `PTM_FORMAT_RGB`: one polynomial per colour channel (18 coefficient bytes a pixel).
     #[serde(rename = "PTM_FORMAT_RGB")]
     Rgb,
+    /// `PTM_FORMAT_LRGB`: one luminance polynomial scaling a per-pixel RGB colour.
     #[serde(rename = "PTM_FORMAT_LRGB")]
     Lrgb,
+    /// `PTM_FORMAT_LUM`: one grey polynomial, no colour.
     #[serde(rename = "PTM_FORMAT_LUM")]
     Lum,
+    /// `PTM_FORMAT_JPEG_LRGB`: LRGB as nine JPEG-compressed grey planes (read only).
     #[serde(rename = "PTM_FORMAT_JPEG_LRGB")]
     JpegLrgb,
 }
 
 impl PtmFormat {
+    /// The format's name as the header spells it ("PTM_FORMAT_LRGB").
     pub fn name(self) -> &'static str {
         match self {
             Self::Rgb => "PTM_FORMAT_RGB",
@@ -67,11 +75,20 @@ impl PtmFormat {
 /// A PTM held as its quantised bytes, so that write → read → write is byte-identical.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ptm {
+    /// The version the file was read as; [`Ptm::to_bytes`] always writes PTM_1.2.
     pub version: PtmVersion,
+    /// The pixel format, which fixes how many polynomials a pixel has and whether it has
+    /// an RGB colour.
     pub format: PtmFormat,
+    /// Width in texels, at most [`MAX_SIDE`].
     pub width: usize,
+    /// Height in texels, at most [`MAX_SIDE`].
     pub height: usize,
+    /// Per-coefficient scale of the dequantisation `a_i = (byte_i - bias_i) * scale_i`;
+    /// the bundled `gilded-icon.ptm` has scales from 0.30 to 1.09.
     pub scale: [f32; 6],
+    /// Per-coefficient bias: the byte at which the coefficient is zero, on the 0..255
+    /// byte scale (`gilded-icon.ptm`: 254 254 121 34 107 0).
     pub bias: [i32; 6],
     /// Coefficient bytes, rows top-down, per pixel `polynomials × 6` bytes
     /// (RGB: R a0..a5, G a0..a5, B a0..a5).

@@ -47,25 +47,34 @@ pub struct FitRecord {
     pub model: String,
     /// The capture's .lp file, as given.
     pub capture: String,
+    /// How many photographs (lights) the fit used (72 for the bundled icon's dome).
     pub lights: usize,
-    /// Ratio of the largest to the smallest singular value of the design matrix.
+    /// Ratio of the largest to the smallest singular value of the design matrix (6.6 for
+    /// the bundled icon's 72-light dome; above 1e4 the fit is unreliable).
     pub condition_number: f64,
     /// Tikhonov regularisation used, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ridge: Option<f64>,
-    /// RMS difference between the quantised fit and the photographs, in 8-bit levels.
+    /// RMS difference between the quantised fit and the photographs, in 8-bit levels
+    /// (23.9 for the bundled gilded icon, whose gold a PTM cannot follow).
     pub rms_error_levels: f64,
 }
 
+/// The contents of `FILE.ptm.json` / `FILE.rti.json` beside an RTI. A missing sidecar reads
+/// as the default: sRGB-encoded values, no fit record.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sidecar {
+    /// Whether the RTI's 0..255 values are sRGB-encoded or linear light.
     pub encoding: Encoding,
+    /// How the RTI was fitted, when `vitrine fit` made it; `None` for files from elsewhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit: Option<FitRecord>,
 }
 
 impl Sidecar {
+    /// Where the sidecar of `rti_path` lives: the RTI's name with `.json` appended
+    /// (`icon.ptm` -> `icon.ptm.json`).
     pub fn path_for(rti_path: &Path) -> PathBuf {
         with_appended_extension(rti_path, ".json")
     }
@@ -88,6 +97,7 @@ impl Sidecar {
         })
     }
 
+    /// Write the sidecar beside `rti_path` as pretty JSON, atomically.
     pub fn save_beside(&self, rti_path: &Path) -> Result<(), RtiError> {
         let mut json = serde_json::to_vec_pretty(self)
             .map_err(|e| RtiError::Invalid(format!("sidecar: {e}")))?;

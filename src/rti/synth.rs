@@ -28,11 +28,18 @@ pub const GLOSS_EXPONENT: f32 = 40.0;
 /// Exposure: linear radiance scaled so an albedo-1 surface facing a light is at 0.85.
 const EXPOSURE: f32 = 0.85;
 
+/// What to render: `vitrine capture synth`'s `--size`, `--lights` and `--seed`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SynthOptions {
+    /// Image width in pixels (a zero is rendered as 1).
     pub width: usize,
+    /// Image height in pixels (a zero is rendered as 1).
     pub height: usize,
+    /// Number of dome lights, hence of photographs (the bundled icon's real dome
+    /// has 72; `vitrine bench fit` renders 48).
     pub lights: usize,
+    /// Seed of the relief, the albedo blobs' placement and the dome's rotation; one seed
+    /// always renders the same capture.
     pub seed: u64,
 }
 
@@ -45,6 +52,7 @@ struct Bump {
 
 /// A rendered synthetic capture with its ground truth.
 pub struct SynthCapture {
+    /// The options it was rendered with.
     pub options: SynthOptions,
     /// Unit vectors toward each light.
     pub lights: Vec<Vec3>,
@@ -79,6 +87,8 @@ pub fn dome_lights(count: usize, rng: &mut impl Rng) -> Vec<Vec3> {
 }
 
 impl SynthCapture {
+    /// Render the relief under `options.lights` lights from [`dome_lights`], the lights in
+    /// parallel; the same options always give the same images.
     pub fn render(options: &SynthOptions) -> Self {
         let (w, h) = (options.width.max(1), options.height.max(1));
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
@@ -288,7 +298,8 @@ fn lit(
     if horiz < 1e-6 {
         return true;
     }
-    // Per unit of horizontal distance: x moves by l.x/horiz, rows by -l.y/horiz, z rises by l.z/horiz.
+    // Per unit of horizontal distance: x moves by l.x/horiz, rows by -l.y/horiz, z rises by
+    // l.z/horiz.
     let (dx, drow, dz) = (l.x / horiz, -l.y / horiz, l.z / horiz);
     if dz >= max_slope {
         return true;
