@@ -80,10 +80,12 @@ pub fn face_of(dir: DVec3) -> (usize, f64, f64) {
 }
 
 impl CubeMap {
+    /// A black cube map with `size × size` texels per face.
     pub fn new(size: usize) -> Self {
         Self { size, texels: vec![Vec3::ZERO; 6 * size * size] }
     }
 
+    /// Texels along a face's edge N; a texel at a face centre spans atan(2/N), 1.8° for 64.
     pub fn size(&self) -> usize {
         self.size
     }
@@ -93,10 +95,13 @@ impl CubeMap {
         &self.texels
     }
 
+    /// Radiance of texel `(i, j)` (column, row from the top) of `face` (0..6 in the order
+    /// +X, −X, +Y, −Y, +Z, −Z). Panics outside the map.
     pub fn get(&self, face: usize, i: usize, j: usize) -> Vec3 {
         self.texels[(face * self.size + j) * self.size + i]
     }
 
+    /// Set the radiance of texel `(i, j)` of `face`, indexed as in [`CubeMap::get`].
     pub fn set(&mut self, face: usize, i: usize, j: usize, value: Vec3) {
         let n = self.size;
         self.texels[(face * n + j) * n + i] = value;

@@ -16,13 +16,22 @@ use crate::fsutil::{self, FileError};
 /// The largest side accepted from a file (a 32k × 16k map is 6 GiB of f32).
 pub const MAX_SIDE: usize = 32_768;
 
+/// Why a map could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum MapIoError {
+    /// The file could not be read or written (missing, unreadable, too large, disk full).
     #[error(transparent)]
     File(#[from] FileError),
-    /// `probe.hdr: not a Radiance RGBE file (…): convert it to .hdr or .exr`
+    /// The bytes are not a map Vitrine accepts: unknown extension, a bad header, a size
+    /// over [`MAX_SIDE`], not 2:1, a negative or non-finite value. For example
+    /// `probe.hdr: not a Radiance RGBE file (…): convert it to .hdr or .exr`.
     #[error("{}: {problem}", path.display())]
-    Format { path: PathBuf, problem: String },
+    Format {
+        /// The map file.
+        path: PathBuf,
+        /// What is wrong and how to fix it.
+        problem: String,
+    },
 }
 
 fn format_err(path: &Path, problem: impl Into<String>) -> MapIoError {
@@ -32,11 +41,14 @@ fn format_err(path: &Path, problem: impl Into<String>) -> MapIoError {
 /// Which file type a path names, by extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MapFormat {
+    /// Radiance RGBE: `.hdr`, `.pic` or `.rgbe`.
     Hdr,
+    /// OpenEXR, 32-bit float: `.exr`.
     Exr,
 }
 
 impl MapFormat {
+    /// The format named by `path`'s extension (any case), or `None` for any other.
     pub fn of(path: &Path) -> Option<Self> {
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
             "hdr" | "pic" | "rgbe" => Some(Self::Hdr),

@@ -44,6 +44,7 @@ pub struct LatLong {
     width: usize,
     height: usize,
     texels: Vec<Vec3>,
+    /// Where the map came from; written to and read from the file's header.
     pub meta: MapMeta,
 }
 
@@ -84,6 +85,7 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    /// The table of a `width × height` lat-long map.
     pub fn new(width: usize, height: usize) -> Self {
         let dphi = TAU / width as f64;
         let rows = (0..height)
@@ -195,10 +197,13 @@ impl LatLong {
         Some(out)
     }
 
+    /// Texels across: `2 × height` for every map the readers accept (512 for a 512×256
+    /// map, whose texels are 0.7° wide).
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Texel rows, pole to pole (top row +Y).
     pub fn height(&self) -> usize {
         self.height
     }
@@ -208,14 +213,18 @@ impl LatLong {
         &self.texels
     }
 
+    /// The texels to edit in place, rows top-down as in [`LatLong::texels`].
     pub fn texels_mut(&mut self) -> &mut [Vec3] {
         &mut self.texels
     }
 
+    /// Radiance of texel `(i, j)`: column `i` from the left, row `j` from the top.
+    /// Panics outside the map.
     pub fn get(&self, i: usize, j: usize) -> Vec3 {
         self.texels[j * self.width + i]
     }
 
+    /// Set the radiance of texel `(i, j)` (column, row from the top).
     pub fn set(&mut self, i: usize, j: usize, value: Vec3) {
         self.texels[j * self.width + i] = value;
     }

@@ -45,6 +45,7 @@ const SKY_ORDER: usize = 32;
 /// nodes per triangle hold a smooth sky to well under 1 %.
 const BOUNCE_SKY_ORDER: usize = 8;
 
+/// How to rasterise a scene: resolution, viewpoint, bounce, and whether to skip hidden work.
 #[derive(Debug, Clone)]
 pub struct RasterOptions {
     /// Map height in texels; the width is twice it.
@@ -54,7 +55,7 @@ pub struct RasterOptions {
     pub at: Option<DVec3>,
     /// Add one bounce of the direct light off the room's surfaces.
     pub bounce: bool,
-    /// Side of a bounce patch, metres.
+    /// Side of a bounce patch, metres (default 0.25: a 4 m wall is 16 patches across).
     pub patch_m: f64,
     /// Visit every texel and keep emitters behind the artwork's plane: the work
     /// `rasterise` leaves out, done anyway, so that the report can measure what leaving it
@@ -68,16 +69,22 @@ impl Default for RasterOptions {
     }
 }
 
+/// A fixture the rasteriser did not draw, and why.
 #[derive(Debug, Clone, Serialize)]
 pub struct Skipped {
+    /// The fixture's `id` in the scene file.
     pub id: String,
+    /// Why, in words: "off", "dimmed to 0", "behind the artwork's plane", "faces away
+    /// from the artwork", "sends no light toward the artwork" and the like.
     pub reason: &'static str,
 }
 
 /// What the rasteriser did, for the CLI and for tests that check work was left out.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct RasterStats {
+    /// Width of the map drawn, texels (twice the height).
     pub width: usize,
+    /// Height of the map drawn, texels.
     pub height: usize,
     /// Texels in front of the artwork's plane (the only ones visited).
     pub texels_visited: usize,
@@ -85,6 +92,7 @@ pub struct RasterStats {
     pub areas: usize,
     /// Sources splatted as smaller than a texel.
     pub splats: usize,
+    /// Fixtures left out, in scene order, each with its reason.
     pub skipped: Vec<Skipped>,
     /// Patches of the bounce (0 when it did not run).
     pub bounce_patches: usize,

@@ -6,7 +6,7 @@
 //! latitude (`Δφ sin θ` at the region's middle row) and the height as `Δθ`, at the energy
 //! median. Every level cuts all regions that have energy and more than one texel along the
 //! chosen side; when a full level would overshoot the count asked for, only the regions
-//! with the most energy are cut. Each region gives one light ([`super::RegionSums`]).
+//! with the most energy are cut. Each region gives one light (as the [contract](super) says).
 
 use std::f64::consts::{PI, TAU};
 

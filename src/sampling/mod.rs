@@ -36,7 +36,11 @@ pub struct DirLight {
     /// `∫ L dω` over its region, linear RGB; Y in lux for maps from scenes (a gallery
     /// spot gives a few hundred, the sun near 10⁵).
     pub rgb: DVec3,
+    /// Solid angle of its region, steradians (the lights of a whole map sum to 4π; median cut
+    /// of a uniform map into 256 lights gives each 4π/256 ≈ 0.049 sr).
     pub solid_angle_sr: f64,
+    /// Diameter of the spherical cap of [`DirLight::solid_angle_sr`], degrees (0.049 sr is a
+    /// cap 14.3° across); for merged lights, the smallest cap holding both parts.
     pub angular_width_deg: f64,
 }
 
@@ -126,6 +130,7 @@ impl Method {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightSet {
+    /// The sampler that made the lights.
     pub method: Method,
     /// Lights asked for, before the merge.
     pub count_requested: usize,
@@ -141,7 +146,10 @@ pub struct LightSet {
     pub map_illuminance_lux: f64,
     /// `Σ rgb max(0, n·direction)` over the lights, RGB.
     pub lights_illuminance_rgb: DVec3,
+    /// Its Rec. 709 luminance: lux for maps from scenes. Its gap to
+    /// [`LightSet::map_illuminance_lux`] is the sampling's error on this plane.
     pub lights_illuminance_lux: f64,
+    /// The lights after the merge, their `rgb` summing to [`LightSet::map_integral_rgb`].
     pub lights: Vec<DirLight>,
 }
 

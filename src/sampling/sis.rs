@@ -13,13 +13,15 @@
 //!    layer, which spreads samples over its components the same way): the brightest
 //!    texel first, then repeatedly the texel farthest from all chosen samples.
 //! 4. **Lights.** Each texel belongs to its layer's nearest sample (the Voronoi regions the
-//!    clustering leaves); each region gives one light ([`super::RegionSums`]).
+//!    clustering leaves); each region gives one light (as the [contract](super) says).
 
 use rayon::prelude::*;
 
 use super::{DirLight, RegionSums};
 use crate::envmap::{luminance, LatLong};
 
+/// Most luminance layers a map is stratified into: below μ, then one per σ above it, the
+/// sixth holding everything from μ + 4σ up (the sun of a daylit map lands there).
 pub const MAX_LAYERS: usize = 6;
 
 /// The share of samples given out by solid angle alone rather than by `Γ`. The paper's
