@@ -9,50 +9,65 @@ use serde::{Deserialize, Serialize};
 /// A point or direction in world space, metres.
 pub type Vec3File = [f64; 3];
 
+/// A whole scene file: the room, the artwork, the fixtures and the named presets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     /// Shown in the app and on boards.
     pub name: String,
+    /// Free text for the people who use the scene; Vitrine does not interpret it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Room surfaces with diffuse reflectance (for inter-reflection); none by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub room: Option<RoomFile>,
+    /// The artwork being lit: where it hangs, its RTI and its conservation category.
     pub artwork: ArtworkFile,
+    /// Every light source of the scene, daylight included, each as it is without a preset.
     pub fixtures: Vec<FixtureFile>,
     /// Named lighting states.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub presets: Vec<PresetFile>,
 }
 
+/// The room's reflecting surfaces, which give the one bounce of inter-reflection.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum RoomFile {
     /// An axis-aligned box room: floor, ceiling and four walls.
     Box {
+        /// The corner with the smallest x, y and z, metres (usually on the floor).
         min: Vec3File,
+        /// The opposite corner, metres; larger than `min` on every axis.
         max: Vec3File,
         /// Diffuse reflectance 0..1 of walls (a white gallery wall is about 0.8).
         wall_reflectance: f64,
+        /// Diffuse reflectance 0..1 of the floor (typically 0.2 to 0.3).
         floor_reflectance: f64,
+        /// Diffuse reflectance 0..1 of the ceiling (white paint about 0.8).
         ceiling_reflectance: f64,
     },
     /// Individual rectangles.
     Surfaces(Vec<SurfaceFile>),
 }
 
+/// One reflecting rectangle of a room.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceFile {
+    /// A label for messages and the app ("north wall").
     pub name: String,
     /// One corner, and the two edges from it (metres); the front faces `edge_u × edge_v`.
     pub corner: Vec3File,
+    /// The first edge from `corner`, metres (its length is the rectangle's side).
     pub edge_u: Vec3File,
+    /// The second edge from `corner`, metres; not parallel to `edge_u`.
     pub edge_v: Vec3File,
+    /// Diffuse reflectance 0..1 (white wall about 0.8, dark grey fabric 0.1).
     pub reflectance: f64,
 }
 
+/// The artwork: a flat rectangle in the world carrying an RTI.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ArtworkFile {
@@ -60,20 +75,26 @@ pub struct ArtworkFile {
     pub center: Vec3File,
     /// Unit normal pointing into the room.
     pub normal: Vec3File,
-    /// The artwork's up direction (its image y axis).
+    /// The artwork's up direction (its image y axis); made orthogonal to `normal`, so it
+    /// need only not be parallel to it.
     pub up: Vec3File,
+    /// Width along the image's x axis (`up × normal`), metres (the bundled icon: 0.8).
     pub width_m: f64,
+    /// Height along `up`, metres.
     pub height_m: f64,
     /// The RTI (.ptm or .rti), relative to the scene file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rti: Option<String>,
+    /// What is known about the light the RTI was captured under; nothing by default.
     #[serde(default)]
     pub capture: CaptureFile,
+    /// The artwork's light responsivity, which sets its illuminance and exposure limits.
     pub conservation: Conservation,
     /// Hours on display per year (a museum open 8 h a day, 6 days a week: about 2 500).
     pub display_hours_per_year: f64,
 }
 
+/// The RTI capture's light, where known: it fixes the scale of the relit images.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaptureFile {
@@ -103,22 +124,27 @@ pub enum Conservation {
     None,
 }
 
+/// One light source: a track light, an area light, a distant light or a skylight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FixtureFile {
     /// Unique within the scene; presets refer to it.
     pub id: String,
+    /// Shown in the app, on boards and in reports ("Spot over the icon").
     pub name: String,
+    /// Whether it is lit without a preset; true when absent.
     #[serde(default = "yes")]
     pub on: bool,
     /// 0..1 of full output.
     #[serde(default = "one")]
     pub dimming: f64,
+    /// The light's colour; white (equal linear RGB) when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub color: Option<ColorFile>,
     /// Electrical power in watts, where known (boards total it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub power_w: Option<f64>,
+    /// What kind of source it is, where, and how much light it gives.
     pub light: LightFile,
 }
 
@@ -129,6 +155,7 @@ fn one() -> f64 {
     1.0
 }
 
+/// A fixture's colour; either form keeps the photometry's luminous quantities unchanged.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum ColorFile {
@@ -138,15 +165,21 @@ pub enum ColorFile {
     Rgb(Vec3File),
 }
 
+/// The kinds of light source.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum LightFile {
+    /// A spot or wall-washer on a track: a small aimed source with a photometric beam.
     Track(TrackFile),
+    /// A flat emitter of uniform luminance (LED panel, lightbox, glTF emissive mesh).
     Area(AreaFile),
+    /// A source at infinity (the sun without a sky, a glTF directional light).
     Distant(DistantFile),
+    /// A rectangular opening to the sky (roof light, window), optionally with the sun.
     Skylight(SkylightFile),
 }
 
+/// A track light: position, aim, aperture and photometry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrackFile {
@@ -156,6 +189,7 @@ pub struct TrackFile {
     pub aim: AimFile,
     /// Diameter of the lamp's visible disc (its aperture), metres (an MR16 about 0.05).
     pub aperture_diameter_m: f64,
+    /// Its intensity distribution, in candela: a beam model, an IES file or a library type.
     pub photometry: PhotometryFile,
     /// Multiplies the photometry's intensities (EXT_lights_ies `multiplier`; a lamp of
     /// higher output in the same optic). 1 when absent.
@@ -167,13 +201,19 @@ fn is_one(v: &f64) -> bool {
     *v == 1.0
 }
 
+/// Where a track light points: the axis of its photometry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum AimFile {
+    /// A world point the beam's axis passes through, metres (usually the artwork's centre);
+    /// must differ from the light's position.
     Point(Vec3File),
+    /// A world direction the light shines along (from the lamp outward); need not be unit
+    /// length.
     Direction(Vec3File),
 }
 
+/// A track light's intensity distribution.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum PhotometryFile {
@@ -181,26 +221,31 @@ pub enum PhotometryFile {
     Beam(BeamFile),
     /// An IES LM-63 file, relative to the scene file.
     Ies(String),
-    /// A fixture type of the library (scenes/fixtures.json), by id.
+    /// A fixture type of the library (`fixtures.json` in the scene file's folder), by id.
     Library(String),
     /// The same intensity in every direction, candela (glTF point lights).
     IsotropicCd(f64),
 }
 
+/// A smooth rotationally symmetric beam through two points of a datasheet.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BeamFile {
     /// On-axis intensity, candela (a 35 W halogen 24° spot: about 7 400 cd).
     pub peak_cd: f64,
-    /// Full angle where the intensity is 50 % of peak, degrees.
+    /// Full angle where the intensity is 50 % of peak, degrees, between 0 and 180 (24 for a narrow
+    /// spot).
     pub beam_angle_deg: f64,
-    /// Full angle where the intensity is 10 % of peak, degrees.
+    /// Full angle where the intensity is 10 % of peak, degrees; larger than
+    /// `beam_angle_deg` (about 40 for a 24° spot).
     pub field_angle_deg: f64,
 }
 
+/// A flat area light.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AreaFile {
+    /// Its outline in its plane.
     pub shape: AreaShape,
     /// Centre, metres.
     pub center: Vec3File,
@@ -208,39 +253,50 @@ pub struct AreaFile {
     pub normal: Vec3File,
     /// In-plane up direction (orients rectangles).
     pub up: Vec3File,
+    /// How bright it is: luminance, or total flux.
     pub emission: EmissionFile,
+    /// Emits from both faces (a hanging lightbox); false: only toward `normal`.
     #[serde(default)]
     pub two_sided: bool,
 }
 
+/// The outline of an area light.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum AreaShape {
     /// Width (along up × normal) and height (along up), metres.
     Rectangle {
+        /// Side along `up × normal`, metres (a 600 × 600 mm ceiling panel: 0.6).
         width_m: f64,
+        /// Side along `up`, metres.
         height_m: f64,
     },
+    /// A disc centred on `center`.
     Disc {
+        /// Diameter, metres (a round downlight diffuser about 0.2).
         diameter_m: f64,
     },
     /// A planar convex polygon, world-space vertices in metres, counter-clockwise seen from
     /// the front (glTF emissive triangles); `normal` must be its normal, `center` and `up`
     /// are not used.
     Polygon {
+        /// At least three coplanar vertices, metres, counter-clockwise seen from the front.
         vertices: Vec<Vec3File>,
     },
 }
 
+/// An area light's output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum EmissionFile {
     /// Luminance, cd/m² (an LED panel: about 3 000 cd/m²).
     LuminanceNits(f64),
-    /// Total flux, lumens, spread as a Lambertian emitter.
+    /// Total flux, lumens, spread as a Lambertian emitter (L = Φ / (π A) per face; a
+    /// 600 × 600 mm LED panel gives about 3 000 lm).
     FluxLm(f64),
 }
 
+/// A light at infinity: parallel rays of one illuminance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DistantFile {
@@ -250,6 +306,7 @@ pub struct DistantFile {
     pub illuminance_lux: f64,
 }
 
+/// A rectangular opening through which the sky (and the sun) lights the room.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SkylightFile {
@@ -259,8 +316,11 @@ pub struct SkylightFile {
     pub normal: Vec3File,
     /// In-plane up direction of the rectangle.
     pub up: Vec3File,
+    /// Side along `up × normal`, metres (the bundled skylit room's: 1.5).
     pub width_m: f64,
+    /// Side along `up`, metres.
     pub height_m: f64,
+    /// The sky seen through the opening.
     pub sky: SkyFile,
     /// Glazing transmittance 0..1 (clear double glazing about 0.75).
     pub transmittance: f64,
@@ -269,19 +329,24 @@ pub struct SkylightFile {
     pub diffusing: bool,
 }
 
+/// A sky: its luminance distribution, its level, and the sun.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SkyFile {
+    /// How luminance varies over the sky.
     pub model: SkyModel,
+    /// How bright the sky is.
     pub level: SkyLevel,
-    /// The sun, for the clear sky.
+    /// The sun: required by the clear sky, optional with the others.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sun: Option<SunFile>,
 }
 
+/// Sky luminance distributions, each relative to the zenith's luminance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SkyModel {
+    /// The same luminance in every direction above the horizon.
     Uniform,
     /// CIE standard overcast sky: L(γ) = L_z (1 + 2 sin γ) / 3.
     CieOvercast,
@@ -289,6 +354,7 @@ pub enum SkyModel {
     CieClear,
 }
 
+/// A sky's level, given either way.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum SkyLevel {
@@ -312,12 +378,13 @@ pub struct SunFile {
     pub normal_illuminance_lux: f64,
 }
 
+/// A place and time, from which the sun's direction is computed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SunPositionFile {
-    /// Degrees north of the equator.
+    /// Degrees north of the equator, −90..90 (Florence: 43.77).
     pub latitude_deg: f64,
-    /// Degrees east of Greenwich.
+    /// Degrees east of Greenwich, −180..180 (Florence: 11.25).
     pub longitude_deg: f64,
     /// RFC 3339 date-time in UTC, e.g. "2026-06-21T12:00:00Z".
     pub datetime_utc: String,
@@ -326,20 +393,25 @@ pub struct SunPositionFile {
     pub north: Option<Vec3File>,
 }
 
+/// A named lighting state: changes to some fixtures on top of the scene's own state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PresetFile {
+    /// Unique within the scene; `--preset NAME` and boards name it.
     pub name: String,
     /// Fixtures this preset changes, by id; fixtures not named keep their scene state.
     #[serde(default)]
     pub fixtures: std::collections::BTreeMap<String, PresetFixtureFile>,
 }
 
+/// What a preset changes in one fixture; fields left out keep the fixture's own value.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PresetFixtureFile {
+    /// Switch it on or off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub on: Option<bool>,
+    /// A new dimming level, 0..1 of full output.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dimming: Option<f64>,
     /// A new aim for track lights.

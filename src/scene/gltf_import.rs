@@ -28,11 +28,17 @@ use super::model::SceneError;
 /// Where to put the artwork when the file has no artwork node.
 #[derive(Debug, Clone, Copy)]
 pub struct ArtworkPlacement {
+    /// Centre of the placed 1 × 1 m artwork, world metres.
     pub center: DVec3,
+    /// Its normal, world, pointing into the room (need not be unit length).
     pub normal: DVec3,
 }
 
+/// The result of an import: a scene document to review and save, and what to tell the
+/// user about it.
 pub struct Imported {
+    /// The scene: the glTF's lights and artwork, no room, one preset "all on"; not yet
+    /// validated (pass it through [`super::Scene::from_document`]).
     pub document: SceneFile,
     /// What was dropped, defaulted or approximated, one line each.
     pub notes: Vec<String>,
@@ -93,6 +99,9 @@ fn vitrine_extras(extras: &gltf::json::Extras) -> Option<VitrineExtras> {
     serde_json::from_value(v.get("vitrine")?.clone()).ok()
 }
 
+/// Read the glTF (`.gltf` or `.glb`) at `path` into a scene document, as the module docs
+/// describe; `placement` is used only when the file has no artwork node. Fails only when
+/// the file cannot be read as glTF; what cannot be imported is noted instead.
 pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, SceneError> {
     let gltf =
         gltf::Gltf::open(path).map_err(|e| err(path, format!("not a readable glTF: {e}")))?;

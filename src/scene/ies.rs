@@ -25,21 +25,28 @@ use crate::rti::error::ParseError;
 /// Largest table accepted (angles per axis); real files have at most a few hundred.
 const MAX_ANGLES: usize = 10_000;
 
+/// Which edition of LM-63 a file follows, from its first line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum IesVersion {
+    /// No version line: the original format.
     #[serde(rename = "LM-63-1986")]
     Lm63_1986,
+    /// `IESNA91` (or `IESNA:LM-63-1991`).
     #[serde(rename = "LM-63-1991")]
     Lm63_1991,
+    /// `IESNA:LM-63-1995`.
     #[serde(rename = "LM-63-1995")]
     Lm63_1995,
+    /// `IESNA:LM-63-2002`: the second factor after the ballast factor is no longer applied.
     #[serde(rename = "LM-63-2002")]
     Lm63_2002,
+    /// `IES:LM-63-2019`: the second factor is the file generation type.
     #[serde(rename = "LM-63-2019")]
     Lm63_2019,
 }
 
 impl IesVersion {
+    /// The edition's name, "LM-63-1995".
     pub fn name(self) -> &'static str {
         match self {
             Self::Lm63_1986 => "LM-63-1986",
@@ -68,17 +75,24 @@ pub enum Symmetry {
 /// A type C intensity distribution in candela, ready to sample.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ies {
+    /// The edition the file follows.
     pub version: IesVersion,
     /// `[KEYWORD]` lines as (keyword, text).
     pub keywords: Vec<(String, String)>,
+    /// Number of lamps in the luminaire (1 for most track spots).
     pub lamps: u32,
     /// Rated lumens per lamp; `None` for absolute photometry (−1 in the file).
     pub lumens_per_lamp: Option<f64>,
+    /// The file's candela multiplier, already applied to [`Ies::candela`] (the bundled
+    /// PAR38 file's: 4.1).
     pub candela_multiplier: f64,
+    /// The ballast factor, already applied to [`Ies::candela`] (1.00 in both bundled
+    /// files).
     pub ballast_factor: f64,
     /// The factor after the ballast factor: ballast-lamp photometric factor (applied) up to
     /// 1995, unused in 2002, the file generation type in 2019.
     pub second_factor: f64,
+    /// Electrical input of the luminaire, watts (the bundled ERCO downlight: 35 W).
     pub input_watts: f64,
     /// Luminous opening (width, length, height) in metres; negative values mean round.
     pub opening_m: [f64; 3],
@@ -86,6 +100,7 @@ pub struct Ies {
     pub vertical_deg: Vec<f64>,
     /// Horizontal angles φ in degrees, ascending, as in the file.
     pub horizontal_deg: Vec<f64>,
+    /// The symmetry the horizontal angles imply, used to unfold them when sampling.
     pub symmetry: Symmetry,
     /// Candela, all factors applied: `candela[h][v]`.
     pub candela: Vec<Vec<f64>>,
@@ -96,10 +111,16 @@ pub struct Ies {
 /// Photometric summary for `vitrine info FILE.ies`.
 #[derive(Debug, Clone, Serialize)]
 pub struct IesSummary {
+    /// The edition the file follows.
     pub version: IesVersion,
+    /// Always "C": the only photometric type Vitrine reads.
     pub photometric_type: &'static str,
+    /// The C-plane symmetry of the table.
     pub symmetry: Symmetry,
+    /// Largest intensity in the table, candela, all factors applied (the bundled ERCO
+    /// Lightcast downlight: 7 400 cd).
     pub peak_cd: f64,
+    /// Intensity on the axis (θ = 0), candela; see [`Ies::on_axis_cd`].
     pub on_axis_cd: f64,
     /// Total luminous flux: the bilinear distribution integrated over the sphere.
     pub flux_lm: f64,
@@ -108,10 +129,16 @@ pub struct IesSummary {
     pub beam_angle_deg: Option<f64>,
     /// Full angle where it falls to 10 %.
     pub field_angle_deg: Option<f64>,
+    /// Electrical input, watts, as the file states it.
     pub input_watts: f64,
+    /// Number of lamps.
     pub lamps: u32,
+    /// Rated lumens per lamp (2 200 lm for the bundled downlight's 35 W lamp); `None` for
+    /// absolute photometry.
     pub lumens_per_lamp: Option<f64>,
+    /// Number of vertical angles in the table (19 for 0..90° in 5° steps).
     pub vertical_angles: usize,
+    /// Number of horizontal angles (C-planes) in the table; 1 for a rotational table.
     pub horizontal_angles: usize,
 }
 
@@ -453,11 +480,13 @@ impl Ies {
         total
     }
 
+    /// Largest intensity in the table, candela.
     pub fn peak_cd(&self) -> f64 {
         self.candela.iter().flatten().copied().fold(0.0, f64::max)
     }
 
-    /// Mean over C-planes of the on-axis (θ = 0) intensity.
+    /// The on-axis (θ = 0) intensity, candela, as sampled in the C0 plane. Every C-plane
+    /// meets at θ = 0, so in a consistent file they agree there; no mean is taken.
     pub fn on_axis_cd(&self) -> f64 {
         self.intensity_cd(0.0, 0.0)
     }
@@ -484,6 +513,8 @@ impl Ies {
         Some(2.0 * sum / self.candela.len() as f64)
     }
 
+    /// What `vitrine info FILE.ies` reports: peak, on-axis intensity, flux, beam and field
+    /// angles, and the header's figures.
     pub fn summary(&self) -> IesSummary {
         IesSummary {
             version: self.version,

@@ -111,36 +111,60 @@ fn ray_hits_rectangle(p: DVec3, dir: DVec3, r: &[DVec3]) -> bool {
     (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)
 }
 
+/// One fixture's part of a [`LuxReport`].
 #[derive(Debug, Clone, Serialize)]
 pub struct FixtureLux {
+    /// The fixture's `id` in the scene file.
     pub id: String,
+    /// The fixture's display name.
     pub name: String,
+    /// Its illuminance at the artwork's centre, lux, dimming and on/off included (0 when
+    /// off).
     pub center_lux: f64,
     /// This fixture's share of the grid, same layout as [`LuxReport::grid_lux`].
     pub grid_lux: Vec<f64>,
 }
 
+/// What `vitrine lux` reports: the direct illuminance on the artwork (no bounce) from
+/// every fixture, on a grid, against the artwork's conservation limits.
 #[derive(Debug, Clone, Serialize)]
 pub struct LuxReport {
+    /// The scene's name.
     pub scene: String,
+    /// The preset applied, if any.
     pub preset: Option<String>,
+    /// Illuminance at the artwork's centre, lux (the default scene's full preset: about
+    /// 870 lx; a paper-works gallery aims for 50).
     pub center_lux: f64,
-    /// Grid over the artwork at cell centres, rows from the top, `rows × cols` values.
+    /// Columns of the grid over the artwork (along its x axis).
     pub grid_cols: usize,
+    /// Rows of the grid (along its up axis).
     pub grid_rows: usize,
+    /// Grid over the artwork at cell centres, lux, rows from the top, left to right:
+    /// `grid_rows × grid_cols` values.
     pub grid_lux: Vec<f64>,
+    /// Lowest illuminance over the grid and the centre, lux.
     pub min_lux: f64,
+    /// Highest illuminance over the grid and the centre, lux: what the limits are
+    /// checked against.
     pub max_lux: f64,
+    /// Mean of the grid's values, lux.
     pub mean_lux: f64,
     /// E_min / E_avg.
     pub uniformity_min_mean: f64,
     /// E_min / E_max.
     pub uniformity_min_max: f64,
+    /// Each fixture's share, in scene order; they sum to `center_lux` and `grid_lux`.
     pub per_fixture: Vec<FixtureLux>,
+    /// The artwork's CIE 157 responsivity category.
     pub conservation: Conservation,
+    /// The category's illuminance limit, lux (50 for high and medium, 200 for low); `None`
+    /// for irresponsive works.
     pub limit_lux: Option<f64>,
     /// Annual exposure of the brightest point: max_lux × display hours.
     pub annual_lux_hours: f64,
+    /// The category's annual exposure limit, lx·h per year (15 000 high, 150 000 medium,
+    /// 600 000 low); `None` for irresponsive works.
     pub annual_limit_lux_hours: Option<f64>,
     /// Both the lux limit and the annual limit hold (true where there is no limit).
     pub passes: bool,
@@ -159,6 +183,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// The verdict in words, for text output: "within the limit".
     pub fn words(self) -> &'static str {
         match self {
             Self::Within => "within the limit",

@@ -12,8 +12,13 @@ pub use crate::quadrature::gauss_legendre;
 /// zero from 90° on (a spot shines forward only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeamModel {
+    /// On-axis intensity I₀, candela (a 35 W halogen 24° spot peaks near 7 400 cd).
     pub peak_cd: f64,
+    /// Half the beam angle, radians: where the intensity is 50 % of peak (0.21 for a 24°
+    /// spot).
     pub beam_half_rad: f64,
+    /// Half the field angle, radians: where the intensity is 10 % of peak (0.35 for a 40°
+    /// field).
     pub field_half_rad: f64,
     a: f64,
     p: f64,
@@ -202,6 +207,7 @@ pub fn polygon_solid_angle(p: DVec3, polygon: &[DVec3]) -> f64 {
 /// for the clear sky, the direction toward the sun. Below the horizon the sky is black.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SkyShape {
+    /// The same luminance in every direction above the horizon: 1.
     Uniform,
     /// CIE standard overcast (Moon & Spencer 1942; CIE S 003): (1 + 2 sin γ) / 3.
     Overcast,
@@ -209,11 +215,15 @@ pub enum SkyShape {
     /// `f(χ) φ(ζ) / (f(Z_s) φ(0))`, `f(χ) = 0.91 + 10 e^{−3χ} + 0.45 cos²χ`,
     /// `φ(ζ) = 1 − e^{−0.32 / cos ζ}`.
     Clear {
+        /// Unit vector toward the sun, world (+Y up).
         sun: DVec3,
     },
 }
 
 impl SkyShape {
+    /// Luminance toward `omega` (unit, world, pointing from the room to the sky) over the
+    /// zenith's: 1 at the zenith, 0 at and below the horizon; γ is the elevation of `omega`,
+    /// χ its angle to the sun, ζ its zenith angle.
     pub fn relative_luminance(&self, omega: DVec3) -> f64 {
         let sin_gamma = omega.y;
         if sin_gamma <= 0.0 {
