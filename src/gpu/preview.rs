@@ -22,12 +22,18 @@ pub const MAX_TERMS: usize = 16;
 /// the sums, so nodes blend bilinearly) and the sRGB normaliser `W`. 288 bytes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NodeGpu {
+    /// `u[i] = (u_ri, u_gi, u_bi, 0)`: the weight of coefficient byte i (0..255 file
+    /// scale) in each channel's sum `t_c = (c0_c + Σ_i byte_i u_ci) / W_c`; terms past the
+    /// RTI's are zero.
     pub u: [[f32; 4]; MAX_TERMS],
+    /// The offsets c0_c of the sums, RGB (fourth lane 0).
     pub c0: [f32; 4],
+    /// The normaliser W_c per channel (the sums' `weight`), RGB (fourth lane 0).
     pub weight: [f32; 4],
 }
 
 impl NodeGpu {
+    /// Size of the WGSL `Node`, bytes: 16 × 16 + 16 + 16.
     pub const SIZE: usize = 288;
 
     /// The node for one environment's sums.
@@ -53,15 +59,23 @@ impl NodeGpu {
 /// The layout of an artwork's bytes, as the shader reads them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
+    /// Artwork width in texels.
     pub width: u32,
+    /// Artwork height in texels (rows top-down, as uploaded).
     pub height: u32,
+    /// Coefficient bytes per pixel: 6 (PTM LRGB, LUM), 18 (PTM RGB), 3 × terms (HSH).
     pub stride: u32,
+    /// Terms per channel: 6 for PTM, 4, 9 or 16 for HSH.
     pub terms: u32,
+    /// Byte offset of each channel's terms within a pixel (all 0 when one polynomial
+    /// serves every channel).
     pub channel_offset: [u32; 3],
+    /// Whether a per-pixel RGB colour plane multiplies the sums (PTM LRGB).
     pub has_rgb: bool,
 }
 
 impl Layout {
+    /// The layout of `rti`; `None` for an HSH of more than [`MAX_TERMS`] terms.
     pub fn of(rti: &Rti) -> Option<Self> {
         let (width, height) = (rti.width() as u32, rti.height() as u32);
         Some(match rti {
@@ -112,6 +126,7 @@ impl Layout {
 pub struct ViewGpu {
     /// Artwork uv (0..1, rows from the top) at the panel's top-left, and per unit of panel.
     pub offset: [f32; 2],
+    /// Artwork uv per unit of panel uv: 1 shows the whole artwork, 0.5 zooms in twice.
     pub scale: [f32; 2],
     /// Exposure factor on the linear image per side.
     pub exposure: [f32; 2],
@@ -127,18 +142,25 @@ impl Default for ViewGpu {
     }
 }
 
+/// Size of the WGSL `View` uniform, bytes, as [`PreviewRenderer`] writes it.
 pub const VIEW_SIZE: usize = 96;
 
 /// What the lighting uploads: `sides` × K² nodes and `sides` × G² lux values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lighting {
+    /// Nodes per side of the grid, K (1 to 5): as [`crate::relight::render::SumGrid`], the
+    /// nodes span the artwork edge to edge (its centre for K = 1) and blend bilinearly.
     pub k: usize,
+    /// Side A's K² nodes, then side B's if there is one; rows from the top, left to right.
     pub nodes: Vec<NodeGpu>,
+    /// Cells per side of the lux grid, G (12 in the app).
     pub lux_grid: usize,
+    /// Side A's G × G illuminances, lux, rows from the top, then side B's.
     pub lux: Vec<f32>,
 }
 
 impl Lighting {
+    /// How many lighting states it holds: 1, or 2 for an A/B split.
     pub fn sides(&self) -> usize {
         (self.nodes.len() / (self.k * self.k).max(1)).clamp(1, 2)
     }
@@ -152,6 +174,8 @@ struct Cache {
     size: [u32; 2],
 }
 
+/// The preview's GPU state for one artwork: its bytes, the lighting, the view uniform, the
+/// pipelines, and a cached texture of the last relit view.
 pub struct PreviewRenderer {
     pipeline: wgpu::RenderPipeline,
     blit: wgpu::RenderPipeline,
@@ -410,6 +434,7 @@ impl PreviewRenderer {
         out
     }
 
+    /// Upload `v` as the `View` uniform for the next draw (no redraw of the cache).
     pub fn set_view(&self, queue: &wgpu::Queue, v: &ViewGpu) {
         queue.write_buffer(&self.view, 0, &self.view_bytes(v));
     }

@@ -10,23 +10,30 @@ use crate::relight::fast::LrgbKernel;
 use crate::relight::tone::LUT_SIZE;
 use crate::rti::Ptm;
 
+/// Why a GPU path could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
-    /// `no GPU adapter (…): the GPU path needs Vulkan, Metal, DX12 or GL; on Linux install
-    /// mesa-vulkan-drivers`
+    /// wgpu found no adapter; the message carries wgpu's reason: `no GPU adapter (…):
+    /// install a Vulkan or GL driver (on Linux: mesa-vulkan-drivers)`.
     #[error("no GPU adapter ({0}): install a Vulkan or GL driver (on Linux: mesa-vulkan-drivers)")]
     NoAdapter(String),
+    /// The adapter refused to open a device with its own limits; wgpu's message.
     #[error("GPU device: {0}")]
     Device(String),
+    /// The artwork cannot go to this relighter: not an LRGB PTM, or its coefficients or
+    /// output exceed the adapter's largest storage binding, given in MiB.
     #[error("GPU relight needs an LRGB PTM of at most {0} MiB of coefficients on this adapter")]
     TooLarge(u64),
+    /// Mapping the result buffer back to the CPU failed (device lost, map error).
     #[error("GPU read-back: {0}")]
     Readback(String),
 }
 
 /// An adapter, its device and queue.
 pub struct GpuContext {
+    /// The device, opened with the adapter's own limits (not wgpu's defaults).
     pub device: wgpu::Device,
+    /// The device's queue.
     pub queue: wgpu::Queue,
     /// "name (backend)".
     pub adapter: String,
@@ -56,15 +63,24 @@ impl GpuContext {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ParamsGpu {
+    /// `w[j] = (w_jr, w_jg, w_jb, 0)`: the weight of coefficient byte j (raw 0..255, the
+    /// PTM's scale and bias folded in) in each channel's sum t_c.
     pub w: [[f32; 4]; 6],
+    /// The offsets c0_c of the sums `t_c = c0_c + Σ_j a_j w_jc` (RGB, fourth lane 0).
     pub c0: [f32; 4],
+    /// Per channel the display-table scale, the colour byte's 1/255 included: the table
+    /// index is `√(t_c · rgb_c · inv_c)`.
     pub inv: [f32; 4],
+    /// Image width in texels (the shader's bound on `global_invocation_id.x`).
     pub width: u32,
+    /// Image height in texels, rows top-down.
     pub height: u32,
+    /// WGSL's `pad0`, `pad1`: zero, rounding the block up to 16 bytes.
     pub pad: [u32; 2],
 }
 
 impl ParamsGpu {
+    /// Size of the WGSL `Params` block, bytes: 6 × 16 + 16 + 16 + 16.
     pub const SIZE: usize = 144;
 
     fn bytes(&self) -> Vec<u8> {
@@ -86,6 +102,9 @@ pub(crate) fn words(bytes: &[u8]) -> Vec<u8> {
     v
 }
 
+/// The compute relighter of one LRGB PTM: its bytes live on the GPU; each
+/// [`GpuRelighter::render`] uploads 144 bytes of parameters and three display tables and
+/// reads back RGBA8.
 pub struct GpuRelighter {
     ctx: GpuContext,
     pipeline: wgpu::ComputePipeline,
@@ -176,6 +195,7 @@ impl GpuRelighter {
         })
     }
 
+    /// The adapter it runs on, "name (backend)".
     pub fn adapter(&self) -> &str {
         &self.ctx.adapter
     }
