@@ -1,7 +1,8 @@
 //! The sheet: layout and drawing. Raster pieces (the relit artworks, the map thumbnails)
-//! are resampled into the page first, then plotters draws frames, the plans, the light dots
-//! and every line of text over them with egui's Ubuntu Light through `ab_glyph`. Sizes are
-//! pixels at 300 dpi: body text 40 px (9.6 pt), small text 33 px (8 pt), headings 60 px.
+//! are resampled into the page first, then plotters draws frames, the plans and the light
+//! dots; every line of text is collected as a [`Span`] and drawn last, over all of it, by
+//! [`super::text::Type`] (egui's Ubuntu Light through `ab_glyph`). Sizes are pixels at
+//! 300 dpi: body text 40 px (9.6 pt), small text 33 px (8 pt), headings 60 px.
 
 use image::imageops::{resize, FilterType};
 use image::RgbImage;
@@ -41,28 +42,40 @@ const SKY: RGBColor = RGBColor(120, 180, 235);
 /// PDF's text layer).
 #[derive(Debug, Clone)]
 pub struct Span {
+    /// Left edge of the text, pixels from the sheet's left.
     pub x: f64,
+    /// Baseline, pixels from the sheet's top.
     pub baseline: f64,
+    /// Font size, pixels (40 for body text: 9.6 pt at 300 dpi).
     pub size: f64,
     /// Drawn width (pixels).
     pub width: f64,
+    /// The words, as drawn.
     pub text: String,
+    /// sRGB colour, 0..255 per channel.
     pub colour: [u8; 3],
 }
 
 /// Where one panel lies on the sheet.
 #[derive(Debug, Clone, Copy)]
 pub struct PanelRects {
+    /// The panel's frame.
     pub panel: PxRect,
+    /// The relit artwork within it.
     pub image: PxRect,
 }
 
 /// A drawn board: RGB8, rows top-down.
 pub struct Sheet {
+    /// Width in pixels: the page's, or more where the panels need it.
     pub width: usize,
+    /// Height in pixels: the page's, or more where the panels need it.
     pub height: usize,
+    /// sRGB pixels, 3 bytes each, `width × height`, rows top-down.
     pub rgb: Vec<u8>,
+    /// Every line of text drawn, for the PDF's invisible text layer.
     pub spans: Vec<Span>,
+    /// Where each panel lies, in the board's panel order.
     pub panels: Vec<PanelRects>,
 }
 

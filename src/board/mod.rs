@@ -10,11 +10,11 @@
 //! the date, the method and its error.
 //!
 //! [`build`] lights every panel (the slow part: rasterising, sums, the reference);
-//! [`draw::render`] lays the sheet out and draws it with a real font (egui's Ubuntu through
-//! plotters' `ab_glyph`), A3 landscape at 300 dpi by default; [`write`] saves it as PNG or
-//! PDF (the raster with an invisible text layer, so the PDF is searchable) with the
-//! figures beside it as `BOARD.json`. The lux figures are `vitrine lux`'s, preset by
-//! preset ([`LUX_GRID`]).
+//! [`draw::render`] lays the sheet out and draws it with a real font (egui's Ubuntu Light,
+//! rasterised by [`text::Type`] with `ab_glyph`, not by plotters), A3 landscape at 300 dpi
+//! by default; [`write()`] saves it as PNG or PDF (the raster with an invisible text layer,
+//! so the PDF is searchable) with the figures beside it as `BOARD.json`. The lux figures
+//! are `vitrine lux`'s, preset by preset ([`LUX_GRID`]).
 
 pub mod draw;
 pub mod pdf;
@@ -48,22 +48,40 @@ pub const ERROR_SIDE: usize = 32;
 /// Lights drawn as dots on each environment thumbnail.
 pub const THUMBNAIL_LIGHTS: usize = 48;
 
+/// Why a board could not be built or written.
 #[derive(Debug, thiserror::Error)]
 pub enum BoardError {
+    /// A preset asked for does not exist, or applying it gave an invalid scene.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// Relighting a panel failed, or the pipeline gave no map or image to draw.
     #[error(transparent)]
     Relight(#[from] RelightError),
+    /// The lighting settings could not be resolved for this scene and artwork.
     #[error(transparent)]
     Pipeline(#[from] PipelineError),
+    /// Writing the board or its `BOARD.json` failed.
     #[error(transparent)]
     File(#[from] FileError),
+    /// The output path ends in neither `.png` nor `.pdf`.
     #[error("{}: write the board as .png or .pdf", .0.display())]
     Format(PathBuf),
+    /// Laying out, drawing or encoding the sheet failed.
     #[error("{}: drawing the board failed ({why})", path.display())]
-    Draw { path: PathBuf, why: String },
+    Draw {
+        /// The board (or sidecar) being written.
+        path: PathBuf,
+        /// What failed: the font, the drawing backend, the PNG or JSON encoder.
+        why: String,
+    },
+    /// The options ask for no panel: no presets named, none asked for.
     #[error("{}: {why}", scene.display())]
-    Options { scene: PathBuf, why: String },
+    Options {
+        /// The scene file the board is of.
+        scene: PathBuf,
+        /// What to ask for instead.
+        why: String,
+    },
 }
 
 /// The exposure the panels share.
@@ -124,18 +142,32 @@ pub fn date_now() -> String {
 #[derive(Debug, Clone)]
 pub enum PlanShape {
     /// A track light and where its aim meets the artwork's plane (or a metre along it).
-    Track { at: (f64, f64), aim_to: (f64, f64) },
+    Track {
+        /// The lamp's position on the plan.
+        at: (f64, f64),
+        /// Where its aim meets the artwork's plane, or a metre along the aim where it
+        /// points away from it (at most 50 m from the lamp).
+        aim_to: (f64, f64),
+    },
     /// An area light or skylight opening, projected onto the floor.
-    Area { outline: Vec<(f64, f64)>, sky: bool },
+    Area {
+        /// Its polygon's vertices on the plan, in order.
+        outline: Vec<(f64, f64)>,
+        /// True for a skylight opening, false for an area light.
+        sky: bool,
+    },
     /// Distant light: no place in the room.
     Distant,
 }
 
+/// One fixture on the plan.
 #[derive(Debug, Clone)]
 pub struct PlanFixture {
+    /// The fixture's `id` in the scene file.
     pub id: String,
-    /// 0 when off.
+    /// Its output as a fraction of full, 0..1: the dimming level, 0 when off.
     pub output: f64,
+    /// What to draw, and where.
     pub shape: PlanShape,
 }
 
@@ -146,8 +178,10 @@ pub struct Plan {
     pub bounds: ((f64, f64), (f64, f64)),
     /// Room surfaces projected onto the floor.
     pub room: Vec<Vec<(f64, f64)>>,
-    /// The artwork's bottom edge, left to right.
+    /// The artwork's horizontal extent through its centre, left end then right end (its
+    /// footprint on the plan).
     pub artwork: ((f64, f64), (f64, f64)),
+    /// Every fixture of the scene, in scene order, off ones included.
     pub fixtures: Vec<PlanFixture>,
 }
 
@@ -156,6 +190,8 @@ fn xz(p: DVec3) -> (f64, f64) {
 }
 
 impl Plan {
+    /// The plan of `scene` as lit: bounded 0.7 m around the artwork and fixtures, cut to
+    /// the room (with 0.3 m to spare) where it has one.
     pub fn of(scene: &Scene) -> Self {
         let a = &scene.artwork;
         let bounds_of = |pts: &mut dyn Iterator<Item = (f64, f64)>| {
@@ -229,13 +265,18 @@ impl Plan {
 /// One lit panel.
 #[derive(Debug, Clone)]
 pub struct Panel {
+    /// The preset this panel shows (`None`: the scene as saved).
     pub preset: Option<String>,
     /// `vitrine lux` for this preset ([`LUX_GRID`]).
     pub lux: LuxReport,
+    /// Fixtures on in this preset.
     pub fixtures_on: usize,
+    /// Fixtures in the scene.
     pub fixtures: usize,
-    /// Electrical power of the fixtures on, dimmed (W), and whether every one states it.
+    /// Electrical power of the fixtures on, dimmed, watts (two 35 W spots at full: 70 W).
     pub power_w: f64,
+    /// Whether every electric fixture on states its power (daylight draws none and is not
+    /// counted).
     pub power_known: bool,
     /// K of the K × K grid this panel was lit with.
     pub grid: usize,
@@ -252,12 +293,14 @@ pub struct Panel {
     pub lights: Vec<DirLight>,
     /// The method against `reference` on the centre map ([`crate::report::method_error`]).
     pub error: Errors,
+    /// The plan of the fixtures in this preset.
     pub plan: Plan,
     /// The exposure this panel is displayed at (lux shown as the capture's level).
     pub exposure_lux: f64,
 }
 
 impl Panel {
+    /// The panel's caption: the preset's name, or "as saved".
     pub fn label(&self) -> String {
         self.preset.clone().unwrap_or_else(|| "as saved".into())
     }
@@ -272,24 +315,42 @@ impl Panel {
 /// Everything a board shows.
 #[derive(Debug, Clone)]
 pub struct Board {
+    /// The scene's name, for the title block.
     pub scene_name: String,
+    /// The scene file's name (no folder).
     pub scene_file: String,
+    /// The artwork's name as the caller gives it (usually its file name).
     pub artwork_name: String,
-    /// "PTM LRGB 402 × 395, sRGB-encoded"
+    /// "PTM LRGB 402 × 395 px, sRGB-encoded"
     pub artwork_desc: String,
+    /// The artwork's width and height in the scene, metres.
     pub artwork_size_m: (f64, f64),
+    /// Printed in the title block (see [`date_now`]).
     pub date: String,
+    /// The relighting method every panel used.
     pub method: Method,
+    /// Lights sampled per map for the methods that sample them.
     pub count: usize,
+    /// Height of the environment maps, texels (the width is twice it).
     pub map_height: usize,
+    /// Whether the maps include one bounce off the room.
     pub bounce: bool,
+    /// The exposure the panels share, with the median resolved to its value.
     pub exposure: BoardExposure,
+    /// E_c: the capture light's illuminance at normal incidence, lux (1 where unknown).
     pub capture_lux: f64,
+    /// Whether `capture_lux` was stated rather than assumed.
     pub capture_lux_known: bool,
+    /// The capture light's angular width, degrees, where the scene states it.
     pub capture_width_deg: Option<f64>,
+    /// Panels per row, if the caller fixed it.
     pub columns: Option<usize>,
+    /// Page size in pixels at [`DPI`].
     pub page: (usize, usize),
+    /// One per preset, in the order asked for.
     pub panels: Vec<Panel>,
+    /// Seconds [`build`] took to light the panels (a few seconds per board, see the
+    /// README's benchmark).
     pub build_s: f64,
 }
 
@@ -478,8 +539,12 @@ pub type PxRect = [usize; 4];
 /// The method's error of one panel, as the sidecar gives it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ErrorFigures {
+    /// 95th percentile of CIEDE2000 between the method's and the reference's display
+    /// images (below 1: invisible; the default scene's panels give 0.27 to 0.80).
     pub de95: f64,
+    /// `‖x − r‖₂ / ‖r‖₂` over every channel of every pixel, linear light (0.017: 1.7 %).
     pub rel_rmse: f64,
+    /// Mean luminance of the method's image over the reference's (1: as bright).
     pub brightness_ratio: f64,
 }
 
@@ -488,53 +553,80 @@ pub struct ErrorFigures {
 pub struct PanelFigures {
     /// The preset's name (`null`: the scene as saved).
     pub preset: Option<String>,
+    /// Illuminance at the artwork's centre, lux, direct light only (as `vitrine lux`).
     pub center_lux: f64,
+    /// Lowest illuminance over the lux grid and the centre, lux.
     pub min_lux: f64,
+    /// Highest illuminance over the lux grid and the centre, lux.
     pub max_lux: f64,
+    /// Mean of the lux grid, lux.
     pub mean_lux: f64,
     /// E_min / E_avg.
     pub uniformity: f64,
     /// E_min / E_max.
     pub uniformity_min_max: f64,
+    /// Annual exposure of the brightest point: `max_lux` × display hours, lx·h per year.
     pub annual_lux_hours: f64,
+    /// The conservation category's annual limit, lx·h per year; `null` for none.
     pub annual_limit_lux_hours: Option<f64>,
+    /// The category's illuminance limit, lux; `null` for none.
     pub limit_lux: Option<f64>,
+    /// Both limits hold (true where there are none).
     pub passes: bool,
+    /// Within, near (past 80 % of a limit) or over.
     pub verdict: Verdict,
+    /// Fixtures on in this preset.
     pub fixtures_on: usize,
+    /// Fixtures in the scene.
     pub fixtures: usize,
     /// Of the fixtures on (W); `power_known` false where one of them states none.
     pub power_w: f64,
+    /// Whether every fixture on states its power.
     pub power_known: bool,
+    /// K of the K × K grid of relighting nodes the panel was lit with.
     pub grid: usize,
     /// The lux shown as the capture's level on this panel.
     pub exposure_lux: f64,
+    /// The method's error against `reference` at the centre.
     pub method_error: ErrorFigures,
-    /// Where the panel and its relit artwork lie on the sheet.
+    /// Where the panel lies on the sheet, pixels.
     pub panel_rect: PxRect,
+    /// Where its relit artwork lies on the sheet, pixels.
     pub image_rect: PxRect,
 }
 
 /// `BOARD.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sidecar {
+    /// The scene's name.
     pub scene: String,
+    /// The scene file's name.
     pub scene_file: String,
+    /// The artwork's name.
     pub artwork: String,
+    /// The date in the title block.
     pub date: String,
+    /// The relighting method's name ("moments", "reference", ...).
     pub method: &'static str,
+    /// The environment maps' size, "512x256".
     pub map: String,
+    /// Whether the maps include one bounce off the room.
     pub bounce: bool,
     /// The common exposure (lux shown as the capture's level); `null` when each panel is
     /// exposed for its own centre.
     pub exposure_lux: Option<f64>,
+    /// The sheet's size in pixels, width then height (A3 at 300 dpi: 4961 × 3508).
     pub page_px: (usize, usize),
+    /// Print resolution the page is laid out for, pixels per inch ([`DPI`]).
     pub dpi: f64,
+    /// Seconds lighting the panels took.
     pub build_s: f64,
+    /// One entry per panel, in the sheet's order.
     pub panels: Vec<PanelFigures>,
 }
 
 impl Sidecar {
+    /// The figures of `board` with where [`draw::render`] put each panel on `sheet`.
     pub fn of(board: &Board, sheet: &draw::Sheet) -> Self {
         let panels = board
             .panels
@@ -596,22 +688,31 @@ pub fn sidecar_path(out: &Path) -> PathBuf {
     out.with_extension("json")
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
+    /// The board's path, as given.
     pub board: PathBuf,
+    /// `BOARD.json` beside it.
     pub sidecar: PathBuf,
+    /// The sheet's size, pixels.
     pub size_px: (usize, usize),
+    /// Seconds drawing, encoding and writing took.
     pub draw_s: f64,
 }
 
+/// The file types a board is written as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
+    /// An 8-bit RGB PNG of the sheet.
     Png,
+    /// One page holding the sheet as an image with every line again as invisible,
+    /// searchable text.
     Pdf,
 }
 
 impl Format {
+    /// The format named by `path`'s extension (any case), or `None`.
     pub fn of(path: &Path) -> Option<Self> {
         let ext = path.extension()?.to_str()?.to_ascii_lowercase();
         match ext.as_str() {

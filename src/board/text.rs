@@ -3,11 +3,13 @@
 
 use ab_glyph::{point, Font, FontRef, GlyphId, PxScale, ScaleFont};
 
+/// The board's typeface: egui's bundled Ubuntu Light, measured and drawn at any pixel size.
 pub struct Type {
     font: FontRef<'static>,
 }
 
 impl Type {
+    /// Load the bundled font; an error only if its bytes do not parse.
     pub fn new() -> Result<Self, String> {
         FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
             .map(|font| Self { font })
