@@ -16,12 +16,18 @@ use crate::rti::Rti;
 /// One benchmark figure, printed as one JSON line.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
+    /// Which workload: "fit-ptm-lrgb-48", "envmap-a-small-gallery-256", "sample-sis-256".
     pub bench: String,
     /// Median over the repeats, nanoseconds per pixel.
     pub ns_per_px: f64,
+    /// Width of the workload's image or map in pixels; `ns_per_px` divides by
+    /// `width × height`.
     pub width: usize,
+    /// Height of the workload's image or map in pixels.
     pub height: usize,
+    /// Threads in rayon's pool when it ran (2 on this project's shared build machine).
     pub threads: usize,
+    /// Timed runs after the one warm-up run.
     pub repeats: usize,
     /// All repeats, milliseconds.
     pub times_ms: Vec<f64>,
@@ -128,6 +134,7 @@ pub struct RelightBench {
     /// dispatch, read-back), where an adapter exists.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_ns_per_px: Option<f64>,
+    /// The adapter `gpu_ns_per_px` ran on, as wgpu names it ("llvmpipe", a GPU's name).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_adapter: Option<String>,
     /// The kernel build `ns_per_px` ran (see [`crate::relight::fast::Build`]).
@@ -137,9 +144,12 @@ pub struct RelightBench {
     pub in_cache_ns_per_px: Vec<BuildFigure>,
 }
 
+/// One kernel build's in-cache figure in [`RelightBench::in_cache_ns_per_px`].
 #[derive(Debug, Clone, Serialize)]
 pub struct BuildFigure {
+    /// The build, as [`crate::relight::fast::Build`]'s `Debug` names it ("Avx2").
     pub build: String,
+    /// Median nanoseconds per pixel, one thread, the row in cache.
     pub ns_per_px: f64,
 }
 
@@ -192,6 +202,10 @@ pub fn streaming_pass(rti: &Rti, out: &mut [u8]) {
     });
 }
 
+/// `vitrine bench relight`: the figures of [`RelightBench`] for a 4096 × 4096
+/// [`relight_workload`] lit by [`sample_workload_small`]. The kernel and the two streaming
+/// passes run interleaved for `repeats` rounds (at least one) after a warm-up round; the
+/// linear and point-light paths at most 3 times.
 pub fn bench_relight(repeats: usize) -> RelightBench {
     use crate::relight::fast::{LrgbKernel, LrgbPlanes};
     use crate::relight::frame::ArtworkFrame;
@@ -462,10 +476,14 @@ pub fn bench_sample(repeats: usize) -> Vec<BenchResult> {
 #[cfg(feature = "app")]
 #[derive(Debug, Clone, Serialize)]
 pub struct AppBench {
+    /// Fixtures in the dragged scene: the default scene filled up to 20.
     pub fixtures: usize,
     /// Per map height: median milliseconds per drag step (a new position each time).
     pub drag_step_ms: Vec<(usize, f64)>,
+    /// Side k of the k × k grid of relighting nodes across the artwork (3 for 3 × 3).
     pub grid: usize,
+    /// The adapter the preview ran on, as wgpu names it; `None` where none was found
+    /// and the preview figures are `None` too.
     pub preview_adapter: Option<String>,
     /// Median milliseconds to draw a 1280×800 preview of a 2048×2048 LRGB PTM (3×3 grid)
     /// into an offscreen texture, read-back included.
@@ -476,6 +494,8 @@ pub struct AppBench {
     pub lighting_upload_us: Option<f64>,
 }
 
+/// `vitrine bench app`: [`AppBench`]'s figures, each the median of at least three runs
+/// (`repeats` or more); an error where the default scene or sample artwork cannot be read.
 #[cfg(feature = "app")]
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
     use crate::app::edit::{Editor, PaletteItem};
@@ -580,16 +600,22 @@ fn bench_preview(repeats: usize) -> Option<PreviewFigures> {
 /// One bundled scene's board in `vitrine bench board`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BoardBench {
+    /// `board-` and the scene's name ("board-a-small-gallery").
     pub bench: String,
+    /// Panels on the board: one per preset (2 to 4 for the bundled scenes).
     pub panels: usize,
+    /// The sheet's size in pixels, width then height (A3 at 300 dpi: 4961 × 3508).
     pub page_px: (usize, usize),
     /// The whole board: lighting, drawing and PNG encoding (the disk write aside), median
     /// of the repeats, seconds.
     pub median_s: f64,
     /// Of which lighting the panels (rasterising, sums, images, the reference).
     pub lighting_median_s: f64,
+    /// Threads in rayon's pool when it ran.
     pub threads: usize,
+    /// Boards built (at least one).
     pub repeats: usize,
+    /// Every repeat's whole-board time, seconds (the 10 s target applies to each).
     pub times_s: Vec<f64>,
 }
 

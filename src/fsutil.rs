@@ -9,12 +9,14 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {error}", path.display())]
 pub struct FileError {
+    /// The file (or, for a failed atomic write, the file being replaced).
     pub path: PathBuf,
     /// Shown in the message, so deliberately not `#[source]` (it would print twice).
     pub error: io::Error,
 }
 
 impl FileError {
+    /// `error`, which happened to `path`.
     pub fn new(path: &Path, error: io::Error) -> Self {
         Self { path: path.to_path_buf(), error }
     }

@@ -5,12 +5,21 @@ use std::path::Path;
 
 use crate::fsutil::{self, FileError};
 
+/// Why an image could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageWriteError {
+    /// Encoded, but the atomic write failed (folder missing, no permission, disk full).
     #[error(transparent)]
     File(#[from] FileError),
+    /// The encoder refused the pixels, e.g. a buffer whose length is not
+    /// `width × height × 3`, or a size PNG cannot hold.
     #[error("{}: cannot encode: {message}", path.display())]
-    Encode { path: std::path::PathBuf, message: String },
+    Encode {
+        /// The image that was to be written.
+        path: std::path::PathBuf,
+        /// The encoder's message.
+        message: String,
+    },
 }
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> ImageWriteError {

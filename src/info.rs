@@ -7,39 +7,67 @@ use serde::Serialize;
 use crate::rti::capture::Capture;
 use crate::rti::{Rti, RtiError, RtiFile, Sidecar};
 
+/// What `vitrine info` prints about a file, as text ([`std::fmt::Display`]) or as JSON
+/// tagged by `kind` (`ptm`, `hsh`, `ies`, `light-positions`).
 #[derive(Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum FileInfo {
+    /// A Polynomial Texture Map (`.ptm`): its header and sidecar.
     Ptm {
+        /// The version line the file starts with.
         version: crate::rti::ptm::PtmVersion,
+        /// The pixel format.
         format: crate::rti::PtmFormat,
+        /// Width in texels.
         width: usize,
+        /// Height in texels.
         height: usize,
+        /// Coefficients per polynomial: always 6.
         terms: usize,
+        /// Dequantisation scales, `a_i = (byte_i - bias_i) * scale_i`.
         scale: [f32; 6],
+        /// Dequantisation biases, on the 0..255 byte scale.
         bias: [i32; 6],
+        /// The sidecar as read, or the default (sRGB, no fit record) where there is none.
         sidecar: Sidecar,
+        /// Whether `FILE.json` exists; when false, `sidecar` is an assumption.
         sidecar_present: bool,
     },
+    /// An RTIViewer hemispherical-harmonics file (`.rti`): its header and sidecar.
     Hsh {
+        /// Width in texels.
         width: usize,
+        /// Height in texels.
         height: usize,
+        /// Coefficients per colour channel: 4, 9 or 16.
         terms: usize,
+        /// The header's basis-type field (RTIBuilder writes 2).
         basis_type: u32,
+        /// Per-term scales, `value_k = byte / 255 · scale_k + bias_k`.
         scale: Vec<f32>,
+        /// Per-term offsets, on the values' 0..1 scale.
         bias: Vec<f32>,
+        /// The sidecar as read, or the default (sRGB, no fit record) where there is none.
         sidecar: Sidecar,
+        /// Whether `FILE.json` exists; when false, `sidecar` is an assumption.
         sidecar_present: bool,
     },
     /// An IES LM-63 photometric file.
     Ies(crate::scene::ies::IesSummary),
+    /// A capture's light-position file (`.lp`), checked against the images it names.
     LightPositions {
+        /// Number of lights (photographs) listed.
         lights: usize,
-        /// Size of the first image, if readable.
+        /// Width in pixels of the first image, if readable.
         image_width: Option<u32>,
+        /// Height in pixels of the first image, if readable.
         image_height: Option<u32>,
+        /// Lowest light above the artwork's plane, degrees (`asin z`; the synthetic domes
+        /// of `vitrine capture synth` span 15° to 80°).
         min_elevation_deg: f32,
+        /// Highest light above the artwork's plane, degrees (90° is straight above).
         max_elevation_deg: f32,
+        /// Image names, as written in the `.lp` file, that are not on disk.
         missing_images: Vec<String>,
     },
 }

@@ -5,19 +5,28 @@
 //!
 //! - [`rti`]: RTI files (PTM, HSH), captures (.lp), fitting, point-light evaluation,
 //!   synthetic captures.
+//! - [`scene`]: scene files, fixtures and their photometry (IES, beam models), rooms,
+//!   skylights, presets, glTF import, and the direct illuminance at the artwork.
 //! - [`envmap`]: environment maps at the artwork: lat-long and cube maps, .hdr/.exr,
 //!   rasterisation of scenes, spherical harmonics.
 //! - [`sampling`]: directional lights from a map: median cut, structured importance
 //!   sampling, the minimum-angle merge.
 //! - [`relight`]: the RTI lit by its environment: Eq. 3's sums by exact moments or
 //!   sampled lights, per-light evaluation, the HSH pipelines, light across the artwork.
-//! - `gpu` (feature `gpu`): the wgpu compute relighter; WGSL in `shaders/`.
+//! - `gpu` (feature `gpu`): the wgpu compute relighter and the app's preview; WGSL in
+//!   `shaders/`.
+//! - `app` (feature `app`): the eframe/egui design app.
+//! - [`report`] and [`board`]: read from the stages: the methods' error against run time,
+//!   and the presets of a scene side by side on one sheet.
 //! - [`choice`]: the named choices (methods, samplers, models, encodings) of files and flags.
 //! - [`color`]: transfer functions shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
-//! - [`bench`]: the deterministic workloads behind `vitrine bench` and `benches/`.
+//! - [`info`]: what `vitrine info` says about any file Vitrine reads.
+//! - [`bench`](mod@bench): the deterministic workloads behind `vitrine bench` and `benches/`.
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
+
+#![warn(missing_docs)]
 
 /// The bundled default scene: the sample artwork in a small gallery lit by two spots.
 pub const DEFAULT_SCENE: &str =

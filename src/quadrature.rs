@@ -2,7 +2,10 @@
 
 use std::f64::consts::PI;
 
-/// Gauss–Legendre nodes and weights on [−1, 1].
+/// Gauss–Legendre nodes and weights on [−1, 1]: `Σ w_i f(x_i)` is exact for polynomials
+/// of degree up to 2n − 1. Nodes by Newton's method on the Legendre polynomial P_n from the
+/// guesses `cos(π(i + ¾)/(n + ½))`, in descending order (Press et al., *Numerical Recipes*,
+/// §4.6 `gauleg`); the weights are `2 / ((1 − x²) P_n′(x)²)`.
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     let legendre = |x: f64| {
         let (mut p0, mut p1) = (1.0, x);
