@@ -478,8 +478,8 @@ pub struct AppBench {
 
 #[cfg(feature = "app")]
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
-    use crate::app::edit::{Editor, PaletteItem};
     use crate::app::worker::{light, Job, Settings};
+    use crate::scene::edit::{Editor, PaletteItem};
     let mut ed =
         Editor::open(std::path::Path::new(crate::DEFAULT_SCENE)).map_err(|e| e.to_string())?;
     let kinds =

@@ -1,6 +1,6 @@
 //! The design app (feature `app`): eframe with the wgpu backend and egui.
 //!
-//! The UI thread only draws and edits: the document ([`edit::Editor`]), the plan and
+//! The UI thread only draws and edits: the document ([`crate::scene::edit::Editor`]), the plan and
 //! elevation ([`views`]), the inspector, presets, the environment panel and readouts. Every
 //! change sends a job to the lighting thread ([`worker`]), which rasterises, samples and
 //! sums; the finished frame's grid of sums is uploaded to the GPU preview
@@ -9,7 +9,6 @@
 //! there is no usable GPU, or for `per-light`, the lighting thread also makes the display
 //! image on the CPU and the preview shows it as a texture.
 
-pub mod edit;
 pub mod views;
 pub mod worker;
 
@@ -27,9 +26,9 @@ use crate::rti::RtiFile;
 use crate::scene::document::{
     AreaShape, ColorFile, EmissionFile, LightFile, PhotometryFile, SkyLevel,
 };
+use crate::scene::edit::{Editor, PaletteItem};
 use crate::scene::lux::thousands;
 use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
-use edit::{Editor, PaletteItem};
 use worker::{Frame, Job, Reply, Request, Settings};
 
 /// How the app starts.

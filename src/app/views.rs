@@ -6,8 +6,8 @@
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2};
 use glam::DVec3;
 
-use super::edit::Editor;
 use crate::scene::document::{AreaShape, LightFile, RoomFile};
+use crate::scene::edit::Editor;
 
 /// A view's mapping from its two world axes (metres) to the screen.
 #[derive(Debug, Clone, Copy)]

@@ -1,7 +1,9 @@
 //! Scene stage: fixtures and their photometry (IES, beam models), rooms, skylights,
-//! presets, glTF import, and the light at the artwork.
+//! presets, glTF import, the light at the artwork, and the document being edited
+//! ([`edit`]: undo, the palette, preset rules).
 
 pub mod document;
+pub mod edit;
 pub mod gltf_import;
 pub mod ies;
 pub mod lux;

@@ -1,6 +1,8 @@
-//! The app's document editing, free of any UI type so it is tested on its own: the scene
-//! document being edited, the active preset, undo and redo by snapshots, the fixture
-//! palette, preset operations and atomic saves.
+//! The scene document being edited, free of any UI type so that it builds and is tested
+//! without the app (`--no-default-features`): the active preset, undo and redo by
+//! snapshots with one step per gesture, the fixture palette (photometry inline from the
+//! bundled library), preset operations and atomic, validated saves. The app
+//! (`crate::app`, feature `app`) drives it; `bench` drives it headless.
 //!
 //! The rule for presets: a preset is a lighting state of one layout. With a preset active,
 //! switching fixtures on and off, dimming and aiming edit that preset; moving, adding and

@@ -1,0 +1,111 @@
+//! The document being edited (`vitrine::scene::edit`) without a window: the rules the app
+//! relies on, tested without the `app` feature (`cargo test --no-default-features --test
+//! edit`). The app driving the same editor through its UI is in `tests/app.rs`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use vitrine::scene::edit::{Editor, PaletteItem};
+
+/// The bundled default scene copied with its library and artwork into a temporary folder,
+/// so that saving touches nothing of the repository (the same copy as `tests/app.rs`'s).
+fn scene_copy(dir: &Path) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    std::fs::create_dir_all(dir.join("artworks")).unwrap();
+    for f in [
+        "a-small-gallery.scene.json",
+        "fixtures.json",
+        "artworks/gilded-icon.ptm",
+        "artworks/gilded-icon.ptm.json",
+    ] {
+        std::fs::copy(root.join(f), dir.join(f)).unwrap();
+    }
+    dir.join("a-small-gallery.scene.json")
+}
+
+/// The editor without a window: presets take on/dim/aim edits, the layout takes moves,
+/// one gesture is one undo step, every palette kind (and an IES fixture) validates and
+/// lights, deleting a fixture leaves no preset entry behind, and saves are whole.
+#[test]
+fn editor_presets_undo_palette_and_saves() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_copy(dir.path());
+    let mut ed = Editor::open(&path).unwrap();
+    let left = ed.index_of("spot-left").unwrap();
+    // As saved, dimming edits the layout.
+    ed.checkpoint("dim");
+    ed.set_dimming(left, 0.5);
+    ed.checkpoint("dim"); // the same gesture: no new step
+    ed.set_dimming(left, 0.25);
+    ed.end_gesture();
+    assert_eq!(ed.undo_depth(), 1);
+    assert_eq!(ed.doc.fixtures[left].dimming, 0.25);
+    // Under a preset it edits the preset only.
+    ed.checkpoint("preset");
+    ed.preset = Some("full".into());
+    ed.end_gesture();
+    assert_eq!(ed.dimming(left), 1.0, "the 'full' preset sets 1.0");
+    ed.checkpoint("dim full");
+    ed.set_dimming(left, 0.8);
+    ed.set_on(ed.index_of("spot-right").unwrap(), false);
+    ed.end_gesture();
+    assert_eq!(ed.dimming(left), 0.8);
+    assert_eq!(ed.doc.fixtures[left].dimming, 0.25, "the layout keeps its own");
+    let full = ed.scene().unwrap();
+    assert_eq!(full.fixtures.iter().filter(|f| f.output() > 0.0).count(), 1);
+    // A new preset captures every fixture's current state.
+    ed.save_preset_as("evening").unwrap();
+    assert_eq!(ed.preset.as_deref(), Some("evening"));
+    assert_eq!(ed.doc.presets.last().unwrap().fixtures.len(), 3);
+    ed.rename_preset("evening", "late").unwrap();
+    assert!(ed.rename_preset("late", "full").is_err(), "names stay unique");
+    assert!(ed.save_preset_as("  ").is_err());
+    ed.delete_preset("late");
+    assert_eq!(ed.preset, None);
+    // Undo walks back through the preset switch and the dimming, redo forward.
+    while ed.undo() {}
+    assert_eq!(ed.doc.fixtures[left].dimming, 0.044);
+    assert_eq!(ed.preset, None);
+    assert!(!ed.unsaved());
+    assert!(ed.redo());
+    assert_eq!(ed.doc.fixtures[left].dimming, 0.25);
+
+    // Every palette kind validates and lights the artwork; IES from the bundled file.
+    let ies = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ies/erco-par38-display.ies");
+    let mut kinds = PaletteItem::BUILT_IN.to_vec();
+    kinds.push(PaletteItem::Ies(ies));
+    for k in &kinds {
+        let i = ed.add(k).unwrap();
+        let s = ed.scene().unwrap();
+        let f = &s.fixtures[i];
+        let lux = vitrine::scene::lux::fixture_illuminance(f, s.artwork.center, s.artwork.normal);
+        assert!(lux > 0.0, "{}: {lux} lx at the artwork", k.label());
+    }
+    let ids: std::collections::BTreeSet<_> = ed.doc.fixtures.iter().map(|f| f.id.clone()).collect();
+    assert_eq!(ids.len(), ed.doc.fixtures.len(), "ids are unique");
+    // A spot added on the 30° line sees the artwork centre at 30° from vertical.
+    let s = ed.index_of("track-spot-24-1").unwrap();
+    let (p, c) = (ed.position(s).unwrap(), glam::DVec3::from_array(ed.doc.artwork.center));
+    let d = c - p;
+    let from_vertical = (-d.y / d.length()).acos().to_degrees();
+    let sideways = (d.x / d.length()).asin().to_degrees();
+    assert!((from_vertical - 30.0).abs() < 4.0 + sideways.abs(), "{from_vertical}° from vertical");
+    // Duplicate and delete carry the preset entries.
+    let dup = ed.duplicate(left);
+    let dup_id = ed.doc.fixtures[dup].id.clone();
+    assert!(ed.doc.presets.iter().any(|p| p.fixtures.contains_key(&dup_id)));
+    ed.delete(dup);
+    assert!(ed.doc.presets.iter().all(|p| !p.fixtures.contains_key(&dup_id)));
+
+    // Saving: an invalid document is refused and the file is untouched; a valid one is
+    // written whole and reads back equal.
+    let before = std::fs::read(&path).unwrap();
+    let mut bad = ed.clone();
+    bad.doc.fixtures[0].dimming = f64::NAN;
+    assert!(bad.save().is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+    ed.save().unwrap();
+    assert!(!ed.unsaved());
+    let back = vitrine::scene::Scene::load(&path).unwrap();
+    assert_eq!(back.document, ed.doc);
+}
