@@ -1,0 +1,127 @@
+//! What the user does to the document and the view, by shortcut, menu or API: undo, redo,
+//! save, duplicate, delete, add from the palette, import a glTF room, open an RTI, export
+//! a PNG, switch presets.
+
+use std::path::Path;
+
+use eframe::egui;
+
+use super::dialogs::Ask;
+use super::VitrineApp;
+use crate::scene::edit::PaletteItem;
+
+impl VitrineApp {
+    pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
+        use egui::{Key, KeyboardShortcut, Modifiers};
+        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+        let redo_y = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
+        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+        let save = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
+        let dup = KeyboardShortcut::new(Modifiers::COMMAND, Key::D);
+        let typing = ctx.egui_wants_keyboard_input();
+        let (r, ry, u, s, d, del) = ctx.input_mut(|i| {
+            (
+                // While a text field has the keyboard, Ctrl+Z is the field's own undo.
+                !typing && i.consume_shortcut(&redo),
+                !typing && i.consume_shortcut(&redo_y),
+                !typing && i.consume_shortcut(&undo),
+                i.consume_shortcut(&save),
+                i.consume_shortcut(&dup),
+                !typing && i.consume_key(Modifiers::NONE, Key::Delete),
+            )
+        });
+        if r || ry {
+            self.redo();
+        } else if u {
+            self.undo();
+        }
+        if s {
+            self.save();
+        }
+        if d {
+            self.duplicate();
+        }
+        if del {
+            self.delete();
+        }
+    }
+
+    pub fn undo(&mut self) {
+        if self.editor.undo() {
+            self.clamp_selection();
+            self.status = "undone".into();
+        }
+    }
+
+    pub fn redo(&mut self) {
+        if self.editor.redo() {
+            self.clamp_selection();
+            self.status = "redone".into();
+        }
+    }
+
+    fn clamp_selection(&mut self) {
+        if self.selected.is_some_and(|i| i >= self.editor.doc.fixtures.len()) {
+            self.selected = None;
+        }
+    }
+
+    pub fn save(&mut self) {
+        self.status = match self.editor.save() {
+            Ok(()) => format!("saved {}", self.editor.path.display()),
+            Err(e) => e.to_string(),
+        };
+    }
+
+    pub(super) fn duplicate(&mut self) {
+        if let Some(i) = self.selected {
+            self.editor.checkpoint("duplicate");
+            self.editor.end_gesture();
+            self.selected = Some(self.editor.duplicate(i));
+        }
+    }
+
+    pub(super) fn delete(&mut self) {
+        if let Some(i) = self.selected {
+            self.editor.checkpoint("delete");
+            self.editor.end_gesture();
+            self.editor.delete(i);
+            self.selected = None;
+        }
+    }
+
+    /// Replace the scene by a glTF room's lights (the artwork stays where it is); unsaved
+    /// until saved, beside the glTF.
+    pub fn import_gltf(&mut self, path: &Path) {
+        self.answer(Ask::ImportGltf, path.display().to_string());
+    }
+
+    /// Show another RTI file (an undoable edit of the scene's artwork).
+    pub fn open_rti(&mut self, path: &Path) {
+        self.answer(Ask::OpenRti, path.display().to_string());
+    }
+
+    /// Write the current view's lighting (side A) at the artwork's full resolution as a
+    /// PNG, on the lighting thread; the status line says when it is written.
+    pub fn export_png(&mut self, path: &Path) {
+        self.export_next = Some(path.to_path_buf());
+    }
+
+    /// Make `preset` (`None`: the scene as saved) the active lighting.
+    pub fn switch_preset(&mut self, preset: Option<String>) {
+        if self.editor.preset != preset {
+            self.editor.checkpoint("preset");
+            self.editor.end_gesture();
+            self.editor.preset = preset;
+        }
+    }
+
+    pub(super) fn add(&mut self, item: &PaletteItem) {
+        self.editor.checkpoint("add");
+        self.editor.end_gesture();
+        match self.editor.add(item) {
+            Ok(i) => self.selected = Some(i),
+            Err(e) => self.status = e,
+        }
+    }
+}

@@ -1,0 +1,240 @@
+//! The preview panel: exposure, overlay and zoom controls, zoom about the pointer, pan and
+//! the A/B split by dragging, and the relit artwork drawn by the GPU preview in an
+//! egui-wgpu paint callback (or, without it, the lighting thread's CPU image as a texture).
+
+use eframe::egui::{self, Color32, Vec2};
+use eframe::egui_wgpu;
+
+use super::VitrineApp;
+use crate::gpu::preview::{PreviewRenderer, ViewGpu};
+use crate::relight::Method;
+
+/// The paint callback: the renderer lives in egui-wgpu's callback resources; each frame
+/// only the view uniform is written.
+struct PreviewCallback {
+    view: ViewGpu,
+    /// The callback's rectangle in pixels.
+    size: [u32; 2],
+}
+
+impl egui_wgpu::CallbackTrait for PreviewCallback {
+    fn prepare(
+        &self,
+        device: &eframe::wgpu::Device,
+        queue: &eframe::wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        encoder: &mut eframe::wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<eframe::wgpu::CommandBuffer> {
+        if let Some(r) = resources.get_mut::<PreviewRenderer>() {
+            r.prepare_cached(device, queue, encoder, &self.view, self.size);
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut eframe::wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(r) = resources.get::<PreviewRenderer>() {
+            r.paint_cached(pass);
+        }
+    }
+}
+
+impl VitrineApp {
+    pub(super) fn preview(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Exposure");
+            let lux_now = self.exposure_lux();
+            if self.exposure.locked {
+                ui.add(
+                    egui::DragValue::new(&mut self.exposure.lux)
+                        .range(0.01..=1e6)
+                        .speed(1.0)
+                        .suffix(" lx"),
+                )
+                .on_hover_text("this illuminance shows at the capture's level for every preset");
+            } else {
+                ui.add(
+                    egui::Slider::new(&mut self.exposure.ev, -6.0..=6.0).step_by(0.1).text("EV"),
+                );
+                if let Some(l) = lux_now {
+                    ui.label(format!("({l:.1} lx shows as captured)"));
+                }
+            }
+            let mut locked = self.exposure.locked;
+            if ui.checkbox(&mut locked, "lock exposure").changed() {
+                if locked {
+                    self.exposure.lux = lux_now.unwrap_or(self.exposure.lux);
+                }
+                self.exposure.locked = locked;
+            }
+            ui.separator();
+            ui.checkbox(&mut self.overlay, "lux false colour");
+            if self.overlay {
+                if let Some(s) = self.frame.as_ref().and_then(|f| f.sides.first()) {
+                    ui.label(format!("scale 0–{:.0} lx, limit at yellow", overlay_scale(&s.lux)));
+                }
+            }
+            ui.separator();
+            if ui.button("Fit").clicked() {
+                self.zoom = 1.0;
+                self.pan = Vec2::ZERO;
+            }
+            ui.label(format!("{:.0}%", self.zoom * 100.0));
+        });
+        let (rect, response) =
+            ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        self.preview_rect = Some(rect);
+        let Some(art) = self.artwork.clone() else {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "loading the artwork…",
+                egui::FontId::proportional(16.0),
+                Color32::GRAY,
+            );
+            return;
+        };
+        // Zoom about the pointer, pan by dragging.
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.zoom = (self.zoom * (scroll / 200.0).exp()).clamp(0.1, 64.0);
+            }
+        }
+        if response.dragged_by(egui::PointerButton::Primary)
+            && self.compare.is_some()
+            && ui.input(|i| i.modifiers.shift)
+        {
+            self.split = ((response.interact_pointer_pos().map_or(rect.center().x, |p| p.x)
+                - rect.left())
+                / rect.width())
+            .clamp(0.0, 1.0);
+        } else if response.dragged() {
+            self.pan += response.drag_delta();
+        }
+        // The artwork fitted to the panel at zoom 1, centred, then zoomed and panned.
+        let (aw, ah) = (art.rti.width() as f32, art.rti.height() as f32);
+        let fit = (rect.width() / aw).min(rect.height() / ah);
+        let size = Vec2::new(aw, ah) * fit * self.zoom;
+        let art_rect = egui::Rect::from_center_size(rect.center() + self.pan, size);
+        self.artwork_rect = Some(art_rect);
+        let frame = self.frame.as_ref();
+        let factor = |n: usize| -> f32 {
+            let Some(f) = frame else { return 1.0 };
+            match self.exposure_lux() {
+                Some(l) if l > 0.0 => (f.capture_lux / l) as f32,
+                _ => f.sides.get(n).map_or(1.0, |s| {
+                    if s.centre_ratio > 0.0 {
+                        (1.0 / s.centre_ratio) as f32
+                    } else {
+                        1.0
+                    }
+                }),
+            }
+        };
+        let e = factor(0);
+        let split_on = self.compare.is_some() && frame.is_some_and(|f| f.sides.len() > 1);
+        if self.gpu_preview
+            && self.settings.method != Method::PerLight
+            && frame.is_some_and(|f| f.lighting.is_some())
+        {
+            let view = ViewGpu {
+                offset: [
+                    (rect.left() - art_rect.left()) / size.x,
+                    (rect.top() - art_rect.top()) / size.y,
+                ],
+                scale: [rect.width() / size.x, rect.height() / size.y],
+                exposure: [e, e],
+                split: if split_on { self.split } else { 2.0 },
+                overlay: if self.overlay {
+                    frame.and_then(|f| f.sides.first()).map(|s| overlay_scale(&s.lux) as f32)
+                } else {
+                    None
+                },
+            };
+            // On a software adapter, while the lighting is still changing, draw the cached
+            // view at half resolution (a quarter of the fragments); full once it settles.
+            let ppp = ui.ctx().pixels_per_point();
+            let settling = self.last_lighting.is_some_and(|t| t.elapsed().as_secs_f64() < 0.4);
+            let draft = self.software_adapter && (settling || !self.idle());
+            let ppp = if draft { ppp / 2.0 } else { ppp };
+            if draft {
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(450));
+            }
+            let size = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
+            ui.painter()
+                .add(egui_wgpu::Callback::new_paint_callback(rect, PreviewCallback { view, size }));
+        } else {
+            let painter = ui.painter_at(rect);
+            painter.rect_filled(rect, 0.0, Color32::from_gray(20));
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            if let Some(t) = self.textures.first() {
+                painter.image(t.id(), art_rect, uv, Color32::WHITE);
+            }
+            if split_on {
+                if let Some(t) = self.textures.get(1) {
+                    let x = rect.left() + rect.width() * self.split;
+                    let clip = egui::Rect::from_min_max(egui::pos2(x, rect.top()), rect.max);
+                    ui.painter_at(clip).image(t.id(), art_rect, uv, Color32::WHITE);
+                    painter.vline(x, rect.y_range(), egui::Stroke::new(1.0, Color32::WHITE));
+                }
+            }
+            if self.overlay {
+                painter.text(
+                    rect.left_bottom() + Vec2::new(6.0, -6.0),
+                    egui::Align2::LEFT_BOTTOM,
+                    "(the lux overlay needs the GPU preview)",
+                    egui::FontId::proportional(12.0),
+                    Color32::GRAY,
+                );
+            }
+        }
+        if split_on {
+            let f = frame
+                .map(|f| {
+                    f.sides
+                        .iter()
+                        .map(|s| s.preset.clone().unwrap_or_else(|| "(as saved)".into()))
+                        .collect::<Vec<_>>()
+                })
+                .unwrap_or_default();
+            let p = ui.painter_at(rect);
+            let x = rect.left() + rect.width() * self.split;
+            p.text(
+                egui::pos2(x - 8.0, rect.top() + 8.0),
+                egui::Align2::RIGHT_TOP,
+                format!("A {}", f.first().cloned().unwrap_or_default()),
+                egui::FontId::proportional(14.0),
+                Color32::WHITE,
+            );
+            p.text(
+                egui::pos2(x + 8.0, rect.top() + 8.0),
+                egui::Align2::LEFT_TOP,
+                format!("B {}", f.get(1).cloned().unwrap_or_default()),
+                egui::FontId::proportional(14.0),
+                Color32::WHITE,
+            );
+        }
+        if !self.idle() {
+            ui.painter().text(
+                rect.right_top() + Vec2::new(-8.0, 8.0),
+                egui::Align2::RIGHT_TOP,
+                "relighting…",
+                egui::FontId::proportional(12.0),
+                Color32::from_rgb(255, 200, 90),
+            );
+        }
+        response.on_hover_text("scroll to zoom, drag to pan; shift-drag moves the A/B split");
+    }
+}
+
+/// Full scale of the lux overlay: twice the category's limit (the limit is yellow), else
+/// twice the maximum.
+fn overlay_scale(r: &crate::scene::lux::LuxReport) -> f64 {
+    2.0 * r.limit_lux.unwrap_or(r.max_lux.max(1.0))
+}

@@ -1,0 +1,321 @@
+//! The app's state: the [`VitrineApp`] struct and its construction, the key of what a
+//! lighting job depends on, sending jobs to the lighting thread and taking its replies.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
+use std::time::Instant;
+
+use eframe::egui::{self, Vec2};
+use eframe::egui_wgpu;
+
+use super::dialogs::Ask;
+use super::export::BoardExport;
+use super::hooks::Autodrag;
+use super::views;
+use super::worker::{self, Frame, Job, Reply, Request, Settings};
+use super::AppOptions;
+use crate::gpu::preview::PreviewRenderer;
+use crate::relight::{Exposure, Method};
+use crate::rti::RtiFile;
+use crate::scene::edit::Editor;
+use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ExposureUi {
+    /// Locked: `lux` shows as the capture's level whatever the lighting; unlocked, the
+    /// artwork centre does, shifted by `ev`.
+    pub(super) locked: bool,
+    pub(super) lux: f64,
+    pub(super) ev: f64,
+}
+
+/// What a job depends on, so an unchanged state sends none.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct JobKey {
+    generation: u64,
+    sides: Vec<Option<String>>,
+    settings: Settings,
+    exposure: Option<(bool, u64, u64)>,
+}
+
+pub struct VitrineApp {
+    pub editor: Editor,
+    pub selected: Option<usize>,
+    pub settings: Settings,
+    pub(super) exposure: ExposureUi,
+    pub overlay: bool,
+    /// The B side of the split view.
+    pub compare: Option<Option<String>>,
+    pub(super) split: f32,
+    pub(super) zoom: f32,
+    pub(super) pan: Vec2,
+    pub(super) tx: Sender<Request>,
+    pub(super) rx: Receiver<Reply>,
+    pub(super) artwork: Option<Arc<RtiFile>>,
+    pub(super) artwork_path: PathBuf,
+    pub(super) render_state: Option<egui_wgpu::RenderState>,
+    /// The GPU preview is drawing (renderer built for this artwork).
+    pub gpu_preview: bool,
+    /// The last finished frame and how many have arrived.
+    pub frame: Option<Frame>,
+    pub frames_received: u64,
+    pub(super) last_key: Option<JobKey>,
+    /// Generation of the last job sent, and of the frame shown.
+    pub(super) sent: u64,
+    pub(super) textures: Vec<egui::TextureHandle>,
+    pub(super) map_texture: Option<egui::TextureHandle>,
+    pub(super) method_ms: Vec<(Method, f64)>,
+    pub status: String,
+    pub(super) ask: Option<(Ask, String)>,
+    pub(super) quit_prompt: bool,
+    pub(super) allow_close: bool,
+    pub drawn: views::Drawn,
+    /// The preview's rectangle last frame (points), and the artwork's within it.
+    pub preview_rect: Option<egui::Rect>,
+    pub artwork_rect: Option<egui::Rect>,
+    /// Frame intervals while frames come back to back (ms), and the UI pass's own time.
+    pub(super) intervals: std::collections::VecDeque<f64>,
+    pub(super) pass_ms: f64,
+    pub(super) last_ui: Option<Instant>,
+    /// When the last lighting frame arrived, and whether the adapter is a CPU one (the
+    /// preview then drafts at half resolution while the lighting changes).
+    pub(super) last_lighting: Option<Instant>,
+    pub(super) software_adapter: bool,
+    /// `AppOptions::autodrag`: frames left, and what was measured.
+    pub(super) autodrag: Option<Autodrag>,
+    pub(super) screenshot: Option<PathBuf>,
+    pub(super) exit_after_screenshot: bool,
+    pub(super) screenshot_sent: u32,
+    pub(super) shot: Option<Receiver<Arc<egui::ColorImage>>>,
+    pub(super) export_next: Option<PathBuf>,
+    pub(super) board: Option<BoardExport>,
+}
+
+impl VitrineApp {
+    pub fn new(cc: &eframe::CreationContext<'_>, opts: AppOptions) -> Result<Self, String> {
+        let scene = opts.scene.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
+        let editor = Editor::open(&scene).map_err(|e| e.to_string())?;
+        let ctx = cc.egui_ctx.clone();
+        let (tx, rx) = worker::spawn(move || ctx.request_repaint());
+        let mut app = Self {
+            editor,
+            selected: None,
+            settings: Settings::default(),
+            exposure: ExposureUi { locked: false, lux: 150.0, ev: 0.0 },
+            overlay: false,
+            compare: None,
+            split: 0.5,
+            zoom: 1.0,
+            pan: Vec2::ZERO,
+            tx,
+            rx,
+            artwork: None,
+            artwork_path: PathBuf::new(),
+            render_state: cc.wgpu_render_state.clone(),
+            gpu_preview: false,
+            frame: None,
+            frames_received: 0,
+            last_key: None,
+            sent: 0,
+            textures: Vec::new(),
+            map_texture: None,
+            method_ms: Vec::new(),
+            status: String::new(),
+            ask: None,
+            quit_prompt: false,
+            allow_close: false,
+            drawn: views::Drawn::default(),
+            preview_rect: None,
+            artwork_rect: None,
+            intervals: std::collections::VecDeque::new(),
+            pass_ms: 0.0,
+            last_ui: None,
+            last_lighting: None,
+            software_adapter: cc.wgpu_render_state.as_ref().is_some_and(|rs| {
+                rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
+            }),
+            autodrag: opts.autodrag.map(Autodrag::new),
+            screenshot: opts.screenshot,
+            exit_after_screenshot: opts.exit_after_screenshot,
+            screenshot_sent: 0,
+            shot: None,
+            export_next: None,
+            board: None,
+        };
+        let art = opts
+            .artwork
+            .or_else(|| app.editor.artwork_file())
+            .unwrap_or_else(|| PathBuf::from(SAMPLE_ARTWORK));
+        app.load_artwork(&art);
+        Ok(app)
+    }
+
+    pub(super) fn load_artwork(&mut self, path: &Path) {
+        self.artwork_path = path.to_path_buf();
+        let _ = self.tx.send(Request::Artwork(path.to_path_buf()));
+        self.status = format!("loading {}", path.display());
+    }
+
+    /// No job in flight: the frame shown is for the current state.
+    pub fn idle(&self) -> bool {
+        self.artwork.is_some()
+            && self.frame.as_ref().is_some_and(|f| f.generation == self.sent)
+            && self.last_key.as_ref().is_some_and(|k| *k == self.job_key())
+    }
+
+    fn sides(&self) -> Vec<Option<String>> {
+        let mut s = vec![self.editor.preset.clone()];
+        if let Some(b) = &self.compare {
+            s.push(b.clone());
+        }
+        s
+    }
+
+    fn cpu_image(&self) -> bool {
+        !self.gpu_preview || self.settings.method == Method::PerLight
+    }
+
+    fn job_key(&self) -> JobKey {
+        JobKey {
+            generation: self.editor.generation,
+            sides: self.sides(),
+            settings: self.settings.clone(),
+            exposure: self.cpu_image().then(|| {
+                let e = self.exposure;
+                (e.locked, e.lux.to_bits(), e.ev.to_bits())
+            }),
+        }
+    }
+
+    /// The capture light's angular width the scene states (degrees), the default merge.
+    pub(super) fn capture_width_deg(&self) -> Option<f64> {
+        self.editor.doc.artwork.capture.light_angular_width_deg
+    }
+
+    /// The lux that shows as the capture's level now.
+    pub(super) fn exposure_lux(&self) -> Option<f64> {
+        if self.exposure.locked {
+            return Some(self.exposure.lux);
+        }
+        let f = self.frame.as_ref()?;
+        let c = f.sides.first()?.centre_ratio * f.capture_lux;
+        (c > 0.0).then(|| c * 2f64.powf(-self.exposure.ev))
+    }
+
+    pub(super) fn send_job(&mut self) {
+        let key = self.job_key();
+        if self.last_key.as_ref() == Some(&key) && self.export_next.is_none() {
+            return;
+        }
+        if self.artwork.is_none() {
+            return;
+        }
+        self.sent += 1;
+        let exposure = match self.exposure_lux() {
+            Some(l) if self.exposure.locked || self.compare.is_some() => Exposure::Lux(l),
+            _ => Exposure::Auto { ev: self.exposure.ev },
+        };
+        let job = Job {
+            generation: self.sent,
+            doc: self.editor.doc.clone(),
+            path: self.editor.path.clone(),
+            sides: key.sides.clone(),
+            settings: self.settings.clone(),
+            exposure,
+            cpu_image: self.cpu_image(),
+            export: self.export_next.take(),
+        };
+        let _ = self.tx.send(Request::Light(Box::new(job)));
+        self.last_key = Some(key);
+    }
+
+    pub(super) fn receive(&mut self, ctx: &egui::Context) {
+        while let Ok(reply) = self.rx.try_recv() {
+            match reply {
+                Reply::Artwork(Ok(art)) => {
+                    self.gpu_preview = false;
+                    if let Some(rs) = &self.render_state {
+                        let enc = crate::relight::pipeline::encoding_of(
+                            self.editor.doc.artwork.capture.encoding,
+                            art.sidecar.encoding,
+                        );
+                        match PreviewRenderer::new(&rs.device, rs.target_format, &art.rti, enc) {
+                            Ok(r) => {
+                                rs.renderer.write().callback_resources.insert(r);
+                                self.gpu_preview = true;
+                            }
+                            Err(e) => {
+                                log::warn!("GPU preview unavailable ({e}): drawing on the CPU")
+                            }
+                        }
+                    }
+                    self.status = format!(
+                        "{}: {} {}×{}",
+                        self.artwork_path.display(),
+                        art.rti.kind(),
+                        art.rti.width(),
+                        art.rti.height()
+                    );
+                    self.artwork = Some(art);
+                    self.last_key = None;
+                    self.zoom = 1.0;
+                    self.pan = Vec2::ZERO;
+                }
+                Reply::Artwork(Err(e)) => self.status = e,
+                Reply::Frame(r) => match *r {
+                    Ok(f) => self.show_frame(ctx, f),
+                    Err(e) => {
+                        self.status = e;
+                        // Keep showing the last good frame; mark this state as done.
+                        if let Some(f) = &mut self.frame {
+                            f.generation = self.sent;
+                        }
+                    }
+                },
+            }
+        }
+    }
+
+    fn show_frame(&mut self, ctx: &egui::Context, f: Frame) {
+        if let (Some(l), Some(rs)) = (&f.lighting, &self.render_state) {
+            if self.gpu_preview {
+                let mut renderer = rs.renderer.write();
+                if let Some(r) = renderer.callback_resources.get_mut::<PreviewRenderer>() {
+                    r.set_lighting(&rs.device, &rs.queue, l);
+                }
+            }
+        }
+        self.textures.clear();
+        if let Some(art) = &self.artwork {
+            let size = [art.rti.width(), art.rti.height()];
+            for (n, s) in f.sides.iter().enumerate() {
+                if let Some(img) = &s.image {
+                    let image = egui::ColorImage::from_rgba_unmultiplied(size, img);
+                    self.textures.push(ctx.load_texture(
+                        format!("preview-{n}"),
+                        image,
+                        egui::TextureOptions::LINEAR,
+                    ));
+                }
+            }
+        }
+        if let Some(s) = f.sides.first() {
+            let (w, h, rgb) = &s.map_plot;
+            let image = egui::ColorImage::from_rgb([*w, *h], rgb);
+            self.map_texture = Some(ctx.load_texture("map", image, egui::TextureOptions::LINEAR));
+        }
+        let m = f.settings.method;
+        let t = f.timings.relight_ms + f.timings.raster_ms;
+        match self.method_ms.iter_mut().find(|(k, _)| *k == m) {
+            Some(e) => e.1 = t,
+            None => self.method_ms.push((m, t)),
+        }
+        if let Some(msg) = &f.message {
+            self.status = msg.clone();
+        }
+        self.frames_received += 1;
+        self.last_lighting = Some(Instant::now());
+        self.frame = Some(f);
+    }
+}
