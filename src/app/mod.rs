@@ -136,7 +136,8 @@ impl eframe::App for VitrineApp {
         self.send_job();
         self.screenshots(&ctx);
         self.pass_ms = now.elapsed().as_secs_f64() * 1e3;
-        if !self.idle() {
+        // Poll for the lighting thread's answer (no answer comes once it has stopped).
+        if !self.idle() && self.lighting_running() {
             ctx.request_repaint_after(std::time::Duration::from_millis(15));
         }
     }

@@ -5,6 +5,7 @@
 use eframe::egui::{self, Color32, RichText, Vec2};
 
 use super::dialogs::Ask;
+use super::state::LightingThread;
 use super::views;
 use super::VitrineApp;
 use crate::relight::Method;
@@ -307,6 +308,12 @@ impl VitrineApp {
                             .desired_width(220.0)
                             .text(format!("board: {}", p.2)),
                     );
+                }
+            }
+            if let LightingThread::Stopped(why) = &self.lighting {
+                if *why != self.status {
+                    ui.label(RichText::new(why).color(Color32::from_rgb(235, 80, 70)));
+                    ui.separator();
                 }
             }
             ui.label(&self.status);

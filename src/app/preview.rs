@@ -93,7 +93,11 @@ impl VitrineApp {
             ui.painter().text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
-                "loading the artwork…",
+                if self.lighting_running() {
+                    "loading the artwork…"
+                } else {
+                    "no artwork: the lighting thread is not running (see the status bar)"
+                },
                 egui::FontId::proportional(16.0),
                 Color32::GRAY,
             );
@@ -221,12 +225,17 @@ impl VitrineApp {
             );
         }
         if !self.idle() {
+            let (words, colour) = if self.lighting_running() {
+                ("relighting…", Color32::from_rgb(255, 200, 90))
+            } else {
+                ("not relit: the lighting thread stopped", Color32::from_rgb(235, 80, 70))
+            };
             ui.painter().text(
                 rect.right_top() + Vec2::new(-8.0, 8.0),
                 egui::Align2::RIGHT_TOP,
-                "relighting…",
+                words,
                 egui::FontId::proportional(12.0),
-                Color32::from_rgb(255, 200, 90),
+                colour,
             );
         }
         response.on_hover_text("scroll to zoom, drag to pan; shift-drag moves the A/B split");

@@ -2,7 +2,7 @@
 //! lighting job depends on, sending jobs to the lighting thread and taking its replies.
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -39,6 +39,19 @@ pub(super) struct JobKey {
     exposure: Option<(bool, u64, u64)>,
 }
 
+/// The UI's ends of the lighting thread ([`worker`]), or why it is not running.
+pub(super) enum LightingThread {
+    /// Running: requests go to `tx`, replies come from `rx`.
+    Running {
+        /// Where artwork loads and lighting jobs go.
+        tx: Sender<Request>,
+        /// Where loaded artworks and lit frames come back.
+        rx: Receiver<Reply>,
+    },
+    /// Not running (it could not start, or it stopped): what the status bar says about it.
+    Stopped(String),
+}
+
 pub struct VitrineApp {
     pub editor: Editor,
     pub selected: Option<usize>,
@@ -50,8 +63,8 @@ pub struct VitrineApp {
     pub(super) split: f32,
     pub(super) zoom: f32,
     pub(super) pan: Vec2,
-    pub(super) tx: Sender<Request>,
-    pub(super) rx: Receiver<Reply>,
+    /// The lighting thread's channels, or why there is no thread.
+    pub(super) lighting: LightingThread,
     pub(super) artwork: Option<Arc<RtiFile>>,
     pub(super) artwork_path: PathBuf,
     pub(super) render_state: Option<egui_wgpu::RenderState>,
@@ -97,7 +110,10 @@ impl VitrineApp {
         let scene = opts.scene.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
         let editor = Editor::open(&scene).map_err(|e| e.to_string())?;
         let ctx = cc.egui_ctx.clone();
-        let (tx, rx) = worker::spawn(move || ctx.request_repaint());
+        let lighting = match worker::spawn(move || ctx.request_repaint()) {
+            Ok((tx, rx)) => LightingThread::Running { tx, rx },
+            Err(e) => LightingThread::Stopped(e.to_string()),
+        };
         let mut app = Self {
             editor,
             selected: None,
@@ -108,8 +124,7 @@ impl VitrineApp {
             split: 0.5,
             zoom: 1.0,
             pan: Vec2::ZERO,
-            tx,
-            rx,
+            lighting,
             artwork: None,
             artwork_path: PathBuf::new(),
             render_state: cc.wgpu_render_state.clone(),
@@ -147,14 +162,46 @@ impl VitrineApp {
             .artwork
             .or_else(|| app.editor.artwork_file())
             .unwrap_or_else(|| PathBuf::from(SAMPLE_ARTWORK));
+        if let LightingThread::Stopped(why) = &app.lighting {
+            log::error!("{why}");
+            app.status = why.clone();
+        }
         app.load_artwork(&art);
         Ok(app)
     }
 
     pub(super) fn load_artwork(&mut self, path: &Path) {
         self.artwork_path = path.to_path_buf();
-        let _ = self.tx.send(Request::Artwork(path.to_path_buf()));
-        self.status = format!("loading {}", path.display());
+        if self.request(Request::Artwork(path.to_path_buf())) {
+            self.status = format!("loading {}", path.display());
+        }
+    }
+
+    /// Send `r` to the lighting thread: false, with the failure logged and shown, where the
+    /// thread is not running.
+    fn request(&mut self, r: Request) -> bool {
+        let LightingThread::Running { tx, .. } = &self.lighting else { return false };
+        if tx.send(r).is_ok() {
+            return true;
+        }
+        self.lighting_stopped();
+        false
+    }
+
+    /// The lighting thread ended while the app runs (it only ends so by panicking): say so
+    /// once, in the log and the status bar, and stop talking to it.
+    fn lighting_stopped(&mut self) {
+        let why = "the lighting thread stopped (its panic message is on stderr): the preview \
+                   and readouts no longer change; save the scene and start Vitrine again"
+            .to_string();
+        log::error!("{why}");
+        self.status = why.clone();
+        self.lighting = LightingThread::Stopped(why);
+    }
+
+    /// The lighting thread is running (it started and has not stopped).
+    pub(super) fn lighting_running(&self) -> bool {
+        matches!(self.lighting, LightingThread::Running { .. })
     }
 
     /// No job in flight: the frame shown is for the current state.
@@ -226,12 +273,18 @@ impl VitrineApp {
             cpu_image: self.cpu_image(),
             export: self.export_next.take(),
         };
-        let _ = self.tx.send(Request::Light(Box::new(job)));
+        self.request(Request::Light(Box::new(job)));
         self.last_key = Some(key);
     }
 
     pub(super) fn receive(&mut self, ctx: &egui::Context) {
-        while let Ok(reply) = self.rx.try_recv() {
+        loop {
+            let LightingThread::Running { rx, .. } = &self.lighting else { return };
+            let reply = match rx.try_recv() {
+                Ok(reply) => reply,
+                Err(TryRecvError::Empty) => return,
+                Err(TryRecvError::Disconnected) => return self.lighting_stopped(),
+            };
             match reply {
                 Reply::Artwork(Ok(art)) => {
                     self.gpu_preview = false;

@@ -139,8 +139,20 @@ pub enum Reply {
     Frame(Box<Result<Frame, String>>),
 }
 
+/// The lighting thread could not be started: the system refused a new thread (out of
+/// memory, or at its limit of threads or processes).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "the lighting thread could not start ({0}): nothing can be lit; close other programs \
+     (the system is short of memory or threads) and start Vitrine again"
+)]
+pub struct SpawnError(#[source] std::io::Error);
+
 /// Start the thread; `notify` is called after every reply (the UI asks for a repaint).
-pub fn spawn(notify: impl Fn() + Send + 'static) -> (Sender<Request>, Receiver<Reply>) {
+/// Returns where requests go and where replies come from, or why the thread did not start.
+pub fn spawn(
+    notify: impl Fn() + Send + 'static,
+) -> Result<(Sender<Request>, Receiver<Reply>), SpawnError> {
     let (tx, rx) = std::sync::mpsc::channel::<Request>();
     let (reply_tx, reply_rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
@@ -180,8 +192,8 @@ pub fn spawn(notify: impl Fn() + Send + 'static) -> (Sender<Request>, Receiver<R
                 }
             }
         })
-        .ok();
-    (tx, reply_rx)
+        .map_err(SpawnError)?;
+    Ok((tx, reply_rx))
 }
 
 fn ms(t: Instant) -> f64 {
