@@ -11,6 +11,9 @@ use super::VitrineApp;
 use crate::scene::edit::PaletteItem;
 
 impl VitrineApp {
+    /// Ctrl+Z undoes, Ctrl+Shift+Z and Ctrl+Y redo, Ctrl+S saves, Ctrl+D duplicates and
+    /// Del deletes the selected fixture; while a text field has the keyboard, undo, redo
+    /// and Del are the field's own.
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
         use egui::{Key, KeyboardShortcut, Modifiers};
         let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
@@ -46,6 +49,7 @@ impl VitrineApp {
         }
     }
 
+    /// Undo the last step (Ctrl+Z); a selection past the fixtures left is dropped.
     pub fn undo(&mut self) {
         if self.editor.undo() {
             self.clamp_selection();
@@ -53,6 +57,7 @@ impl VitrineApp {
         }
     }
 
+    /// Redo the last undone step (Ctrl+Shift+Z, Ctrl+Y).
     pub fn redo(&mut self) {
         if self.editor.redo() {
             self.clamp_selection();
@@ -60,12 +65,15 @@ impl VitrineApp {
         }
     }
 
+    /// Forget a selection that no longer names a fixture.
     fn clamp_selection(&mut self) {
         if self.selected.is_some_and(|i| i >= self.editor.doc.fixtures.len()) {
             self.selected = None;
         }
     }
 
+    /// Validate and write the scene to its path (Ctrl+S); the status line says where, or
+    /// why not (the file is then untouched).
     pub fn save(&mut self) {
         self.status = match self.editor.save() {
             Ok(()) => format!("saved {}", self.editor.path.display()),
@@ -73,6 +81,7 @@ impl VitrineApp {
         };
     }
 
+    /// Duplicate the selected fixture (one undo step) and select the copy.
     pub(super) fn duplicate(&mut self) {
         if let Some(i) = self.selected {
             self.editor.checkpoint("duplicate");
@@ -81,6 +90,7 @@ impl VitrineApp {
         }
     }
 
+    /// Delete the selected fixture (one undo step).
     pub(super) fn delete(&mut self) {
         if let Some(i) = self.selected {
             self.editor.checkpoint("delete");
@@ -116,6 +126,7 @@ impl VitrineApp {
         }
     }
 
+    /// Add a fixture from the palette (one undo step) and select it.
     pub(super) fn add(&mut self, item: &PaletteItem) {
         self.editor.checkpoint("add");
         self.editor.end_gesture();

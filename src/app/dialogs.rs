@@ -24,6 +24,7 @@ pub(super) enum Ask {
 }
 
 impl Ask {
+    /// The dialog's window title.
     pub(super) fn title(&self) -> &'static str {
         match self {
             Self::OpenScene => "Open scene (.scene.json)",
@@ -40,6 +41,8 @@ impl Ask {
 }
 
 impl VitrineApp {
+    /// Do what the dialog `ask` asks with the typed `text` (a path or a name); the
+    /// status line says what was done or why not.
     pub(super) fn answer(&mut self, ask: Ask, text: String) {
         let path = PathBuf::from(text.trim());
         let result: Result<String, String> = (|| match ask {
@@ -149,6 +152,8 @@ impl VitrineApp {
         }
     }
 
+    /// Draw the open dialog (OK or Enter answers it, Cancel or its close button drops it)
+    /// and the save-or-discard prompt on quitting.
     pub(super) fn dialogs(&mut self, ctx: &egui::Context) {
         if let Some((ask, mut text)) = self.ask.take() {
             let mut open = true;
@@ -203,6 +208,7 @@ impl VitrineApp {
         }
     }
 
+    /// Close the window now, without asking again.
     pub(super) fn close(&mut self, ctx: &egui::Context) {
         self.allow_close = true;
         ctx.send_viewport_cmd(egui::ViewportCommand::Close);

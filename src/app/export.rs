@@ -11,7 +11,9 @@ use super::VitrineApp;
 
 /// A board being made on its own thread: (steps done, steps, what), and the outcome.
 pub(super) struct BoardExport {
+    /// (steps done, steps, what is being done), written by the board's thread.
     pub(super) progress: Arc<std::sync::Mutex<(usize, usize, String)>>,
+    /// What was written, or why not: one message when the thread ends.
     done: Receiver<Result<String, String>>,
 }
 
@@ -92,6 +94,8 @@ impl VitrineApp {
         self.board.is_none()
     }
 
+    /// Take the board thread's outcome into the status line when it comes; until then
+    /// look again every 100 ms.
     pub(super) fn poll_board(&mut self, ctx: &egui::Context) {
         let Some(b) = &self.board else { return };
         match b.done.try_recv() {

@@ -100,6 +100,9 @@ impl VitrineApp {
         }
     }
 
+    /// `AppOptions::screenshot`: once the first lit frame has been shown idle for five
+    /// passes, ask egui for a screenshot and write it as PNG; then close, with
+    /// `exit_after_screenshot`.
     pub(super) fn screenshots(&mut self, ctx: &egui::Context) {
         let Some(path) = self.screenshot.clone() else { return };
         if let Some(image) = self.shot.as_ref().and_then(|rx| rx.try_recv().ok()) {
@@ -135,12 +138,19 @@ impl VitrineApp {
 /// The synthetic drag's progress and what it measured, one entry per dragged frame.
 #[derive(Debug, Default)]
 pub(super) struct Autodrag {
+    /// Frames to drag for.
     frames: usize,
+    /// Frames dragged so far.
     done: usize,
+    /// When the drag began, and how many lit frames had arrived by then.
     start: Option<(Instant, u64)>,
+    /// Frame intervals seen while dragging (ms).
     intervals: Vec<f64>,
+    /// The lighting thread's time for the frame shown (ms).
     lighting: Vec<f64>,
+    /// The UI pass times (ms).
     passes: Vec<f64>,
+    /// The figures have been printed.
     reported: bool,
 }
 

@@ -9,6 +9,8 @@ use crate::scene::document::{
 };
 
 impl VitrineApp {
+    /// The selected fixture's rows; a drag or a typed value is one undo step per field
+    /// until the gesture ends.
     pub(super) fn inspector(&mut self, ui: &mut egui::Ui) {
         ui.heading("Inspector");
         let Some(i) = self.selected.filter(|i| *i < self.editor.doc.fixtures.len()) else {

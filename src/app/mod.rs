@@ -1,13 +1,20 @@
 //! The design app (feature `app`): eframe with the wgpu backend and egui.
 //!
-//! The UI thread only draws and edits: the document ([`crate::scene::edit::Editor`]), the plan and
-//! elevation ([`views`]), the inspector, presets, the environment panel and readouts. Every
-//! change sends a job to the lighting thread ([`worker`]), which rasterises, samples and
-//! sums; the finished frame's grid of sums is uploaded to the GPU preview
-//! ([`crate::gpu::preview`]) — the artwork's bytes went up once — and drawn in an egui paint
-//! callback with zoom, pan, exposure, the A/B split and the lux overlay as a uniform. Where
-//! there is no usable GPU, or for `per-light`, the lighting thread also makes the display
-//! image on the CPU and the preview shows it as a texture.
+//! The UI thread only draws and edits: the document ([`crate::scene::edit::Editor`]), the
+//! plan and elevation ([`views`]), the inspector, presets, the environment panel and
+//! readouts. Every change sends a job to the lighting thread ([`worker`]), which
+//! rasterises, samples and sums; the finished frame's grid of sums is uploaded to the GPU
+//! preview ([`crate::gpu::preview`]) — the artwork's bytes went up once — and drawn in an
+//! egui paint callback with zoom, pan, exposure, the A/B split and the lux overlay as a
+//! uniform. Where there is no usable GPU, or for `per-light`, the lighting thread also
+//! makes the display image on the CPU and the preview shows it as a texture.
+//!
+//! The files, each one part of [`VitrineApp`]: this one starts the window ([`run`]) and
+//! lays out a UI pass; `state` holds the app's state, sends jobs and takes replies;
+//! `commands` the edits (undo, save, duplicate, import, presets); `dialogs` the typed
+//! answers and the quit prompt; `inspector`, `panels` and `preview` draw; `export` makes
+//! boards on their own thread; `hooks` are the measurement hooks (frame intervals,
+//! synthetic drag, screenshots).
 
 mod commands;
 mod dialogs;
@@ -60,9 +67,12 @@ impl log::Log for StderrLog {
     fn flush(&self) {}
 }
 
+/// The logger [`run`] installs (tests install their own).
 static LOGGER: StderrLog = StderrLog;
 
-/// Open the app window (blocks until it closes).
+/// Open the app window on `opts` and block until it closes. The error names the scene
+/// that could not be opened, or why there is no window (without a display: run under
+/// Xvfb).
 pub fn run(opts: AppOptions) -> Result<(), String> {
     if log::set_logger(&LOGGER).is_ok() {
         log::set_max_level(log::LevelFilter::Warn);
@@ -98,6 +108,8 @@ pub fn run(opts: AppOptions) -> Result<(), String> {
 }
 
 impl eframe::App for VitrineApp {
+    /// One UI pass: measure, take replies, keys and close requests, draw every panel,
+    /// then send a job if the state changed.
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         let now = Instant::now();

@@ -13,6 +13,7 @@ use crate::scene::edit::PaletteItem;
 use crate::scene::lux::thousands;
 
 impl VitrineApp {
+    /// File and Edit menus, the scene's name and whether it is unsaved.
     pub(super) fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
@@ -73,6 +74,7 @@ impl VitrineApp {
         });
     }
 
+    /// A button per palette fixture and one for a fixture from an IES file.
     pub(super) fn palette(&mut self, ui: &mut egui::Ui) {
         ui.heading("Palette");
         ui.horizontal_wrapped(|ui| {
@@ -91,6 +93,8 @@ impl VitrineApp {
         });
     }
 
+    /// The presets to switch between, save as new, rename and delete, and the A/B split
+    /// with its B side.
     pub(super) fn presets(&mut self, ui: &mut egui::Ui) {
         ui.heading("Presets");
         let names = self.editor.preset_names();
@@ -136,6 +140,9 @@ impl VitrineApp {
         });
     }
 
+    /// Side A's environment map with its sampled lights, and the lighting settings:
+    /// method (with its last light-preparation time), light count, merge angle, sampler,
+    /// map height, grid and bounce; the last frame's timings.
     pub(super) fn environment(&mut self, ui: &mut egui::Ui) {
         ui.heading("Environment at the artwork");
         if let Some(t) = &self.map_texture {
@@ -225,6 +232,8 @@ impl VitrineApp {
         }
     }
 
+    /// Per side: the artwork's illuminance (centre, min, max, in lux), uniformity, annual
+    /// exposure (lx·h per year), the CIE 157 verdict, the fixtures on and their power (W).
     pub(super) fn readouts(&mut self, ui: &mut egui::Ui) {
         ui.heading("Readouts");
         let Some(f) = &self.frame else {
@@ -277,6 +286,8 @@ impl VitrineApp {
         }
     }
 
+    /// Frame interval, UI pass and lighting times, the preview's adapter, the board's
+    /// progress, a stopped lighting thread, and the status line.
     pub(super) fn status_bar(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             match self.frame_interval() {
@@ -344,6 +355,8 @@ impl VitrineApp {
     }
 }
 
+/// The CIE 157 verdict of a report, in words and its colour (red over, amber near,
+/// green within).
 fn verdict(r: &crate::scene::lux::LuxReport) -> (Color32, &'static str) {
     use crate::scene::lux::Verdict;
     let v = r.verdict();

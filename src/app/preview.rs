@@ -45,6 +45,8 @@ impl egui_wgpu::CallbackTrait for PreviewCallback {
 }
 
 impl VitrineApp {
+    /// The exposure, overlay and zoom bar, then the artwork: through the GPU preview's paint
+    /// callback where it can draw the method, else the lighting thread's CPU images.
     pub(super) fn preview(&mut self, ui: &mut egui::Ui) {
         ui.horizontal_wrapped(|ui| {
             ui.label("Exposure");

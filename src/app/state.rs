@@ -21,21 +21,30 @@ use crate::rti::RtiFile;
 use crate::scene::edit::Editor;
 use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
 
+/// The preview's exposure controls.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct ExposureUi {
     /// Locked: `lux` shows as the capture's level whatever the lighting; unlocked, the
     /// artwork centre does, shifted by `ev`.
     pub(super) locked: bool,
+    /// The illuminance (lux) that shows at the capture's brightness while locked; 150 lx
+    /// to start (CIE 157 allows an oil painting 50 lx, a low-responsivity object 200 lx).
     pub(super) lux: f64,
+    /// Exposure offset of the unlocked view in stops (EV); +1 shows twice as bright.
     pub(super) ev: f64,
 }
 
 /// What a job depends on, so an unchanged state sends none.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct JobKey {
+    /// [`Editor::generation`]: bumped by every edit of the document.
     generation: u64,
+    /// The presets of the sides (A, and B when splitting).
     sides: Vec<Option<String>>,
+    /// The preview's lighting settings.
     settings: Settings,
+    /// The exposure as (locked, lux bits, EV bits), only where the image is made on the
+    /// CPU (the GPU preview applies the exposure itself, without a job).
     exposure: Option<(bool, u64, u64)>,
 }
 
@@ -52,60 +61,100 @@ pub(super) enum LightingThread {
     Stopped(String),
 }
 
+/// The design app: the document being edited, the view of it, and the UI's side of the
+/// lighting thread. eframe runs it ([`super::run`]); tests drive it headless in
+/// egui_kittest and read its public fields.
 pub struct VitrineApp {
+    /// The scene being edited, with its undo history and active preset.
     pub editor: Editor,
+    /// The selected fixture (an index into the document's fixtures).
     pub selected: Option<usize>,
+    /// How the preview relights: method, sampling, map height, grid, bounce.
     pub settings: Settings,
+    /// The exposure controls above the preview.
     pub(super) exposure: ExposureUi,
+    /// The lux false-colour overlay is on (GPU preview only).
     pub overlay: bool,
-    /// The B side of the split view.
+    /// The B side of the split view: `None` no split, `Some(None)` the scene as saved,
+    /// `Some(Some(name))` a preset.
     pub compare: Option<Option<String>>,
+    /// Where the A/B split sits across the preview, 0 (left edge) to 1 (right edge).
     pub(super) split: f32,
+    /// Preview zoom: 1 fits the artwork to the panel; 0.1 to 64.
     pub(super) zoom: f32,
+    /// Preview pan from the centred position, in points.
     pub(super) pan: Vec2,
     /// The lighting thread's channels, or why there is no thread.
     pub(super) lighting: LightingThread,
+    /// The artwork loaded by the lighting thread (`None` until it answers).
     pub(super) artwork: Option<Arc<RtiFile>>,
+    /// The artwork file asked for last (shown in the status line).
     pub(super) artwork_path: PathBuf,
+    /// eframe's wgpu device, queue and renderer (`None` without a GPU).
     pub(super) render_state: Option<egui_wgpu::RenderState>,
     /// The GPU preview is drawing (renderer built for this artwork).
     pub gpu_preview: bool,
-    /// The last finished frame and how many have arrived.
+    /// The last finished frame.
     pub frame: Option<Frame>,
+    /// How many frames have arrived from the lighting thread since the app started.
     pub frames_received: u64,
+    /// What the last job sent depended on (`None`: send one).
     pub(super) last_key: Option<JobKey>,
     /// Generation of the last job sent, and of the frame shown.
     pub(super) sent: u64,
+    /// The CPU images of the sides (A, B), where the lighting thread made them.
     pub(super) textures: Vec<egui::TextureHandle>,
+    /// Side A's environment map with its sampled lights, for the environment panel.
     pub(super) map_texture: Option<egui::TextureHandle>,
+    /// The last light preparation time of each method tried (ms), shown beside it.
     pub(super) method_ms: Vec<(Method, f64)>,
+    /// The status line: what the last action did, or why it failed.
     pub status: String,
+    /// The open dialog and the text typed into it.
     pub(super) ask: Option<(Ask, String)>,
+    /// The save-or-discard prompt is open.
     pub(super) quit_prompt: bool,
+    /// The user chose to close: the next close request is not intercepted.
     pub(super) allow_close: bool,
+    /// Where the plan drew each fixture last frame (for tests).
     pub drawn: views::Drawn,
-    /// The preview's rectangle last frame (points), and the artwork's within it.
+    /// The preview's rectangle last frame (points).
     pub preview_rect: Option<egui::Rect>,
+    /// The artwork's rectangle within the preview last frame (points), zoom and pan
+    /// applied.
     pub artwork_rect: Option<egui::Rect>,
-    /// Frame intervals while frames come back to back (ms), and the UI pass's own time.
+    /// Frame intervals while frames come back to back (ms), the last 60.
     pub(super) intervals: std::collections::VecDeque<f64>,
+    /// The last UI pass's own time (ms).
     pub(super) pass_ms: f64,
+    /// When the last UI pass began.
     pub(super) last_ui: Option<Instant>,
-    /// When the last lighting frame arrived, and whether the adapter is a CPU one (the
-    /// preview then drafts at half resolution while the lighting changes).
+    /// When the last lighting frame arrived.
     pub(super) last_lighting: Option<Instant>,
+    /// The adapter is a CPU one (the preview then drafts at half resolution while the
+    /// lighting changes).
     pub(super) software_adapter: bool,
     /// `AppOptions::autodrag`: frames left, and what was measured.
     pub(super) autodrag: Option<Autodrag>,
+    /// `AppOptions::screenshot`: where the window's screenshot goes, until written.
     pub(super) screenshot: Option<PathBuf>,
+    /// `AppOptions::exit_after_screenshot`.
     pub(super) exit_after_screenshot: bool,
+    /// Idle lit frames counted before asking for the screenshot (asked at the fifth).
     pub(super) screenshot_sent: u32,
+    /// Where the requested screenshot arrives.
     pub(super) shot: Option<Receiver<Arc<egui::ColorImage>>>,
+    /// A PNG export to ride on the next job (side A at the artwork's resolution).
     pub(super) export_next: Option<PathBuf>,
+    /// The board being made, if any.
     pub(super) board: Option<BoardExport>,
 }
 
 impl VitrineApp {
+    /// The app on `opts.scene` (the bundled default scene when `None`) with its artwork
+    /// (`opts.artwork`, else the scene's, else the bundled sample), and the lighting
+    /// thread started. An unreadable or invalid scene is an error; a lighting thread that
+    /// cannot start is not: the app opens and says so in its status line.
     pub fn new(cc: &eframe::CreationContext<'_>, opts: AppOptions) -> Result<Self, String> {
         let scene = opts.scene.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
         let editor = Editor::open(&scene).map_err(|e| e.to_string())?;
@@ -170,6 +219,7 @@ impl VitrineApp {
         Ok(app)
     }
 
+    /// Ask the lighting thread to load the RTI at `path` as the artwork.
     pub(super) fn load_artwork(&mut self, path: &Path) {
         self.artwork_path = path.to_path_buf();
         if self.request(Request::Artwork(path.to_path_buf())) {
@@ -211,6 +261,7 @@ impl VitrineApp {
             && self.last_key.as_ref().is_some_and(|k| *k == self.job_key())
     }
 
+    /// The presets lit: the active one (A), and B when splitting.
     fn sides(&self) -> Vec<Option<String>> {
         let mut s = vec![self.editor.preset.clone()];
         if let Some(b) = &self.compare {
@@ -219,10 +270,13 @@ impl VitrineApp {
         s
     }
 
+    /// The lighting thread must make the display image (no GPU preview, or `per-light`,
+    /// which has no sums for it).
     fn cpu_image(&self) -> bool {
         !self.gpu_preview || self.settings.method == Method::PerLight
     }
 
+    /// What a job for the current state depends on.
     fn job_key(&self) -> JobKey {
         JobKey {
             generation: self.editor.generation,
@@ -250,6 +304,8 @@ impl VitrineApp {
         (c > 0.0).then(|| c * 2f64.powf(-self.exposure.ev))
     }
 
+    /// Send a job for the current state unless the last one was for it (or there is no
+    /// artwork yet); a pending PNG export rides on it.
     pub(super) fn send_job(&mut self) {
         let key = self.job_key();
         if self.last_key.as_ref() == Some(&key) && self.export_next.is_none() {
@@ -277,6 +333,8 @@ impl VitrineApp {
         self.last_key = Some(key);
     }
 
+    /// Take every reply waiting from the lighting thread: a loaded artwork (building the
+    /// GPU preview for it), a frame, or an error for the status line.
     pub(super) fn receive(&mut self, ctx: &egui::Context) {
         loop {
             let LightingThread::Running { rx, .. } = &self.lighting else { return };
@@ -330,6 +388,8 @@ impl VitrineApp {
         }
     }
 
+    /// Show a finished frame: its lighting to the GPU preview, its CPU images and map as
+    /// textures, its timings and message.
     fn show_frame(&mut self, ctx: &egui::Context, f: Frame) {
         if let (Some(l), Some(rs)) = (&f.lighting, &self.render_state) {
             if self.gpu_preview {

@@ -45,7 +45,9 @@ impl Xform {
 /// Screen positions of the fixtures drawn last frame (for tests and hit lists).
 #[derive(Debug, Clone, Default)]
 pub struct Drawn {
+    /// Each fixture's id and the centre of its symbol in the plan (screen points).
     pub fixtures: Vec<(String, Pos2)>,
+    /// Each track light's id and its aim handle in the plan (screen points).
     pub aim_handles: Vec<(String, Pos2)>,
 }
 
@@ -114,7 +116,9 @@ fn metre_grid(painter: &egui::Painter, x: &Xform, min: (f64, f64), max: (f64, f6
 /// What a view asks the app to do.
 #[derive(Debug, Default)]
 pub struct Events {
+    /// The fixture clicked or grabbed this frame, if any: the app selects it.
     pub selected: Option<usize>,
+    /// The document was edited this frame (a fixture or aim handle dragged).
     pub changed: bool,
 }
 

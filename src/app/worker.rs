@@ -17,7 +17,8 @@ use crate::scene::document::SceneFile;
 use crate::scene::lux::LuxReport;
 use crate::scene::Scene;
 
-/// Lux grid of the overlay and readouts, per side.
+/// Points per side of the lux grid across the artwork for the overlay and readouts
+/// (12 × 12 per side of the split).
 pub const LUX_GRID: usize = 12;
 
 /// How the preview relights: the app's live choices, handed to the one lighting pipeline
@@ -73,13 +74,18 @@ impl Settings {
     }
 }
 
+/// One lighting request: a copy of the document and everything the frame depends on.
 #[derive(Debug, Clone)]
 pub struct Job {
+    /// Counts the jobs sent, so the UI knows which state a frame answers.
     pub generation: u64,
+    /// The scene document as edited (unsaved edits included).
     pub doc: SceneFile,
+    /// Where the document lives: its relative file references resolve from here.
     pub path: PathBuf,
     /// The presets to light (A, and B for the split view); `None` is the scene as saved.
     pub sides: Vec<Option<String>>,
+    /// The method, sampling, map and grid choices of the preview.
     pub settings: Settings,
     /// For the CPU image (per-light, or no GPU): the display exposure.
     pub exposure: Exposure,
@@ -90,15 +96,22 @@ pub struct Job {
     pub export: Option<PathBuf>,
 }
 
+/// What the UI asks of the lighting thread; of each kind only the newest queued is done.
 pub enum Request {
+    /// Load this RTI file (PTM or HSH) as the artwork; lighting jobs wait for it.
     Artwork(PathBuf),
+    /// Light the loaded artwork for this job.
     Light(Box<Job>),
 }
 
 /// One lit state.
 #[derive(Debug, Clone)]
 pub struct Side {
+    /// The preset lit (`None`: the scene as saved).
     pub preset: Option<String>,
+    /// Illuminance across the artwork on a [`LUX_GRID`] × [`LUX_GRID`] grid, its
+    /// uniformity, annual exposure and CIE 157 verdict (lux; the palette's 24° spot of
+    /// 2 600 cd gives about 360 lx undimmed from 2.5 m at 30° incidence).
     pub lux: LuxReport,
     /// The artwork centre's illuminance over `E_c` by the environment (for auto exposure).
     pub centre_ratio: f64,
@@ -106,36 +119,55 @@ pub struct Side {
     pub lights: Vec<DirLight>,
     /// The centre node's map tone-mapped with the lights as dots: width, height, RGB.
     pub map_plot: (usize, usize, Vec<u8>),
+    /// Fixtures switched on and not dimmed to zero under this preset.
     pub fixtures_on: usize,
+    /// Electrical power of the fixtures on, dimmed, in watts (a 12 W LED spot at half
+    /// dimming counts 6 W); fixtures that state no power count nothing.
     pub power_w: f64,
     /// RGBA8 at the artwork's resolution, when the job asked for CPU images.
     pub image: Option<Arc<Vec<u8>>>,
 }
 
+/// Where a frame's time went on the lighting thread, in milliseconds, summed over sides.
 #[derive(Debug, Clone, Default)]
 pub struct Timings {
+    /// Rasterising the scene into the K × K environment maps (ms).
     pub raster_ms: f64,
-    /// Sampling and sums (or the per-light image).
+    /// Sampling and sums (or the per-light image), in ms.
     pub relight_ms: f64,
+    /// The lux figures of the readouts and overlay (ms).
     pub lux_ms: f64,
+    /// The whole job, scene validation and exports included (ms).
     pub total_ms: f64,
 }
 
+/// The lighting thread's answer to a [`Job`]: every side lit, and what the preview needs.
 #[derive(Debug, Clone)]
 pub struct Frame {
+    /// The [`Job::generation`] this answers.
     pub generation: u64,
+    /// The settings asked for (the method shown may differ: see `message`).
     pub settings: Settings,
+    /// One per side of the job, A first.
     pub sides: Vec<Side>,
+    /// K of the K × K grid of environments used.
     pub k: usize,
     /// Nodes and lux for the GPU preview (sum-based methods).
     pub lighting: Option<Lighting>,
+    /// Where the time went.
     pub timings: Timings,
+    /// `E_c`: the illuminance at normal incidence (lux) that the capture's light gave,
+    /// which shows at the capture's brightness (the scene's figure, else 1: relative).
     pub capture_lux: f64,
+    /// A note for the status line: an export written, or a method that does not apply.
     pub message: Option<String>,
 }
 
+/// What the lighting thread answers; each reply is followed by a call of `notify`.
 pub enum Reply {
+    /// The artwork of a [`Request::Artwork`], or why it could not be loaded.
     Artwork(Result<Arc<RtiFile>, String>),
+    /// The frame of a [`Request::Light`], or why the scene could not be lit.
     Frame(Box<Result<Frame, String>>),
 }
 

@@ -27,20 +27,32 @@ const LIBRARY: &str = include_str!("../../scenes/fixtures.json");
 /// What the palette adds.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PaletteItem {
+    /// LED track spot, 10° beam (20° field), 12 000 cd peak, 3 000 K, 12 W: a small
+    /// object picked out from 3 m.
     Spot10,
+    /// LED track spot, 24° beam (42° field), 2 600 cd peak, 3 000 K, 12 W: a painting's
+    /// usual key light.
     Spot24,
+    /// LED track flood, 36° beam (60° field), 1 200 cd peak, 3 000 K, 12 W.
     Spot36,
+    /// LED wall-washer on the track, 80° beam (120° field), 700 cd peak, 3 500 K, 20 W:
+    /// even light over a whole wall.
     WallWasher,
+    /// LED panel 0.6 m × 0.6 m on the ceiling, 3 000 cd/m², 4 000 K, 30 W.
     Panel,
+    /// Diffusing roof light 1.2 m × 1.2 m, transmittance 0.6, under a CIE overcast sky of
+    /// 10 000 lx horizontal.
     Skylight,
     /// A track fixture with this IES file's photometry.
     Ies(PathBuf),
 }
 
 impl PaletteItem {
+    /// The palette's buttons, in order: every item but [`PaletteItem::Ies`].
     pub const BUILT_IN: [PaletteItem; 6] =
         [Self::Spot10, Self::Spot24, Self::Spot36, Self::WallWasher, Self::Panel, Self::Skylight];
 
+    /// The button's label and the new fixture's name ("Spot 24°", "IES file.ies").
     pub fn label(&self) -> String {
         match self {
             Self::Spot10 => "Spot 10°".into(),
@@ -53,6 +65,8 @@ impl PaletteItem {
         }
     }
 
+    /// The entry of the bundled library it copies (an IES item takes the 24° spot's
+    /// aperture, colour and power).
     fn library_id(&self) -> &'static str {
         match self {
             Self::Spot10 => "track-spot-10",
@@ -66,6 +80,7 @@ impl PaletteItem {
     }
 }
 
+/// One undo step: the document and which preset was active.
 #[derive(Debug, Clone, PartialEq)]
 struct State {
     doc: SceneFile,
@@ -75,6 +90,8 @@ struct State {
 /// A scene being edited.
 #[derive(Debug, Clone)]
 pub struct Editor {
+    /// The document as it stands now, unsaved edits included; edit it directly only
+    /// after [`Self::checkpoint`].
     pub doc: SceneFile,
     /// Where it is saved; relative references in it resolve from here.
     pub path: PathBuf,
@@ -94,6 +111,7 @@ pub struct Editor {
 const HISTORY: usize = 200;
 
 impl Editor {
+    /// Load and validate the scene at `path` for editing; it counts as saved.
     pub fn open(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
         Ok(Self::new(path.to_path_buf(), scene.document, true))
@@ -123,6 +141,7 @@ impl Editor {
         }
     }
 
+    /// The current undo state.
     fn state(&self) -> State {
         State { doc: self.doc.clone(), preset: self.preset.clone() }
     }
@@ -141,10 +160,13 @@ impl Editor {
         self.generation += 1;
     }
 
+    /// The gesture is over (a drag released, a field left): the next checkpoint, even of
+    /// the same name, starts a new undo step.
     pub fn end_gesture(&mut self) {
         self.gesture = None;
     }
 
+    /// Go to undo state `s` (an active preset that no longer exists is dropped).
     fn restore(&mut self, s: State) {
         self.doc = s.doc;
         self.preset = s.preset.filter(|p| self.doc.presets.iter().any(|q| &q.name == p));
@@ -157,14 +179,17 @@ impl Editor {
         self.undo.len()
     }
 
+    /// There is a step to undo.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
     }
 
+    /// There is a step to redo (nothing was edited since the last undo).
     pub fn can_redo(&self) -> bool {
         !self.redo.is_empty()
     }
 
+    /// Go back one step (the document and the active preset); false when there is none.
     pub fn undo(&mut self) -> bool {
         let Some(s) = self.undo.pop() else { return false };
         self.redo.push(self.state());
@@ -172,6 +197,7 @@ impl Editor {
         true
     }
 
+    /// Go forward one undone step; false when there is none.
     pub fn redo(&mut self) -> bool {
         let Some(s) = self.redo.pop() else { return false };
         self.undo.push(self.state());
@@ -179,6 +205,7 @@ impl Editor {
         true
     }
 
+    /// The document differs from what was last saved (or opened) at [`Self::path`].
     pub fn unsaved(&self) -> bool {
         self.doc != self.saved
     }
@@ -191,6 +218,8 @@ impl Editor {
         Ok(())
     }
 
+    /// [`Self::save`] to `path`, which becomes the document's path; on failure the path
+    /// stays what it was.
     pub fn save_as(&mut self, path: &Path) -> Result<(), SceneError> {
         let old = std::mem::replace(&mut self.path, path.to_path_buf());
         let r = self.save();
@@ -209,31 +238,38 @@ impl Editor {
         }
     }
 
+    /// The index of the fixture with id `id`.
     pub fn index_of(&self, id: &str) -> Option<usize> {
         self.doc.fixtures.iter().position(|f| f.id == id)
     }
 
+    /// The active preset's entry for fixture `i`, if it has one.
     fn preset_entry(&self, i: usize) -> Option<&PresetFixtureFile> {
         let p = self.preset.as_ref()?;
         let id = &self.doc.fixtures.get(i)?.id;
         self.doc.presets.iter().find(|q| &q.name == p)?.fixtures.get(id)
     }
 
+    /// The active preset's entry for fixture `i`, made if missing; `None` with no
+    /// active preset.
     fn preset_entry_mut(&mut self, i: usize) -> Option<&mut PresetFixtureFile> {
         let p = self.preset.clone()?;
         let id = self.doc.fixtures.get(i)?.id.clone();
         Some(self.doc.presets.iter_mut().find(|q| q.name == p)?.fixtures.entry(id).or_default())
     }
 
-    /// On, under the active preset.
+    /// Fixture `i` is switched on under the active preset (where the preset says nothing
+    /// of it, as the layout says).
     pub fn on(&self, i: usize) -> bool {
         self.preset_entry(i).and_then(|e| e.on).unwrap_or(self.doc.fixtures[i].on)
     }
 
+    /// Fixture `i`'s dimming under the active preset, 0 (off) to 1 (full output).
     pub fn dimming(&self, i: usize) -> f64 {
         self.preset_entry(i).and_then(|e| e.dimming).unwrap_or(self.doc.fixtures[i].dimming)
     }
 
+    /// Switch fixture `i` on or off: in the active preset, else in the layout.
     pub fn set_on(&mut self, i: usize, on: bool) {
         match self.preset_entry_mut(i) {
             Some(e) => e.on = Some(on),
@@ -241,6 +277,8 @@ impl Editor {
         }
     }
 
+    /// Dim fixture `i` to `d` (clamped to 0..=1 of full output): in the active preset,
+    /// else in the layout.
     pub fn set_dimming(&mut self, i: usize, d: f64) {
         let d = d.clamp(0.0, 1.0);
         match self.preset_entry_mut(i) {
@@ -278,6 +316,7 @@ impl Editor {
         }
     }
 
+    /// A track light's aim under the active preset.
     fn aim_file(&self, i: usize) -> Option<&AimFile> {
         let LightFile::Track(t) = &self.doc.fixtures.get(i)?.light else { return None };
         Some(self.preset_entry(i).and_then(|e| e.aim.as_ref()).unwrap_or(&t.aim))
@@ -329,6 +368,7 @@ impl Editor {
         ((self.ceiling() - self.doc.artwork.center[1]).max(0.0)) * 30f64.to_radians().tan()
     }
 
+    /// `stem` made id-safe with the first free `-n` suffix.
     fn unique_id(&self, stem: &str) -> String {
         let stem: String = stem
             .chars()
@@ -449,6 +489,7 @@ impl Editor {
         }
     }
 
+    /// The scene's presets by name, in file order.
     pub fn preset_names(&self) -> Vec<String> {
         self.doc.presets.iter().map(|p| p.name.clone()).collect()
     }
@@ -480,6 +521,8 @@ impl Editor {
         Ok(())
     }
 
+    /// Rename preset `old` to `new` (trimmed), keeping it active if it was; refused for
+    /// an empty name, a name taken by another preset, or no preset `old`.
     pub fn rename_preset(&mut self, old: &str, new: &str) -> Result<(), String> {
         let new = new.trim();
         if new.is_empty() {
@@ -501,6 +544,7 @@ impl Editor {
         Ok(())
     }
 
+    /// Remove preset `name`; if it was active, the scene as saved becomes active.
     pub fn delete_preset(&mut self, name: &str) {
         self.doc.presets.retain(|p| p.name != name);
         if self.preset.as_deref() == Some(name) {
