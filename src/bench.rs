@@ -485,8 +485,8 @@ pub struct AppBench {
 /// (`repeats` or more); an error where the default scene or sample artwork cannot be read.
 #[cfg(feature = "app")]
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
-    use crate::app::edit::{Editor, PaletteItem};
     use crate::app::worker::{light, Job, Settings};
+    use crate::scene::edit::{Editor, PaletteItem};
     let mut ed =
         Editor::open(std::path::Path::new(crate::DEFAULT_SCENE)).map_err(|e| e.to_string())?;
     let kinds =
