@@ -28,8 +28,6 @@
 //! - [`stats`]: medians, quantiles and repeated timing for every figure quoted.
 #![warn(missing_docs)]
 
-#![warn(missing_docs)]
-
 /// The bundled default scene: the sample artwork in a small gallery lit by two spots.
 pub const DEFAULT_SCENE: &str =
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/a-small-gallery.scene.json");
