@@ -10,11 +10,11 @@ use rand::{Rng, SeedableRng};
 use vitrine::envmap::LatLong;
 use vitrine::gpu::relight::ParamsGpu;
 use vitrine::gpu::{shaders, GpuContext, GpuRelighter};
+use vitrine::relight::display::display_image;
 use vitrine::relight::fast::{relight_pixel, LrgbKernel};
 use vitrine::relight::frame::ArtworkFrame;
-use vitrine::relight::display::display_image;
-use vitrine::relight::weights::Weights;
 use vitrine::relight::sums::Sums;
+use vitrine::relight::weights::Weights;
 use vitrine::rti::ptm::{Ptm, PtmFormat, PtmVersion};
 use vitrine::rti::{Encoding, Rti};
 

@@ -11,8 +11,8 @@ use wgpu::util::DeviceExt;
 
 use super::relight::words;
 use super::GpuError;
-use crate::relight::weights::Weights;
 use crate::relight::sums::Sums;
+use crate::relight::weights::Weights;
 use crate::rti::{Encoding, PtmFormat, Rti};
 
 /// Terms per channel the shader holds (HSH of order 4).
