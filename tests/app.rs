@@ -46,22 +46,6 @@ fn errors() -> Vec<String> {
         .collect()
 }
 
-/// The bundled default scene copied with its library and artwork into a temporary folder,
-/// so that saving touches nothing of the repository.
-fn scene_copy(dir: &Path) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    std::fs::create_dir_all(dir.join("artworks")).unwrap();
-    for f in [
-        "a-small-gallery.scene.json",
-        "fixtures.json",
-        "artworks/gilded-icon.ptm",
-        "artworks/gilded-icon.ptm.json",
-    ] {
-        std::fs::copy(root.join(f), dir.join(f)).unwrap();
-    }
-    dir.join("a-small-gallery.scene.json")
-}
-
 fn harness(scene: PathBuf) -> Harness<'static, VitrineApp> {
     if log::set_logger(&CAPTURE).is_ok() {
         log::set_max_level(log::LevelFilter::Warn);
@@ -130,7 +114,7 @@ fn lit_pixels(p: &[u8]) -> usize {
 #[test]
 fn drag_a_fixture_and_switch_presets_as_a_user_would() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = scene_copy(dir.path());
+    let scene = common::default_scene_copy(dir.path());
     let mut h = harness(scene.clone());
     settle(&mut h);
     assert!(h.state().gpu_preview, "the preview should draw on the GPU ({})", h.state().status);
@@ -254,7 +238,7 @@ fn drag_a_fixture_and_switch_presets_as_a_user_would() {
 #[test]
 fn the_board_export_runs_beside_the_lighting_and_writes_every_preset() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(scene_copy(dir.path()));
+    let mut h = harness(common::default_scene_copy(dir.path()));
     settle(&mut h);
     // An unsaved edit goes onto the board: dim the first fixture in the scene as saved.
     h.state_mut().editor.checkpoint("dim");
@@ -296,7 +280,7 @@ fn the_board_export_runs_beside_the_lighting_and_writes_every_preset() {
 #[test]
 fn palette_adds_every_fixture_kind_and_the_scene_still_lights() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(scene_copy(dir.path()));
+    let mut h = harness(common::default_scene_copy(dir.path()));
     settle(&mut h);
     let n0 = h.state().editor.doc.fixtures.len();
     for label in ["Spot 10°", "Spot 24°", "Flood 36°", "Wall-washer", "LED panel", "Skylight"] {
@@ -361,7 +345,7 @@ fn import_a_gltf_room_and_open_another_rti() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(scene_copy(dir.path()));
+    let mut h = harness(common::default_scene_copy(dir.path()));
     settle(&mut h);
     h.state_mut().import_gltf(&gltf);
     assert!(h.state().status.starts_with("imported"), "{}", h.state().status);

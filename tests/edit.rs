@@ -3,25 +3,11 @@
 //! edit`). The app driving the same editor through its UI is in `tests/app.rs`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use vitrine::scene::edit::{Editor, PaletteItem};
-
-/// The bundled default scene copied with its library and artwork into a temporary folder,
-/// so that saving touches nothing of the repository (the same copy as `tests/app.rs`'s).
-fn scene_copy(dir: &Path) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    std::fs::create_dir_all(dir.join("artworks")).unwrap();
-    for f in [
-        "a-small-gallery.scene.json",
-        "fixtures.json",
-        "artworks/gilded-icon.ptm",
-        "artworks/gilded-icon.ptm.json",
-    ] {
-        std::fs::copy(root.join(f), dir.join(f)).unwrap();
-    }
-    dir.join("a-small-gallery.scene.json")
-}
 
 /// The editor without a window: presets take on/dim/aim edits, the layout takes moves,
 /// one gesture is one undo step, every palette kind (and an IES fixture) validates and
@@ -29,7 +15,7 @@ fn scene_copy(dir: &Path) -> PathBuf {
 #[test]
 fn editor_presets_undo_palette_and_saves() {
     let dir = tempfile::tempdir().unwrap();
-    let path = scene_copy(dir.path());
+    let path = common::default_scene_copy(dir.path());
     let mut ed = Editor::open(&path).unwrap();
     let left = ed.index_of("spot-left").unwrap();
     // As saved, dimming edits the layout.

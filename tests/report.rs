@@ -163,11 +163,15 @@ fn the_synthetic_capture_reports_model_error_for_ptm_and_hsh() {
 #[test]
 fn every_stiff_case_is_finite_and_within_its_bound() {
     let cases = stiff::all();
-    assert!(cases.len() >= 19, "{}", cases.len());
+    assert!(cases.len() >= 29, "{}", cases.len());
     // The bounds this test holds each case to, stated here (not read from the case): by
     // the start of its name, the largest error the case may show.
     let bound_of = |name: &str| -> f64 {
-        let table: [(&str, f64); 11] = [
+        let table: [(&str, f64); 13] = [
+            // Sky quadrature against Lambert's formula, openings of any size.
+            ("opening ", 1e-6),
+            // Within one of the 64 points the sun's disc is sampled at.
+            ("the sun's disc", 1.0 / 64.0),
             ("sun 1e", if name.ends_with("moments") { 1e-4 } else { 2e-2 }),
             // Behind the plane a light must give exactly nothing.
             ("one light at 90.1°", 0.0),

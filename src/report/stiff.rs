@@ -529,6 +529,89 @@ fn coplanar(out: &mut Vec<StiffCase>) {
     ));
 }
 
+/// A square opening of side `side` (metres) in a horizontal plane `height` above the
+/// origin, its centre `offset` along +x, as its four corners.
+fn square_opening(side: f64, height: f64, offset: f64) -> Vec<DVec3> {
+    let h = 0.5 * side;
+    [(-h, -h), (h, -h), (h, h), (-h, h)]
+        .iter()
+        .map(|&(x, z)| DVec3::new(offset + x, height, z))
+        .collect()
+}
+
+/// Openings of any size and at grazing angles: the sky's quadrature over the solid angle
+/// ([`crate::scene::photometry::polygon_integral`], the path every non-uniform sky takes)
+/// run on a uniform sky, where Lambert's polygon formula is the exact answer; openings
+/// 0.1× to 10⁴× their height above upward and vertical artworks, and long roof lights
+/// seen at grazing angles far off to the side.
+fn openings(out: &mut Vec<StiffCase>) {
+    use crate::scene::photometry::{polygon_integral, polygon_irradiance};
+    let p = DVec3::ZERO;
+    let mut sized = |label: String, polygon: Vec<DVec3>| {
+        let mut worst = 0.0f64;
+        let mut finite = true;
+        for n in [DVec3::Y, DVec3::Z] {
+            let exact = polygon_irradiance(p, n, &polygon);
+            let quad = polygon_integral(p, n, &polygon, 16, |_| 1.0);
+            finite &= exact.is_finite() && quad.is_finite();
+            worst = worst.max((quad - exact).abs() / exact.max(1e-300));
+        }
+        out.push(case(
+            &label,
+            finite,
+            worst,
+            1e-6,
+            "relative error of the sky quadrature against Lambert's formula (uniform sky), \
+             upward and vertical artworks"
+                .into(),
+        ));
+    };
+    for ratio in [0.1, 1.0, 10.0, 100.0, 1e4] {
+        sized(
+            format!("opening {ratio}× its height above the artwork"),
+            square_opening(ratio, 1.0, 0.0),
+        );
+    }
+    // A 2 m roof light 0.5 m up but 20 m and 2 km off to the side: seen at 1.4° and 0.014°
+    // above the horizon.
+    for offset in [20.0, 2000.0] {
+        sized(
+            format!("opening {offset} m off to the side, 0.5 m up"),
+            square_opening(2.0, 0.5, offset),
+        );
+    }
+}
+
+/// The sun's disc just inside, on and just outside an opening's edge: the part of it seen
+/// through the opening, against 1, ½ and 0.
+fn sun_at_an_edge(out: &mut Vec<StiffCase>) {
+    use crate::scene::photometry::{disc_fraction, SUN_ANGULAR_RADIUS_RAD};
+    let r = SUN_ANGULAR_RADIUS_RAD;
+    // A 2 m opening 1 m up: its +x edge is at 45° from the zenith; a ray from the origin
+    // meets its plane at d / d.y.
+    let hit = |d: DVec3| {
+        d.y > 0.0 && {
+            let q = d / d.y;
+            q.x.abs() <= 1.0 && q.z.abs() <= 1.0
+        }
+    };
+    for (label, psi, expected) in [
+        ("just inside", 45f64.to_radians() - 1.5 * r, 1.0),
+        ("on", 45f64.to_radians(), 0.5),
+        ("just outside", 45f64.to_radians() + 1.5 * r, 0.0),
+    ] {
+        let sun = DVec3::new(psi.sin(), psi.cos(), 0.0);
+        let seen = disc_fraction(sun, r, hit);
+        out.push(case(
+            &format!("the sun's disc {label} an opening's edge"),
+            seen.is_finite(),
+            (seen - expected).abs(),
+            1.0 / 64.0,
+            format!("fraction of the disc seen through the opening ({seen:.4}) against {expected}"),
+        ));
+    }
+}
+
 /// Every case, in the order of the issue.
 pub fn all() -> Vec<StiffCase> {
     let mut out = Vec::new();
@@ -556,5 +639,7 @@ pub fn all() -> Vec<StiffCase> {
     hsh_clamp(&mut out);
     sums_in_f32(&mut out);
     coplanar(&mut out);
+    openings(&mut out);
+    sun_at_an_edge(&mut out);
     out
 }

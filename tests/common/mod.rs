@@ -78,6 +78,22 @@ pub fn expect_usage_error(args: &[&str], needle: &str) {
     assert!(err.lines().next().unwrap_or("").contains(needle), "{args:?}: {err}");
 }
 
+/// The default scene with its fixture library and artwork copied into `dir` (so a test
+/// may save it); returns the scene's path there.
+pub fn default_scene_copy(dir: &std::path::Path) -> PathBuf {
+    let root = scenes_dir();
+    std::fs::create_dir_all(dir.join("artworks")).unwrap();
+    for f in [
+        "a-small-gallery.scene.json",
+        "fixtures.json",
+        "artworks/gilded-icon.ptm",
+        "artworks/gilded-icon.ptm.json",
+    ] {
+        std::fs::copy(root.join(f), dir.join(f)).unwrap();
+    }
+    dir.join("a-small-gallery.scene.json")
+}
+
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
