@@ -10,7 +10,7 @@ use std::path::Path;
 
 use common::run_vitrine;
 use vitrine::board::{self, BoardExposure, BoardOptions};
-use vitrine::relight::pipeline::{self, Overrides, Settings, Want};
+use vitrine::relight::pipeline::{self, Overrides, Settings};
 use vitrine::relight::{Exposure, Method};
 use vitrine::rti::{Encoding, RtiFile};
 use vitrine::scene::Scene;
@@ -103,7 +103,7 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
             &art.rti,
             &Settings::resolve(&scene, &art.rti, art.sidecar.encoding, &Overrides::default())
                 .unwrap(),
-            &Want { image: false, ..Want::default() },
+            &pipeline::Want { image: false, ..pipeline::Want::default() },
         )
         .unwrap();
         assert_eq!(frame.sides[0].lux.center_lux, lit.lux.center_lux);
