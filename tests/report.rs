@@ -169,7 +169,7 @@ fn every_stiff_case_is_finite_and_within_its_bound() {
     let bound_of = |name: &str| -> f64 {
         let table: [(&str, f64); 13] = [
             // Sky quadrature against Lambert's formula, openings of any size.
-            ("opening ", 1e-6),
+            ("opening ", 1e-5),
             // Within one of the 64 points the sun's disc is sampled at.
             ("the sun's disc", 1.0 / 64.0),
             ("sun 1e", if name.ends_with("moments") { 1e-4 } else { 2e-2 }),

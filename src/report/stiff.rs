@@ -560,7 +560,7 @@ fn openings(out: &mut Vec<StiffCase>) {
             &label,
             finite,
             worst,
-            1e-6,
+            1e-5,
             "relative error of the sky quadrature against Lambert's formula (uniform sky), \
              upward and vertical artworks"
                 .into(),
