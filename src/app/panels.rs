@@ -227,7 +227,7 @@ impl VitrineApp {
             let t = &f.timings;
             ui.label(format!(
                 "last frame {:.1} ms: raster {:.1}, relight {:.1}, lux {:.1}",
-                t.total_ms, t.raster_ms, t.relight_ms, t.lux_ms
+                t.total_ms, t.lighting.raster_ms, t.lighting.relight_ms, t.lighting.lux_ms
             ));
         }
     }

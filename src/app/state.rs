@@ -419,7 +419,7 @@ impl VitrineApp {
             self.map_texture = Some(ctx.load_texture("map", image, egui::TextureOptions::LINEAR));
         }
         let m = f.settings.method;
-        let t = f.timings.relight_ms + f.timings.raster_ms;
+        let t = f.timings.lighting.relight_ms + f.timings.lighting.raster_ms;
         match self.method_ms.iter_mut().find(|(k, _)| *k == m) {
             Some(e) => e.1 = t,
             None => self.method_ms.push((m, t)),

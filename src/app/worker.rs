@@ -128,15 +128,11 @@ pub struct Side {
     pub image: Option<Arc<Vec<u8>>>,
 }
 
-/// Where a frame's time went on the lighting thread, in milliseconds, summed over sides.
+/// Where a frame's time went on the lighting thread, in milliseconds.
 #[derive(Debug, Clone, Default)]
 pub struct Timings {
-    /// Rasterising the scene into the K × K environment maps (ms).
-    pub raster_ms: f64,
-    /// Sampling and sums (or the per-light image), in ms.
-    pub relight_ms: f64,
-    /// The lux figures of the readouts and overlay (ms).
-    pub lux_ms: f64,
+    /// Rasterising, sums (or the per-light image) and lux figures, summed over the sides.
+    pub lighting: pipeline::Timings,
     /// The whole job, scene validation and exports included (ms).
     pub total_ms: f64,
 }
@@ -228,10 +224,6 @@ pub fn spawn(
     Ok((tx, reply_rx))
 }
 
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
-
 /// Light the artwork for every side of a job, through the one lighting pipeline.
 pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let start = Instant::now();
@@ -265,9 +257,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         let lit = pipeline::light_preset(&base, preset.as_deref(), rti, &settings, &want)
             .map_err(|e| e.to_string())?;
         k_used = lit.k;
-        timings.raster_ms += lit.timings.raster_ms;
-        timings.relight_ms += lit.timings.relight_ms;
-        timings.lux_ms += lit.timings.lux_ms;
+        timings.lighting += lit.timings;
         let image = match &lit.relit {
             Some(relit) => {
                 let rgba = relit.display(settings.exposure, settings.capture_lux);
@@ -315,7 +305,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             method.name()
         ));
     }
-    timings.total_ms = ms(start);
+    timings.total_ms = start.elapsed().as_secs_f64() * 1e3;
     Ok(Frame {
         generation: job.generation,
         settings: st.clone(),

@@ -415,7 +415,7 @@ pub fn relight(
                 nodes.push(s);
                 count = n;
             }
-            Ok(relit_from_grid(rti, SumGrid { k, nodes }, count, opts))
+            Ok(relit_from_grid(rti, &SumGrid { k, nodes }, count, opts))
         }
     }
 }
@@ -432,11 +432,11 @@ pub fn centre_ratio_of(nodes: &[Sums], k: usize) -> f64 {
 
 /// The relit image of a grid of sums (`lights_per_node` sampled at each node, 0 for the
 /// methods that sample none).
-pub fn relit_from_grid(rti: &Rti, grid: SumGrid, lights_per_node: usize, opts: &Options) -> Relit {
+pub fn relit_from_grid(rti: &Rti, grid: &SumGrid, lights_per_node: usize, opts: &Options) -> Relit {
     Relit {
         width: rti.width(),
         height: rti.height(),
-        linear: grid::linear_image(rti, &grid, opts.encoding),
+        linear: grid::linear_image(rti, grid, opts.encoding),
         centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
         lights_per_node,
         method: opts.method,

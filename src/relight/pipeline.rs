@@ -23,6 +23,7 @@ use crate::sampling::{self, DirLight};
 use crate::scene::lux::{lux_report, LuxReport};
 use crate::scene::model::SceneError;
 use crate::scene::Scene;
+use crate::stats::time_ms;
 
 /// Height (texels; the width is twice it) of the maps rasterised from a scene, unless a
 /// caller asks otherwise ([`crate::envmap::raster::DEFAULT_HEIGHT`]: 128).
@@ -294,7 +295,8 @@ impl Default for Want {
     }
 }
 
-/// Where the time of one [`light_preset`] went, milliseconds.
+/// Where the time of one [`light_preset`] went, milliseconds (added up over several with
+/// `+=`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Timings {
     /// Rasterising the K × K maps.
@@ -303,6 +305,14 @@ pub struct Timings {
     pub relight_ms: f64,
     /// The lux figures.
     pub lux_ms: f64,
+}
+
+impl std::ops::AddAssign for Timings {
+    fn add_assign(&mut self, o: Self) {
+        self.raster_ms += o.raster_ms;
+        self.relight_ms += o.relight_ms;
+        self.lux_ms += o.lux_ms;
+    }
 }
 
 /// One preset lit: what every caller reads.
@@ -400,10 +410,6 @@ pub fn environments(scene: &Scene, k: usize, raster: &RasterOptions) -> Vec<Envi
         .collect()
 }
 
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
-
 /// Light `preset` of `base` (`None`: the scene as saved) on `rti` with `settings`.
 pub fn light_preset(
     base: &Scene,
@@ -419,11 +425,7 @@ pub fn light_preset(
     let frame = ArtworkFrame::of(&scene.artwork);
     let opts = settings.relight_options();
     let k = settings.grid_for(&scene);
-    let mut timings = Timings::default();
-
-    let t = Instant::now();
-    let environments = environments(&scene, k, &settings.raster());
-    timings.raster_ms = ms(t);
+    let (raster_ms, environments) = time_ms(|| environments(&scene, k, &settings.raster()));
 
     let t = Instant::now();
     let centre = &environments[centre_index(k)];
@@ -438,29 +440,25 @@ pub fn light_preset(
         }
         None => Vec::new(),
     };
-    let mut nodes = Vec::new();
-    let (relit, centre_ratio) = if settings.method.is_per_light() {
+    let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
+        // The image is the only way to the centre's ratio here: made even if not wanted.
         let relit = super::relight(rti, std::slice::from_ref(centre), &frame, &opts)?;
         let ratio = relit.centre_ratio;
-        (Some(relit), ratio)
+        (want.image.then_some(relit), ratio, Vec::new())
     } else {
+        let mut nodes = Vec::with_capacity(environments.len());
         let mut lights_per_node = 0;
         for env in &environments {
             let (s, n) = super::sums_of(rti, env, &frame, &opts)?;
             lights_per_node = n;
             nodes.push(s);
         }
-        let ratio = super::centre_ratio_of(&nodes, k);
-        let relit = want.image.then(|| {
-            super::relit_from_grid(rti, SumGrid { k, nodes: nodes.clone() }, lights_per_node, &opts)
-        });
-        if !want.nodes {
-            nodes.clear();
-        }
-        (relit, ratio)
+        let grid = SumGrid { k, nodes };
+        let relit = want.image.then(|| super::relit_from_grid(rti, &grid, lights_per_node, &opts));
+        let ratio = super::centre_ratio_of(&grid.nodes, k);
+        (relit, ratio, if want.nodes { grid.nodes } else { Vec::new() })
     };
-    let relit = if want.image { relit } else { None };
-    timings.relight_ms = ms(t);
+    let relight_ms = t.elapsed().as_secs_f64() * 1e3;
 
     let centre_map_lux = match centre {
         Environment::Map(m) => luminance(m.illuminance(frame.normal)),
@@ -468,9 +466,7 @@ pub fn light_preset(
             l.iter().map(|l| l.rgb * l.direction.dot(frame.normal).max(0.0)).sum::<DVec3>(),
         ),
     };
-    let t = Instant::now();
-    let lux = lux_report(&scene, preset, want.lux_grid.0, want.lux_grid.1);
-    timings.lux_ms = ms(t);
+    let (lux_ms, lux) = time_ms(|| lux_report(&scene, preset, want.lux_grid.0, want.lux_grid.1));
     let (power_w, power_known) = scene.power_w();
     Ok(Lit {
         preset: preset.map(str::to_string),
@@ -487,6 +483,6 @@ pub fn light_preset(
         lux,
         power_w,
         power_known,
-        timings,
+        timings: Timings { raster_ms, relight_ms, lux_ms },
     })
 }

@@ -147,24 +147,24 @@ pub fn point(s: &str) -> Result<DVec3, String> {
     }
 }
 
+/// `WxH`, whole numbers, or `None` where `s` is not of that form.
+fn wxh(s: &str) -> Option<(usize, usize)> {
+    let (w, h) = s.split_once(['x', 'X'])?;
+    Some((w.trim().parse().ok()?, h.trim().parse().ok()?))
+}
+
 /// `WxH` with both sides 1..=16384.
 pub fn size(s: &str) -> Result<(usize, usize), String> {
-    let (w, h) =
-        s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WxH, e.g. 256x256"))?;
-    let p = |t: &str| t.trim().parse::<usize>().ok().filter(|&n| (1..=16384).contains(&n));
-    match (p(w), p(h)) {
-        (Some(w), Some(h)) => Ok((w, h)),
-        _ => Err(format!("'{s}': width and height must be 1..16384")),
+    let (w, h) = wxh(s).ok_or_else(|| format!("'{s}': expected WxH, e.g. 256x256"))?;
+    if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+        return Err(format!("'{s}': width and height must be 1..16384"));
     }
+    Ok((w, h))
 }
 
 /// A page `WxH` in pixels at 300 dpi.
 pub fn page(s: &str) -> Result<(usize, usize), String> {
-    let (w, h) = size(s).or_else(|_| {
-        s.split_once(['x', 'X'])
-            .and_then(|(w, h)| Some((w.trim().parse().ok()?, h.trim().parse().ok()?)))
-            .ok_or_else(|| format!("'{s}': expected WxH, e.g. 4961x3508"))
-    })?;
+    let (w, h) = wxh(s).ok_or_else(|| format!("'{s}': expected WxH, e.g. 4961x3508"))?;
     if w < 1200 || h < 800 || w > 20_000 || h > 20_000 {
         return Err(format!(
             "'{s}': give 1200x800 to 20000x20000 pixels (A3 landscape at 300 dpi is 4961x3508)"

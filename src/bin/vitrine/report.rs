@@ -267,10 +267,9 @@ pub fn board(a: &BoardArgs) -> Result<()> {
 /// `vitrine bench`.
 pub fn bench(a: &BenchArgs) -> Result<()> {
     let repeats = a.repeats;
-    let json = |v: Vec<serde_json::Value>| -> Result<Vec<serde_json::Value>> { Ok(v) };
-    let results = match a.what {
-        BenchKind::Fit => json(vec![serde_json::to_value(bench::bench_fit(repeats))?])?,
-        BenchKind::Relight => json(vec![serde_json::to_value(bench::bench_relight(repeats))?])?,
+    let results: Vec<serde_json::Value> = match a.what {
+        BenchKind::Fit => vec![serde_json::to_value(bench::bench_fit(repeats))?],
+        BenchKind::Relight => vec![serde_json::to_value(bench::bench_relight(repeats))?],
         BenchKind::Envmap => bench::bench_envmap(repeats)?
             .into_iter()
             .map(serde_json::to_value)
