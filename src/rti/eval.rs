@@ -9,8 +9,8 @@
 //! - [`Decode::Exact`]: the format's arithmetic in floats, rounded to the nearest level;
 //!   the input of every environment-lighting path.
 //! - [`Decode::Viewer`]: RTIViewer's (`ptm.cpp`, `defaultrendering.h`): PTM coefficients
-//!   truncated to integers, `int((byte − bias) · scale)`, and outputs truncated, not
-//!   rounded. The PNG of `vitrine relight` uses it, so it shows what RTIViewer shows.
+//!   truncated to integers, `int((byte − bias) · scale)` with the product in single
+//!   precision (the scale is a C `float`), and outputs truncated, not rounded. The PNG of `vitrine relight` uses it, so it shows what RTIViewer shows.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -66,10 +66,13 @@ impl<'a> PointLight<'a> {
             Rti::Ptm(p) => (0..6)
                 .map(|i| {
                     std::array::from_fn(|b| {
-                        let a = (b as f64 - p.bias[i] as f64) * p.scale[i] as f64;
+                        let n = b as i32 - p.bias[i];
                         let a = match decode {
-                            Decode::Exact => a,
-                            Decode::Viewer => a.trunc(),
+                            Decode::Exact => n as f64 * p.scale[i] as f64,
+                            // RTIViewer's scale is a C float: the product is rounded to
+                            // single precision before it is truncated, which moves it onto
+                            // an integer where the exact product falls just short of one.
+                            Decode::Viewer => (n as f32 * p.scale[i]).trunc() as f64,
                         };
                         (a * phi[i]) as f32
                     })
