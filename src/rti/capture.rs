@@ -80,11 +80,12 @@ pub fn parse_lp(text: &str) -> Result<Vec<LightEntry>, ParseError> {
         }
     }
     if entries.len() != count {
+        // The loop stops at the first entry past the count, so `len` is at most count + 1.
         return Err(ParseError::new(
-            "line 1",
+            format!("line {}", n0 + 1),
             format!(
                 "the file says {count} lights but lists {}{} (fix the count or the list)",
-                entries.len().min(count + 1),
+                entries.len(),
                 if entries.len() > count { " or more" } else { "" }
             ),
         ));
@@ -207,5 +208,10 @@ mod tests {
         assert!(parse_lp("3\na.jpg 0 0 1\n").unwrap_err().problem.contains("says 3"));
         assert!(parse_lp("1\na.jpg 0 0 1\nb.jpg 0 0 1\n").unwrap_err().problem.contains("says 1"));
         assert!(parse_lp("1\na.jpg 0 1\n").unwrap_err().problem.contains("filename x y z"));
+        // A count at usize::MAX (found by fuzzing: `count + 1` overflowed) is told apart
+        // from the one light listed, on the count's own line.
+        let huge = parse_lp("\n18446744073709551615\na.jpg 0 0 1\n").unwrap_err();
+        assert_eq!(huge.place, "line 2");
+        assert!(huge.problem.contains("says 18446744073709551615 lights but lists 1"), "{huge}");
     }
 }
