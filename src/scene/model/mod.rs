@@ -3,9 +3,11 @@
 //! the file, the JSON path, the value and the allowed range.
 //!
 //! This file holds the types, the JSON parsing every file of a scene shares and the
-//! canonical, atomic save; `validate` turns a document into a [`Scene`], `library` reads
-//! the fixture library, `presets` applies and edits presets. Units as in the files:
-//! metres, candela, cd/m², lux; angles in radians once validated.
+//! canonical, atomic, locked saves (one that refuses to overwrite a file changed since it
+//! was read, one that reads, edits and writes under one lock); `validate` turns a document
+//! into a [`Scene`], `library` reads the fixture library, `presets` applies and edits
+//! presets. Units as in the files: metres, candela, cd/m², lux; angles in radians once
+//! validated.
 
 mod library;
 mod presets;
@@ -61,6 +63,17 @@ pub enum SceneError {
         file: PathBuf,
         /// serde's message with the JSON path, line and column.
         message: String,
+    },
+    /// The file changed on disk since the document was read from it (another program or
+    /// window saved it): nothing was written.
+    #[error(
+        "{}: not saved: the file changed on disk since it was read (another program or window \
+         saved it); your edits are kept: save as another file, or reload the file",
+        file.display()
+    )]
+    Changed {
+        /// The file.
+        file: PathBuf,
     },
     /// The document could not be written as JSON; nothing was saved.
     #[error("{}: not saved: the scene cannot be written as JSON ({message})", file.display())]
@@ -304,17 +317,63 @@ impl Scene {
         (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
     }
 
-    /// Write the scene document atomically (temporary file, fsync, rename) in its
-    /// canonical form ([`document_bytes`]). If it cannot be serialised, nothing is written
-    /// and the file at `path` is left as it was.
+    /// Write the scene document atomically (temporary file, fsync, rename, under the
+    /// folder's lock; through a symlink, to its target) in its canonical form
+    /// ([`document_bytes`]). If it cannot be serialised, nothing is written and the file at
+    /// `path` is left as it was. This overwrites whatever is there: a document read from
+    /// `path` is saved with [`Self::save_document_if_unchanged`] or [`Self::update_document`].
     pub fn save_document(document: &SceneFile, path: &Path) -> Result<(), SceneError> {
-        let bytes = document_bytes(document).map_err(|e| SceneError::Serialise {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let bytes = serialise(document, path)?;
         fsutil::write_atomic(path, &bytes)?;
         Ok(())
     }
+
+    /// Load and validate the scene at `path`, with the file as read, for a later
+    /// [`Self::save_document_if_unchanged`].
+    pub fn load_with_snapshot(path: &Path) -> Result<(Self, fsutil::Snapshot), SceneError> {
+        let (bytes, snapshot) = fsutil::read_snapshot(path)?;
+        let document: SceneFile = parse_json(path, &bytes)?;
+        Ok((Self::from_document(path, document)?, snapshot))
+    }
+
+    /// [`Self::save_document`], only if the file at `path` is still what `expected` says
+    /// was read from it (compared under the folder's lock): else nothing is written and the
+    /// error ([`SceneError::Changed`]) says so. Returns the snapshot of the file as saved.
+    pub fn save_document_if_unchanged(
+        document: &SceneFile,
+        path: &Path,
+        expected: &fsutil::Snapshot,
+    ) -> Result<fsutil::Snapshot, SceneError> {
+        let bytes = serialise(document, path)?;
+        fsutil::save_if_unchanged(path, expected, &bytes).map_err(|e| match e {
+            fsutil::SaveError::File(e) => SceneError::File(e),
+            fsutil::SaveError::Changed { path } => SceneError::Changed { file: path },
+        })
+    }
+
+    /// Read the scene at `path`, validate it, `edit` its document, validate the result and
+    /// write it back, all under one lock of the folder, so that two updates at once (two
+    /// `vitrine preset` runs) both land. Any error leaves the file as it was. Returns the
+    /// document saved.
+    pub fn update_document(
+        path: &Path,
+        edit: impl FnOnce(&mut SceneFile) -> Result<(), SceneError>,
+    ) -> Result<SceneFile, SceneError> {
+        fsutil::update(path, |bytes| {
+            let document: SceneFile = parse_json(path, bytes)?;
+            let mut doc = Self::from_document(path, document)?.document;
+            edit(&mut doc)?;
+            // Validate before anything touches the file.
+            Self::from_document(path, doc.clone())?;
+            Ok::<_, SceneError>((serialise(&doc, path)?, doc))
+        })
+    }
+}
+
+/// [`document_bytes`], its failure as the error of a save to `path`.
+fn serialise(document: &SceneFile, path: &Path) -> Result<Vec<u8>, SceneError> {
+    document_bytes(document)
+        .map_err(|e| SceneError::Serialise { file: path.to_path_buf(), message: e.to_string() })
 }
 
 /// The canonical bytes of a scene document: pretty JSON and a final newline, so save →
