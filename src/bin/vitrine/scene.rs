@@ -198,12 +198,22 @@ pub fn import(a: &ImportArgs) -> Result<()> {
 }
 
 /// `vitrine preset`.
+///
+/// Read, edit, validate and write under one lock of the scene's folder, so that two runs at
+/// once both land; an empty name is refused before the file is read.
 pub fn preset(a: &PresetArgs) -> Result<()> {
-    let mut doc = Scene::load(&a.scene)?.document;
-    vitrine::scene::model::set_preset(&mut doc, &a.name, &a.set);
-    // Validate before anything touches the file.
-    Scene::from_document(&a.scene, doc.clone())?;
-    Scene::save_document(&doc, &a.scene)?;
+    if a.name.trim().is_empty() {
+        bail!(
+            "{}: the preset's name is empty: give it a name, as in \
+             vitrine preset {} evening --set ID=off",
+            a.scene.display(),
+            a.scene.display()
+        );
+    }
+    Scene::update_document(&a.scene, |doc| {
+        vitrine::scene::model::set_preset(doc, &a.name, &a.set);
+        Ok(())
+    })?;
     eprintln!("saved preset '{}' in {}", a.name, a.scene.display());
     Ok(())
 }
