@@ -1,7 +1,8 @@
 //! The scene document being edited, free of any UI type so that it builds and is tested
 //! without the app (`--no-default-features`): the active preset, undo and redo by
 //! snapshots with one step per gesture, the fixture palette (photometry inline from the
-//! bundled library), preset operations and atomic, validated saves. The app
+//! bundled library), preset operations and atomic, validated saves that do not overwrite a
+//! file changed on disk since it was read (the edits are kept; save as, or reload). The app
 //! (`crate::app`, feature `app`) drives it; `bench` drives it headless.
 //!
 //! The rule for presets: a preset is a lighting state of one layout. With a preset active,
@@ -12,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use crate::fsutil::Snapshot;
 use crate::scene::document::{
     AimFile, AreaFile, AreaShape, ColorFile, EmissionFile, FixtureFile, LightFile, PhotometryFile,
     PresetFile, PresetFixtureFile, RoomFile, SceneFile, SkyFile, SkyLevel, SkyModel, SkylightFile,
@@ -98,6 +100,9 @@ pub struct Editor {
     /// The active preset (`None`: the scene as saved, without a preset).
     pub preset: Option<String>,
     saved: SceneFile,
+    /// The file at [`Self::path`] as last read or written, so that a save can tell
+    /// whether someone else saved it since.
+    disk: Snapshot,
     undo: Vec<State>,
     redo: Vec<State>,
     /// The gesture the last checkpoint was for (a drag, a slider), so that one gesture is
@@ -113,12 +118,19 @@ const HISTORY: usize = 200;
 impl Editor {
     /// Load and validate the scene at `path` for editing; it counts as saved.
     pub fn open(path: &Path) -> Result<Self, SceneError> {
-        let scene = Scene::load(path)?;
-        Ok(Self::new(path.to_path_buf(), scene.document, true))
+        let (scene, disk) = Scene::load_with_snapshot(path)?;
+        Ok(Self::with_disk(path.to_path_buf(), scene.document, true, disk))
     }
 
-    /// A document to edit; `saved` says whether the file at `path` holds it already.
+    /// A document to edit; `saved` says whether the file at `path` holds it already. The
+    /// file at `path` as it is now (or its absence) is what a save expects to find there.
     pub fn new(path: PathBuf, doc: SceneFile, saved: bool) -> Self {
+        let disk = Snapshot::of(&path);
+        Self::with_disk(path, doc, saved, disk)
+    }
+
+    /// [`Self::new`], with `disk` what a save expects to find at `path`.
+    fn with_disk(path: PathBuf, doc: SceneFile, saved: bool, disk: Snapshot) -> Self {
         let saved_doc = if saved {
             doc.clone()
         } else {
@@ -134,6 +146,7 @@ impl Editor {
             path,
             preset: None,
             saved: saved_doc,
+            disk,
             undo: Vec::new(),
             redo: Vec::new(),
             gesture: None,
@@ -210,23 +223,50 @@ impl Editor {
         self.doc != self.saved
     }
 
-    /// Validate and write atomically (the file is replaced only by a whole, valid scene).
+    /// Validate and write atomically (the file is replaced only by a whole, valid scene),
+    /// unless the file changed on disk since it was opened or last saved: then nothing is
+    /// written, the error ([`SceneError::Changed`]) says so, and the edits stay, to
+    /// [`Self::save_as`] another file or to [`Self::reload`] under.
     pub fn save(&mut self) -> Result<(), SceneError> {
         Scene::from_document(&self.path, self.doc.clone())?;
-        Scene::save_document(&self.doc, &self.path)?;
+        self.disk = Scene::save_document_if_unchanged(&self.doc, &self.path, &self.disk)?;
         self.saved = self.doc.clone();
         Ok(())
     }
 
     /// [`Self::save`] to `path`, which becomes the document's path; on failure the path
-    /// stays what it was.
+    /// stays what it was. Another file is overwritten as it is (the user named it); the
+    /// document's own file only if it has not changed on disk.
     pub fn save_as(&mut self, path: &Path) -> Result<(), SceneError> {
+        let same = path == self.path
+            || std::fs::canonicalize(path)
+                .is_ok_and(|p| std::fs::canonicalize(&self.path).is_ok_and(|q| p == q));
+        let old_disk = self.disk.clone();
+        if !same {
+            self.disk = Snapshot::of(path);
+        }
         let old = std::mem::replace(&mut self.path, path.to_path_buf());
         let r = self.save();
         if r.is_err() {
             self.path = old;
+            self.disk = old_disk;
         }
         r
+    }
+
+    /// Read the file at [`Self::path`] again, as it is now on disk (after another program
+    /// or window saved it), as one undo step: undo brings back the document as it was
+    /// before, unsaved edits included, to save over the new file.
+    pub fn reload(&mut self) -> Result<(), SceneError> {
+        let (scene, disk) = Scene::load_with_snapshot(&self.path)?;
+        self.checkpoint("reload");
+        self.end_gesture();
+        self.doc = scene.document;
+        self.saved = self.doc.clone();
+        self.disk = disk;
+        let doc = &self.doc;
+        self.preset = self.preset.take().filter(|p| doc.presets.iter().any(|q| &q.name == p));
+        Ok(())
     }
 
     /// The scene as the pipeline sees it, with the active preset applied.
