@@ -388,7 +388,8 @@ fn lux_command_reports_json_and_presets() {
 
 /// A `vitrine preset` save that dies mid-write, or with its temporary file whole but not
 /// yet renamed (the process aborts there, as a SIGKILL or a power cut would stop it), leaves
-/// the old scene byte for byte; the next save succeeds and writes the new one whole.
+/// the old scene byte for byte; the next save succeeds, writes the new one whole and clears
+/// the temporary files the dead ones left.
 #[test]
 fn a_save_that_dies_leaves_the_old_scene_whole() {
     let dir = tempfile::tempdir().unwrap();
@@ -414,6 +415,13 @@ fn a_save_that_dies_leaves_the_old_scene_whole() {
     let scene = Scene::load(Path::new(&path)).unwrap();
     assert!(scene.document.presets.iter().any(|p| p.name == "lived"));
     assert!(!scene.document.presets.iter().any(|p| p.name == "dying"));
+    // The temporary files the dead saves left are gone after the next one.
+    let mut names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["big.scene.json", "fixtures.json"], "stray files");
 }
 
 /// The sun from place and time: due south at solar noon in the northern hemisphere, at
