@@ -1,5 +1,5 @@
 //! What the user does to the document and the view, by shortcut, menu or API: undo, redo,
-//! save, duplicate, delete, add from the palette, import a glTF room, open an RTI, export
+//! save, reload, duplicate, delete, add from the palette, import a glTF room, open an RTI, export
 //! a PNG, switch presets.
 
 use std::path::Path;
@@ -9,6 +9,7 @@ use eframe::egui;
 use super::dialogs::Ask;
 use super::VitrineApp;
 use crate::scene::edit::PaletteItem;
+use crate::scene::model::SceneError;
 
 impl VitrineApp {
     /// Ctrl+Z undoes, Ctrl+Shift+Z and Ctrl+Y redo, Ctrl+S saves, Ctrl+D duplicates and
@@ -73,10 +74,37 @@ impl VitrineApp {
     }
 
     /// Validate and write the scene to its path (Ctrl+S); the status line says where, or
-    /// why not (the file is then untouched).
+    /// why not (the file is then untouched). A file changed on disk since it was opened
+    /// (another window, a `vitrine preset` run) is not overwritten: the edits stay, and the
+    /// status line offers Save scene as… and Reload scene.
     pub fn save(&mut self) {
         self.status = match self.editor.save() {
             Ok(()) => format!("saved {}", self.editor.path.display()),
+            Err(SceneError::Changed { file }) => format!(
+                "{}: not saved: the file changed on disk since it was opened; your edits are \
+                 kept: File ▸ Save scene as… writes them to another file, File ▸ Reload scene \
+                 reads the file as it is now (Ctrl+Z then brings the edits back)",
+                file.display()
+            ),
+            Err(e) => e.to_string(),
+        };
+    }
+
+    /// Read the scene's file again as it is on disk (File ▸ Reload scene), as one undo
+    /// step, so Ctrl+Z brings back the edits made before; the artwork is reloaded if the
+    /// file names another.
+    pub fn reload(&mut self) {
+        let artwork = self.editor.artwork_file();
+        self.status = match self.editor.reload() {
+            Ok(()) => {
+                self.clamp_selection();
+                if let Some(a) = self.editor.artwork_file().filter(|a| Some(a) != artwork.as_ref())
+                {
+                    self.load_artwork(&a);
+                }
+                self.last_key = None;
+                format!("reloaded {} (Ctrl+Z brings back the edits)", self.editor.path.display())
+            }
             Err(e) => e.to_string(),
         };
     }

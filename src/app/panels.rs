@@ -39,6 +39,15 @@ impl VitrineApp {
                 if ui.button("Save scene (Ctrl+S)").clicked() {
                     self.save();
                 }
+                if ui
+                    .button("Reload scene")
+                    .on_hover_text(
+                        "read the file as it is on disk now; Ctrl+Z brings back the edits",
+                    )
+                    .clicked()
+                {
+                    self.reload();
+                }
             });
             ui.menu_button("Edit", |ui| {
                 if ui
