@@ -22,6 +22,8 @@
 //! - [`color`]: transfer functions and Rec. 709 luminance, shared by every stage.
 //! - [`fsutil`]: atomic writes and size-bounded reads.
 //! - [`info`]: what `vitrine info` says about any file Vitrine reads.
+//! - [`output`]: outputs refused over inputs, and multi-file outputs written all or nothing.
+//! - [`limits`]: what the work a command asks for may cost, checked before allocating.
 //! - [`bench`](mod@bench): the deterministic workloads behind `vitrine bench` and `benches/`.
 //! - [`imageio`]: writing 8-bit and linear float images.
 //! - [`quadrature`]: Gauss–Legendre rules.
@@ -47,6 +49,8 @@ pub mod fsutil;
 pub mod gpu;
 pub mod imageio;
 pub mod info;
+pub mod limits;
+pub mod output;
 pub mod quadrature;
 pub mod relight;
 pub mod report;
