@@ -53,6 +53,23 @@ pub fn write_png(
     Ok(())
 }
 
+/// Encode linear RGB f32 pixels (rows top-down) as 32-bit float OpenEXR bytes.
+pub fn exr_bytes(width: usize, height: usize, rgb: &[f32]) -> Result<Vec<u8>, String> {
+    use exr::prelude::*;
+    let want = width.checked_mul(height).and_then(|n| n.checked_mul(3));
+    if want != Some(rgb.len()) {
+        return Err(format!("{} values for {width}x{height} RGB pixels", rgb.len()));
+    }
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let i = (y * width + x) * 3;
+        (rgb[i], rgb[i + 1], rgb[i + 2])
+    });
+    let image = Image::from_channels((width, height), channels);
+    let mut bytes = Vec::new();
+    image.write().non_parallel().to_buffered(Cursor::new(&mut bytes)).map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
 /// Write linear RGB f32 pixels (rows top-down) as a 32-bit float OpenEXR.
 pub fn write_exr(
     path: &Path,
@@ -60,18 +77,7 @@ pub fn write_exr(
     height: usize,
     rgb: &[f32],
 ) -> Result<(), ImageWriteError> {
-    use exr::prelude::*;
-    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-        let i = (y * width + x) * 3;
-        (rgb[i], rgb[i + 1], rgb[i + 2])
-    });
-    let image = Image::from_channels((width, height), channels);
-    let mut bytes = Vec::new();
-    image
-        .write()
-        .non_parallel()
-        .to_buffered(Cursor::new(&mut bytes))
-        .map_err(|e| encode_err(path, e))?;
+    let bytes = exr_bytes(width, height, rgb).map_err(|e| encode_err(path, e))?;
     fsutil::write_atomic(path, &bytes)?;
     Ok(())
 }

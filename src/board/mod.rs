@@ -26,7 +26,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::fsutil::{self, FileError};
+use crate::fsutil::FileError;
 use crate::relight::pipeline::{self, PipelineError};
 use crate::relight::{self, frame::ArtworkFrame, Exposure, Method, RelightError};
 use crate::report::metrics::Errors;
@@ -719,8 +719,8 @@ impl Format {
     }
 }
 
-/// Draw the board and write it (PNG or PDF, by the extension) with its sidecar, both
-/// atomically.
+/// Draw the board and write it (PNG or PDF, by the extension) with its sidecar, together or
+/// not at all ([`crate::output::Staged`]).
 pub fn write(board: &Board, out: &Path) -> Result<Written, BoardError> {
     let format = Format::of(out).ok_or_else(|| BoardError::Format(out.to_path_buf()))?;
     let t = Instant::now();
@@ -737,8 +737,10 @@ pub fn write(board: &Board, out: &Path) -> Result<Written, BoardError> {
     let mut json = serde_json::to_vec_pretty(&Sidecar::of(board, &sheet))
         .map_err(|e| BoardError::Draw { path: sidecar.clone(), why: e.to_string() })?;
     json.push(b'\n');
-    fsutil::write_atomic(out, &bytes)?;
-    fsutil::write_atomic(&sidecar, &json)?;
+    let mut staged = crate::output::Staged::files();
+    staged.add(out, &bytes)?;
+    staged.add(&sidecar, &json)?;
+    staged.commit()?;
     Ok(Written {
         board: out.to_path_buf(),
         sidecar,

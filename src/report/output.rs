@@ -1,7 +1,7 @@
 //! Writing a [`Report`]: `report.json`, `rows.csv` (one row per environment × method ×
 //! setting), `stiff.csv`, one log-log plot of error against frame time per environment
-//! (`plots/NAME.png` and `.svg`, plotters) and `summary.md`. Every file is written
-//! atomically.
+//! (`plots/NAME.png` and `.svg`, plotters) and `summary.md`. The folder gains every file or
+//! none.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::{EnvReport, Report, Row, INVISIBLE_DE};
-use crate::fsutil::{self, FileError};
+use crate::fsutil::FileError;
 
 /// What can go wrong writing a report.
 #[derive(Debug, thiserror::Error)]
@@ -466,14 +466,37 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     s
 }
 
-/// Write every file of the report into `dir`; returns the paths written.
+/// The files [`write()`] puts in its folder for environments of these names, relative to
+/// it: `report.json`, `rows.csv`, `stiff.csv`, `summary.md` and `plots/NAME.png`, `.svg`.
+pub fn file_names<'a>(environments: impl IntoIterator<Item = &'a str>) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> =
+        ["report.json", "rows.csv", "stiff.csv", "summary.md"].iter().map(PathBuf::from).collect();
+    for e in environments {
+        let base = format!("plots/{}", slug(e));
+        v.push(PathBuf::from(format!("{base}.png")));
+        v.push(PathBuf::from(format!("{base}.svg")));
+    }
+    v
+}
+
+/// Write every file of the report into `dir`, all or none ([`crate::output::Staged`]: a new
+/// folder appears only whole, an existing one gains every file or none); returns the paths
+/// written.
 pub fn write(report: &Report, dir: &Path) -> Result<Vec<PathBuf>, OutputError> {
-    std::fs::create_dir_all(dir.join("plots")).map_err(|e| FileError::new(dir, e))?;
+    write_guarded(report, dir, Vec::new())
+}
+
+/// [`write()`], refusing to write over any of `inputs` (the artwork, maps and scenes the
+/// report read, where one lies in `dir` under a name the report writes).
+pub fn write_guarded(
+    report: &Report,
+    dir: &Path,
+    inputs: Vec<crate::output::Input>,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut staged = crate::output::Staged::folder(dir)?.guard(inputs);
     let mut written = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<(), OutputError> {
-        let p = dir.join(name);
-        fsutil::write_atomic(&p, bytes)?;
-        written.push(p);
+        written.push(staged.add(Path::new(name), bytes)?);
         Ok(())
     };
     let json = serde_json::to_vec_pretty(report).map_err(|e| OutputError::Encode(e.to_string()))?;
@@ -490,5 +513,6 @@ pub fn write(report: &Report, dir: &Path) -> Result<Vec<PathBuf>, OutputError> {
         plots.push((e.name.clone(), format!("{base}.png")));
     }
     put("summary.md", summary(report, &plots).as_bytes())?;
+    staged.commit()?;
     Ok(written)
 }

@@ -110,10 +110,14 @@ impl RtiFile {
         Ok(Self { rti, sidecar })
     }
 
-    /// Write the file and its sidecar, each atomically.
+    /// Write the file and its sidecar, together or not at all
+    /// ([`crate::output::Staged`]): a failure leaves neither, and any old pair as it was.
     pub fn save(&self, path: &Path) -> Result<(), RtiError> {
-        fsutil::write_atomic(path, &self.rti.to_bytes())?;
-        self.sidecar.save_beside(path)?;
+        let json = self.sidecar.to_json()?;
+        let mut staged = crate::output::Staged::files();
+        staged.add(path, &self.rti.to_bytes())?;
+        staged.add(&Sidecar::path_for(path), &json)?;
+        staged.commit()?;
         Ok(())
     }
 }

@@ -97,12 +97,17 @@ impl Sidecar {
         })
     }
 
-    /// Write the sidecar beside `rti_path` as pretty JSON, atomically.
-    pub fn save_beside(&self, rti_path: &Path) -> Result<(), RtiError> {
+    /// The sidecar as the pretty JSON [`Sidecar::save_beside`] writes.
+    pub fn to_json(&self) -> Result<Vec<u8>, RtiError> {
         let mut json = serde_json::to_vec_pretty(self)
             .map_err(|e| RtiError::Invalid(format!("sidecar: {e}")))?;
         json.push(b'\n');
-        fsutil::write_atomic(&Self::path_for(rti_path), &json)?;
+        Ok(json)
+    }
+
+    /// Write the sidecar beside `rti_path` as pretty JSON, atomically.
+    pub fn save_beside(&self, rti_path: &Path) -> Result<(), RtiError> {
+        fsutil::write_atomic(&Self::path_for(rti_path), &self.to_json()?)?;
         Ok(())
     }
 }

@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use super::capture::Capture;
 use super::error::RtiError;
-use crate::{color, fsutil, imageio};
+use crate::{color, imageio};
 
 /// Specular coefficient of the glossy patch (linear, of a white reflector's 1.0).
 pub const GLOSS_KS: f32 = 0.45;
@@ -224,36 +224,45 @@ impl SynthCapture {
     }
 
     /// Write images, `synth.lp`, the ground truth (`normals.exr`, `normals.png`,
-    /// `albedo.exr`, `albedo.png`) and `truth.json` into `dir`.
+    /// `albedo.exr`, `albedo.png`) and `truth.json` into `dir`, all or none
+    /// ([`crate::output::Staged`]: a new folder appears only whole).
     pub fn write(&self, dir: &Path) -> Result<(), RtiError> {
-        std::fs::create_dir_all(dir).map_err(|e| fsutil::FileError::new(dir, e))?;
+        let mut staged = crate::output::Staged::folder(dir)?;
         let (w, h) = (self.options.width, self.options.height);
-        let img_err = |e: imageio::ImageWriteError| RtiError::Invalid(e.to_string());
+        let encode = |name: &str, e: String| {
+            RtiError::Invalid(format!("{}: cannot encode: {e}", dir.join(name).display()))
+        };
+        let mut png = |name: &str, rgb: &[u8]| -> Result<(), RtiError> {
+            let bytes = imageio::png_bytes(w, h, rgb).map_err(|e| encode(name, e))?;
+            staged.add(Path::new(name), &bytes)?;
+            Ok(())
+        };
         let mut lp = format!("{}\n", self.lights.len());
         for (k, (img, l)) in self.images.iter().zip(&self.lights).enumerate() {
             let name = format!("synth_{:04}.png", k + 1);
-            imageio::write_png(&dir.join(&name), w, h, img).map_err(img_err)?;
+            png(&name, img)?;
             lp.push_str(&format!("{name} {} {} {}\n", l.x, l.y, l.z));
         }
-        fsutil::write_atomic(&dir.join("synth.lp"), lp.as_bytes())?;
-        let flat = |v: &[Vec3]| v.iter().flat_map(|n| n.to_array()).collect::<Vec<f32>>();
-        imageio::write_exr(&dir.join("normals.exr"), w, h, &flat(&self.normals))
-            .map_err(img_err)?;
-        imageio::write_exr(&dir.join("albedo.exr"), w, h, &flat(&self.albedo)).map_err(img_err)?;
         let normals8: Vec<u8> = self
             .normals
             .iter()
             .flat_map(|n| (*n * 0.5 + 0.5).to_array())
             .map(|v| color::to_byte(v * 255.0))
             .collect();
-        imageio::write_png(&dir.join("normals.png"), w, h, &normals8).map_err(img_err)?;
+        png("normals.png", &normals8)?;
         let albedo8: Vec<u8> = self
             .albedo
             .iter()
             .flat_map(|a| a.to_array())
             .map(|v| color::to_byte(255.0 * color::linear_to_srgb(v)))
             .collect();
-        imageio::write_png(&dir.join("albedo.png"), w, h, &albedo8).map_err(img_err)?;
+        png("albedo.png", &albedo8)?;
+        staged.add(Path::new("synth.lp"), lp.as_bytes())?;
+        let flat = |v: &[Vec3]| v.iter().flat_map(|n| n.to_array()).collect::<Vec<f32>>();
+        for (name, v) in [("normals.exr", &self.normals), ("albedo.exr", &self.albedo)] {
+            let bytes = imageio::exr_bytes(w, h, &flat(v)).map_err(|e| encode(name, e))?;
+            staged.add(Path::new(name), &bytes)?;
+        }
         #[derive(Serialize)]
         struct Truth<'a> {
             options: &'a SynthOptions,
@@ -273,7 +282,8 @@ impl SynthCapture {
         };
         let json =
             serde_json::to_vec_pretty(&truth).map_err(|e| RtiError::Invalid(e.to_string()))?;
-        fsutil::write_atomic(&dir.join("truth.json"), &json)?;
+        staged.add(Path::new("truth.json"), &json)?;
+        staged.commit()?;
         Ok(())
     }
 }

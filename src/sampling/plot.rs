@@ -58,6 +58,12 @@ pub fn plot_rgb(map: &LatLong, lights: &[DirLight]) -> (usize, usize, Vec<u8>) {
     (w, h, rgb)
 }
 
+/// [`plot_rgb`]'s image of `map` and `lights` encoded as an 8-bit sRGB PNG.
+pub fn plot_png(map: &LatLong, lights: &[DirLight]) -> Result<Vec<u8>, String> {
+    let (w, h, rgb) = plot_rgb(map, lights);
+    imageio::png_bytes(w, h, &rgb)
+}
+
 /// Write [`plot_rgb`]'s image of `map` and `lights` as an 8-bit sRGB PNG at `path`.
 pub fn write_plot(path: &Path, map: &LatLong, lights: &[DirLight]) -> Result<(), ImageWriteError> {
     let (w, h, rgb) = plot_rgb(map, lights);
