@@ -9,6 +9,7 @@ use std::ops::RangeInclusive;
 use clap::builder::{PossibleValue, TypedValueParser};
 use glam::{DVec3, Vec3};
 use vitrine::choice::Choice;
+use vitrine::limits;
 use vitrine::relight::pipeline::{self, Overrides};
 use vitrine::rti::Encoding;
 
@@ -98,12 +99,21 @@ pub fn angle_deg(s: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("'{s}': give an angle of 0 up to 180 degrees"))
 }
 
-/// A positive illuminance, lux.
+/// A positive illuminance, lux (or the environment's units), in [`limits::ILLUMINANCE_LUX`].
 pub fn lux(s: &str) -> Result<f64, String> {
+    let r = limits::ILLUMINANCE_LUX;
+    finite(s).ok().filter(|v| r.contains(v)).ok_or_else(|| {
+        format!("'{s}': give a positive illuminance in lux, {:e} to {:e}", r.start(), r.end())
+    })
+}
+
+/// Stops of exposure, in [`limits::EXPOSURE_EV`].
+pub fn exposure_ev(s: &str) -> Result<f64, String> {
+    let r = limits::EXPOSURE_EV;
     finite(s)
         .ok()
-        .filter(|v| *v > 0.0)
-        .ok_or_else(|| format!("'{s}': give a positive illuminance in lux"))
+        .filter(|v| r.contains(v))
+        .ok_or_else(|| format!("'{s}': give stops from {} to +{}", r.start(), r.end()))
 }
 
 /// A positive number (a ridge, a scale).
@@ -123,19 +133,41 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
         .ok_or_else(|| format!("'{s}': give a whole number of at least 1"))
 }
 
-/// A light direction `X,Y,Z` (normalised; not zero).
+/// Timing repeats, in [`limits::REPEATS`].
+pub fn repeats(s: &str) -> Result<usize, String> {
+    in_range(s, &limits::REPEATS, "the number of repeats")
+}
+
+/// A light direction `X,Y,Z` (normalised in `f32`, as RTIViewer does; not zero). Vectors
+/// too long for `f32` are normalised in `f64` first.
 pub fn light_vector(s: &str) -> Result<Vec3, String> {
-    let p = point(s)?;
-    p.as_vec3().try_normalize().ok_or_else(|| format!("'{s}': the light vector is zero"))
+    match xyz(s)?.as_vec3().try_normalize() {
+        Some(v) => Ok(v),
+        None => Ok(direction(s)?.as_vec3()),
+    }
 }
 
-/// A direction `X,Y,Z` (normalised; not zero).
+/// A direction `X,Y,Z` (normalised; not zero). Scaled by its largest component first, so
+/// that no finite direction overflows on the way.
 pub fn direction(s: &str) -> Result<DVec3, String> {
-    point(s)?.try_normalize().ok_or_else(|| format!("'{s}': the direction is zero"))
+    let v = xyz(s)?;
+    let big = v.abs().max_element();
+    if big > 0.0 { (v / big).try_normalize() } else { None }
+        .ok_or_else(|| format!("'{s}': the direction is zero; give X,Y,Z not all 0"))
 }
 
-/// A point `X,Y,Z` of finite numbers.
+/// A point `X,Y,Z` in world metres, each within ±[`limits::MAX_COORDINATE_M`].
 pub fn point(s: &str) -> Result<DVec3, String> {
+    let p = xyz(s)?;
+    let m = limits::MAX_COORDINATE_M;
+    if p.abs().max_element() > m {
+        return Err(format!("'{s}': a point in metres must lie within ±{m:e} m"));
+    }
+    Ok(p)
+}
+
+/// `X,Y,Z` of finite numbers.
+fn xyz(s: &str) -> Result<DVec3, String> {
     let parts: Vec<f64> = s
         .split(',')
         .map(|p| p.trim().parse::<f64>().ok().filter(|v| v.is_finite()))

@@ -1,11 +1,12 @@
 //! Captures and files: `fit`, `synth`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use vitrine::rti::capture::Capture;
 use vitrine::rti::fit::{fit as fit_capture, fmt_condition, FitOptions, Model};
 use vitrine::rti::synth::{SynthCapture, SynthOptions};
+use vitrine::rti::RtiError;
 
 use crate::args;
 use crate::report::bar;
@@ -56,7 +57,21 @@ pub fn fit(a: &FitArgs) -> Result<()> {
             a.model.name()
         );
     }
+    let sidecar = vitrine::rti::Sidecar::path_for(&a.output);
+    crate::guard::outputs(&[&a.output, &sidecar], &vitrine::output::capture_inputs(&a.capture))?;
     let entries = Capture::read_lp(&a.capture)?;
+    for (i, (p, e)) in Capture::image_paths(&a.capture, &entries).iter().zip(&entries).enumerate() {
+        if p.is_dir() {
+            bail!(
+                "{}: light {} names '{}', which is a folder ({}), not a photograph; name the \
+                 image file",
+                a.capture.display(),
+                i + 1,
+                e.file,
+                p.display()
+            );
+        }
+    }
     let bar = bar(entries.len(), "{msg:>10} [{bar:40}] {pos}/{len} {eta}");
     bar.set_message("images");
     let cap = Capture::load(&a.capture, &|| bar.inc(1))?;
@@ -64,7 +79,8 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     bar.set_position(0);
     bar.set_message("fitting");
     let opts = FitOptions { model: a.model, ridge: a.ridge, linear: a.linear };
-    let (file, report) = fit_capture(&cap, &opts, &|done| bar.set_position(done as u64))?;
+    let (file, report) = fit_capture(&cap, &opts, &|done| bar.set_position(done as u64))
+        .map_err(|e| fit_error(&a.capture, e))?;
     bar.finish_and_clear();
     eprintln!("condition number {}", fmt_condition(report.condition_number));
     for w in &report.warnings {
@@ -76,14 +92,36 @@ pub fn fit(a: &FitArgs) -> Result<()> {
         report.rms_error_levels,
         cap.lights.len(),
         a.output.display(),
-        vitrine::rti::Sidecar::path_for(&a.output).display()
+        sidecar.display()
     );
     Ok(())
 }
 
+/// A fit's error naming the capture it is about, where the library's says only "fit:".
+fn fit_error(lp: &Path, e: RtiError) -> anyhow::Error {
+    match e {
+        RtiError::Fit(m) => anyhow!("{}: {m}", lp.display()),
+        RtiError::Underdetermined(m) => anyhow!(
+            "{}: {m}; use a capture with more varied lights, a model with fewer terms, or \
+             regularise the fit (a ridge such as 1e-3: vitrine fit --ridge 1e-3)",
+            lp.display()
+        ),
+        other => other.into(),
+    }
+}
+
 /// Render and write a synthetic capture.
 pub fn synth(a: &SynthArgs) -> Result<()> {
-    let opts = SynthOptions { width: a.size.0, height: a.size.1, lights: a.lights, seed: a.seed };
+    vitrine::output::check_folder_target(&a.output)?;
+    let (w, h) = a.size;
+    let per_pixel = vitrine::limits::synth_bytes(1, 1, a.lights);
+    let side = vitrine::limits::max_square_side(per_pixel);
+    vitrine::limits::check(
+        format!("--size {w}x{h} with --lights {}", a.lights),
+        vitrine::limits::synth_bytes(w, h, a.lights),
+        format!("give at most {side}x{side} pixels at {} lights", a.lights),
+    )?;
+    let opts = SynthOptions { width: w, height: h, lights: a.lights, seed: a.seed };
     SynthCapture::render(&opts).write(&a.output)?;
     eprintln!("wrote {} images, synth.lp and ground truth to {}", a.lights, a.output.display());
     Ok(())

@@ -5,6 +5,7 @@
 mod app;
 mod args;
 mod capture;
+mod guard;
 mod relight;
 mod report;
 mod scene;

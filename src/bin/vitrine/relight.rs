@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use glam::{DVec3, Vec3};
 use vitrine::imageio;
+use vitrine::output::Input;
 use vitrine::relight::frame::ArtworkFrame;
 use vitrine::relight::pipeline::{self, Want};
 use vitrine::relight::{self, Environment, Exposure, Relit};
@@ -52,7 +53,7 @@ pub struct RelightArgs {
     #[arg(long, value_name = "LUX", conflicts_with = "exposure_ev", allow_negative_numbers = true, value_parser = args::lux)]
     exposure_lux: Option<f64>,
     /// PNG exposure in stops relative to the automatic one (+1 is twice as bright).
-    #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
+    #[arg(long, allow_hyphen_values = true, value_parser = args::exposure_ev)]
     exposure_ev: Option<f64>,
     /// The capture light's illuminance at normal incidence, in the environment's units
     /// (default: the scene's capture settings, else 1).
@@ -103,13 +104,26 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         (Some(l), _) => Exposure::Lux(l),
         (None, ev) => Exposure::Auto { ev: ev.unwrap_or(0.0) },
     };
+    let mut inputs = vitrine::output::rti_inputs(&a.artwork, "the artwork");
+    inputs.extend(a.env.iter().map(|p| Input::new(p, "the environment map")));
+    inputs.extend(a.lights.iter().map(|p| Input::new(p, "the light list")));
+    inputs.extend(a.scene.iter().map(|p| Input::new(p, "the scene")));
+    crate::guard::outputs(&[&a.output], &inputs)?;
     let file = RtiFile::load(&a.artwork)?;
+    let (w, h) = (file.rti.width(), file.rti.height());
+    vitrine::limits::check(
+        format!("{} ({w}x{h})", a.artwork.display()),
+        vitrine::limits::relit_bytes(w, h),
+        "relight a smaller RTI",
+    )?;
     if let Some(light) = a.light {
         return point_light(a, &file, light, out);
     }
     let (relit, k, capture_lux, capture_known) = match &a.scene {
         Some(path) => {
             let scene = crate::scene::load_scene(path, None)?;
+            crate::guard::outputs(&[&a.output], &vitrine::output::scene_inputs(&scene))?;
+            crate::guard::grid(a.lighting.map_height, a.lighting.env_grid)?;
             let ov = pipeline::Overrides {
                 sh_order: Some(a.sh_order as usize),
                 capture_lux: a.capture_lux,

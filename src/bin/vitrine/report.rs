@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use vitrine::bench;
+use vitrine::output::Input;
 use vitrine::rti::RtiFile;
 use vitrine::scene::Scene;
 
@@ -28,7 +29,7 @@ pub struct ReportArgs {
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u16).range(4..=1024))]
     pixels: u16,
     /// Timing repeats per setting (fewer where one run takes over 0.15 s).
-    #[arg(long, default_value_t = 3, value_parser = args::at_least_one)]
+    #[arg(long, default_value_t = 3, value_parser = args::repeats)]
     repeats: usize,
     /// The capture light's angular width for the merge (degrees; default the scene's or
     /// map's, else 3).
@@ -94,7 +95,7 @@ pub struct BenchArgs {
     #[arg(long)]
     json: bool,
     /// Repeats; the median is reported.
-    #[arg(long, default_value_t = 5, value_parser = args::at_least_one)]
+    #[arg(long, default_value_t = 5, value_parser = args::repeats)]
     repeats: usize,
 }
 
@@ -137,6 +138,10 @@ pub fn report(a: &ReportArgs) -> Result<()> {
     if !a.env_grid.is_empty() && a.scene.is_empty() {
         bail!("--env-grid applies to --scene: a map is one point");
     }
+    vitrine::output::check_folder_target(&a.output)?;
+    crate::guard::map_height(a.map_height)?;
+    let mut inputs = vitrine::output::rti_inputs(&a.artwork, "the artwork");
+    inputs.extend(a.env.iter().map(|p| Input::new(p, "an environment map")));
     let file = RtiFile::load(&a.artwork)?;
     let mut sources = Vec::new();
     for path in &a.env {
@@ -148,8 +153,20 @@ pub fn report(a: &ReportArgs) -> Result<()> {
     }
     for path in &a.scene {
         let scene = Scene::load(path)?;
+        inputs.extend(vitrine::output::scene_inputs(&scene));
         sources.extend(vitrine::report::scene_sources(&scene, a.preset.as_deref())?);
     }
+    // The files the report will write, so far as its environments' names tell them now;
+    // the writer refuses any other input it meets.
+    let planned: Vec<PathBuf> =
+        vitrine::report::output::file_names(sources.iter().map(|s| s.name.as_str()))
+            .into_iter()
+            .map(|n| a.output.join(n))
+            .collect();
+    vitrine::output::refuse_overlap(
+        &planned.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+        &inputs,
+    )?;
     let opts = vitrine::report::ReportOptions {
         side: a.pixels as usize,
         repeats: a.repeats,
@@ -180,7 +197,7 @@ pub fn report(a: &ReportArgs) -> Result<()> {
         },
     )?;
     bar.finish_and_clear();
-    let written = vitrine::report::output::write(&report, &a.output)?;
+    let written = vitrine::report::output::write_guarded(&report, &a.output, inputs)?;
     let failed: Vec<&str> =
         report.stiff.iter().filter(|c| !c.holds()).map(|c| c.name.as_str()).collect();
     eprintln!(
@@ -209,6 +226,15 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         (None, true) => BoardExposure::PerPanel,
         (None, false) => BoardExposure::Common(None),
     };
+    let sidecar = board::sidecar_path(&a.output);
+    crate::guard::outputs(&[&a.output, &sidecar], &[Input::new(&a.scene, "the scene")])?;
+    let page = a.page.unwrap_or(board::A3_300DPI);
+    vitrine::limits::check(
+        format!("--page {}x{}", page.0, page.1),
+        vitrine::limits::board_bytes(page.0, page.1),
+        "give a smaller --page",
+    )?;
+    crate::guard::grid(a.lighting.map_height, a.lighting.env_grid)?;
     let scene = Scene::load(&a.scene)?;
     let presets = board::resolve_presets(&scene, &a.presets, a.all)?;
     let art_path = match (&a.artwork, &scene.artwork.rti) {
@@ -219,13 +245,16 @@ pub fn board(a: &BoardArgs) -> Result<()> {
             a.scene.display()
         ),
     };
+    let mut inputs = vitrine::output::scene_inputs(&scene);
+    inputs.extend(vitrine::output::rti_inputs(&art_path, "the artwork"));
+    crate::guard::outputs(&[&a.output, &sidecar], &inputs)?;
     let file = RtiFile::load(&art_path)?;
     let opts = BoardOptions {
         presets,
         exposure,
         columns: a.columns,
         lighting: a.lighting.overrides(),
-        page: a.page.unwrap_or(board::A3_300DPI),
+        page,
         ..BoardOptions::default()
     };
     let bar = bar(1, STEPS);

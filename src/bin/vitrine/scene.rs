@@ -6,6 +6,7 @@ use anyhow::{bail, Result};
 use glam::DVec3;
 use vitrine::envmap::raster::{rasterise, RasterOptions};
 use vitrine::envmap::LatLong;
+use vitrine::output::Input;
 use vitrine::scene::lux::lux_report;
 use vitrine::scene::model::PresetChange;
 use vitrine::scene::Scene;
@@ -154,17 +155,34 @@ pub fn load_scene(path: &Path, preset: Option<&str>) -> Result<Scene> {
     })
 }
 
-/// A map from a file, or rasterised from a scene (`.json`).
-fn load_environment(input: &Path, m: &MapArgs) -> Result<LatLong> {
+/// A map file, or a scene (`.json`) to rasterise.
+enum Environment {
+    Map(LatLong),
+    Scene(Box<Scene>),
+}
+
+/// Open a map (`.exr`, `.hdr`) or a scene (`.json`), with the files it is made from (for
+/// the outputs to be checked against) and the map height checked against memory.
+fn open_environment(input: &Path, m: &MapArgs) -> Result<(Environment, Vec<Input>)> {
     if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         let scene = load_scene(input, m.preset.as_deref())?;
-        let opts = raster(m, None);
-        Ok(rasterise(&scene, &opts).0)
+        crate::guard::map_height(m.map_height)?;
+        let inputs = vitrine::output::scene_inputs(&scene);
+        Ok((Environment::Scene(Box::new(scene)), inputs))
     } else {
         if m.preset.is_some() {
             bail!("{}: --preset applies to scenes, not to maps", input.display());
         }
-        Ok(vitrine::envmap::read_map(input)?)
+        let map = vitrine::envmap::read_map(input)?;
+        Ok((Environment::Map(map), vec![Input::new(input, "the input map")]))
+    }
+}
+
+/// The map of an [`Environment`]: read, or rasterised as `vitrine envmap` does.
+fn environment_map(env: Environment, m: &MapArgs) -> LatLong {
+    match env {
+        Environment::Map(map) => map,
+        Environment::Scene(scene) => rasterise(&scene, &raster(m, None)).0,
     }
 }
 
@@ -175,6 +193,17 @@ fn raster(m: &MapArgs, at: Option<DVec3>) -> RasterOptions {
 /// `vitrine lux`.
 pub fn lux(a: &LuxArgs) -> Result<()> {
     let scene = load_scene(&a.scene, a.preset.as_deref())?;
+    let (cols, rows) = a.grid;
+    let per_point = vitrine::limits::lux_point_bytes(scene.fixtures.len());
+    let side = vitrine::limits::max_square_side(per_point);
+    vitrine::limits::check(
+        format!("--grid {cols}x{rows}"),
+        vitrine::limits::lux_grid_bytes(cols, rows, scene.fixtures.len()),
+        format!(
+            "give at most {side}x{side} points for this scene's {} fixtures",
+            scene.fixtures.len()
+        ),
+    )?;
     print_report(&lux_report(&scene, a.preset.as_deref(), a.grid.0, a.grid.1), a.json)
 }
 
@@ -184,6 +213,7 @@ pub fn import(a: &ImportArgs) -> Result<()> {
         center: a.artwork_at,
         normal: a.artwork_normal,
     };
+    crate::guard::outputs(&[&a.output], &vitrine::output::gltf_inputs(&a.room))?;
     let imported = vitrine::scene::gltf_import::import(&a.room, placement)?;
     for note in &imported.notes {
         eprintln!("note: {note}");
@@ -191,7 +221,18 @@ pub fn import(a: &ImportArgs) -> Result<()> {
     if imported.artwork_placed {
         eprintln!("note: place the artwork with --artwork-at X,Y,Z --artwork-normal X,Y,Z");
     }
-    Scene::from_document(&a.output, imported.document.clone())?;
+    // Checked as the file it will be (paths in it resolve beside the output), told as what
+    // it is: the glTF's content.
+    if let Err(e) = Scene::from_document(&a.output, imported.document.clone()) {
+        let out = format!("{}: ", a.output.display());
+        let msg = e.to_string();
+        bail!(
+            "{}: the scene imported from it is not valid: {}; nothing written to {}",
+            a.room.display(),
+            msg.strip_prefix(&out).unwrap_or(&msg),
+            a.output.display()
+        );
+    }
     Scene::save_document(&imported.document, &a.output)?;
     eprintln!("wrote {} ({} fixtures)", a.output.display(), imported.document.fixtures.len());
     Ok(())
@@ -227,6 +268,8 @@ pub fn envmap(a: &EnvmapArgs) -> Result<()> {
         );
     }
     let scene = load_scene(&a.scene, a.map.preset.as_deref())?;
+    crate::guard::outputs(&[&a.output], &vitrine::output::scene_inputs(&scene))?;
+    crate::guard::map_height(a.map.map_height)?;
     let (map, stats) = rasterise(&scene, &raster(&a.map, a.at));
     vitrine::envmap::write_map(&a.output, &map)?;
     let n = scene.artwork.normal;
@@ -258,7 +301,12 @@ pub fn envmap(a: &EnvmapArgs) -> Result<()> {
 
 /// `vitrine sample`.
 pub fn sample(a: &SampleArgs) -> Result<()> {
-    let map = load_environment(&a.input, &a.map)?;
+    let mut outputs = vec![a.output.as_path()];
+    outputs.extend(a.plot.as_deref());
+    crate::guard::outputs(&outputs, &[Input::new(&a.input, "the input")])?;
+    let (env, inputs) = open_environment(&a.input, &a.map)?;
+    crate::guard::outputs(&outputs, &inputs)?;
+    let map = environment_map(env, &a.map);
     let min_angle = match a.min_angle {
         Some(d) => d.to_radians(),
         None => match map.meta.capture_width_rad {
@@ -273,9 +321,16 @@ pub fn sample(a: &SampleArgs) -> Result<()> {
     let set = vitrine::sampling::sample(&map, a.sampler, a.count, min_angle, n);
     let mut bytes = serde_json::to_vec_pretty(&set)?;
     bytes.push(b'\n');
-    vitrine::fsutil::write_atomic(&a.output, &bytes)?;
+    // The lights and their plot appear together or not at all.
+    let mut staged = vitrine::output::Staged::files();
+    staged.add(&a.output, &bytes)?;
     if let Some(plot) = &a.plot {
-        vitrine::sampling::plot::write_plot(plot, &map, &set.lights)?;
+        let png = vitrine::sampling::plot::plot_png(&map, &set.lights)
+            .map_err(|e| anyhow::anyhow!("{}: cannot encode: {e}", plot.display()))?;
+        staged.add(plot, &png)?;
+    }
+    staged.commit()?;
+    if let Some(plot) = &a.plot {
         eprintln!("wrote the plot to {}", plot.display());
     }
     eprintln!(
@@ -313,7 +368,8 @@ impl std::fmt::Display for ShReport {
 
 /// `vitrine sh`.
 pub fn sh(a: &ShArgs) -> Result<()> {
-    let map = load_environment(&a.input, &a.map)?;
+    let (env, _) = open_environment(&a.input, &a.map)?;
+    let map = environment_map(env, &a.map);
     let coefficients = vitrine::envmap::sh::project(&map, a.order as usize);
     print_report(&ShReport { order: a.order as usize, coefficients }, a.json)
 }
