@@ -92,7 +92,8 @@ pub fn lux_grid_bytes(cols: usize, rows: usize, fixtures: usize) -> u64 {
 
 /// Bytes one lux grid point takes with `fixtures` fixtures.
 pub fn lux_point_bytes(fixtures: usize) -> u64 {
-    LUX_POINT_BYTES.saturating_add(mul(&[fixtures as u64 + 1, LUX_POINT_FIXTURE_BYTES]))
+    LUX_POINT_BYTES
+        .saturating_add(mul(&[(fixtures as u64).saturating_add(1), LUX_POINT_FIXTURE_BYTES]))
 }
 
 /// Rasterising one map of `height` texels (width twice it).
@@ -105,7 +106,11 @@ pub fn raster_bytes(height: usize) -> u64 {
 pub fn grid_bytes(height: usize, grid: usize, threads: usize) -> u64 {
     let texels = mul(&[2, height as u64, height as u64]);
     let held = mul(&[texels, grid as u64, grid as u64, MAP_TEXEL_BYTES]);
-    let busy = mul(&[texels, threads.clamp(1, grid * grid) as u64, RASTER_TEXEL_BYTES]);
+    let busy = mul(&[
+        texels,
+        threads.max(1).min(grid.saturating_mul(grid).max(1)) as u64,
+        RASTER_TEXEL_BYTES,
+    ]);
     held.saturating_add(busy)
 }
 
@@ -142,6 +147,8 @@ mod tests {
         );
         assert!(check("g", lux_grid_bytes(16384, 16384, 3), "").is_err());
         assert!(check("g", lux_grid_bytes(usize::MAX, usize::MAX, usize::MAX), "").is_err());
+        assert!(check("g", grid_bytes(usize::MAX, usize::MAX, 0), "").is_err());
+        assert!(check("g", grid_bytes(8, 0, 0), "").is_ok());
         assert!(check("s", synth_bytes(256, 256, 48), "").is_ok());
         assert!(check("s", synth_bytes(16384, 16384, 48), "").is_err());
         assert!(check("b", board_bytes(20_000, 20_000), "").is_ok());

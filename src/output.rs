@@ -56,7 +56,7 @@ pub enum OutputError {
 
 fn resolved_note(output: &Path, input: &Path) -> String {
     let r = resolve(output);
-    if r == resolve(input) && r != output && r != input {
+    if output != input && r == resolve(input) && r != output && r != input {
         format!(" (both are {})", r.display())
     } else {
         String::new()
