@@ -54,6 +54,14 @@ enum Fault {
     BeforeRename,
 }
 
+/// Die here if `VITRINE_FAULT_SAVE=before-rename` asks to: for outputs that stage their
+/// files elsewhere ([`crate::output::Staged`]) and rename them in at the end.
+pub fn fault_before_rename() {
+    if fault() == Some(Fault::BeforeRename) {
+        std::process::abort();
+    }
+}
+
 fn fault() -> Option<Fault> {
     match std::env::var("VITRINE_FAULT_SAVE").ok()?.as_str() {
         "mid-write" => Some(Fault::MidWrite),
@@ -300,6 +308,7 @@ fn write_locked(
     let err = |e| FileError::new(path, e);
     let dir = folder_of(target);
     if lock.serialised() {
+        sweep_debris(&dir, true);
         let tmp = temp_path(target, path)?;
         match fs::remove_file(&tmp) {
             Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(err(e)),
@@ -319,8 +328,9 @@ fn write_locked(
             return Err(err(e));
         }
     } else {
+        sweep_debris(&dir, false);
         let mut tmp = tempfile::Builder::new()
-            .prefix(".vitrine-")
+            .prefix(&temp_prefix())
             .suffix(".tmp")
             .tempfile_in(&dir)
             .map_err(err)?;
@@ -333,6 +343,52 @@ fn write_locked(
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+/// The name prefix of every temporary file or folder a run of this process makes beside
+/// an output and renames into place when it is whole (`.vitrine-PID-…tmp`): the process id
+/// tells what a killed run left behind from what a running one is still writing, so the
+/// next save in the folder ([`sweep_debris`]) can remove it.
+pub fn temp_prefix() -> String {
+    format!(".vitrine-{}-", std::process::id())
+}
+
+/// Remove from `dir` what killed saves left: `.vitrine-PID-….tmp` files and folders of
+/// processes that are no longer running, and, where `locked` (the caller holds the
+/// folder's lock, so no save of it is under way), every `.NAME.vitrine.tmp`. Where a
+/// process cannot be looked up (no `/proc`), nothing of the first kind is removed. Errors
+/// are ignored: debris that cannot be removed is left for the next save.
+pub fn sweep_debris(dir: &Path, locked: bool) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    let proc = Path::new("/proc/self");
+    let can_look_up = proc.exists();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(stem) = name.strip_suffix(".tmp") else { continue };
+        let stale = if let Some(rest) = stem.strip_prefix(".vitrine-") {
+            let pid = rest.split('-').next().unwrap_or("");
+            can_look_up
+                && !pid.is_empty()
+                && pid.bytes().all(|b| b.is_ascii_digit())
+                && pid != std::process::id().to_string()
+                && !Path::new("/proc").join(pid).exists()
+        } else {
+            locked && stem.starts_with('.') && stem.ends_with(".vitrine")
+        };
+        if stale {
+            let path = entry.path();
+            match entry.file_type() {
+                Ok(t) if t.is_dir() => {
+                    let _ = fs::remove_dir_all(&path);
+                }
+                Ok(_) => {
+                    let _ = fs::remove_file(&path);
+                }
+                Err(_) => {}
+            }
+        }
+    }
 }
 
 /// The temporary file written whole: give it the permissions of the file it replaces (it
@@ -410,6 +466,29 @@ mod tests {
         assert_eq!(fs::read(&path).unwrap(), b"whole");
         let names: Vec<_> = fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "the leftover temporary file is still there");
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn debris_of_dead_processes_is_swept_and_a_running_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // Process ids stop at 2^22 on Linux: this one never runs.
+        let dead = dir.path().join(".vitrine-999999999-a1b2.tmp");
+        let dead_folder = dir.path().join(".vitrine-999999999-report-c3.tmp");
+        let ours = dir.path().join(format!("{}z9.tmp", temp_prefix()));
+        let named = dir.path().join(".scene.json.vitrine.tmp");
+        let unrelated = dir.path().join(".vitrine-notes.txt");
+        for f in [&dead, &ours, &named, &unrelated] {
+            fs::write(f, b"x").unwrap();
+        }
+        fs::create_dir(&dead_folder).unwrap();
+        fs::write(dead_folder.join("truth.json"), b"{}").unwrap();
+        sweep_debris(dir.path(), false);
+        assert!(!dead.exists() && !dead_folder.exists());
+        assert!(ours.exists() && named.exists() && unrelated.exists());
+        // Under the folder's lock no save is running: a save's own temporary goes too.
+        sweep_debris(dir.path(), true);
+        assert!(!named.exists() && ours.exists() && unrelated.exists());
     }
 
     #[cfg(unix)]

@@ -8,10 +8,11 @@
 //! - [`Staged`]: an output of several files (an RTI and its sidecar, a board and its JSON,
 //!   lights and their plot, a report's or a synthetic capture's folder) that appears whole
 //!   or not at all. Each file is written to a temporary name beside where it goes
-//!   (`.vitrine-*.tmp`, as [`crate::fsutil::write_atomic`] names its own) and renamed into
-//!   place only when every file is written; a new folder is built under a temporary name
-//!   beside it and renamed into place. A failure removes every temporary file, every folder
-//!   the output created, and puts back any file already replaced.
+//!   (`.vitrine-PID-*.tmp`, [`crate::fsutil::temp_prefix`]) and renamed into place only
+//!   when every file is written; a new folder is built under a temporary name beside it
+//!   and renamed into place. A failure removes every temporary file, every folder the
+//!   output created, and puts back any file already replaced; what a killed run left is
+//!   removed by the next output in that folder ([`crate::fsutil::sweep_debris`]).
 
 use std::fs;
 use std::io::{self, Write};
@@ -386,7 +387,7 @@ impl Staged {
         };
         s.make_dirs(&parent).map_err(|e| FileError::new(dir, e))?;
         let name = dir.file_name().map_or("output".into(), |n| n.to_string_lossy().into_owned());
-        let prefix = format!(".vitrine-{name}-");
+        let prefix = format!("{}{name}-", crate::fsutil::temp_prefix());
         let mut b = tempfile::Builder::new();
         b.prefix(&prefix).suffix(".tmp");
         #[cfg(unix)]
@@ -395,6 +396,7 @@ impl Staged {
             // A folder as `mkdir` makes it (the umask applies), not tempfile's private 0700.
             b.permissions(fs::Permissions::from_mode(0o777));
         }
+        crate::fsutil::sweep_debris(&parent, false);
         let tmp = b.tempdir_in(&parent).map_err(|e| FileError::new(dir, e))?;
         s.base = Some(tmp.path().to_path_buf());
         s.folder = Some(NewFolder { tmp, target: dir.to_path_buf() });
@@ -487,8 +489,9 @@ impl Staged {
         if self.base.is_some() {
             self.make_dirs(&dir).map_err(err)?;
         }
+        crate::fsutil::sweep_debris(&dir, false);
         let mut tmp = tempfile::Builder::new()
-            .prefix(".vitrine-")
+            .prefix(&crate::fsutil::temp_prefix())
             .suffix(".tmp")
             .tempfile_in(&dir)
             .map_err(err)?;
@@ -510,6 +513,7 @@ impl Staged {
     /// aside under a hard link until all are in, and put back if a later rename fails), or
     /// rename the new folder into place.
     pub fn commit(mut self) -> Result<(), FileError> {
+        crate::fsutil::fault_before_rename();
         let pending = std::mem::take(&mut self.pending);
         let mut placed: Vec<(PathBuf, Option<tempfile::NamedTempFile<()>>)> = Vec::new();
         for Pending { file, target } in pending {
@@ -519,7 +523,7 @@ impl Staged {
             };
             let backup = if target.is_file() {
                 tempfile::Builder::new()
-                    .prefix(".vitrine-")
+                    .prefix(&crate::fsutil::temp_prefix())
                     .suffix(".tmp")
                     .make_in(&dir, |p| fs::hard_link(&target, p))
                     .ok()

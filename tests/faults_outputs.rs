@@ -461,3 +461,47 @@ fn import_errors_name_the_gltf_not_the_unwritten_output() {
     assert!(line.starts_with(&format!("vitrine: error: {}: ", gltf.display())), "{line}");
     assert!(!out.exists());
 }
+
+/// Run `vitrine ARGS` made to die just before its output is renamed into place
+/// (`VITRINE_FAULT_SAVE=before-rename`, an abort as a SIGKILL would stop it).
+fn run_killed_before_rename(args: &[&str]) {
+    let out = std::process::Command::new(common::vitrine_bin())
+        .args(args)
+        .env("VITRINE_FAULT_SAVE", "before-rename")
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "{args:?} was not stopped");
+}
+
+/// Runs killed with their staged files and folders written (a synthetic capture's folder,
+/// a board and its JSON) leave debris named for their process; the next run that writes
+/// in that folder removes it, and the outputs that were never renamed in never appear.
+#[test]
+fn debris_of_killed_runs_is_removed_by_the_next_output_in_the_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap");
+    run_killed_before_rename(&["synth", "-o", s(&cap), "--size", "8x8", "--lights", "4"]);
+    let debris = |n: &String| n.starts_with(".vitrine-") && n.ends_with(".tmp");
+    let left = names(dir.path());
+    assert!(left.len() == 1 && debris(&left[0]), "the killed synth left {left:?}");
+    assert!(names(&dir.path().join(&left[0])).contains(&"truth.json".to_string()));
+    // The killed board clears the dead synth's folder, and leaves its own two files.
+    let scene = common::scenes_dir().join("a-small-gallery.scene.json");
+    let board = dir.path().join("b.png");
+    run_killed_before_rename(&["board", s(&scene), "--all", "--page", "1200x800", "-o", s(&board)]);
+    let after = names(dir.path());
+    assert_eq!(after.len(), 2, "{after:?}");
+    assert!(after.iter().all(debris) && !after.contains(&left[0]), "{after:?}");
+    // A later output in the same folder clears what the dead runs left.
+    let (code, _, err) = run_vitrine(&[
+        "synth",
+        "-o",
+        s(&dir.path().join("cap2")),
+        "--size",
+        "8x8",
+        "--lights",
+        "4",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(names(dir.path()), ["cap2"]);
+}
