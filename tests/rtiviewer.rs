@@ -84,7 +84,7 @@ fn viewer_decode_is_rtiviewers_single_precision_product() {
             [0.3, 0.6, 0.7, 0.3, 0.6, 0.7],
             [0.7, 0.7, 0.7, 0.7, 0.7, 0.7],
             [0.6, 0.3, 0.6, 0.3, 0.6, 0.3],
-            [0.30103, 0.58, 0.71, 1.09, 0.4142, 0.9],
+            [0.30517, 0.58, 0.71, 1.09, 0.4163, 0.9],
         ] {
             let p = ptm(format, scale, bias);
             let (worst, differ) = compare(&p);
