@@ -16,6 +16,11 @@ use crate::fsutil::{self, FileError};
 /// The largest side accepted from a file (a 32k × 16k map is 6 GiB of f32).
 pub const MAX_SIDE: usize = 32_768;
 
+/// The largest radiance accepted in a texel. The sun's disc is about 1.6e9 cd/m²; values
+/// far above it (an RGBE exponent of 255 decodes to 1.7e38, next to `f32::MAX`) overflow to
+/// infinity as soon as they are weighted, summed or written.
+pub const MAX_RADIANCE: f32 = 1e30;
+
 /// Why a map could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum MapIoError {
@@ -59,7 +64,7 @@ impl MapFormat {
 }
 
 /// Read a lat-long map (`.hdr` or `.exr`), checking that it is twice as wide as high and
-/// that every value is finite and non-negative.
+/// that every value is finite, non-negative and at most [`MAX_RADIANCE`].
 pub fn read_map(path: &Path) -> Result<LatLong, MapIoError> {
     if MapFormat::of(path).is_none() {
         return Err(format_err(path, "unknown map type: give a Radiance .hdr or an OpenEXR .exr"));
@@ -90,13 +95,16 @@ pub fn decode_map(path: &Path, bytes: &[u8]) -> Result<LatLong, MapIoError> {
             ),
         ));
     }
-    if let Some(k) = map.texels().iter().position(|t| !(t.is_finite() && t.min_element() >= 0.0)) {
+    let bad =
+        |t: &Vec3| !(t.is_finite() && t.min_element() >= 0.0 && t.max_element() <= MAX_RADIANCE);
+    if let Some(k) = map.texels().iter().position(bad) {
         let (i, j) = (k % map.width(), k / map.width());
         return Err(format_err(
             path,
             format!(
-                "texel ({i}, {j}) (column, row from the top) is {}: radiance must be finite and \
-                 non-negative; repair the map",
+                "texel ({i}, {j}) (column, row from the top) is {}: radiance must be finite, \
+                 non-negative and at most {MAX_RADIANCE:e} (larger values overflow f32 when \
+                 summed); repair the map",
                 map.texels()[k]
             ),
         ));

@@ -14,6 +14,10 @@ use super::ptm::MAX_SIDE;
 /// RTI type of hemispherical harmonics in RTIBuilder's numbering.
 pub const RTI_TYPE_HSH: usize = 3;
 
+/// The basis type RTIBuilder and Relight write for HSH, the only one Vitrine reads (the
+/// field names the basis the coefficients are in; another value is another basis).
+pub const BASIS_TYPE_HSH: u32 = 2;
+
 /// An HSH `.rti` held as its quantised bytes, so that write → read → write is
 /// byte-identical.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,7 +28,7 @@ pub struct Hsh {
     pub height: usize,
     /// 4, 9 or 16.
     pub terms: usize,
-    /// The basis-type field of the header (RTIBuilder writes 2).
+    /// The basis-type field of the header: [`BASIS_TYPE_HSH`] (RTIBuilder writes 2).
     pub basis_type: u32,
     /// Per-term scale of `value_k = byte / 255 · scale_k + bias_k` (`terms` entries):
     /// the span hi − lo of term k's values on the file's 0..1 scale.
@@ -88,6 +92,16 @@ impl Hsh {
             ));
         }
         let basis_type = r.usize("basis type", u32::MAX as usize)? as u32;
+        if basis_type != BASIS_TYPE_HSH {
+            return Err(ParseError::new(
+                format!("header line {} (basis type)", r.line()),
+                format!(
+                    "basis type {basis_type} is not supported; Vitrine reads HSH files of basis \
+                     type {BASIS_TYPE_HSH} (as RTIBuilder and Relight write them): re-export the \
+                     file as HSH"
+                ),
+            ));
+        }
         let element_size = r.usize("element size", 1000)?;
         if element_size != 1 {
             return Err(ParseError::new(
@@ -182,5 +196,11 @@ mod tests {
         nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
         assert!(Hsh::parse(&nan).unwrap_err().problem.contains("finite"));
         assert!(Hsh::parse(b"#HSH1.2\n2\n1 1 3\n9 2 1\n").unwrap_err().problem.contains("type 2"));
+        let mut other = file(4, 1, 1, 12);
+        let at = other.windows(5).position(|w| w == b"4 2 1").unwrap();
+        other[at + 2] = b'9';
+        let e = Hsh::parse(&other).unwrap_err();
+        assert_eq!(e.place, "header line 5 (basis type)");
+        assert!(e.problem.contains("basis type 9"), "{e}");
     }
 }

@@ -21,11 +21,14 @@ pub mod merge;
 pub mod plot;
 pub mod sis;
 
+use std::path::{Path, PathBuf};
+
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::envmap::latlong::Geometry;
 use crate::envmap::{luminance, LatLong};
+use crate::fsutil::{self, FileError};
 
 /// One directional light.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -151,6 +154,143 @@ pub struct LightSet {
     pub lights_illuminance_lux: f64,
     /// The lights after the merge, their `rgb` summing to [`LightSet::map_integral_rgb`].
     pub lights: Vec<DirLight>,
+}
+
+/// The largest `rgb` component accepted in a LIGHTS.json: a light's `∫ L dω` (the sun gives
+/// about 1e5 lx; beyond 1e30 the relit sums overflow f32).
+pub const MAX_LIGHT_RGB: f64 = 1e30;
+
+/// Why a LIGHTS.json could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LightsError {
+    /// The file could not be read (missing, unreadable).
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// It is not JSON of a [`LightSet`] (a typo in a field name, a missing field).
+    #[error("{}: not a LIGHTS.json of `vitrine sample`: {message}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// serde's message with the JSON path, line and column.
+        message: String,
+    },
+    /// A value out of range: `lights.json: lights[3].direction = [0.0, 0.0, 0.0]: must be
+    /// a non-zero direction`.
+    #[error("{}: {field} = {value}: {problem}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The JSON path of the value: `lights[3].rgb`.
+        field: String,
+        /// The value as read.
+        value: String,
+        /// What is wrong and what is allowed.
+        problem: String,
+    },
+}
+
+impl LightSet {
+    /// Read a LIGHTS.json (as [`sample`] writes it) and check it: [`LightSet::from_json`].
+    pub fn read(path: &Path) -> Result<Self, LightsError> {
+        Self::from_json(path, &fsutil::read(path)?)
+    }
+
+    /// Parse the bytes of the LIGHTS.json at `path` (named in errors) and check every
+    /// light: a finite, non-zero `direction` (normalised here), a finite non-negative `rgb`
+    /// of at most [`MAX_LIGHT_RGB`], a solid angle in [0, 4π] and an angular width in
+    /// [0°, 360°]; the set's own figures must be finite.
+    pub fn from_json(path: &Path, bytes: &[u8]) -> Result<Self, LightsError> {
+        let de = &mut serde_json::Deserializer::from_slice(bytes);
+        let syntax = |message: String| LightsError::Syntax { path: path.to_path_buf(), message };
+        let mut set: Self = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+            let at = e.path().to_string();
+            let inner = e.into_inner();
+            syntax(format!(
+                "{}line {} column {}: {inner}",
+                if at == "." { String::new() } else { format!("{at}: ") },
+                inner.line(),
+                inner.column()
+            ))
+        })?;
+        de.end().map_err(|e| {
+            syntax(format!(
+                "line {} column {}: trailing data after the JSON document; remove it",
+                e.line(),
+                e.column()
+            ))
+        })?;
+        let invalid = |field: String, value: String, problem: &str| LightsError::Invalid {
+            path: path.to_path_buf(),
+            field,
+            value,
+            problem: problem.to_string(),
+        };
+        let finite3 = |field: &str, v: DVec3| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(invalid(field.to_string(), format!("{:?}", v.to_array()), "must be finite"))
+            }
+        };
+        let finite = |field: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(invalid(field.to_string(), v.to_string(), "must be finite"))
+            }
+        };
+        finite("min_angle_deg", set.min_angle_deg)?;
+        finite3("normal", set.normal)?;
+        finite3("map_integral_rgb", set.map_integral_rgb)?;
+        finite3("map_illuminance_rgb", set.map_illuminance_rgb)?;
+        finite("map_illuminance_lux", set.map_illuminance_lux)?;
+        finite3("lights_illuminance_rgb", set.lights_illuminance_rgb)?;
+        finite("lights_illuminance_lux", set.lights_illuminance_lux)?;
+        for (i, l) in set.lights.iter_mut().enumerate() {
+            let at = |f: &str| format!("lights[{i}].{f}");
+            let d = l.direction;
+            // Components bounded so that the squared length cannot overflow.
+            if !(d.is_finite() && d.abs().max_element() <= 1e100) {
+                return Err(invalid(
+                    at("direction"),
+                    format!("{:?}", d.to_array()),
+                    "must be a finite direction (components within ±1e100)",
+                ));
+            }
+            l.direction = d.try_normalize().ok_or_else(|| {
+                invalid(
+                    at("direction"),
+                    format!("{:?}", d.to_array()),
+                    "must be a non-zero direction",
+                )
+            })?;
+            let c = l.rgb;
+            if !(c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= MAX_LIGHT_RGB) {
+                return Err(invalid(
+                    at("rgb"),
+                    format!("{:?}", c.to_array()),
+                    &format!("must be finite, non-negative and at most {MAX_LIGHT_RGB:e}"),
+                ));
+            }
+            // The whole sphere, with room for the rounding of a sum of texel solid angles.
+            let four_pi = 4.0 * std::f64::consts::PI * (1.0 + 1e-9);
+            if !(l.solid_angle_sr.is_finite() && (0.0..=four_pi).contains(&l.solid_angle_sr)) {
+                return Err(invalid(
+                    at("solid_angle_sr"),
+                    l.solid_angle_sr.to_string(),
+                    "must be in [0, 4π]",
+                ));
+            }
+            if !(0.0..=360.0).contains(&l.angular_width_deg) {
+                return Err(invalid(
+                    at("angular_width_deg"),
+                    l.angular_width_deg.to_string(),
+                    "must be in [0, 360]",
+                ));
+            }
+        }
+        Ok(set)
+    }
 }
 
 /// Sample `count` lights by `method`, merge those closer than `min_angle_rad`, and report

@@ -257,6 +257,7 @@ impl Ies {
         let lamps = num.take("number of lamps")?;
         let lumens = num.take("lumens per lamp")?;
         let multiplier = num.take("candela multiplier")?;
+        let counts_line = num.tokens.get(num.next).map_or(0, |t| t.0);
         let n_v = num.count("number of vertical angles")?;
         let n_h = num.count("number of horizontal angles")?;
         let ptype = num.take("photometric type")?;
@@ -301,13 +302,32 @@ impl Ies {
                 format!("negative multiplier {multiplier} or ballast factor {ballast}"),
             ));
         }
-        // Bound the table by what the file holds before allocating it.
-        if n_v.saturating_mul(n_h) > num.tokens.len() {
-            return Err(ParseError::new(
-                "candela table",
+        // The counts must match the table exactly: checked before allocating it, and so
+        // that a header that understates them is not misread (its angles taken for
+        // candela values). Words after the table (`END`, a DOS end-of-file mark) are
+        // tolerated; numbers are not.
+        let needed = n_v.saturating_mul(n_h).saturating_add(n_v + n_h);
+        let rest = &num.tokens[num.next..];
+        let held = rest.iter().filter(|(_, t)| t.parse::<f64>().is_ok()).count();
+        if held != needed {
+            let found = if held < needed {
                 format!(
-                    "{n_v} x {n_h} values promised but the file holds only {} numbers (truncated?)",
-                    num.tokens.len()
+                    "but the file holds only {held} after the header (truncated, or the counts \
+                     overstate the table)"
+                )
+            } else {
+                let extra = rest.get(needed).map_or(0, |t| t.0);
+                format!(
+                    "but the file holds {held} (the first extra one on line {extra}): the \
+                     counts understate the table"
+                )
+            };
+            return Err(ParseError::new(
+                format!("line {counts_line} (numbers of angles)"),
+                format!(
+                    "the header says {n_v} vertical x {n_h} horizontal angles, which take \
+                     {needed} numbers (the angles and the candela table), {found}; the counts \
+                     disagree with the table: correct them"
                 ),
             ));
         }
@@ -623,7 +643,14 @@ mod tests {
             .contains("type B"));
         assert!(bad(&file("1 -1 1 3 1 1 2 0 0 0\n1 1 10\n0 90 180\n0\n1 1\n"))
             .problem
-            .contains("ends early"));
+            .contains("holds only 6"));
+        // Fewer angles said than given: refused, not misread.
+        let under = bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 45 90\n0\n3 2 1\n"));
+        assert_eq!(under.place, "line 4 (numbers of angles)");
+        assert!(under.problem.contains("2 vertical x 1 horizontal"), "{under}");
+        assert!(under.problem.contains("holds 7"), "{under}");
+        // Words after the table are tolerated.
+        assert!(Ies::parse(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 90\n0\n1 1\nEND\n")).is_ok());
         assert!(bad(&file("1 -1 1 9999 9999 1 2 0 0 0\n1 1 10\n")).problem.contains("truncated"));
         assert!(bad(&file("1 -1 1 99999 1 1 2 0 0 0\n1 1 10\n")).problem.contains("1 to 10000"));
         assert!(bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n90 0\n0\n1 1\n"))

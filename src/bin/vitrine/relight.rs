@@ -174,14 +174,7 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64)> {
             capture_width = map.meta.capture_width_rad;
             Environment::Map(map)
         }
-        (None, Some(path)) => {
-            let bytes = vitrine::fsutil::read(path)?;
-            let set: vitrine::sampling::LightSet =
-                serde_json::from_slice(&bytes).with_context(|| {
-                    format!("{}: not a LIGHTS.json of `vitrine sample`", path.display())
-                })?;
-            Environment::Lights(set.lights)
-        }
+        (None, Some(path)) => Environment::Lights(vitrine::sampling::LightSet::read(path)?.lights),
         (None, None) => bail!("relight needs exactly one of --light, --env, --lights or --scene"),
     };
     let l = &a.lighting;

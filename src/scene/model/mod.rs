@@ -266,13 +266,14 @@ pub struct Scene {
 }
 
 /// Parse `bytes` of the file at `path` as JSON of type `T`; a syntax error or an unknown
-/// field names the JSON path, line and column.
+/// field names the JSON path, line and column. Anything but whitespace after the JSON
+/// value is refused (naming its line and column), so that a save cannot silently drop it.
 pub fn parse_json<T: serde::de::DeserializeOwned>(
     path: &Path,
     bytes: &[u8],
 ) -> Result<T, SceneError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let at = e.path().to_string();
         let inner = e.into_inner();
         SceneError::Syntax {
@@ -284,7 +285,17 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(
                 inner.column()
             ),
         }
-    })
+    })?;
+    de.end().map_err(|e| SceneError::Syntax {
+        file: path.to_path_buf(),
+        message: format!(
+            "line {} column {}: trailing data after the JSON document; remove it (or \
+             merge it into the document)",
+            e.line(),
+            e.column()
+        ),
+    })?;
+    Ok(value)
 }
 
 impl Scene {

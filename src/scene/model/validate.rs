@@ -19,6 +19,22 @@ use crate::scene::document::*;
 use crate::scene::ies::Ies;
 use crate::scene::photometry::{cct_to_rgb, BeamModel, SkyShape};
 
+/// Largest coordinate or length accepted, metres (1 000 km: a gallery is tens of metres;
+/// beyond this, squared distances lose the precision the photometry needs and, near
+/// 1e154, overflow).
+pub const MAX_COORD_M: f64 = 1e6;
+
+/// Largest photometric or other magnitude accepted (candela, cd/m², lux, lumens, watts):
+/// the sun's disc is 1.6e9 cd/m², so 1e15 leaves room for any real source while products
+/// of such values stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e15;
+
+/// Largest component of a direction or colour vector (they are normalised after).
+const MAX_COMPONENT: f64 = 1e6;
+
+/// Polygons whose area is at most this fraction of their extent squared are degenerate.
+const MIN_AREA_RATIO: f64 = 1e-12;
+
 /// Validation context: the file and a JSON path being built.
 struct Check<'a> {
     file: &'a Path,
@@ -55,10 +71,19 @@ impl Check<'_> {
         }
     }
 
+    /// At most [`MAX_MAGNITUDE`].
+    fn bounded(&self, path: &str, v: f64) -> Result<f64, SceneError> {
+        if v <= MAX_MAGNITUDE {
+            Ok(v)
+        } else {
+            Err(self.err(path, v, &format!("must be at most {MAX_MAGNITUDE:e}")))
+        }
+    }
+
     fn positive(&self, path: &str, v: f64) -> Result<f64, SceneError> {
         let v = self.finite(path, v)?;
         if v > 0.0 {
-            Ok(v)
+            self.bounded(path, v)
         } else {
             Err(self.err(path, v, "must be positive"))
         }
@@ -67,21 +92,41 @@ impl Check<'_> {
     fn non_negative(&self, path: &str, v: f64) -> Result<f64, SceneError> {
         let v = self.finite(path, v)?;
         if v >= 0.0 {
-            Ok(v)
+            self.bounded(path, v)
         } else {
             Err(self.err(path, v, "must not be negative"))
         }
     }
 
-    fn point(&self, path: &str, v: Vec3File) -> Result<DVec3, SceneError> {
+    /// A length in metres: positive and at most [`MAX_COORD_M`].
+    fn length(&self, path: &str, v: f64) -> Result<f64, SceneError> {
+        let v = self.positive(path, v)?;
+        if v <= MAX_COORD_M {
+            Ok(v)
+        } else {
+            Err(self.err(path, v, &format!("must be at most {MAX_COORD_M:e} m")))
+        }
+    }
+
+    /// Each component finite and within ±`limit`; `unit` is said in the message.
+    fn vector(&self, path: &str, v: Vec3File, limit: f64, unit: &str) -> Result<DVec3, SceneError> {
         for (i, c) in v.iter().enumerate() {
-            self.finite(&format!("{path}[{i}]"), *c)?;
+            let at = format!("{path}[{i}]");
+            let c = self.finite(&at, *c)?;
+            if c.abs() > limit {
+                return Err(self.err(&at, c, &format!("must be within ±{limit:e}{unit}")));
+            }
         }
         Ok(DVec3::from(v))
     }
 
+    /// A position (or edge) in metres, within ±[`MAX_COORD_M`] on every axis.
+    fn point(&self, path: &str, v: Vec3File) -> Result<DVec3, SceneError> {
+        self.vector(path, v, MAX_COORD_M, " m (a scene spans at most 1 000 km)")
+    }
+
     fn unit(&self, path: &str, v: Vec3File) -> Result<DVec3, SceneError> {
-        let p = self.point(path, v)?;
+        let p = self.vector(path, v, MAX_COMPONENT, "")?;
         p.try_normalize()
             .ok_or_else(|| self.err(path, format!("{v:?}"), "must be a non-zero direction"))
     }
@@ -159,8 +204,8 @@ impl Scene {
             normal,
             up,
             right: up.cross(normal),
-            width_m: c.positive("artwork.width_m", a.width_m)?,
-            height_m: c.positive("artwork.height_m", a.height_m)?,
+            width_m: c.length("artwork.width_m", a.width_m)?,
+            height_m: c.length("artwork.height_m", a.height_m)?,
             rti: a.rti.as_deref().map(|r| c.file_beside("artwork.rti", r)).transpose()?,
             capture_angular_width_rad: a
                 .capture
@@ -305,7 +350,7 @@ impl Scene {
                     cct_to_rgb(c.range(&format!("{p}.color.cct_k"), *k, 1000.0, 25000.0, true)?)
                 }
                 Some(ColorFile::Rgb(rgb)) => {
-                    let v = c.point(&format!("{p}.color.rgb"), *rgb)?;
+                    let v = c.vector(&format!("{p}.color.rgb"), *rgb, MAX_COMPONENT, "")?;
                     let y = luminance(v);
                     if v.min_element() < 0.0 || y <= 0.0 {
                         return Err(c.err(
@@ -350,6 +395,13 @@ impl Scene {
                     aim_direction(&c, &format!("{p}.aim"), aim, position)?;
                 }
             }
+        }
+        if let Some(i) = document.presets.iter().position(|p| p.name.trim().is_empty()) {
+            return Err(c.err(
+                &format!("presets[{i}].name"),
+                format!("\"{}\"", document.presets[i].name),
+                "must not be empty: name the preset",
+            ));
         }
         if document.presets.iter().map(|p| &p.name).collect::<std::collections::BTreeSet<_>>().len()
             != document.presets.len()
@@ -484,7 +536,7 @@ fn validate_light(
             Light::Track {
                 position,
                 aim: aim_direction(c, &format!("{p}.light.track.aim"), &t.aim, position)?,
-                aperture_diameter_m: c.positive(
+                aperture_diameter_m: c.length(
                     &format!("{p}.light.track.aperture_diameter_m"),
                     t.aperture_diameter_m,
                 )?,
@@ -504,12 +556,12 @@ fn validate_light(
             let (normal, up) = c.frame(&q, a.normal, a.up)?;
             let (polygon, area) = match &a.shape {
                 &AreaShape::Rectangle { width_m, height_m } => {
-                    let w = c.positive(&format!("{q}.shape.rectangle.width_m"), width_m)?;
-                    let h = c.positive(&format!("{q}.shape.rectangle.height_m"), height_m)?;
+                    let w = c.length(&format!("{q}.shape.rectangle.width_m"), width_m)?;
+                    let h = c.length(&format!("{q}.shape.rectangle.height_m"), height_m)?;
                     (rectangle(center, normal, up, w, h), w * h)
                 }
                 &AreaShape::Disc { diameter_m } => {
-                    let d = c.positive(&format!("{q}.shape.disc.diameter_m"), diameter_m)?;
+                    let d = c.length(&format!("{q}.shape.disc.diameter_m"), diameter_m)?;
                     (disc_polygon(center, normal, up, d / 2.0), std::f64::consts::PI * d * d / 4.0)
                 }
                 AreaShape::Polygon { vertices } => {
@@ -528,7 +580,15 @@ fn validate_light(
                         newell += vs[i].cross(vs[(i + 1) % vs.len()]);
                     }
                     let area = newell.length() / 2.0;
-                    if area <= 0.0 || newell.normalize().dot(normal) < 0.999 {
+                    let extent = vs.iter().map(|v| (*v - vs[0]).length()).fold(0.0, f64::max);
+                    if area <= MIN_AREA_RATIO * extent * extent {
+                        return Err(c.err(
+                            &at,
+                            format!("{vertices:?}"),
+                            "the vertices are collinear (or coincide): the polygon has no area",
+                        ));
+                    }
+                    if newell.normalize().dot(normal) < 0.999 {
                         return Err(c.err(
                             &format!("{q}.normal"),
                             format!("{:?}", a.normal),
@@ -564,8 +624,8 @@ fn validate_light(
             let q = format!("{p}.light.skylight");
             let center = c.point(&format!("{q}.center"), s.center)?;
             let (normal, up) = c.frame(&q, s.normal, s.up)?;
-            let w = c.positive(&format!("{q}.width_m"), s.width_m)?;
-            let h = c.positive(&format!("{q}.height_m"), s.height_m)?;
+            let w = c.length(&format!("{q}.width_m"), s.width_m)?;
+            let h = c.length(&format!("{q}.height_m"), s.height_m)?;
             let sun = match (&s.sky.sun, s.sky.model) {
                 (Some(sun), _) => Some((
                     sun_direction(c, &format!("{q}.sky.sun"), sun)?,
