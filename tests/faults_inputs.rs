@@ -298,8 +298,8 @@ fn gltf_node_errors_name_the_node() {
             "rotation",
         ),
         (
-            serde_json::json!({"name": "lamp", "translation": [1e300, 0.0, 0.0], "extensions": light}),
-            "translation",
+            serde_json::json!({"name": "lamp", "rotation": [0.0, 0.0, 0.0, 2.0], "extensions": light}),
+            "unit quaternion",
         ),
         (
             serde_json::json!({"name": "lamp", "translation": [2e6, 0.0, 0.0], "extensions": light}),
@@ -313,6 +313,13 @@ fn gltf_node_errors_name_the_node() {
             &["room.gltf", "node 'lamp' (index 1)", needle],
         );
     }
+    // Beyond f32: the glTF reader refuses it, naming the line and column.
+    let far = serde_json::json!({"name": "lamp", "translation": [1e300, 0.0, 0.0]});
+    let g = with_nodes(serde_json::json!([far]), [0].into());
+    expect_error(
+        &import_args(&gltf_file(dir.path(), g), &out),
+        &["room.gltf", "out of range at line 1"],
+    );
     // A spot whose inner cone exceeds its outer cone.
     let mut g = with_nodes(serde_json::json!([{"name": "lamp", "extensions": light}]), [0].into());
     g["extensions"]["KHR_lights_punctual"]["lights"][0] = serde_json::json!({"type": "spot", "intensity": 10.0, "spot": {"innerConeAngle": 0.6, "outerConeAngle": 0.5}});
