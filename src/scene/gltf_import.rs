@@ -374,11 +374,16 @@ fn accessor_elements<'b>(
         .collect())
 }
 
+/// A primitive's geometry as read: positions (local), triangles (vertex indices) and how
+/// many indices were left after the last whole triangle.
+struct Triangles {
+    positions: Vec<DVec3>,
+    triangles: Vec<[usize; 3]>,
+    leftover: usize,
+}
+
 /// A primitive's positions (local, f64) and triangle indices, or why they cannot be read.
-fn triangles(
-    prim: &gltf::Primitive,
-    buffers: &[gltf::buffer::Data],
-) -> Result<(Vec<DVec3>, Vec<[usize; 3]>, usize), String> {
+fn triangles(prim: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> Result<Triangles, String> {
     use gltf::accessor::{DataType, Dimensions};
     let Some(acc) = prim.get(&gltf::Semantic::Positions) else {
         return Err("no POSITION attribute".into());
@@ -413,8 +418,8 @@ fn triangles(
                 .collect()
         }
     };
-    let tris = idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    Ok((pos, tris, idx.len() % 3))
+    let triangles = idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    Ok(Triangles { positions: pos, triangles, leftover: idx.len() % 3 })
 }
 
 /// One value of a node's vitrine extras, checked: finite, and positive (or in [0, 1]).
@@ -738,13 +743,14 @@ pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, Scen
                     notes.push(format!("{at}: emissive primitive is not triangles, dropped"));
                     continue;
                 }
-                let (pos, tris, leftover) = match triangles(&prim, &buffers) {
-                    Ok(t) => t,
-                    Err(why) => {
-                        notes.push(format!("{at}: emissive geometry dropped: {why}"));
-                        continue;
-                    }
-                };
+                let Triangles { positions: pos, triangles: tris, leftover } =
+                    match triangles(&prim, &buffers) {
+                        Ok(t) => t,
+                        Err(why) => {
+                            notes.push(format!("{at}: emissive geometry dropped: {why}"));
+                            continue;
+                        }
+                    };
                 if leftover != 0 {
                     notes.push(format!(
                         "{at}: {leftover} indices after the last whole triangle ignored"

@@ -302,32 +302,24 @@ impl Ies {
                 format!("negative multiplier {multiplier} or ballast factor {ballast}"),
             ));
         }
-        // The counts must match the table exactly: checked before allocating it, and so
-        // that a header that understates them is not misread (its angles taken for
-        // candela values). Words after the table (`END`, a DOS end-of-file mark) are
-        // tolerated; numbers are not.
+        // The counts must match the table exactly: a file too short for them is refused
+        // before the table is allocated, and numbers left after it (a header that
+        // understates the counts, whose table would be misread with angles taken for
+        // candela values) are refused after it. Words after the table (`END`, a DOS
+        // end-of-file mark) are tolerated.
         let needed = n_v.saturating_mul(n_h).saturating_add(n_v + n_h);
-        let rest = &num.tokens[num.next..];
-        let held = rest.iter().filter(|(_, t)| t.parse::<f64>().is_ok()).count();
-        if held != needed {
-            let found = if held < needed {
-                format!(
-                    "but the file holds only {held} after the header (truncated, or the counts \
-                     overstate the table)"
-                )
-            } else {
-                let extra = rest.get(needed).map_or(0, |t| t.0);
-                format!(
-                    "but the file holds {held} (the first extra one on line {extra}): the \
-                     counts understate the table"
-                )
-            };
+        let said = format!(
+            "the header says {n_v} vertical x {n_h} horizontal angles, which take {needed} \
+             numbers (the angles and the candela table)"
+        );
+        let counts_place = format!("line {counts_line} (numbers of angles)");
+        let held = num.tokens.len() - num.next;
+        if held < needed {
             return Err(ParseError::new(
-                format!("line {counts_line} (numbers of angles)"),
+                counts_place,
                 format!(
-                    "the header says {n_v} vertical x {n_h} horizontal angles, which take \
-                     {needed} numbers (the angles and the candela table), {found}; the counts \
-                     disagree with the table: correct them"
+                    "{said}, but the file ends early: it holds only {held} values after the \
+                     header (truncated, or counts that disagree with the table: correct them)"
                 ),
             ));
         }
@@ -342,6 +334,19 @@ impl Ies {
                 .map(|v| num.take(&format!("candela value {v} of horizontal angle {h}")))
                 .collect::<Result<_, _>>()?;
             table.push(row);
+        }
+        let rest = &num.tokens[num.next..];
+        let extra: Vec<usize> =
+            rest.iter().filter(|(_, t)| t.parse::<f64>().is_ok()).map(|t| t.0).collect();
+        if let Some(line) = extra.first() {
+            return Err(ParseError::new(
+                counts_place,
+                format!(
+                    "{said}, but {} more numbers follow the table (from line {line}): the \
+                     counts disagree with the table; correct them",
+                    extra.len()
+                ),
+            ));
         }
         let ascending = |a: &[f64]| a.windows(2).all(|w| w[1] > w[0]);
         if !ascending(&vertical) || vertical[0] < 0.0 || vertical[n_v - 1] > 180.0 {
@@ -648,7 +653,7 @@ mod tests {
         let under = bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 45 90\n0\n3 2 1\n"));
         assert_eq!(under.place, "line 4 (numbers of angles)");
         assert!(under.problem.contains("2 vertical x 1 horizontal"), "{under}");
-        assert!(under.problem.contains("holds 7"), "{under}");
+        assert!(under.problem.contains("2 more numbers follow"), "{under}");
         // Words after the table are tolerated.
         assert!(Ies::parse(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 90\n0\n1 1\nEND\n")).is_ok());
         assert!(bad(&file("1 -1 1 9999 9999 1 2 0 0 0\n1 1 10\n")).problem.contains("truncated"));
