@@ -119,12 +119,14 @@ impl Hsh {
                     let mut le = [0u8; 4];
                     le.copy_from_slice(&bytes[at..at + 4]);
                     let v = f32::from_le_bytes(le);
-                    if v.is_finite() {
+                    // Bounded so that coefficients times the basis stay finite in f32
+                    // (real files: values of a few units on the 0..1 scale).
+                    if v.is_finite() && v.abs() <= 1e6 {
                         Ok(v)
                     } else {
                         Err(ParseError::new(
                             format!("byte {at} ({what} {k})"),
-                            format!("{v} is not a finite number (corrupt file)"),
+                            format!("{v} is not a finite number within ±1e6 (corrupt file)"),
                         ))
                     }
                 })
@@ -201,6 +203,11 @@ mod tests {
         other[at + 2] = b'9';
         let e = Hsh::parse(&other).unwrap_err();
         assert_eq!(e.place, "header line 5 (basis type)");
+        // A scale that overflows f32 once multiplied (3e38 · 255 / 255 · basis) is refused.
+        let mut big = file(4, 1, 1, 12);
+        let at = big.len() - 12 - 32;
+        big[at..at + 4].copy_from_slice(&3e38f32.to_le_bytes());
+        assert!(Hsh::parse(&big).unwrap_err().problem.contains("1e6"));
         assert!(e.problem.contains("basis type 9"), "{e}");
     }
 }

@@ -19,6 +19,12 @@ use super::ptm_jpeg;
 /// ten thousand pixels wide; anything larger is a corrupt or lying header.
 pub const MAX_SIDE: usize = 1 << 16;
 
+/// Largest scale magnitude accepted from a header.
+const MAX_SCALE: f32 = 1e6;
+
+/// Largest bias magnitude accepted from a header (biases are byte levels, 0 to 255).
+const MAX_BIAS: u32 = 1_000_000;
+
 /// The version line a PTM file starts with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum PtmVersion {
@@ -147,13 +153,29 @@ impl Ptm {
         if width == 0 || height == 0 {
             return Err(ParseError::new("header (size)", format!("empty image {width}x{height}")));
         }
+        // Bounded so that `(byte - bias) · scale` and the polynomial stay finite in f32
+        // (real files: scales 0.1 to 10, biases 0 to 255).
         let mut scale = [0.0f32; 6];
         for (i, s) in scale.iter_mut().enumerate() {
-            *s = r.f32(&format!("scale {i}"))?;
+            let what = format!("scale {i}");
+            *s = r.f32(&what)?;
+            if s.abs() > MAX_SCALE {
+                return Err(ParseError::new(
+                    format!("header line {} ({what})", r.line()),
+                    format!("{s} is out of range: PTM scales are at most 1e6 in magnitude"),
+                ));
+            }
         }
         let mut bias = [0i32; 6];
         for (i, b) in bias.iter_mut().enumerate() {
-            *b = r.i32(&format!("bias {i}"))?;
+            let what = format!("bias {i}");
+            *b = r.i32(&what)?;
+            if b.unsigned_abs() > MAX_BIAS {
+                return Err(ParseError::new(
+                    format!("header line {} ({what})", r.line()),
+                    format!("{b} is out of range: PTM biases are at most {MAX_BIAS} in magnitude"),
+                ));
+            }
         }
         let (coeffs, rgb) = if format == PtmFormat::JpegLrgb {
             let planes = ptm_jpeg::decode(&mut r, bytes, width, height)?;
@@ -318,5 +340,21 @@ mod tests {
         assert!(Ptm::parse(&unknown).unwrap_err().problem.contains("not supported"));
         let version = b"PTM_9.9\n".to_vec();
         assert!(Ptm::parse(&version).unwrap_err().problem.contains("version"));
+    }
+
+    /// Scales and biases whose products overflow f32 (3e38 · 255 is infinite) are refused,
+    /// naming the field.
+    #[test]
+    fn overflowing_scales_and_biases_are_refused() {
+        let mut big = b"PTM_1.2\nPTM_FORMAT_LUM\n1 1\n1 3e38 1 1 1 1\n0 0 0 0 0 0\n".to_vec();
+        big.extend_from_slice(&[255; 6]);
+        let e = Ptm::parse(&big).unwrap_err();
+        assert_eq!(e.place, "header line 4 (scale 1)", "{e}");
+        assert!(e.problem.contains("1e6"), "{e}");
+        let mut bias =
+            b"PTM_1.2\nPTM_FORMAT_LUM\n1 1\n1 1 1 1 1 1\n0 0 0 0 0 2000000000\n".to_vec();
+        bias.extend_from_slice(&[255; 6]);
+        let e = Ptm::parse(&bias).unwrap_err();
+        assert_eq!(e.place, "header line 5 (bias 5)", "{e}");
     }
 }
