@@ -257,6 +257,7 @@ impl Ies {
         let lamps = num.take("number of lamps")?;
         let lumens = num.take("lumens per lamp")?;
         let multiplier = num.take("candela multiplier")?;
+        let counts_line = num.tokens.get(num.next).map_or(0, |t| t.0);
         let n_v = num.count("number of vertical angles")?;
         let n_h = num.count("number of horizontal angles")?;
         let ptype = num.take("photometric type")?;
@@ -301,13 +302,24 @@ impl Ies {
                 format!("negative multiplier {multiplier} or ballast factor {ballast}"),
             ));
         }
-        // Bound the table by what the file holds before allocating it.
-        if n_v.saturating_mul(n_h) > num.tokens.len() {
+        // The counts must match the table exactly: a file too short for them is refused
+        // before the table is allocated, and numbers left after it (a header that
+        // understates the counts, whose table would be misread with angles taken for
+        // candela values) are refused after it. Words after the table (`END`, a DOS
+        // end-of-file mark) are tolerated.
+        let needed = n_v.saturating_mul(n_h).saturating_add(n_v + n_h);
+        let said = format!(
+            "the header says {n_v} vertical x {n_h} horizontal angles, which take {needed} \
+             numbers (the angles and the candela table)"
+        );
+        let counts_place = format!("line {counts_line} (numbers of angles)");
+        let held = num.tokens.len() - num.next;
+        if held < needed {
             return Err(ParseError::new(
-                "candela table",
+                counts_place,
                 format!(
-                    "{n_v} x {n_h} values promised but the file holds only {} numbers (truncated?)",
-                    num.tokens.len()
+                    "{said}, but the file ends early: it holds only {held} values after the \
+                     header (truncated, or counts that disagree with the table: correct them)"
                 ),
             ));
         }
@@ -322,6 +334,19 @@ impl Ies {
                 .map(|v| num.take(&format!("candela value {v} of horizontal angle {h}")))
                 .collect::<Result<_, _>>()?;
             table.push(row);
+        }
+        let rest = &num.tokens[num.next..];
+        let extra: Vec<usize> =
+            rest.iter().filter(|(_, t)| t.parse::<f64>().is_ok()).map(|t| t.0).collect();
+        if let Some(line) = extra.first() {
+            return Err(ParseError::new(
+                counts_place,
+                format!(
+                    "{said}, but {} more numbers follow the table (from line {line}): the \
+                     counts disagree with the table; correct them",
+                    extra.len()
+                ),
+            ));
         }
         let ascending = |a: &[f64]| a.windows(2).all(|w| w[1] > w[0]);
         if !ascending(&vertical) || vertical[0] < 0.0 || vertical[n_v - 1] > 180.0 {
@@ -623,7 +648,14 @@ mod tests {
             .contains("type B"));
         assert!(bad(&file("1 -1 1 3 1 1 2 0 0 0\n1 1 10\n0 90 180\n0\n1 1\n"))
             .problem
-            .contains("ends early"));
+            .contains("holds only 6"));
+        // Fewer angles said than given: refused, not misread.
+        let under = bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 45 90\n0\n3 2 1\n"));
+        assert_eq!(under.place, "line 4 (numbers of angles)");
+        assert!(under.problem.contains("2 vertical x 1 horizontal"), "{under}");
+        assert!(under.problem.contains("2 more numbers follow"), "{under}");
+        // Words after the table are tolerated.
+        assert!(Ies::parse(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 90\n0\n1 1\nEND\n")).is_ok());
         assert!(bad(&file("1 -1 1 9999 9999 1 2 0 0 0\n1 1 10\n")).problem.contains("truncated"));
         assert!(bad(&file("1 -1 1 99999 1 1 2 0 0 0\n1 1 10\n")).problem.contains("1 to 10000"));
         assert!(bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n90 0\n0\n1 1\n"))
