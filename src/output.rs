@@ -201,11 +201,11 @@ pub fn scene_inputs(scene: &crate::scene::Scene) -> Vec<Input> {
 /// parse as glTF gives itself alone (the import says why).
 pub fn gltf_inputs(path: &Path) -> Vec<Input> {
     let mut v = vec![Input::new(path, "the glTF")];
-    let Ok(gltf) = gltf::Gltf::open(path) else { return v };
+    let Ok(gltf) = crate::scene::gltf_import::read_document(path) else { return v };
     let base = path.parent().unwrap_or(Path::new(""));
     let doc = &gltf.document;
     let mut named = |uri: &str, what: &str| {
-        if let Some(p) = uri_path(base, uri) {
+        if let Some(p) = crate::scene::gltf_import::uri_file(base, uri) {
             v.push(Input::new(p, what));
         }
     };
@@ -231,39 +231,6 @@ pub fn gltf_inputs(path: &Path) -> Vec<Input> {
         }
     }
     v
-}
-
-/// The file a glTF URI names, as the gltf crate reads it: `data:` URIs name none, other
-/// schemes none, `file:` URIs the path after it, anything else a path relative to the glTF,
-/// percent-decoded.
-fn uri_path(base: &Path, uri: &str) -> Option<PathBuf> {
-    if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
-        return Some(PathBuf::from(rest));
-    }
-    if uri.contains(':') {
-        return None;
-    }
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = |b: u8| (b as char).to_digit(16);
-        match (
-            bytes[i],
-            bytes.get(i + 1).copied().and_then(hex),
-            bytes.get(i + 2).copied().and_then(hex),
-        ) {
-            (b'%', Some(h), Some(l)) => {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-            }
-            (b, _, _) => {
-                out.push(b);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8(out).ok().map(|s| base.join(s))
 }
 
 /// A capture's `.lp` file and the photographs it lists (the `.lp` alone where it does not

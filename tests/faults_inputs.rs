@@ -157,10 +157,12 @@ fn an_empty_preset_name_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let scene = common::default_scene_copy(dir.path());
     let before = std::fs::read(&scene).unwrap();
-    expect_error(
-        &["preset", s(&scene), "", "--set", "spot-left=off"],
-        &["a-small-gallery.scene.json", "presets[", ".name"],
-    );
+    for name in ["", "  "] {
+        expect_error(
+            &["preset", s(&scene), name, "--set", "spot-left=off"],
+            &["a-small-gallery.scene.json", "presets[", ".name"],
+        );
+    }
     assert_eq!(std::fs::read(&scene).unwrap(), before);
 }
 
@@ -390,6 +392,47 @@ fn dropped_emissive_geometry_is_noted() {
         assert!(
             notes.iter().any(|n| n.contains("glow") && n.contains("panel") && n.contains(why)),
             "{why}: {notes:?}"
+        );
+    }
+}
+
+/// Files that made the gltf crate panic or read without end (found by fuzzing and by
+/// reading its importer): a primitive naming an accessor the file lacks is refused naming
+/// the attribute; a buffer URI whose escapes are not UTF-8, or that names a device rather
+/// than a file, drops the geometry with a note instead of panicking or reading forever.
+#[test]
+fn gltf_files_that_crashed_the_reader_are_refused_or_noted() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.scene.json");
+    let missing = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}]
+    });
+    let p = gltf_file(dir.path(), missing);
+    expect_error(
+        &import_args(&p, &out),
+        &["room.gltf", "meshes[0].primitives[0].attributes.POSITION", "accessor 0", "0 accessors"],
+    );
+    assert!(!out.exists());
+    for (uri, why) in [("%FF.bin", "not UTF-8"), ("/dev/zero", "not a regular file")] {
+        let json = serde_json::json!({
+            "asset": {"version": "2.0"},
+            "buffers": [{"byteLength": 36, "uri": uri}],
+            "bufferViews": [{"buffer": 0, "byteLength": 36}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                           "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]}],
+            "materials": [{"emissiveFactor": [1.0, 1.0, 1.0]}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+            "nodes": [{"name": "glow", "mesh": 0}],
+            "scenes": [{"nodes": [0]}]
+        });
+        let (areas, notes) = notes_of(&gltf_file(dir.path(), json));
+        assert_eq!(areas, 0, "{uri}: {notes:?}");
+        assert!(
+            notes.iter().any(|n| n.contains("buffers unreadable") && n.contains(why)),
+            "{notes:?}"
         );
     }
 }

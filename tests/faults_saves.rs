@@ -2,8 +2,8 @@
 //! moments leaves the scene old or new and, after one more save, no stray file; two
 //! `preset` runs at once on one scene both land (or one fails saying why); a scene saved
 //! through a symlink updates the link's target and keeps the link; an editor whose file
-//! changed on disk since it was read does not overwrite it and keeps its edits; an empty
-//! preset name is refused. `cargo test --no-default-features --test faults_saves`.
+//! changed on disk since it was read does not overwrite it and keeps its edits.
+//! `cargo test --no-default-features --test faults_saves`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -234,18 +234,4 @@ fn a_scene_changed_on_disk_is_not_overwritten_by_the_editor() {
     assert!(ed.preset_names().contains(&"mine too".to_string()));
     ed.save().unwrap();
     assert!(preset_names(&path).contains("mine too"));
-}
-
-/// `vitrine preset SCENE ""` (or only spaces) is refused, naming the scene and the fix;
-/// the scene is untouched.
-#[test]
-fn an_empty_preset_name_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = common::default_scene_copy(dir.path());
-    let before = std::fs::read(&path).unwrap();
-    let s = path.to_str().unwrap();
-    for name in ["", "  "] {
-        common::expect_error(&["preset", s, name, "--set", "spot-left=off"], &[s, "name"]);
-    }
-    assert_eq!(std::fs::read(&path).unwrap(), before);
 }

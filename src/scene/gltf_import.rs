@@ -163,13 +163,128 @@ fn open(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
             None => return Err(err(path, format!("asset.version is missing: {reexport}"))),
         }
     }
-    let gltf = gltf::Gltf::from_slice(bytes)
-        .map_err(|e| err(path, format!("not a readable glTF 2.0 file: {e}")))?;
+    let readable = |e: gltf::Error| err(path, format!("not a readable glTF 2.0 file: {e}"));
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(readable)?;
+    // The gltf crate's validation looks up each primitive's POSITION accessor before it
+    // checks that the index exists, and panics on one that does not (found by fuzzing):
+    // refuse that here, then validate.
+    let json = gltf.document.as_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= json.accessors.len() {
+                    let name = match semantic {
+                        gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf::json::validation::Checked::Invalid => "an attribute".into(),
+                    };
+                    return Err(err(
+                        path,
+                        format!(
+                            "meshes[{m}].primitives[{p}].attributes.{name} is accessor {}, \
+                             but the file has {} accessors; correct the index",
+                            index.value(),
+                            json.accessors.len()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(gltf.document.into_json()).map_err(readable)?,
+        blob: gltf.blob,
+    };
     let version = &gltf.document.as_json().asset.version;
     if !version.starts_with("2.") {
         return Err(err(path, format!("asset.version is \"{version}\": {reexport}")));
     }
     Ok(gltf)
+}
+
+/// The most bytes one buffer file may hold (a room's geometry is far smaller).
+pub const MAX_BUFFER_BYTES: u64 = 1 << 30;
+
+/// Why the gltf crate must not be asked to read the document's buffers, if it must not:
+/// it panics on a relative URI whose percent-escapes do not decode to UTF-8, and reads
+/// whatever a URI names to its end (`/dev/zero` never ends). Buffer files must be regular
+/// files of at most [`MAX_BUFFER_BYTES`]; embedded (`data:`) buffers are bounded by the
+/// glTF file itself.
+fn unreadable_buffer(doc: &gltf::Document, base: &Path) -> Option<gltf::Error> {
+    let fail = |message: String| Some(gltf::Error::Io(std::io::Error::other(message)));
+    for buffer in doc.buffers() {
+        let gltf::buffer::Source::Uri(uri) = buffer.source() else { continue };
+        let file = match uri_file(base, uri) {
+            Some(file) => file,
+            // Embedded data, or a scheme the crate refuses itself.
+            None if uri.contains(':') => continue,
+            None => {
+                return fail(format!(
+                    "buffers[{}].uri '{uri}' has percent-escapes that are not UTF-8",
+                    buffer.index()
+                ))
+            }
+        };
+        match std::fs::metadata(&file) {
+            Ok(m) if !m.is_file() => {
+                return fail(format!(
+                    "buffers[{}].uri names {}, which is not a regular file",
+                    buffer.index(),
+                    file.display()
+                ))
+            }
+            Ok(m) if m.len() > MAX_BUFFER_BYTES => {
+                return fail(format!(
+                    "buffers[{}]: {} holds {} bytes, more than the {MAX_BUFFER_BYTES} a buffer \
+                     may",
+                    buffer.index(),
+                    file.display(),
+                    m.len()
+                ))
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// The file a glTF URI names, as the gltf crate reads it: `data:` URIs and other schemes
+/// name none, `file:` URIs the path after it, anything else a path relative to the glTF's
+/// folder `base`, percent-decoded (malformed escapes kept as written); `None` also where
+/// the decoded name is not UTF-8.
+pub fn uri_file(base: &Path, uri: &str) -> Option<std::path::PathBuf> {
+    if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
+        return Some(rest.into());
+    }
+    if uri.contains(':') {
+        return None;
+    }
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = |b: u8| (b as char).to_digit(16);
+        match (
+            bytes[i],
+            bytes.get(i + 1).copied().and_then(hex),
+            bytes.get(i + 2).copied().and_then(hex),
+        ) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (b, _, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).ok().map(|s| base.join(s))
+}
+
+/// Read the glTF (`.gltf` or `.glb`) at `path` as a document, checked as [`import`] checks
+/// it, without its buffers: for callers that only list what it names.
+pub fn read_document(path: &Path) -> Result<gltf::Gltf, SceneError> {
+    open(path, &crate::fsutil::read(path)?)
 }
 
 /// The nodes to walk, each once: refuses more than [`MAX_NODES`] nodes, a node that is
@@ -459,7 +574,8 @@ pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, Scen
     let mut notes = Vec::new();
     // Lights need no buffers; only emissive geometry does. An unreadable buffer drops the
     // geometry, not the import.
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+    let buffers = unreadable_buffer(&gltf.document, base)
+        .map_or_else(|| gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone()), Err)
         .unwrap_or_else(|e| {
             notes.push(format!(
                 "buffers unreadable ({e}): mesh geometry, and so emissive surfaces, not imported"

@@ -241,16 +241,8 @@ pub fn import(a: &ImportArgs) -> Result<()> {
 /// `vitrine preset`.
 ///
 /// Read, edit, validate and write under one lock of the scene's folder, so that two runs at
-/// once both land; an empty name is refused before the file is read.
+/// once both land (the validation refuses an empty name, and nothing is written).
 pub fn preset(a: &PresetArgs) -> Result<()> {
-    if a.name.trim().is_empty() {
-        bail!(
-            "{}: the preset's name is empty: give it a name, as in \
-             vitrine preset {} evening --set ID=off",
-            a.scene.display(),
-            a.scene.display()
-        );
-    }
     Scene::update_document(&a.scene, |doc| {
         vitrine::scene::model::set_preset(doc, &a.name, &a.set);
         Ok(())
