@@ -416,6 +416,14 @@ fn gltf_files_that_crashed_the_reader_are_refused_or_noted() {
         &["room.gltf", "meshes[0].primitives[0].attributes.POSITION", "accessor 0", "0 accessors"],
     );
     assert!(!out.exists());
+    // A GLB whose declared length is shorter than its own header (the crate's subtraction
+    // overflowed).
+    let mut glb = b"glTF".to_vec();
+    glb.extend(2u32.to_le_bytes());
+    glb.extend(4u32.to_le_bytes());
+    glb.extend([0u8; 16]);
+    let p = write(dir.path(), "short.glb", &glb);
+    expect_error(&import_args(&p, &out), &["short.glb", "GLB header", "4 bytes"]);
     for (uri, why) in [("%FF.bin", "not UTF-8"), ("/dev/zero", "not a regular file")] {
         let json = serde_json::json!({
             "asset": {"version": "2.0"},

@@ -139,6 +139,20 @@ fn open(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
                 return Err(err(path, format!("a GLB container of version {version}: {reexport}")));
             }
         }
+        // The gltf crate subtracts the 12-byte header from the declared length unchecked
+        // (found by fuzzing).
+        if let Some(l) = bytes.get(8..12) {
+            let declared = u32::from_le_bytes([l[0], l[1], l[2], l[3]]);
+            if declared < 12 {
+                return Err(err(
+                    path,
+                    format!(
+                        "the GLB header says the file is {declared} bytes, less than the header \
+                         itself (12): the file is damaged; export it again"
+                    ),
+                ));
+            }
+        }
     } else {
         let value: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
             err(
