@@ -101,7 +101,7 @@ impl Snapshot {
     }
 
     /// The bytes read, `None` where there was no file.
-    fn bytes(&self) -> Option<&[u8]> {
+    pub fn bytes(&self) -> Option<&[u8]> {
         self.0.as_deref()
     }
 

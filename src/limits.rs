@@ -14,10 +14,10 @@ use std::ops::RangeInclusive;
 pub const MEMORY_BUDGET_BYTES: u64 = 8_000_000_000;
 /// Timing repeats (`report --repeats`, `bench --repeats`): each repeat is a full run.
 pub const REPEATS: RangeInclusive<usize> = 1..=1000;
-/// Coordinates of points given in world metres (`--at`, `--artwork-at`): a room is metres
-/// across, a site a few kilometres; beyond 100 km a point is a typing error, and near 1e154
-/// squared distances overflow.
-pub const MAX_COORDINATE_M: f64 = 1e5;
+/// Coordinates of points given in world metres (`--at`, `--artwork-at`): the bound a scene's
+/// own coordinates have ([`crate::scene::model::MAX_COORD_M`], 1 000 km), so a
+/// point the command line takes is one a scene could hold.
+pub const MAX_COORDINATE_M: f64 = crate::scene::model::MAX_COORD_M;
 /// Exposure relative to the automatic one, stops (`--exposure-ev`): ±32 is a factor of
 /// 4·10⁹ either way, beyond which a display image is black or white.
 pub const EXPOSURE_EV: RangeInclusive<f64> = -32.0..=32.0;

@@ -232,6 +232,39 @@ fn drag_a_fixture_and_switch_presets_as_a_user_would() {
         panic!("spot-left is a track light")
     };
     assert!((t.position[0] - after.x).abs() < 1e-12);
+
+    // Another program saves the scene (a `vitrine preset` run); an edit here is then not
+    // saved over it: the status line says so, offers merge, save-as and reload, and the
+    // edit stays. The merge takes in the other's preset and keeps the edit; both land.
+    let (code, _, err) = common::run_vitrine(&[
+        "preset",
+        scene.to_str().unwrap(),
+        "from a script",
+        "--set",
+        "spot-left=off",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let theirs = std::fs::read(&scene).unwrap();
+    h.state_mut().editor.set_dimming(0, 0.25);
+    h.state_mut().save();
+    assert!(h.state().status.contains("changed on disk"), "{}", h.state().status);
+    for offer in ["Merge", "Save scene as", "Reload"] {
+        assert!(h.state().status.contains(offer), "{offer}: {}", h.state().status);
+    }
+    assert!(h.state().editor.unsaved(), "the edit is kept");
+    assert_eq!(std::fs::read(&scene).unwrap(), theirs, "the other save was overwritten");
+    h.state_mut().merge();
+    settle(&mut h);
+    assert!(h.state().status.starts_with("merged"), "{}", h.state().status);
+    assert!(h.state().editor.preset_names().contains(&"from a script".to_string()));
+    assert_eq!(h.state().editor.dimming(0), 0.25);
+    h.state_mut().save();
+    assert!(h.state().status.starts_with("saved"), "{}", h.state().status);
+    // Read back as the app would open it, in the preset the edit was made in.
+    let mut back = vitrine::scene::edit::Editor::open(&scene).unwrap();
+    assert!(back.preset_names().contains(&"from a script".to_string()), "theirs landed");
+    back.preset = h.state().editor.preset.clone();
+    assert_eq!(back.dimming(0), 0.25, "the edit landed");
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
 

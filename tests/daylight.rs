@@ -167,8 +167,9 @@ fn skies_through_openings_of_any_size_match_the_solid_angle_quadrature() {
     // The whole sky: an overcast sky gives 7π/9 L_z τ on a horizontal artwork.
     let whole = sky_quadrature(1e9, DVec3::Y, Sky::Overcast);
     assert!((whole - 7.0 * PI / 9.0 * LZ * TAU_GLAZING).abs() < 1e-6 * whole, "{whole}");
-    let huge = illuminance(&scene(2e7, DVec3::Y, Sky::Overcast), DVec3::ZERO);
-    assert!((huge - whole).abs() < 0.01 * whole, "a 20 000 km opening: {huge} vs {whole}");
+    // The largest opening a scene takes (lengths are at most 1 000 km) is that whole sky.
+    let huge = illuminance(&scene(1e6, DVec3::Y, Sky::Overcast), DVec3::ZERO);
+    assert!((huge - whole).abs() < 0.01 * whole, "a 1 000 km opening: {huge} vs {whole}");
     eprintln!("worst: lux {:.3} %, map {:.3} %", 100.0 * worst_lux, 100.0 * worst_map);
 }
 

@@ -188,6 +188,21 @@ fn ies_counts_that_disagree_with_the_table_are_refused() {
     );
 }
 
+/// A folder where a scene names a file is called a folder, not "not found".
+#[test]
+fn a_folder_named_as_a_scene_file_is_called_a_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("spot.ies")).unwrap();
+    let scene = scene_json("[0.0, 3.0, 1.0]", GOOD_PANEL).replace(
+        r#""photometry": {"isotropic_cd": 100.0}"#,
+        r#""photometry": {"ies": "spot.ies"}"#,
+    );
+    let p = write(dir.path(), "ies.scene.json", scene);
+    let (_, _, err) = common::run_vitrine(&["lux", s(&p)]);
+    assert!(!err.contains("not found"), "{err}");
+    expect_error(&["lux", s(&p)], &["ies.scene.json", "photometry", "spot.ies", "is a folder"]);
+}
+
 // ---------------------------------------------------------------- HSH
 
 /// Basis types other than RTIBuilder's 2 are refused, naming the type and what is read.

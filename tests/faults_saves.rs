@@ -235,3 +235,63 @@ fn a_scene_changed_on_disk_is_not_overwritten_by_the_editor() {
     ed.save().unwrap();
     assert!(preset_names(&path).contains("mine too"));
 }
+
+/// Merge instead of choosing a side: the editor's edits (a preset added, a fixture dimmed,
+/// one deleted) and another program's (a preset added, a fixture moved) both land; where
+/// both changed one field, the edit made here wins and the field is named.
+#[test]
+fn the_editor_merges_a_scene_changed_on_disk_with_its_edits() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = common::default_scene_copy(dir.path());
+    let mut ed = Editor::open(&path).unwrap();
+    let n = ed.doc.fixtures.len();
+    assert!(n >= 3, "the default scene has {n} fixtures");
+    let (moved, dimmed, deleted) = (
+        ed.doc.fixtures[0].id.clone(),
+        ed.doc.fixtures[1].id.clone(),
+        ed.doc.fixtures[2].id.clone(),
+    );
+    assert_eq!(ed.preset, None, "edits go to the fixtures themselves");
+    ed.set_dimming(1, 0.5);
+    ed.delete(2);
+    ed.save_preset_as("mine").unwrap();
+    // Another program: a preset, and the first fixture moved, and the second dimmed too.
+    let mut theirs = document(&path);
+    theirs.presets.push(vitrine::scene::document::PresetFile {
+        name: "theirs".into(),
+        ..theirs.presets[0].clone()
+    });
+    let vitrine::scene::document::LightFile::Track(t) = &mut theirs.fixtures[0].light else {
+        panic!("{moved} is a track light")
+    };
+    t.position[0] += 0.5;
+    let moved_to = t.position;
+    theirs.fixtures[1].dimming = 0.75;
+    Scene::save_document(&theirs, &path).unwrap();
+    assert!(ed.save().is_err(), "changed on disk: refused");
+    let conflicts = ed.merge_from_disk().unwrap();
+    assert_eq!(
+        conflicts,
+        [
+            format!("fixtures[id=\"{dimmed}\"].dimming: both changed it; yours kept"),
+            format!(
+                "presets[name=\"theirs\"].fixtures.{deleted}: dropped, the fixture was deleted"
+            ),
+        ],
+    );
+    ed.save().unwrap();
+    let back = document(&path);
+    let names: BTreeSet<String> = back.presets.iter().map(|p| p.name.clone()).collect();
+    assert!(names.contains("mine") && names.contains("theirs"), "{names:?}");
+    let f = |id: &str| back.fixtures.iter().find(|f| f.id == id);
+    let vitrine::scene::document::LightFile::Track(t) = &f(&moved).unwrap().light else {
+        unreachable!()
+    };
+    assert_eq!(t.position, moved_to, "their move landed");
+    assert_eq!(f(&dimmed).unwrap().dimming, 0.5, "mine wins where both changed");
+    assert!(f(&deleted).is_none(), "my deletion landed");
+    assert_eq!(back.fixtures.len(), n - 1);
+    // One undo step takes the merge back.
+    assert!(ed.undo());
+    assert!(!ed.preset_names().contains(&"theirs".to_string()));
+}

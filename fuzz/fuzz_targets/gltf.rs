@@ -3,23 +3,18 @@
 //! counts); what imports and validates gives finite illuminance at the artwork.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use vitrine::scene::gltf_import::{import, ArtworkPlacement};
+use vitrine::scene::gltf_import::{import_bytes, ArtworkPlacement};
 use vitrine::scene::Scene;
 
 fuzz_target!(|data: &[u8]| {
-    // The importer reads a path (buffers and IES files resolve beside it): one scratch
-    // file per process, its extension picked by the first byte.
+    // The first byte picks the container; files the glTF names resolve in a folder that
+    // does not exist, so they are never read.
     let Some((&kind, bytes)) = data.split_first() else { return };
     let ext = if kind % 2 == 0 { "gltf" } else { "glb" };
-    let dir = std::env::temp_dir().join(format!("vitrine-fuzz-gltf-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    let path = dir.join(format!("room.{ext}"));
-    if std::fs::write(&path, bytes).is_err() {
-        return;
-    }
+    let path = std::path::PathBuf::from(format!("/nonexistent-vitrine-fuzz/room.{ext}"));
     let placement =
         ArtworkPlacement { center: glam::DVec3::new(0.0, 1.5, 0.0), normal: glam::DVec3::Z };
-    let Ok(imported) = import(&path, placement) else { return };
+    let Ok(imported) = import_bytes(&path, bytes, placement) else { return };
     assert!(imported.notes.iter().all(|n| !n.is_empty()));
     if let Ok(scene) = Scene::from_document(&path, imported.document) {
         let lux = vitrine::scene::lux::illuminance(&scene, scene.artwork.center);

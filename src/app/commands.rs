@@ -1,5 +1,5 @@
 //! What the user does to the document and the view, by shortcut, menu or API: undo, redo,
-//! save, reload, duplicate, delete, add from the palette, import a glTF room, open an RTI, export
+//! save, reload, merge, duplicate, delete, add from the palette, import a glTF room, open an RTI, export
 //! a PNG, switch presets.
 
 use std::path::Path;
@@ -82,8 +82,9 @@ impl VitrineApp {
             Ok(()) => format!("saved {}", self.editor.path.display()),
             Err(SceneError::Changed { file }) => format!(
                 "{}: not saved: the file changed on disk since it was opened; your edits are \
-                 kept: File ▸ Save scene as… writes them to another file, File ▸ Reload scene \
-                 reads the file as it is now (Ctrl+Z then brings the edits back)",
+                 kept: File ▸ Merge with the file on disk takes in the other changes (then \
+                 save), File ▸ Save scene as… writes yours to another file, File ▸ Reload \
+                 scene reads the file as it is now (Ctrl+Z then brings your edits back)",
                 file.display()
             ),
             Err(e) => e.to_string(),
@@ -104,6 +105,33 @@ impl VitrineApp {
                 }
                 self.last_key = None;
                 format!("reloaded {} (Ctrl+Z brings back the edits)", self.editor.path.display())
+            }
+            Err(e) => e.to_string(),
+        };
+    }
+
+    /// Merge the file as it is on disk now with the edits made here (File ▸ Merge with the
+    /// file on disk), as one undo step: each side's changes land, and where both changed a
+    /// field the edit made here wins (the status line names those fields).
+    pub fn merge(&mut self) {
+        let artwork = self.editor.artwork_file();
+        self.status = match self.editor.merge_from_disk() {
+            Ok(conflicts) => {
+                self.clamp_selection();
+                if let Some(a) = self.editor.artwork_file().filter(|a| Some(a) != artwork.as_ref())
+                {
+                    self.load_artwork(&a);
+                }
+                self.last_key = None;
+                let path = self.editor.path.display();
+                if conflicts.is_empty() {
+                    format!("merged {path} with your edits; save to keep both")
+                } else {
+                    format!(
+                        "merged {path} with your edits ({}); save to keep the merge",
+                        conflicts.join("; ")
+                    )
+                }
             }
             Err(e) => e.to_string(),
         };

@@ -40,6 +40,16 @@ impl VitrineApp {
                     self.save();
                 }
                 if ui
+                    .button("Merge with the file on disk")
+                    .on_hover_text(
+                        "take in what another window or program saved, keeping your edits \
+                         (yours win where both changed a field); Ctrl+Z undoes the merge",
+                    )
+                    .clicked()
+                {
+                    self.merge();
+                }
+                if ui
                     .button("Reload scene")
                     .on_hover_text(
                         "read the file as it is on disk now; Ctrl+Z brings back the edits",

@@ -130,8 +130,9 @@ impl Capture {
         let paths = Self::image_paths(lp_path, &entries);
         for (i, p) in paths.iter().enumerate() {
             if !p.is_file() {
+                let what = if p.is_dir() { "a folder, not a photograph" } else { "not there" };
                 return Err(RtiError::Invalid(format!(
-                    "{}: light {} names '{}', which is not there ({}); paths are relative to \
+                    "{}: light {} names '{}', which is {what} ({}); paths are relative to \
                      the .lp file's folder",
                     lp_path.display(),
                     i + 1,

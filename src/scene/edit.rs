@@ -269,6 +269,33 @@ impl Editor {
         Ok(())
     }
 
+    /// Merge the file as it is now on disk (another window or program saved it) with the
+    /// edits made here, as one undo step: a three-way merge against the file as it was
+    /// read ([`merge_documents`]), so each side's changes land — fixtures matched by id,
+    /// presets by name, other fields one by one — and where both changed the same field
+    /// differently the edit made here wins. Returns a line for each such field and for each
+    /// preset state dropped with its deleted fixture. The merged document must validate,
+    /// else nothing changes. A save afterwards writes it.
+    pub fn merge_from_disk(&mut self) -> Result<Vec<String>, SceneError> {
+        let (theirs, disk) = Scene::load_with_snapshot(&self.path)?;
+        let base = match self.disk.bytes() {
+            Some(b) => Some(crate::scene::model::parse_json::<SceneFile>(&self.path, b)?),
+            None => None,
+        };
+        let (merged, conflicts) = merge_documents(base.as_ref(), &self.doc, &theirs.document)
+            .map_err(|message| SceneError::Serialise { file: self.path.clone(), message })?;
+        Scene::from_document(&self.path, merged.clone())?;
+        self.checkpoint("merge");
+        self.end_gesture();
+        self.doc = merged;
+        self.saved = theirs.document;
+        self.disk = disk;
+        let doc = &self.doc;
+        self.preset = self.preset.take().filter(|p| doc.presets.iter().any(|q| &q.name == p));
+        self.generation += 1;
+        Ok(conflicts)
+    }
+
     /// The scene as the pipeline sees it, with the active preset applied.
     pub fn scene(&self) -> Result<Scene, SceneError> {
         let s = Scene::from_document(&self.path, self.doc.clone())?;
@@ -603,5 +630,109 @@ impl Editor {
     pub fn artwork_file(&self) -> Option<PathBuf> {
         let rti = self.doc.artwork.rti.as_ref()?;
         Some(self.path.parent().unwrap_or(Path::new("")).join(rti))
+    }
+}
+
+/// Three-way merge of scene documents: `base` as the file was read (`None`: there was no
+/// file), `mine` as edited here, `theirs` as another program saved it. Each field takes
+/// the side that changed it; objects merge key by key, arrays of objects that all carry an
+/// `id` (fixtures, presets' fixture states) or a `name` (presets) item by item (theirs'
+/// order, then items only mine has; an item one side deleted and the other left alone is
+/// deleted); where both sides changed one value differently, `mine` wins and its JSON path
+/// is named ("…: both changed it; yours kept"). A preset's state for a fixture that one
+/// side deleted is dropped, and named too.
+pub fn merge_documents(
+    base: Option<&SceneFile>,
+    mine: &SceneFile,
+    theirs: &SceneFile,
+) -> Result<(SceneFile, Vec<String>), String> {
+    let value = |d: &SceneFile| serde_json::to_value(d).map_err(|e| e.to_string());
+    let base = base.map(value).transpose()?;
+    let mut conflicts = Vec::new();
+    let merged =
+        merge_value(base.as_ref(), Some(&value(mine)?), Some(&value(theirs)?), "", &mut conflicts)
+            .unwrap_or(serde_json::Value::Null);
+    let mut notes: Vec<String> =
+        conflicts.into_iter().map(|c| format!("{c}: both changed it; yours kept")).collect();
+    let mut doc: SceneFile = serde_json::from_value(merged).map_err(|e| e.to_string())?;
+    let ids: std::collections::BTreeSet<String> =
+        doc.fixtures.iter().map(|f| f.id.clone()).collect();
+    for p in &mut doc.presets {
+        p.fixtures.retain(|id, _| {
+            let keep = ids.contains(id);
+            if !keep {
+                notes.push(format!(
+                    "presets[name=\"{}\"].fixtures.{id}: dropped, the fixture was deleted",
+                    p.name
+                ));
+            }
+            keep
+        });
+    }
+    Ok((doc, notes))
+}
+
+fn merge_value(
+    base: Option<&serde_json::Value>,
+    mine: Option<&serde_json::Value>,
+    theirs: Option<&serde_json::Value>,
+    path: &str,
+    conflicts: &mut Vec<String>,
+) -> Option<serde_json::Value> {
+    use serde_json::Value;
+    if mine == theirs || theirs == base {
+        return mine.cloned();
+    }
+    if mine == base {
+        return theirs.cloned();
+    }
+    let empty = serde_json::Map::new();
+    match (mine, theirs) {
+        (Some(Value::Object(m)), Some(Value::Object(t))) => {
+            let b = match base {
+                Some(Value::Object(b)) => b,
+                _ => &empty,
+            };
+            let mut out = serde_json::Map::new();
+            for k in t.keys().chain(m.keys().filter(|k| !t.contains_key(*k))) {
+                let at = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                if let Some(v) = merge_value(b.get(k), m.get(k), t.get(k), &at, conflicts) {
+                    out.insert(k.clone(), v);
+                }
+            }
+            Some(Value::Object(out))
+        }
+        (Some(Value::Array(m)), Some(Value::Array(t))) => {
+            let no_base = Vec::new();
+            let b = match base {
+                Some(Value::Array(b)) => b,
+                _ => &no_base,
+            };
+            let Some(key) = ["id", "name"].into_iter().find(|key| {
+                [m, t, b]
+                    .iter()
+                    .all(|a| a.iter().all(|v| v.get(*key).is_some_and(Value::is_string)))
+            }) else {
+                conflicts.push(path.to_string());
+                return mine.cloned();
+            };
+            let find = |a: &[Value], id: &Value| a.iter().find(|v| v.get(key) == Some(id)).cloned();
+            let mut out = Vec::new();
+            let ids = t.iter().chain(m.iter().filter(|v| find(t, &v[key]).is_none()));
+            for item in ids {
+                let id = &item[key];
+                let at = format!("{path}[{key}={id}]");
+                let (bi, mi, ti) = (find(b, id), find(m, id), find(t, id));
+                if let Some(v) = merge_value(bi.as_ref(), mi.as_ref(), ti.as_ref(), &at, conflicts)
+                {
+                    out.push(v);
+                }
+            }
+            Some(Value::Array(out))
+        }
+        _ => {
+            conflicts.push(path.to_string());
+            mine.cloned()
+        }
     }
 }

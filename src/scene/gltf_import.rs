@@ -582,8 +582,17 @@ fn length_ok(v: f64) -> bool {
 /// (each error names the node by name and index); what cannot be imported is noted instead.
 /// The document is validated as a scene beside the glTF before it is returned.
 pub fn import(path: &Path, placement: ArtworkPlacement) -> Result<Imported, SceneError> {
-    let bytes = crate::fsutil::read(path)?;
-    let gltf = open(path, &bytes)?;
+    import_bytes(path, &crate::fsutil::read(path)?, placement)
+}
+
+/// [`import`] of a glTF's bytes already read from `path` (buffers and IES files named by
+/// URI still resolve beside `path`).
+pub fn import_bytes(
+    path: &Path,
+    bytes: &[u8],
+    placement: ArtworkPlacement,
+) -> Result<Imported, SceneError> {
+    let gltf = open(path, bytes)?;
     let base = path.parent().unwrap_or(Path::new(""));
     let mut notes = Vec::new();
     // Lights need no buffers; only emissive geometry does. An unreadable buffer drops the

@@ -60,18 +60,6 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let sidecar = vitrine::rti::Sidecar::path_for(&a.output);
     crate::guard::outputs(&[&a.output, &sidecar], &vitrine::output::capture_inputs(&a.capture))?;
     let entries = Capture::read_lp(&a.capture)?;
-    for (i, (p, e)) in Capture::image_paths(&a.capture, &entries).iter().zip(&entries).enumerate() {
-        if p.is_dir() {
-            bail!(
-                "{}: light {} names '{}', which is a folder ({}), not a photograph; name the \
-                 image file",
-                a.capture.display(),
-                i + 1,
-                e.file,
-                p.display()
-            );
-        }
-    }
     let bar = bar(entries.len(), "{msg:>10} [{bar:40}] {pos}/{len} {eta}");
     bar.set_message("images");
     let cap = Capture::load(&a.capture, &|| bar.inc(1))?;

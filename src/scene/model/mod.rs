@@ -25,7 +25,7 @@ use crate::fsutil;
 
 pub use library::{library_path, load_library, Library, LibraryEntry, LibraryLight};
 pub use presets::{set_preset, PresetChange};
-pub use validate::{disc_polygon, sun_world_direction};
+pub use validate::{disc_polygon, sun_world_direction, MAX_COORD_M, MAX_MAGNITUDE};
 
 /// Limits of CIE 157:2004 by category: (lux, lx·h per year).
 pub fn conservation_limits(c: Conservation) -> Option<(f64, f64)> {

@@ -147,15 +147,14 @@ impl Check<'_> {
 
     fn file_beside(&self, path: &str, rel: &str) -> Result<PathBuf, SceneError> {
         let p = self.file.parent().unwrap_or(Path::new("")).join(rel);
-        if p.is_file() {
-            Ok(p)
+        let problem = if p.is_file() {
+            return Ok(p);
+        } else if p.is_dir() {
+            format!("is a folder ({}), not a file: name the file in it", p.display())
         } else {
-            Err(self.err(
-                path,
-                format!("\"{rel}\""),
-                &format!("file not found ({}); paths are relative to the scene file", p.display()),
-            ))
-        }
+            format!("file not found ({}); paths are relative to the scene file", p.display())
+        };
+        Err(self.err(path, format!("\"{rel}\""), &problem))
     }
 }
 
