@@ -372,10 +372,38 @@ impl Ies {
             version,
             IesVersion::Lm63_1986 | IesVersion::Lm63_1991 | IesVersion::Lm63_1995
         );
+        // Every factor that multiplies the table must be non-negative (found by fuzzing: a
+        // ballast-lamp factor of −1 in a 1986 file gave negative flux), and their product
+        // with the table finite.
+        if old && second < 0.0 {
+            return Err(ParseError::new(
+                format!("line {}", num.line()),
+                format!(
+                    "negative ballast-lamp photometric factor {second} (files of {} apply it \
+                     to the table); give 1 or the factor",
+                    version.name()
+                ),
+            ));
+        }
+        if let Some((a, f)) = tilt.iter().flatten().find(|(_, f)| *f < 0.0) {
+            return Err(ParseError::new(
+                format!("line {tilt_at} (TILT)"),
+                format!("negative tilt factor {f} at {a}°; tilt factors are at least 0"),
+            ));
+        }
         let tilt_factor = tilt.as_ref().map(|t| interpolate_pairs(t, 0.0)).unwrap_or(1.0);
         let factor = multiplier * ballast * if old { second } else { 1.0 } * tilt_factor;
-        let candela =
+        let candela: Vec<Vec<f64>> =
             table.into_iter().map(|row| row.into_iter().map(|v| v * factor).collect()).collect();
+        if let Some(v) = candela.iter().flatten().find(|v| !v.is_finite() || **v > 1e15) {
+            return Err(ParseError::new(
+                "candela table",
+                format!(
+                    "intensity {v} cd after the multiplier {multiplier} and the factors: more \
+                     than 1e15 cd; correct the multiplier or the table"
+                ),
+            ));
+        }
         Ok(Self {
             version,
             keywords,
@@ -658,6 +686,18 @@ mod tests {
         assert!(Ies::parse(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n0 90\n0\n1 1\nEND\n")).is_ok());
         assert!(bad(&file("1 -1 1 9999 9999 1 2 0 0 0\n1 1 10\n")).problem.contains("truncated"));
         assert!(bad(&file("1 -1 1 99999 1 1 2 0 0 0\n1 1 10\n")).problem.contains("1 to 10000"));
+        // Factors below zero or whose product overflows (found by fuzzing: a 1986 file
+        // with ballast-lamp factor −1 read as −2.5 lm).
+        let v1986 = "[TEST] a 1986 file has no version line\nTILT=NONE\n1 9000 1 3 1 1 1 -0.49 -0.49 0.406\n1 -1 100\n0 5 10\n0\n20 24 30\n";
+        assert!(
+            bad(v1986).problem.contains("negative ballast-lamp photometric factor -1"),
+            "{}",
+            bad(v1986)
+        );
+        let tilt = "IESNA:LM-63-1995\nTILT=INCLUDE\n1\n2\n0 90\n1 -0.5\n1 1000 1 1 1 1 1 1 1 0\n1 1 50\n0\n0\n100\n";
+        assert!(bad(tilt).problem.contains("negative tilt factor -0.5"), "{}", bad(tilt));
+        let huge = bad(&file("1 -1 1e300 2 1 1 2 0 0 0\n1e300 1 10\n0 90\n0\n1 1\n"));
+        assert!(huge.problem.contains("more than 1e15 cd"), "{huge}");
         assert!(bad(&file("1 -1 1 2 1 1 2 0 0 0\n1 1 10\n90 0\n0\n1 1\n"))
             .problem
             .contains("ascend"));
