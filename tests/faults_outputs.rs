@@ -505,3 +505,55 @@ fn debris_of_killed_runs_is_removed_by_the_next_output_in_the_folder() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(names(dir.path()), ["cap2"]);
 }
+
+/// A PNG of `w × h` pixels as far as its header goes (signature, IHDR, an empty IDAT, IEND):
+/// enough for a reader to size it, nothing to decode.
+fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+        }
+        !c
+    }
+    let mut chunk = b"IHDR".to_vec();
+    chunk.extend(w.to_be_bytes());
+    chunk.extend(h.to_be_bytes());
+    chunk.extend([8, 2, 0, 0, 0]); // 8-bit RGB
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(13u32.to_be_bytes());
+    png.extend(&chunk);
+    png.extend(crc32(&chunk).to_be_bytes());
+    // An empty IDAT: readers size the image when they reach the first one.
+    png.extend(0u32.to_be_bytes());
+    png.extend(b"IDAT");
+    png.extend(crc32(b"IDAT").to_be_bytes());
+    png.extend(0u32.to_be_bytes());
+    png.extend(b"IEND");
+    png.extend(crc32(b"IEND").to_be_bytes());
+    png
+}
+
+/// A capture whose photographs, decoded, would not fit in memory (60 of 20000 × 15000
+/// pixels: 108 GB) is refused from the first one's header, before any is decoded.
+#[test]
+fn a_capture_too_large_to_hold_is_refused_before_decoding() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("big.png"), png_header_only(20_000, 15_000)).unwrap();
+    let mut lp = String::from("60\n");
+    for i in 0..60 {
+        let a = i as f64 * 0.1;
+        lp.push_str(&format!("big.png {} {} 0.8\n", a.cos() * 0.5, a.sin() * 0.5));
+    }
+    let lp_path = dir.path().join("big.lp");
+    fs::write(&lp_path, lp).unwrap();
+    let out = dir.path().join("big.ptm");
+    expect_error(
+        &["fit", s(&lp_path), "--model", "ptm-lrgb", "-o", s(&out)],
+        &["big.lp", "60 photographs of 20000x15000", "needs 108.0 GB"],
+    );
+    assert!(!out.exists());
+}

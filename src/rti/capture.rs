@@ -141,6 +141,20 @@ impl Capture {
                 )));
             }
         }
+        // Every photograph is held decoded (RGB, 16 bits a sample) for the fit: check what
+        // that takes against the memory budget from the first one's header, before any
+        // is decoded.
+        if let Some(first) = paths.first() {
+            let (w, h) = image::image_dimensions(first)
+                .map_err(|e| RtiError::image(first, format!("cannot read: {e}")))?;
+            let needs = (paths.len() as u64).saturating_mul(w as u64 * h as u64 * 6);
+            crate::limits::check(
+                format!("{}: {} photographs of {w}x{h}", lp_path.display(), paths.len()),
+                needs,
+                "fit a crop of the photographs, or fewer of them",
+            )
+            .map_err(|e| RtiError::Invalid(e.to_string()))?;
+        }
         let decoded: Vec<(Vec<u16>, usize, usize, u8)> = paths
             .par_iter()
             .map(|p| {
