@@ -68,7 +68,8 @@ pub enum SceneError {
     /// window saved it): nothing was written.
     #[error(
         "{}: not saved: the file changed on disk since it was read (another program or window \
-         saved it); your edits are kept: save as another file, or reload the file",
+         saved it); your edits are kept: merge them with the file, save as another file, or \
+         reload the file",
         file.display()
     )]
     Changed {
