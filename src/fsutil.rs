@@ -177,7 +177,7 @@ pub fn update<T, E: From<FileError>>(
 
 /// Symbolic links followed to the file they name (which may not exist yet), so that a save
 /// replaces the target and keeps the link. Errors name `path`.
-fn resolve_link(path: &Path) -> Result<PathBuf, FileError> {
+pub fn resolve_link(path: &Path) -> Result<PathBuf, FileError> {
     let mut p = path.to_path_buf();
     // Linux's own limit on links followed (ELOOP).
     for _ in 0..40 {
@@ -196,7 +196,7 @@ fn resolve_link(path: &Path) -> Result<PathBuf, FileError> {
 }
 
 /// The folder a file is in (`.` for a bare name).
-fn folder_of(path: &Path) -> PathBuf {
+pub fn folder_of(path: &Path) -> PathBuf {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),

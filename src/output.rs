@@ -18,7 +18,7 @@ use std::fs;
 use std::io::{self, Write};
 use std::path::{Component, Path, PathBuf};
 
-use crate::fsutil::FileError;
+use crate::fsutil::{self, FileError};
 
 /// Why an output was refused.
 #[derive(Debug, thiserror::Error)]
@@ -255,10 +255,7 @@ pub fn check_file_targets(outputs: &[&Path]) -> Result<(), FileError> {
         if out.is_dir() {
             return Err(FileError::new(out, is_a_folder()));
         }
-        let parent = match out.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
+        let parent = fsutil::folder_of(out);
         if !parent.is_dir() {
             return Err(FileError::new(
                 out,
@@ -322,6 +319,8 @@ pub struct Staged {
     made: Vec<PathBuf>,
     /// Files never to be written over.
     guard: Vec<Input>,
+    /// Folders already cleared of dead runs' debris by this output.
+    swept: Vec<PathBuf>,
     done: bool,
 }
 
@@ -334,6 +333,7 @@ impl Staged {
             base: None,
             made: Vec::new(),
             guard: Vec::new(),
+            swept: Vec::new(),
             done: false,
         }
     }
@@ -348,10 +348,7 @@ impl Staged {
             return Ok(s);
         }
         check_folder_target(dir)?;
-        let parent = match dir.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let parent = fsutil::folder_of(dir);
         s.make_dirs(&parent).map_err(|e| FileError::new(dir, e))?;
         let name = dir.file_name().map_or("output".into(), |n| n.to_string_lossy().into_owned());
         let prefix = format!("{}{name}-", crate::fsutil::temp_prefix());
@@ -363,7 +360,7 @@ impl Staged {
             // A folder as `mkdir` makes it (the umask applies), not tempfile's private 0700.
             b.permissions(fs::Permissions::from_mode(0o777));
         }
-        crate::fsutil::sweep_debris(&parent, false);
+        fsutil::sweep_debris(&parent, false);
         let tmp = b.tempdir_in(&parent).map_err(|e| FileError::new(dir, e))?;
         s.base = Some(tmp.path().to_path_buf());
         s.folder = Some(NewFolder { tmp, target: dir.to_path_buf() });
@@ -442,21 +439,18 @@ impl Staged {
             return Ok(target);
         }
         // Write through a link to the file it points to, keeping the link.
-        let real = match fs::symlink_metadata(&target) {
-            Ok(m) if m.file_type().is_symlink() => target.canonicalize().unwrap_or(target.clone()),
-            _ => target.clone(),
-        };
+        let real = fsutil::resolve_link(&target)?;
         if real.is_dir() {
             return Err(err(is_a_folder()));
         }
-        let dir = match real.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let dir = fsutil::folder_of(&real);
         if self.base.is_some() {
             self.make_dirs(&dir).map_err(err)?;
         }
-        crate::fsutil::sweep_debris(&dir, false);
+        if !self.swept.contains(&dir) {
+            fsutil::sweep_debris(&dir, false);
+            self.swept.push(dir.clone());
+        }
         let mut tmp = tempfile::Builder::new()
             .prefix(&crate::fsutil::temp_prefix())
             .suffix(".tmp")
@@ -484,10 +478,7 @@ impl Staged {
         let pending = std::mem::take(&mut self.pending);
         let mut placed: Vec<(PathBuf, Option<tempfile::NamedTempFile<()>>)> = Vec::new();
         for Pending { file, target } in pending {
-            let dir = match target.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-                _ => PathBuf::from("."),
-            };
+            let dir = fsutil::folder_of(&target);
             let backup = if target.is_file() {
                 tempfile::Builder::new()
                     .prefix(&crate::fsutil::temp_prefix())
@@ -518,8 +509,7 @@ impl Staged {
         if let Some(NewFolder { tmp, target }) = self.folder.take() {
             fs::rename(tmp.path(), &target).map_err(|e| FileError::new(&target, e))?;
             let _ = tmp.keep();
-            let parent = target.parent().filter(|p| !p.as_os_str().is_empty());
-            if let Ok(d) = fs::File::open(parent.unwrap_or(Path::new("."))) {
+            if let Ok(d) = fs::File::open(fsutil::folder_of(&target)) {
                 let _ = d.sync_all();
             }
         }
