@@ -384,26 +384,37 @@ pub fn relight(
     let e_c = opts.capture_lux;
     match opts.method {
         Method::PerLight | Method::Reference => {
-            if k != 1 {
-                return Err(RelightError::Unsupported(format!(
-                    "{} evaluates one environment: use a 1 × 1 grid",
-                    opts.method.name()
-                )));
+            if opts.method == Method::Reference && k != 1 {
+                return Err(RelightError::Unsupported(
+                    "reference evaluates one environment: use a 1 × 1 grid".into(),
+                ));
             }
-            let lights = if opts.method == Method::Reference {
-                texel_lights(need_map(&envs[0], opts.method)?, rframe.normal)
+            let mut nodes = Vec::with_capacity(envs.len());
+            let mut ratios = Vec::with_capacity(envs.len());
+            let mut count = 0;
+            for env in envs {
+                let lights = if opts.method == Method::Reference {
+                    texel_lights(need_map(env, opts.method)?, rframe.normal)
+                } else {
+                    lights_of(env, rframe.normal, opts)
+                };
+                count = lights.len();
+                let in_art: Vec<(DVec3, DVec3)> =
+                    lights.iter().map(|l| (rframe.to_artwork(l.direction), l.rgb / e_c)).collect();
+                ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
+                nodes.push(in_art);
+            }
+            let centre_ratio = if k % 2 == 1 {
+                ratios[(k / 2) * k + k / 2]
             } else {
-                lights_of(&envs[0], rframe.normal, opts)
+                ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
             };
-            let in_art: Vec<(DVec3, DVec3)> =
-                lights.iter().map(|l| (rframe.to_artwork(l.direction), l.rgb / e_c)).collect();
-            let centre_ratio = luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum());
             Ok(Relit {
                 width: w,
                 height: h,
-                linear: per_light::per_light_image(rti, &in_art, opts.encoding),
+                linear: per_light::per_light_grid(rti, &nodes, opts.encoding),
                 centre_ratio,
-                lights_per_node: lights.len(),
+                lights_per_node: count,
                 method: opts.method,
             })
         }

@@ -24,6 +24,52 @@ pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding)
     }
 }
 
+/// `per-light` across the artwork: each node of a K × K grid (`nodes.len()` = K², rows
+/// from the top, [`super::grid::SumGrid::node_position`]) has its own lights, and each
+/// pixel is the bilinear blend of its neighbouring nodes' per-light sums, blended as
+/// [`super::grid::linear_image`] blends sums (per-light is linear in the lights'
+/// strengths, so this is the per-light sum of the blended light set). K = 1 is
+/// [`per_light_image`].
+pub fn per_light_grid(rti: &Rti, nodes: &[Vec<(DVec3, DVec3)>], encoding: Encoding) -> Vec<f32> {
+    let k = (nodes.len() as f64).sqrt().round() as usize;
+    if k <= 1 || k * k != nodes.len() {
+        return nodes.first().map_or_else(
+            || vec![0f32; rti.width() * rti.height() * 3],
+            |l| per_light_image(rti, l, encoding),
+        );
+    }
+    let images: Vec<Vec<f32>> = nodes.iter().map(|l| per_light_image(rti, l, encoding)).collect();
+    let (w, h) = (rti.width(), rti.height());
+    let mut out = vec![0f32; w * h * 3];
+    out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
+        let (r0, fy) = grid_cell(y, h, k);
+        for x in 0..w {
+            let (c0, fx) = grid_cell(x, w, k);
+            let wts = [
+                ((r0, c0), (1.0 - fy) * (1.0 - fx)),
+                ((r0, c0 + 1), (1.0 - fy) * fx),
+                ((r0 + 1, c0), fy * (1.0 - fx)),
+                ((r0 + 1, c0 + 1), fy * fx),
+            ];
+            for c in 0..3 {
+                dst[x * 3 + c] = wts
+                    .iter()
+                    .map(|&((r, q), f)| f * images[r * k + q][(y * w + x) * 3 + c])
+                    .sum();
+            }
+        }
+    });
+    out
+}
+
+/// The grid cell of pixel `i` of `n` along one axis of a K-node grid spanning the artwork
+/// edge to edge: the lower node and the blend toward the next.
+pub fn grid_cell(i: usize, n: usize, k: usize) -> (usize, f32) {
+    let g = ((i as f64 + 0.5) / n as f64 * (k - 1) as f64).clamp(0.0, (k - 1) as f64);
+    let lo = (g.floor() as usize).min(k - 2);
+    (lo, (g - lo as f64) as f32)
+}
+
 /// [`per_light_image`] for a basis of `T` terms.
 #[allow(clippy::needless_range_loop)] // lane-major blocks: the indices are the layout
 fn per_light_terms<const T: usize>(rti: &Rti, lights: &[(DVec3, DVec3)], srgb: bool) -> Vec<f32> {

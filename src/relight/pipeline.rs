@@ -174,11 +174,10 @@ impl Settings {
             Some(k) => Some(in_range(scene, "the environment grid", k, &ENV_GRIDS)?),
             None => None,
         };
-        if method.is_per_light() && env_grid.is_some_and(|k| k > 1) {
-            return Err(setting(format!(
-                "method {} evaluates one environment: use a 1 × 1 grid",
-                method.name()
-            )));
+        if method == Method::Reference && env_grid.is_some_and(|k| k > 1) {
+            return Err(setting(
+                "method reference evaluates one environment: use a 1 × 1 grid".into(),
+            ));
         }
         let min_angle_rad = match ov.min_angle_rad {
             Some(a) if a.is_finite() && (0.0..std::f64::consts::PI).contains(&a) => a,
@@ -258,10 +257,10 @@ impl Settings {
         RasterOptions { height: self.map_height, bounce: self.bounce, ..RasterOptions::default() }
     }
 
-    /// K of the grid `scene` (a preset applied) is lit with: 1 for the per-light methods,
-    /// else the asked grid or what the scene needs.
+    /// K of the grid `scene` (a preset applied) is lit with: 1 for `reference`, else the
+    /// asked grid or what the scene needs.
     pub fn grid_for(&self, scene: &Scene) -> usize {
-        if self.method.is_per_light() {
+        if self.method == Method::Reference {
             1
         } else {
             self.env_grid.unwrap_or_else(|| default_grid(scene))
@@ -442,7 +441,7 @@ pub fn light_preset(
     };
     let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
         // The image is the only way to the centre's ratio here: made even if not wanted.
-        let relit = super::relight(rti, std::slice::from_ref(centre), &frame, &opts)?;
+        let relit = super::relight(rti, &environments, &frame, &opts)?;
         let ratio = relit.centre_ratio;
         (want.image.then_some(relit), ratio, Vec::new())
     } else {
