@@ -176,11 +176,16 @@ fn settings_resolve_from_the_scene_and_overrides() {
     let s = Settings::resolve(&scene, &art.rti, Encoding::Srgb, &ov).unwrap();
     assert_eq!((s.min_angle_rad, s.grid_for(&scene), s.capture_lux), (0.0, 2, 1000.0));
     assert!(s.capture_lux_known);
-    // Per-light methods light one environment.
+    // `reference` lights one environment; per-light takes the grid the scene needs.
+    let r = Overrides { method: Some(Method::Reference), ..Overrides::default() };
+    assert_eq!(
+        Settings::resolve(&scene, &art.rti, Encoding::Srgb, &r).unwrap().grid_for(&scene),
+        1
+    );
     let pl = Overrides { method: Some(Method::PerLight), ..Overrides::default() };
     assert_eq!(
         Settings::resolve(&scene, &art.rti, Encoding::Srgb, &pl).unwrap().grid_for(&scene),
-        1
+        vitrine::relight::pipeline::default_grid(&scene)
     );
     // Refusals name the scene and the setting.
     for (ov, needle) in [
@@ -192,7 +197,7 @@ fn settings_resolve_from_the_scene_and_overrides() {
         (Overrides { exposure: Some(Exposure::Lux(0.0)), ..Overrides::default() }, "exposure"),
         (Overrides { method: Some(Method::HshSh), ..Overrides::default() }, "HSH"),
         (
-            Overrides { method: Some(Method::PerLight), env_grid: Some(3), ..Overrides::default() },
+            Overrides { method: Some(Method::Reference), env_grid: Some(3), ..Overrides::default() },
             "one environment",
         ),
     ] {
