@@ -1,27 +1,49 @@
 //! Per-light evaluation: every light evaluated at every pixel, clamped and decoded before
 //! it is weighted and summed (`per-light`, and through it `reference`, the truth every
 //! other method is measured against).
+//!
+//! The kernel runs pixels in lanes and lights in turn, in three builds chosen at run time
+//! (those of [`super::fast::Build`]): AVX-512, sixteen pixels a step; AVX2 + FMA, eight;
+//! portable, the same arithmetic lane by lane. Per light and pixel it is a dot product of
+//! the basis (broadcast from the light) with the pixel's coefficients (held in registers),
+//! a clamp at 0, the sRGB decode and a multiply-add of the light's colour — no tables per
+//! light, so `reference`'s 10⁵ lights cost what 256 cost per light.
+//!
+//! The decode is a cubic per octave ([`Pieces`]), picked by the float's exponent bits with
+//! a vector permute (the display kernel's trick): the value `x` (0..1 = full scale) is
+//! shifted to `z = α·x + ½` with `α = ½ / 0.04045`, so that the knee of the sRGB curve
+//! falls on `z = 1`, an octave boundary. The octave below, `z ∈ [½, 1)`, is the linear
+//! segment (exact), each octave above a least-squares cubic fit to the relative error of
+//! the power segment (worst relative error below [`MAX_DECODE_ERROR`], tested). Pixels
+//! whose values could leave the fitted octaves (`x` above 660, or 10 for AVX2's eight
+//! slots: bounded per pixel from its coefficients and the lights' largest basis values)
+//! take the exact formula instead, so nothing is ever wrong, only slower.
+//!
+//! Each lane sums its lights in f32 over chunks of [`CHUNK`] lights and the chunks in
+//! f64, so 10⁵ lights add no visible rounding.
 
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::fast::Build;
 use crate::color;
 use crate::rti::{Encoding, Rti};
 
-/// Every light evaluated per pixel (exact decode), clamped at 0, decoded from sRGB where
-/// the file is encoded, weighted by `rgb / E_c` and summed (in f64): linear RGB, rows
-/// top-down. `lights` are `(direction in the artwork frame, rgb / E_c)`; lights behind the
-/// artwork (z ≤ 0) are left out. Each light's basis is evaluated once and each pixel's
-/// coefficients dequantised once, so the cost is a dot product per light per pixel (no
-/// per-light tables: `reference` passes ~10⁵ lights).
+/// Lights summed in f32 before the sum moves to f64.
+pub const CHUNK: usize = 256;
+/// The decode's worst relative error against the sRGB formula (tested).
+pub const MAX_DECODE_ERROR: f64 = 2e-4;
+/// Pixels per lane group of the widest build; rows are padded to a multiple of it.
+const LANES: usize = 16;
+/// `α`: the knee of the sRGB curve (0.04045) maps to `z = 1`.
+const ALPHA: f32 = 0.5 / 0.040_45;
+
+/// Every light evaluated per pixel, clamped at 0, decoded from sRGB where the file is
+/// encoded, weighted by `rgb / E_c` and summed: linear RGB, rows top-down. `lights` are
+/// `(direction in the artwork frame, rgb / E_c)`; lights behind the artwork (z ≤ 0) or of
+/// no colour are left out.
 pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding) -> Vec<f32> {
-    let srgb = encoding == Encoding::Srgb;
-    match rti.basis().terms() {
-        4 => per_light_terms::<4>(rti, lights, srgb),
-        9 => per_light_terms::<9>(rti, lights, srgb),
-        16 => per_light_terms::<16>(rti, lights, srgb),
-        _ => per_light_terms::<6>(rti, lights, srgb),
-    }
+    per_light_with(Build::best(), rti, std::slice::from_ref(&lights.to_vec()), encoding)
 }
 
 /// `per-light` across the artwork: each node of a K × K grid (`nodes.len()` = K², rows
@@ -29,252 +51,642 @@ pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding)
 /// pixel is the bilinear blend of its neighbouring nodes' per-light sums, blended as
 /// [`super::grid::linear_image`] blends sums (per-light is linear in the lights'
 /// strengths, so this is the per-light sum of the blended light set). K = 1 is
-/// [`per_light_image`].
+/// [`per_light_image`]; a node count that is not a square lights every pixel by the
+/// first node.
 pub fn per_light_grid(rti: &Rti, nodes: &[Vec<(DVec3, DVec3)>], encoding: Encoding) -> Vec<f32> {
-    let k = (nodes.len() as f64).sqrt().round() as usize;
-    if k <= 1 || k * k != nodes.len() {
-        return nodes.first().map_or_else(
-            || vec![0f32; rti.width() * rti.height() * 3],
-            |l| per_light_image(rti, l, encoding),
-        );
+    per_light_with(Build::best(), rti, nodes, encoding)
+}
+
+/// [`per_light_grid`] with a given build (one of [`Build::available`]; others run the
+/// portable one), for tests and `vitrine bench per-light`.
+pub fn per_light_with(
+    build: Build,
+    rti: &Rti,
+    nodes: &[Vec<(DVec3, DVec3)>],
+    encoding: Encoding,
+) -> Vec<f32> {
+    let build = if Build::available().contains(&build) { build } else { Build::Portable };
+    let srgb = encoding == Encoding::Srgb;
+    match rti.basis().terms() {
+        4 => grid_terms::<4>(build, rti, nodes, srgb),
+        9 => grid_terms::<9>(build, rti, nodes, srgb),
+        16 => grid_terms::<16>(build, rti, nodes, srgb),
+        _ => grid_terms::<6>(build, rti, nodes, srgb),
     }
-    let images: Vec<Vec<f32>> = nodes.iter().map(|l| per_light_image(rti, l, encoding)).collect();
-    let (w, h) = (rti.width(), rti.height());
-    let mut out = vec![0f32; w * h * 3];
-    out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
-        let (r0, fy) = grid_cell(y, h, k);
-        for x in 0..w {
-            let (c0, fx) = grid_cell(x, w, k);
-            let wts = [
-                ((r0, c0), (1.0 - fy) * (1.0 - fx)),
-                ((r0, c0 + 1), (1.0 - fy) * fx),
-                ((r0 + 1, c0), fy * (1.0 - fx)),
-                ((r0 + 1, c0 + 1), fy * fx),
-            ];
-            for c in 0..3 {
-                dst[x * 3 + c] = wts
-                    .iter()
-                    .map(|&((r, q), f)| f * images[r * k + q][(y * w + x) * 3 + c])
-                    .sum();
-            }
-        }
-    });
-    out
 }
 
 /// The grid cell of pixel `i` of `n` along one axis of a K-node grid spanning the artwork
 /// edge to edge: the lower node and the blend toward the next.
 pub fn grid_cell(i: usize, n: usize, k: usize) -> (usize, f32) {
+    if k < 2 {
+        return (0, 0.0);
+    }
     let g = ((i as f64 + 0.5) / n as f64 * (k - 1) as f64).clamp(0.0, (k - 1) as f64);
     let lo = (g.floor() as usize).min(k - 2);
     (lo, (g - lo as f64) as f32)
 }
 
-/// [`per_light_image`] for a basis of `T` terms.
-#[allow(clippy::needless_range_loop)] // lane-major blocks: the indices are the layout
-fn per_light_terms<const T: usize>(rti: &Rti, lights: &[(DVec3, DVec3)], srgb: bool) -> Vec<f32> {
-    let (w, h) = (rti.width(), rti.height());
-    let basis = rti.basis();
-    let front: Vec<([f32; T], [f32; 3])> = lights
-        .iter()
-        .filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO)
-        .map(|(d, rgb)| {
+/// How a file's values become light: one shared polynomial times a colour (LRGB, LUM,
+/// JPEG-LRGB) or a polynomial per channel; decoded from sRGB or linear.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Mode {
+    shared: bool,
+    srgb: bool,
+}
+
+/// One node's lights in front of the artwork, ready for the kernel: per light its `T`
+/// basis values (times `α` where the kernel decodes per channel, so the shifted value
+/// comes out of the dot product) and then its colour, `T + 3` floats a light.
+struct LightSet {
+    /// `T + 3` floats per light.
+    data: Vec<f32>,
+    /// Per term the largest |basis value| over the lights (unscaled): bounds a pixel's
+    /// values for the range check.
+    phi_max: Vec<f32>,
+}
+
+impl LightSet {
+    fn new<const T: usize>(rti: &Rti, lights: &[(DVec3, DVec3)], mode: Mode) -> Self {
+        let basis = rti.basis();
+        let scale = if mode.srgb && !mode.shared { ALPHA } else { 1.0 };
+        let mut data = Vec::new();
+        let mut phi_max = vec![0f32; T];
+        for (d, rgb) in lights.iter().filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO) {
             let mut phi = [0f64; T];
             basis.eval(d.as_vec3(), &mut phi);
-            (phi.map(|v| v as f32), rgb.as_vec3().to_array())
-        })
-        .collect();
-    // Lights in blocks of LANES, structure of arrays, so the dot products vectorise; the
-    // last block is padded with lights of no colour.
-    let blocks: Vec<LightBlock<T>> = front
-        .chunks(LANES)
-        .map(|chunk| {
-            let mut b = LightBlock { phi: [[0.0; LANES]; T], rgb: [[0.0; LANES]; 3] };
-            for (j, (phi, rgb)) in chunk.iter().enumerate() {
-                for k in 0..T {
-                    b.phi[k][j] = phi[k];
+            for (m, v) in phi_max.iter_mut().zip(&phi) {
+                *m = m.max(v.abs() as f32);
+            }
+            data.extend(phi.iter().map(|v| *v as f32 * scale));
+            data.extend(rgb.as_vec3().to_array());
+        }
+        Self { data, phi_max }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+}
+
+/// One row's pixels in planes (structure of arrays, padded to [`LANES`] with zeros): per
+/// channel (one where shared) `T` coefficient planes on the 0..1 scale (the constant
+/// term raised by `½ / (α·φ_const)` where the kernel decodes per channel, so the dot
+/// product is already `z`), the colour planes (`α`·colour for shared sRGB, colour for
+/// shared linear, unused otherwise), and per pixel the bound of its values' reach.
+struct RowPixels {
+    /// Padded width.
+    wp: usize,
+    /// `channels × T` planes of `wp`.
+    coef: Vec<f32>,
+    /// Three planes of `wp`.
+    colour: Vec<f32>,
+    /// Per pixel, `Σ_j |a_j| · (largest |φ_j| over every node's lights)` times the largest
+    /// colour: no light gives this pixel a value above it.
+    reach: Vec<f32>,
+}
+
+impl RowPixels {
+    fn new<const T: usize>(rti: &Rti, y: usize, mode: Mode, phi_max: &[f32]) -> Self {
+        let w = rti.width();
+        let wp = w.div_ceil(LANES) * LANES;
+        let channels = if mode.shared { 1 } else { 3 };
+        let mut coef = vec![0f32; channels * T * wp];
+        let mut colour = vec![0f32; 3 * wp];
+        let mut reach = vec![0f32; wp];
+        // The constant basis term (PTM's last, HSH's first) and its value.
+        let k0 = match rti {
+            Rti::Ptm(_) => 5,
+            Rti::Hsh(_) => 0,
+        };
+        let phi0 = {
+            let mut phi = [0f64; T];
+            rti.basis().eval(glam::Vec3::Z, &mut phi);
+            phi[k0] as f32
+        };
+        let lift = if mode.srgb && !mode.shared { 0.5 / (ALPHA * phi0) } else { 0.0 };
+        for x in 0..w {
+            let mut a = [[0f32; T]; 3];
+            let mut col = [1f32; 3];
+            match rti {
+                Rti::Ptm(p) => {
+                    for (c, row) in a.iter_mut().enumerate().take(p.format.polynomials()) {
+                        for (v, b) in row.iter_mut().zip(p.coefficients(x, y, c)) {
+                            *v = b / 255.0;
+                        }
+                    }
+                    if !p.rgb.is_empty() {
+                        let k = (y * w + x) * 3;
+                        col = std::array::from_fn(|c| p.rgb[k + c] as f32 / 255.0);
+                    }
                 }
-                for c in 0..3 {
-                    b.rgb[c][j] = rgb[c];
+                Rti::Hsh(h) => {
+                    for (c, row) in a.iter_mut().enumerate() {
+                        for (k, v) in row.iter_mut().enumerate() {
+                            *v = h.coefficient(x, y, c, k);
+                        }
+                    }
                 }
             }
-            b
-        })
-        .collect();
-    let decode = SrgbDecode::new();
-    let mut out = vec![0f32; w * h * 3];
-    out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
-        // Per pixel and channel: coefficients (on the 0..255 scale) and a colour factor.
-        let pixels: Vec<([[f32; T]; 3], [f32; 3])> = (0..w)
-            .map(|x| {
-                let mut coef = [[0f32; T]; 3];
-                let mut colour = [1f32; 3];
-                match rti {
-                    Rti::Ptm(p) => {
-                        for (c, row) in coef.iter_mut().enumerate().take(p.format.polynomials()) {
-                            for (v, a) in row.iter_mut().zip(p.coefficients(x, y, c)) {
-                                *v = a;
-                            }
-                        }
-                        if !p.rgb.is_empty() {
-                            let k = (y * w + x) * 3;
-                            colour = std::array::from_fn(|c| p.rgb[k + c] as f32 / 255.0);
-                        }
-                    }
-                    Rti::Hsh(hs) => {
-                        for (c, row) in coef.iter_mut().enumerate() {
-                            for (k, v) in row.iter_mut().enumerate() {
-                                *v = 255.0 * hs.coefficient(x, y, c, k);
-                            }
-                        }
-                    }
+            let mut bound = 0f32;
+            for (c, row) in a.iter().enumerate().take(channels) {
+                let b: f32 = row.iter().zip(phi_max).map(|(v, m)| v.abs() * m).sum();
+                bound = bound.max(b);
+                for (j, v) in row.iter().enumerate() {
+                    coef[(c * T + j) * wp + x] = if j == k0 { v + lift } else { *v };
                 }
-                (coef, colour)
-            })
-            .collect();
-        let shared = matches!(rti, Rti::Ptm(p) if p.format.polynomials() == 1);
-        let mut acc = vec![[0f64; 3]; w];
-        // Lights in blocks that stay in cache while every pixel of the row passes over them.
-        for block in blocks.chunks(256) {
-            for ((coef, colour), a) in pixels.iter().zip(&mut acc) {
-                let s = match (shared, srgb) {
-                    (true, true) => accumulate::<T, true>(block, coef, *colour, |v| decode.get(v)),
-                    (true, false) => accumulate::<T, true>(block, coef, *colour, |v| v),
-                    (false, true) => {
-                        accumulate::<T, false>(block, coef, *colour, |v| decode.get(v))
+            }
+            let cmax = if mode.shared { col.iter().fold(0f32, |m, v| m.max(*v)) } else { 1.0 };
+            reach[x] = if bound.is_finite() { bound * cmax } else { f32::INFINITY };
+            for c in 0..3 {
+                colour[c * wp + x] = if mode.srgb { ALPHA * col[c] } else { col[c] };
+            }
+        }
+        Self { wp, coef, colour, reach }
+    }
+}
+
+/// [`per_light_with`] for a basis of `T` terms.
+fn grid_terms<const T: usize>(
+    build: Build,
+    rti: &Rti,
+    nodes: &[Vec<(DVec3, DVec3)>],
+    srgb: bool,
+) -> Vec<f32> {
+    let (w, h) = (rti.width(), rti.height());
+    let mut out = vec![0f32; w * h * 3];
+    if w == 0 || h == 0 || nodes.is_empty() {
+        return out;
+    }
+    let k = (nodes.len() as f64).sqrt().round() as usize;
+    let (k, nodes) = if k * k == nodes.len() { (k, nodes) } else { (1, &nodes[..1]) };
+    let mode = Mode { shared: matches!(rti, Rti::Ptm(p) if p.format.polynomials() == 1), srgb };
+    let sets: Vec<LightSet> = nodes.iter().map(|l| LightSet::new::<T>(rti, l, mode)).collect();
+    let mut phi_max = vec![0f32; T];
+    for s in &sets {
+        for (m, v) in phi_max.iter_mut().zip(&s.phi_max) {
+            *m = m.max(*v);
+        }
+    }
+    let pieces = Pieces::new();
+    out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
+        let px = RowPixels::new::<T>(rti, y, mode, &phi_max);
+        let (r0, fy) = grid_cell(y, h, k);
+        // Spans of columns between neighbouring nodes (the whole row for K = 1).
+        let mut spans: Vec<(usize, usize, usize)> = Vec::new();
+        for x in 0..w {
+            let c = grid_cell(x, w, k).0;
+            match spans.last_mut() {
+                Some(last) if last.0 == c => last.2 = x + 1,
+                _ => spans.push((c, x, x + 1)),
+            }
+        }
+        let corners: &[(usize, usize)] =
+            if k == 1 { &[(0, 0)] } else { &[(0, 0), (0, 1), (1, 0), (1, 1)] };
+        let mut acc = vec![0f64; 3 * px.wp];
+        let mut sums = vec![0f64; 3 * px.wp];
+        let mut part = vec![0f32; 3 * px.wp];
+        for (c0, lo, hi) in spans {
+            for &(dr, dc) in corners {
+                let set = &sets[(r0 + dr) * k + c0 + dc];
+                let wy = if dr == 0 { 1.0 - fy } else { fy };
+                if set.is_empty() || (k > 1 && wy == 0.0) {
+                    continue;
+                }
+                span_sums::<T>(build, &px, lo, hi, set, mode, &pieces, &mut sums, &mut part);
+                for x in lo..hi {
+                    let wx = match (k, dc) {
+                        (1, _) => 1.0,
+                        (_, 0) => 1.0 - grid_cell(x, w, k).1,
+                        _ => grid_cell(x, w, k).1,
+                    };
+                    let wgt = (wx * wy) as f64;
+                    for c in 0..3 {
+                        acc[c * px.wp + x] += wgt * sums[c * px.wp + x];
                     }
-                    (false, false) => accumulate::<T, false>(block, coef, *colour, |v| v),
-                };
-                for c in 0..3 {
-                    a[c] += s[c];
                 }
             }
         }
-        for (d, a) in dst.chunks_exact_mut(3).zip(&acc) {
+        for x in 0..w {
             for c in 0..3 {
-                d[c] = a[c] as f32;
+                dst[x * 3 + c] = acc[c * px.wp + x] as f32;
             }
         }
     });
     out
 }
 
-/// Lights per block of [`LightBlock`].
-const LANES: usize = 8;
-
-/// `LANES` lights: basis values and colours, lane-major.
-struct LightBlock<const T: usize> {
-    phi: [[f32; LANES]; T],
-    rgb: [[f32; LANES]; 3],
-}
-
-/// One pixel's sum over the lights: `Σ_k rgb_k · decode(max(0, a · φ_k) / 255)` per channel
-/// (one shared polynomial times the colour when `SHARED`), each block's lanes summed in f32
-/// and the blocks in f64.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // lane-major blocks: the indices are the layout
-fn accumulate<const T: usize, const SHARED: bool>(
-    blocks: &[LightBlock<T>],
-    coef: &[[f32; T]; 3],
-    colour: [f32; 3],
-    decode: impl Fn(f32) -> f32,
-) -> [f64; 3] {
-    let dot = |a: &[f32; T], phi: &[[f32; LANES]; T]| -> [f32; LANES] {
-        let mut l = [0f32; LANES];
-        for k in 0..T {
-            for j in 0..LANES {
-                l[j] += a[k] * phi[k][j];
-            }
-        }
-        l.map(|v| v.max(0.0) * (1.0 / 255.0))
+/// The per-light sums of pixels `lo..hi` of a row under one light set into `sums` (three
+/// planes of the row's padded width, f64; lanes of the same lane groups outside `lo..hi`
+/// get sums too, which callers ignore), by `build`, in chunks of [`CHUNK`] lights through
+/// `part`.
+#[allow(clippy::too_many_arguments)]
+fn span_sums<const T: usize>(
+    build: Build,
+    px: &RowPixels,
+    lo: usize,
+    hi: usize,
+    set: &LightSet,
+    mode: Mode,
+    pieces: &Pieces,
+    sums: &mut [f64],
+    part: &mut [f32],
+) {
+    let wp = px.wp;
+    for c in 0..3 {
+        sums[c * wp + lo..c * wp + hi].fill(0.0);
+    }
+    let stride = T + 3;
+    // Lane groups covering lo..hi, aligned to LANES (the planes are padded).
+    let g0 = lo / LANES * LANES;
+    let g1 = hi.div_ceil(LANES) * LANES;
+    let fits = |x: usize, n: usize, limit: f32| {
+        px.reach[x..x + n].iter().all(|r| ALPHA * r + 0.5 < limit)
     };
-    let mut acc = [0f64; 3];
-    for b in blocks {
-        if SHARED {
-            let l = dot(&coef[0], &b.phi);
-            for c in 0..3 {
-                let mut s = 0f32;
-                for j in 0..LANES {
-                    s += decode(colour[c] * l[j]) * b.rgb[c][j];
+    for chunk in set.data.chunks(CHUNK * stride) {
+        let mut x = g0;
+        while x < g1 {
+            let n = match build {
+                #[cfg(target_arch = "x86_64")]
+                Build::Avx512 if x + LANES <= g1 && fits(x, LANES, Pieces::Z_LIMIT_16) => {
+                    // SAFETY: the build is one this CPU runs (checked by the caller); the
+                    // kernel checks its lanes against the planes.
+                    unsafe { lanes_avx512::<T>(px, x, chunk, mode, pieces, part) };
+                    LANES
                 }
-                acc[c] += s as f64;
-            }
-        } else {
-            for c in 0..3 {
-                let l = dot(&coef[c], &b.phi);
-                let mut s = 0f32;
-                for j in 0..LANES {
-                    s += decode(l[j]) * b.rgb[c][j];
+                #[cfg(target_arch = "x86_64")]
+                Build::Avx2 | Build::Avx512 if fits(x, 8, Pieces::Z_LIMIT_8) => {
+                    // SAFETY: as above.
+                    unsafe { lanes_avx2::<T>(px, x, chunk, mode, pieces, part) };
+                    8
                 }
-                acc[c] += s as f64;
-            }
+                _ => {
+                    let exact = !fits(x, 8, Pieces::Z_LIMIT_16);
+                    lanes_portable::<T, 8>(px, x, chunk, mode, pieces, part, exact);
+                    8
+                }
+            };
+            add_part(part, sums, x, n, wp);
+            x += n;
         }
     }
-    acc
 }
 
-/// The sRGB decode of [`color::srgb_to_linear`] on 0..4 by a table with linear
-/// interpolation and the formula beyond. The step is the knee (0.04045, where the linear
-/// segment ends) over 166, about 1/4104, so the knee is a node: the linear segment is
-/// exact and the power segment within 3e-8 (its second derivative stays below 5.2 there),
-/// so the result is within three f32 ulps of the exact decode, as the formula in f32 is
-/// (tested).
-/// No branch on the knee: values straddle it at random, and a mispredicted branch per
-/// channel per light per pixel was most of `per-light`'s time (as a power was before).
-struct SrgbDecode {
-    table: Vec<f32>,
-}
-
-impl SrgbDecode {
-    const KNEE: f64 = 0.040_45;
-    const KNEE_STEPS: usize = 166;
-    const LIMIT: f32 = 4.0;
-
-    fn step() -> f64 {
-        Self::KNEE / Self::KNEE_STEPS as f64
+/// `part`'s lanes `x..x + n` (three planes of `wp`) added into `sums`.
+fn add_part(part: &[f32], sums: &mut [f64], x: usize, n: usize, wp: usize) {
+    for c in 0..3 {
+        for i in x..x + n {
+            sums[c * wp + i] += part[c * wp + i] as f64;
+        }
     }
+}
+
+/// The decode's pieces: per octave of `z` the cubic's four coefficients, in the slot its
+/// float's biased exponent selects — `exponent & 15` (sixteen slots: octaves 2⁻¹ … 2¹²)
+/// and `exponent & 7` (eight: 2⁻¹ … 2⁶, AVX2's one-register permute).
+struct Pieces {
+    /// `c[j][exponent & 15]` of `z^j`.
+    p16: [[f32; 16]; 4],
+    /// `c[j][exponent & 7]`.
+    p8: [[f32; 8]; 4],
+}
+
+impl Pieces {
+    /// `z` below this stays in the sixteen-slot table's octaves.
+    const Z_LIMIT_16: f32 = 8192.0;
+    /// And in the eight-slot table's.
+    const Z_LIMIT_8: f32 = 128.0;
 
     fn new() -> Self {
-        let n = (Self::LIMIT as f64 / Self::step()).ceil() as usize + 1;
-        // In f64 at the exact node (a node rounded to f32 first would be off by its slope).
-        let exact =
-            |x: f64| if x <= Self::KNEE { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
-        let table = (0..=n).map(|i| exact(i as f64 * Self::step()) as f32).collect();
-        Self { table }
+        let mut p16 = [[0f32; 16]; 4];
+        let mut p8 = [[0f32; 8]; 4];
+        for e in -1i32..=12 {
+            let c = octave_cubic(e);
+            let exp = (127 + e) as usize;
+            for j in 0..4 {
+                p16[j][exp & 15] = c[j] as f32;
+                if e <= 6 {
+                    p8[j][exp & 7] = c[j] as f32;
+                }
+            }
+        }
+        Self { p16, p8 }
     }
 
+    /// The decode of `z` by the sixteen-slot table (the portable build's, scalar).
     #[inline(always)]
-    fn get(&self, x: f32) -> f32 {
-        if x >= Self::LIMIT {
-            return color::srgb_to_linear(x);
+    fn eval(&self, z: f32) -> f32 {
+        let s = ((z.to_bits() >> 23) & 15) as usize;
+        let p = &self.p16;
+        ((p[3][s] * z + p[2][s]) * z + p[1][s]) * z + p[0][s]
+    }
+}
+
+/// The decode as a function of the shifted value `z = α·x + ½` (`z ≥ ½`).
+fn decode_of_z(z: f64) -> f64 {
+    let x = (z - 0.5) / ALPHA as f64;
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The cubic in `z` over the octave `[2^e, 2^(e+1))`: the linear segment exactly for
+/// `e = −1`, else the least-squares fit of the relative error at 257 points (in
+/// `u = z / 2^e`, then scaled to `z`).
+fn octave_cubic(e: i32) -> [f64; 4] {
+    let a = 2f64.powi(e);
+    if e < 0 {
+        let s = 1.0 / (ALPHA as f64 * 12.92);
+        return [-0.5 * s, s, 0.0, 0.0];
+    }
+    // Normal equations of the weighted fit in u ∈ [1, 2].
+    let mut m = [[0f64; 5]; 4];
+    for i in 0..=256 {
+        let u = 1.0 + i as f64 / 256.0;
+        let f = decode_of_z(u * a);
+        let wgt = 1.0 / (f * f);
+        let pw = [1.0, u, u * u, u * u * u];
+        for r in 0..4 {
+            for c in 0..4 {
+                m[r][c] += wgt * pw[r] * pw[c];
+            }
+            m[r][4] += wgt * pw[r] * f;
         }
-        // The position in f64: in f32 its fraction would lose 2⁻¹¹ of a step at x ≈ 1.
-        let f = x.max(0.0) as f64 * (1.0 / Self::step());
-        // Through i32: one instruction each way (usize ↔ float are several); in bounds:
-        // 0 ≤ f < LIMIT / step ≤ table.len() − 2.
-        let k = f as i32;
-        let i = k as usize;
-        let (a, b) = (self.table[i], self.table[i + 1]);
-        a + (b - a) * (f - k as f64) as f32
+    }
+    let c = solve4(m);
+    [c[0], c[1] / a, c[2] / (a * a), c[3] / (a * a * a)]
+}
+
+/// Gaussian elimination with partial pivoting on an augmented 4 × 5 system.
+#[allow(clippy::needless_range_loop)] // rows and columns: the indices are the layout
+fn solve4(mut m: [[f64; 5]; 4]) -> [f64; 4] {
+    for col in 0..4 {
+        let piv = (col..4).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()));
+        m.swap(col, piv.unwrap_or(col));
+        for r in 0..4 {
+            if r != col && m[col][col] != 0.0 {
+                let f = m[r][col] / m[col][col];
+                for c in col..5 {
+                    m[r][c] -= f * m[col][c];
+                }
+            }
+        }
+    }
+    std::array::from_fn(|r| if m[r][r] != 0.0 { m[r][4] / m[r][r] } else { 0.0 })
+}
+
+/// The portable build over `N` lanes from `x`: the kernel's arithmetic lane by lane
+/// (`exact`: the sRGB formula instead of the pieces, for pixels out of their range).
+#[allow(clippy::needless_range_loop)] // lanes and terms: the indices are the layout
+fn lanes_portable<const T: usize, const N: usize>(
+    px: &RowPixels,
+    x: usize,
+    chunk: &[f32],
+    mode: Mode,
+    pieces: &Pieces,
+    part: &mut [f32],
+    exact: bool,
+) {
+    let wp = px.wp;
+    let stride = T + 3;
+    let decode = |z: f32| {
+        if exact {
+            color::srgb_to_linear((z - 0.5) / ALPHA)
+        } else {
+            pieces.eval(z)
+        }
+    };
+    let plane = |c: usize, j: usize| -> [f32; N] {
+        std::array::from_fn(|i| px.coef[(c * T + j) * wp + x + i])
+    };
+    let mut acc = [[0f32; N]; 3];
+    if mode.shared {
+        let a: [[f32; N]; T] = std::array::from_fn(|j| plane(0, j));
+        let col: [[f32; N]; 3] =
+            std::array::from_fn(|c| std::array::from_fn(|i| px.colour[c * wp + x + i]));
+        for l in chunk.chunks_exact(stride) {
+            for i in 0..N {
+                let mut v = 0f32;
+                for j in 0..T {
+                    v = a[j][i].mul_add(l[j], v);
+                }
+                let v = v.max(0.0);
+                for c in 0..3 {
+                    let d = if mode.srgb { decode(col[c][i].mul_add(v, 0.5)) } else { v };
+                    acc[c][i] = d.mul_add(l[T + c], acc[c][i]);
+                }
+            }
+        }
+        if !mode.srgb {
+            for c in 0..3 {
+                for i in 0..N {
+                    acc[c][i] *= col[c][i];
+                }
+            }
+        }
+    } else {
+        for c in 0..3 {
+            let a: [[f32; N]; T] = std::array::from_fn(|j| plane(c, j));
+            for l in chunk.chunks_exact(stride) {
+                for i in 0..N {
+                    let mut v = 0f32;
+                    for j in 0..T {
+                        v = a[j][i].mul_add(l[j], v);
+                    }
+                    let d = if mode.srgb { decode(v.max(0.5)) } else { v.max(0.0) };
+                    acc[c][i] = d.mul_add(l[T + c], acc[c][i]);
+                }
+            }
+        }
+    }
+    for c in 0..3 {
+        part[c * wp + x..c * wp + x + N].copy_from_slice(&acc[c]);
+    }
+}
+
+/// The AVX2 + FMA build: eight pixels from `x`.
+#[allow(clippy::needless_range_loop)] // lanes and terms: the indices are the layout
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn lanes_avx2<const T: usize>(
+    px: &RowPixels,
+    x: usize,
+    chunk: &[f32],
+    mode: Mode,
+    pieces: &Pieces,
+    part: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let wp = px.wp;
+    let stride = T + 3;
+    assert!(x + 8 <= wp && px.coef.len() >= (if mode.shared { 1 } else { 3 }) * T * wp);
+    assert!(part.len() >= 3 * wp && px.colour.len() >= 3 * wp);
+    // SAFETY (every load below): indices are within the planes, checked above.
+    let load = |v: &[f32], i: usize| unsafe { _mm256_loadu_ps(v.as_ptr().add(i)) };
+    let p: [__m256; 4] = std::array::from_fn(|j| load(&pieces.p8[j], 0));
+    let half = _mm256_set1_ps(0.5);
+    let zero = _mm256_setzero_ps();
+    let decode = |z: __m256| {
+        let idx = _mm256_srli_epi32::<23>(_mm256_castps_si256(z));
+        let mut d = _mm256_permutevar8x32_ps(p[3], idx);
+        d = _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(p[2], idx));
+        d = _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(p[1], idx));
+        _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(p[0], idx))
+    };
+    let mut acc = [zero; 3];
+    if mode.shared {
+        let a: [__m256; T] = std::array::from_fn(|j| load(&px.coef, j * wp + x));
+        let col: [__m256; 3] = std::array::from_fn(|c| load(&px.colour, c * wp + x));
+        for l in chunk.chunks_exact(stride) {
+            let mut v = _mm256_mul_ps(a[0], _mm256_set1_ps(l[0]));
+            for j in 1..T {
+                v = _mm256_fmadd_ps(a[j], _mm256_set1_ps(l[j]), v);
+            }
+            let v = _mm256_max_ps(v, zero);
+            for c in 0..3 {
+                let d = if mode.srgb { decode(_mm256_fmadd_ps(col[c], v, half)) } else { v };
+                acc[c] = _mm256_fmadd_ps(d, _mm256_set1_ps(l[T + c]), acc[c]);
+            }
+        }
+        if !mode.srgb {
+            for c in 0..3 {
+                acc[c] = _mm256_mul_ps(acc[c], col[c]);
+            }
+        }
+    } else {
+        for c in 0..3 {
+            let a: [__m256; T] = std::array::from_fn(|j| load(&px.coef, (c * T + j) * wp + x));
+            for l in chunk.chunks_exact(stride) {
+                let mut v = _mm256_mul_ps(a[0], _mm256_set1_ps(l[0]));
+                for j in 1..T {
+                    v = _mm256_fmadd_ps(a[j], _mm256_set1_ps(l[j]), v);
+                }
+                let d = if mode.srgb {
+                    decode(_mm256_max_ps(v, half))
+                } else {
+                    _mm256_max_ps(v, zero)
+                };
+                acc[c] = _mm256_fmadd_ps(d, _mm256_set1_ps(l[T + c]), acc[c]);
+            }
+        }
+    }
+    for c in 0..3 {
+        // SAFETY: within `part`, checked above.
+        unsafe { _mm256_storeu_ps(part.as_mut_ptr().add(c * wp + x), acc[c]) };
+    }
+}
+
+/// The AVX-512 build: sixteen pixels from `x`.
+#[allow(clippy::needless_range_loop)] // lanes and terms: the indices are the layout
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn lanes_avx512<const T: usize>(
+    px: &RowPixels,
+    x: usize,
+    chunk: &[f32],
+    mode: Mode,
+    pieces: &Pieces,
+    part: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let wp = px.wp;
+    let stride = T + 3;
+    assert!(x + 16 <= wp && px.coef.len() >= (if mode.shared { 1 } else { 3 }) * T * wp);
+    assert!(part.len() >= 3 * wp && px.colour.len() >= 3 * wp);
+    // SAFETY (every load below): indices are within the planes, checked above.
+    let load = |v: &[f32], i: usize| unsafe { _mm512_loadu_ps(v.as_ptr().add(i)) };
+    let p: [__m512; 4] = std::array::from_fn(|j| load(&pieces.p16[j], 0));
+    let half = _mm512_set1_ps(0.5);
+    let zero = _mm512_setzero_ps();
+    let decode = |z: __m512| {
+        let idx = _mm512_srli_epi32::<23>(_mm512_castps_si512(z));
+        let mut d = _mm512_permutexvar_ps(idx, p[3]);
+        d = _mm512_fmadd_ps(d, z, _mm512_permutexvar_ps(idx, p[2]));
+        d = _mm512_fmadd_ps(d, z, _mm512_permutexvar_ps(idx, p[1]));
+        _mm512_fmadd_ps(d, z, _mm512_permutexvar_ps(idx, p[0]))
+    };
+    let mut acc = [zero; 3];
+    if mode.shared {
+        let a: [__m512; T] = std::array::from_fn(|j| load(&px.coef, j * wp + x));
+        let col: [__m512; 3] = std::array::from_fn(|c| load(&px.colour, c * wp + x));
+        for l in chunk.chunks_exact(stride) {
+            let mut v = _mm512_mul_ps(a[0], _mm512_set1_ps(l[0]));
+            for j in 1..T {
+                v = _mm512_fmadd_ps(a[j], _mm512_set1_ps(l[j]), v);
+            }
+            let v = _mm512_max_ps(v, zero);
+            for c in 0..3 {
+                let d = if mode.srgb { decode(_mm512_fmadd_ps(col[c], v, half)) } else { v };
+                acc[c] = _mm512_fmadd_ps(d, _mm512_set1_ps(l[T + c]), acc[c]);
+            }
+        }
+        if !mode.srgb {
+            for c in 0..3 {
+                acc[c] = _mm512_mul_ps(acc[c], col[c]);
+            }
+        }
+    } else {
+        for c in 0..3 {
+            let a: [__m512; T] = std::array::from_fn(|j| load(&px.coef, (c * T + j) * wp + x));
+            for l in chunk.chunks_exact(stride) {
+                let mut v = _mm512_mul_ps(a[0], _mm512_set1_ps(l[0]));
+                for j in 1..T {
+                    v = _mm512_fmadd_ps(a[j], _mm512_set1_ps(l[j]), v);
+                }
+                let d = if mode.srgb {
+                    decode(_mm512_max_ps(v, half))
+                } else {
+                    _mm512_max_ps(v, zero)
+                };
+                acc[c] = _mm512_fmadd_ps(d, _mm512_set1_ps(l[T + c]), acc[c]);
+            }
+        }
+    }
+    for c in 0..3 {
+        // SAFETY: within `part`, checked above.
+        unsafe { _mm512_storeu_ps(part.as_mut_ptr().add(c * wp + x), acc[c]) };
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
-    fn the_decode_table_follows_the_formula() {
-        let d = super::SrgbDecode::new();
-        let exact =
-            |x: f64| if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+    fn the_pieces_follow_the_decode() {
+        let p = Pieces::new();
         let mut worst = 0f64;
-        for i in 0..=100_000 {
-            let x = i as f32 / 100_000.0 * 5.0;
-            let e = exact(x as f64);
-            let err = (d.get(x) as f64 - e).abs() / e.max(1.0);
+        // x from 0 to 600 (z to 7400), dense near the knee and in every octave.
+        for i in 0..=400_000 {
+            let x = if i <= 200_000 {
+                i as f64 / 100_000.0
+            } else {
+                2.0 + (i - 200_000) as f64 * 0.003
+            };
+            let z = (ALPHA as f64 * x + 0.5) as f32;
+            let exact = decode_of_z(z as f64);
+            let err = (p.eval(z) as f64 - exact).abs() / exact.max(1e-4);
             worst = worst.max(err);
-            assert!(err <= 3.0 * f32::EPSILON as f64, "{x}: {err}"); // three f32 ulps
         }
-        // The table's error is real (not the formula's own rounding everywhere).
-        assert!(worst > 1e-9, "{worst}");
+        assert!(worst < MAX_DECODE_ERROR, "{worst}");
+        assert!(worst > 1e-6, "{worst}"); // the fit's error is real, not the formula's
+        // The eight-slot table agrees with the sixteen where both are fitted.
+        for e in -1i32..=6 {
+            let exp = (127 + e) as usize;
+            for j in 0..4 {
+                assert_eq!(p.p8[j][exp & 7], p.p16[j][exp & 15]);
+            }
+        }
+    }
+
+    #[test]
+    fn cells_cover_the_axis() {
+        assert_eq!(grid_cell(0, 10, 1), (0, 0.0));
+        assert_eq!(grid_cell(0, 10, 3).0, 0);
+        assert_eq!(grid_cell(9, 10, 3).0, 1);
+        let (c, f) = grid_cell(4, 10, 3); // pixel centre 4.5 of 10: node 1 at 5
+        assert_eq!(c, 0);
+        assert!((f - 0.9).abs() < 1e-6, "{f}");
     }
 }
