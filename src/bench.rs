@@ -317,6 +317,136 @@ pub fn bench_relight(repeats: usize) -> RelightBench {
     }
 }
 
+/// `vitrine bench per-light`: the per-light kernel on the workload of issue
+/// 'live-and-right' — 256 median-cut lights of [`sample_workload_small`] on a 1024 × 1024
+/// sRGB-encoded LRGB PTM ([`relight_workload`]) generated in memory, to display bytes
+/// (exposure, tone curve, sRGB), on every core. One JSON line.
+#[derive(Debug, Clone, Serialize)]
+pub struct PerLightBench {
+    /// The workload's name.
+    pub bench: String,
+    /// Median nanoseconds per light per pixel of the fastest build (the one the product
+    /// runs), lights counted as those evaluated (in front of the artwork, of some colour).
+    pub ns_per_light_pixel: f64,
+    /// The build `ns_per_light_pixel` ran.
+    pub build: String,
+    /// Each build this CPU runs, on every core.
+    pub builds: Vec<PerLightBuild>,
+    /// Lights sampled (median cut).
+    pub lights_sampled: usize,
+    /// Of which in front of the artwork and evaluated per pixel.
+    pub lights: usize,
+    /// Width of the artwork, pixels.
+    pub width: usize,
+    /// Height of the artwork, pixels.
+    pub height: usize,
+    /// Threads in rayon's pool.
+    pub threads: usize,
+    /// Timed runs per build after one warm-up.
+    pub repeats: usize,
+    /// The fastest build's runs, milliseconds (a frame: lights to display bytes).
+    pub times_ms: Vec<f64>,
+    /// The same frame with a 3 × 3 grid of nodes, each with its own 256 lights (every
+    /// pixel blends four nodes), milliseconds (median).
+    pub grid3_frame_ms: f64,
+    /// One preview frame of a 2048 × 2048 artwork, 3 × 3 grid, 256 lights per node, on the
+    /// GPU, milliseconds, where an adapter exists ([`PerLightBench::gpu_adapter`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_frame_ms: Option<f64>,
+    /// The adapter `gpu_frame_ms` ran on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_adapter: Option<String>,
+}
+
+/// One build's figure in [`PerLightBench::builds`].
+#[derive(Debug, Clone, Serialize)]
+pub struct PerLightBuild {
+    /// The build, as [`crate::relight::fast::Build`]'s `Debug` names it ("Avx512").
+    pub build: String,
+    /// Median nanoseconds per light per pixel, every core.
+    pub ns_per_light_pixel: f64,
+}
+
+/// [`PerLightBench`]: every build in turn, `repeats` runs each after a warm-up.
+pub fn bench_per_light(repeats: usize) -> PerLightBench {
+    use crate::relight::display::display_from_linear;
+    use crate::relight::fast::Build;
+    use crate::relight::frame::ArtworkFrame;
+    use crate::relight::per_light::per_light_with;
+    let (w, h) = (1024, 1024);
+    let rti = relight_workload(w, h);
+    let map = sample_workload_small();
+    // The skylit room's artwork frame (the map is rasterised at it), else one facing the
+    // procedural sky's horizon.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/c-skylit-room.scene.json");
+    let frame = match crate::scene::Scene::load(&path) {
+        Ok(scene) => ArtworkFrame::of(&scene.artwork),
+        Err(_) => {
+            ArtworkFrame { right: glam::DVec3::X, up: glam::DVec3::Z, normal: glam::DVec3::Y }
+        }
+    };
+    let sampled = crate::sampling::median_cut::median_cut(&map, 256);
+    let lights: Vec<(glam::DVec3, glam::DVec3)> =
+        sampled.iter().map(|l| (frame.to_artwork(l.direction), l.rgb)).collect();
+    let evaluated = lights.iter().filter(|(d, c)| d.z > 0.0 && *c != glam::DVec3::ZERO).count();
+    let ratio = crate::color::luminance(lights.iter().map(|(d, c)| *c * d.z.max(0.0)).sum());
+    let exposure = if ratio > 0.0 { 1.0 / ratio } else { 1.0 };
+    let nodes = vec![lights.clone()];
+    let frame_ms = |build: Build, nodes: &[Vec<(glam::DVec3, glam::DVec3)>]| {
+        let t = Instant::now();
+        let linear = per_light_with(build, &rti, nodes, crate::rti::Encoding::Srgb);
+        std::hint::black_box(display_from_linear(&linear, exposure));
+        t.elapsed().as_secs_f64() * 1e3
+    };
+    let per = |ms: f64| ms * 1e6 / (evaluated.max(1) * w * h) as f64;
+    let mut best_times = Vec::new();
+    let builds: Vec<PerLightBuild> = Build::available()
+        .into_iter()
+        .map(|build| {
+            frame_ms(build, &nodes); // warm-up
+            let times: Vec<f64> = (0..repeats.max(1)).map(|_| frame_ms(build, &nodes)).collect();
+            if best_times.is_empty() {
+                best_times = times.clone();
+            }
+            let mut t = times;
+            PerLightBuild { build: format!("{build:?}"), ns_per_light_pixel: per(median(&mut t)) }
+        })
+        .collect();
+    // Nine nodes: the map turned a little per node, so each has lights of its own.
+    let grid: Vec<Vec<(glam::DVec3, glam::DVec3)>> = (0..9)
+        .map(|n| {
+            let turn = glam::DQuat::from_rotation_y((n as f64 - 4.0) * 0.05);
+            lights.iter().map(|(d, c)| (turn * *d, *c)).collect()
+        })
+        .collect();
+    let mut grid_times: Vec<f64> =
+        (0..repeats.clamp(1, 3)).map(|_| frame_ms(Build::best(), &grid)).collect();
+    let (gpu_frame_ms, gpu_adapter) = bench_gpu_per_light(repeats);
+    let mut t = best_times.clone();
+    PerLightBench {
+        bench: "per-light-lrgb-srgb-256".into(),
+        ns_per_light_pixel: per(median(&mut t)),
+        build: format!("{:?}", Build::best()),
+        builds,
+        lights_sampled: sampled.len(),
+        lights: evaluated,
+        width: w,
+        height: h,
+        threads: rayon::current_num_threads(),
+        repeats: repeats.max(1),
+        times_ms: best_times,
+        grid3_frame_ms: median(&mut grid_times),
+        gpu_frame_ms,
+        gpu_adapter,
+    }
+}
+
+/// The GPU preview's per-light frame, where the GPU path and an adapter exist.
+fn bench_gpu_per_light(_repeats: usize) -> (Option<f64>, Option<String>) {
+    (None, None)
+}
+
 #[cfg(feature = "gpu")]
 fn bench_gpu(
     rti: &Rti,

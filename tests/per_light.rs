@@ -30,7 +30,9 @@ impl Bytes {
 fn ptm(format: PtmFormat, w: usize, h: usize, seed: u64, gain: f32) -> Rti {
     let mut b = Bytes(seed);
     let polys = if format == PtmFormat::Rgb { 3 } else { 1 };
-    let rgb = if format == PtmFormat::Lrgb { (0..w * h * 3).map(|_| b.next()).collect() } else {
+    let rgb = if format == PtmFormat::Lrgb {
+        (0..w * h * 3).map(|_| b.next()).collect()
+    } else {
         Vec::new()
     };
     Rti::Ptm(Ptm {

@@ -197,7 +197,11 @@ fn settings_resolve_from_the_scene_and_overrides() {
         (Overrides { exposure: Some(Exposure::Lux(0.0)), ..Overrides::default() }, "exposure"),
         (Overrides { method: Some(Method::HshSh), ..Overrides::default() }, "HSH"),
         (
-            Overrides { method: Some(Method::Reference), env_grid: Some(3), ..Overrides::default() },
+            Overrides {
+                method: Some(Method::Reference),
+                env_grid: Some(3),
+                ..Overrides::default()
+            },
             "one environment",
         ),
     ] {

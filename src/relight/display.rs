@@ -43,9 +43,16 @@ pub fn display_image_into(rti: &Rti, wt: &Weights, exposure: f64, out: &mut [u8]
 /// Linear floats (RGB) to display RGBA8 with `exposure`, the tone curve and sRGB.
 pub fn display_from_linear(linear: &[f32], exposure: f64) -> Vec<u8> {
     let lut = linear_lut(exposure);
-    let mut out = Vec::with_capacity(linear.len() / 3 * 4);
-    for px in linear.chunks_exact(3) {
-        out.extend_from_slice(&[lut.get(px[0]), lut.get(px[1]), lut.get(px[2]), 255]);
-    }
+    let n = linear.len() / 3;
+    let mut out = vec![0u8; n * 4];
+    // In parallel blocks of pixels (a still of megapixels is several milliseconds alone).
+    const BLOCK: usize = 4096;
+    out.par_chunks_mut(4 * BLOCK).zip(linear[..n * 3].par_chunks(3 * BLOCK)).for_each(
+        |(dst, src)| {
+            for (d, px) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
+                d.copy_from_slice(&[lut.get(px[0]), lut.get(px[1]), lut.get(px[2]), 255]);
+            }
+        },
+    );
     out
 }

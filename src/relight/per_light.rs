@@ -164,38 +164,43 @@ impl RowPixels {
             phi[k0] as f32
         };
         let lift = if mode.srgb && !mode.shared { 0.5 / (ALPHA * phi0) } else { 0.0 };
+        // Dequantisation folded per term: value = byte · m + b on the 0..1 scale.
+        let (m, b): (Vec<f32>, Vec<f32>) = match rti {
+            Rti::Ptm(p) => (0..T)
+                .map(|j| (p.scale[j] / 255.0, -(p.bias[j] as f32) * p.scale[j] / 255.0))
+                .unzip(),
+            Rti::Hsh(h) => (0..T).map(|j| (h.scale[j] / 255.0, h.bias[j])).unzip(),
+        };
+        let (bytes, per, rgb): (&[u8], usize, &[u8]) = match rti {
+            Rti::Ptm(p) => {
+                let per = p.coeffs_per_pixel();
+                let rgb =
+                    if p.rgb.is_empty() { &[][..] } else { &p.rgb[y * w * 3..(y + 1) * w * 3] };
+                (&p.coeffs[y * w * per..(y + 1) * w * per], per, rgb)
+            }
+            Rti::Hsh(h) => {
+                let per = 3 * h.terms;
+                (&h.data[y * w * per..(y + 1) * w * per], per, &[][..])
+            }
+        };
         for x in 0..w {
-            let mut a = [[0f32; T]; 3];
-            let mut col = [1f32; 3];
-            match rti {
-                Rti::Ptm(p) => {
-                    for (c, row) in a.iter_mut().enumerate().take(p.format.polynomials()) {
-                        for (v, b) in row.iter_mut().zip(p.coefficients(x, y, c)) {
-                            *v = b / 255.0;
-                        }
-                    }
-                    if !p.rgb.is_empty() {
-                        let k = (y * w + x) * 3;
-                        col = std::array::from_fn(|c| p.rgb[k + c] as f32 / 255.0);
-                    }
-                }
-                Rti::Hsh(h) => {
-                    for (c, row) in a.iter_mut().enumerate() {
-                        for (k, v) in row.iter_mut().enumerate() {
-                            *v = h.coefficient(x, y, c, k);
-                        }
-                    }
-                }
-            }
+            let px = &bytes[x * per..(x + 1) * per];
+            let col: [f32; 3] = if rgb.is_empty() {
+                [1.0; 3]
+            } else {
+                std::array::from_fn(|c| rgb[x * 3 + c] as f32 / 255.0)
+            };
             let mut bound = 0f32;
-            for (c, row) in a.iter().enumerate().take(channels) {
-                let b: f32 = row.iter().zip(phi_max).map(|(v, m)| v.abs() * m).sum();
-                bound = bound.max(b);
-                for (j, v) in row.iter().enumerate() {
-                    coef[(c * T + j) * wp + x] = if j == k0 { v + lift } else { *v };
+            for c in 0..channels {
+                let mut reach_c = 0f32;
+                for j in 0..T {
+                    let v = px[c * T + j] as f32 * m[j] + b[j];
+                    reach_c += v.abs() * phi_max[j];
+                    coef[(c * T + j) * wp + x] = if j == k0 { v + lift } else { v };
                 }
+                bound = bound.max(reach_c);
             }
-            let cmax = if mode.shared { col.iter().fold(0f32, |m, v| m.max(*v)) } else { 1.0 };
+            let cmax = if mode.shared { col[0].max(col[1]).max(col[2]) } else { 1.0 };
             reach[x] = if bound.is_finite() { bound * cmax } else { f32::INFINITY };
             for c in 0..3 {
                 colour[c * wp + x] = if mode.srgb { ALPHA * col[c] } else { col[c] };
@@ -299,9 +304,8 @@ fn span_sums<const T: usize>(
     // Lane groups covering lo..hi, aligned to LANES (the planes are padded).
     let g0 = lo / LANES * LANES;
     let g1 = hi.div_ceil(LANES) * LANES;
-    let fits = |x: usize, n: usize, limit: f32| {
-        px.reach[x..x + n].iter().all(|r| ALPHA * r + 0.5 < limit)
-    };
+    let fits =
+        |x: usize, n: usize, limit: f32| px.reach[x..x + n].iter().all(|r| ALPHA * r + 0.5 < limit);
     for chunk in set.data.chunks(CHUNK * stride) {
         let mut x = g0;
         while x < g1 {
@@ -469,12 +473,12 @@ fn lanes_portable<const T: usize, const N: usize>(
             for i in 0..N {
                 let mut v = 0f32;
                 for j in 0..T {
-                    v = a[j][i].mul_add(l[j], v);
+                    v += a[j][i] * l[j];
                 }
                 let v = v.max(0.0);
                 for c in 0..3 {
-                    let d = if mode.srgb { decode(col[c][i].mul_add(v, 0.5)) } else { v };
-                    acc[c][i] = d.mul_add(l[T + c], acc[c][i]);
+                    let d = if mode.srgb { decode(col[c][i] * v + 0.5) } else { v };
+                    acc[c][i] += d * l[T + c];
                 }
             }
         }
@@ -492,10 +496,10 @@ fn lanes_portable<const T: usize, const N: usize>(
                 for i in 0..N {
                     let mut v = 0f32;
                     for j in 0..T {
-                        v = a[j][i].mul_add(l[j], v);
+                        v += a[j][i] * l[j];
                     }
                     let d = if mode.srgb { decode(v.max(0.5)) } else { v.max(0.0) };
-                    acc[c][i] = d.mul_add(l[T + c], acc[c][i]);
+                    acc[c][i] += d * l[T + c];
                 }
             }
         }
@@ -562,11 +566,8 @@ fn lanes_avx2<const T: usize>(
                 for j in 1..T {
                     v = _mm256_fmadd_ps(a[j], _mm256_set1_ps(l[j]), v);
                 }
-                let d = if mode.srgb {
-                    decode(_mm256_max_ps(v, half))
-                } else {
-                    _mm256_max_ps(v, zero)
-                };
+                let d =
+                    if mode.srgb { decode(_mm256_max_ps(v, half)) } else { _mm256_max_ps(v, zero) };
                 acc[c] = _mm256_fmadd_ps(d, _mm256_set1_ps(l[T + c]), acc[c]);
             }
         }
@@ -634,11 +635,8 @@ fn lanes_avx512<const T: usize>(
                 for j in 1..T {
                     v = _mm512_fmadd_ps(a[j], _mm512_set1_ps(l[j]), v);
                 }
-                let d = if mode.srgb {
-                    decode(_mm512_max_ps(v, half))
-                } else {
-                    _mm512_max_ps(v, zero)
-                };
+                let d =
+                    if mode.srgb { decode(_mm512_max_ps(v, half)) } else { _mm512_max_ps(v, zero) };
                 acc[c] = _mm512_fmadd_ps(d, _mm512_set1_ps(l[T + c]), acc[c]);
             }
         }
@@ -671,7 +669,7 @@ mod tests {
         }
         assert!(worst < MAX_DECODE_ERROR, "{worst}");
         assert!(worst > 1e-6, "{worst}"); // the fit's error is real, not the formula's
-        // The eight-slot table agrees with the sixteen where both are fitted.
+                                          // The eight-slot table agrees with the sixteen where both are fitted.
         for e in -1i32..=6 {
             let exp = (127 + e) as usize;
             for j in 0..4 {

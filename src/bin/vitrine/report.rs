@@ -110,6 +110,9 @@ enum BenchKind {
     Envmap,
     /// Sample 64, 256 and 1024 lights from a 1024×512 map, both methods.
     Sample,
+    /// The per-light kernel: 256 median-cut lights on a 1024×1024 sRGB LRGB PTM to
+    /// display bytes, every build (`ns_per_light_pixel`).
+    PerLight,
     /// A board of every preset of each bundled scene (lighting, drawing, PNG encoding).
     Board,
     /// The app while dragging in a 20-fixture scene: the lighting thread's step and the
@@ -299,6 +302,7 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
     let results: Vec<serde_json::Value> = match a.what {
         BenchKind::Fit => vec![serde_json::to_value(bench::bench_fit(repeats))?],
         BenchKind::Relight => vec![serde_json::to_value(bench::bench_relight(repeats))?],
+        BenchKind::PerLight => vec![serde_json::to_value(bench::bench_per_light(repeats))?],
         BenchKind::Envmap => bench::bench_envmap(repeats)?
             .into_iter()
             .map(serde_json::to_value)
