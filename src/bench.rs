@@ -349,6 +349,9 @@ pub struct PerLightBench {
     /// The same frame with a 3 × 3 grid of nodes, each with its own 256 lights (every
     /// pixel blends four nodes), milliseconds (median).
     pub grid3_frame_ms: f64,
+    /// The frame's cost that does not grow with the lights (rows laid out, the output and
+    /// the display bytes): the frame with one light, nanoseconds per pixel (median).
+    pub fixed_ns_per_px: f64,
     /// One preview frame of a 2048 × 2048 artwork, 3 × 3 grid, 256 lights per node, on the
     /// GPU, milliseconds, where an adapter exists ([`PerLightBench::gpu_adapter`]).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -422,6 +425,9 @@ pub fn bench_per_light(repeats: usize) -> PerLightBench {
         .collect();
     let mut grid_times: Vec<f64> =
         (0..repeats.clamp(1, 3)).map(|_| frame_ms(Build::best(), &grid)).collect();
+    let one = vec![lights.iter().copied().filter(|(d, _)| d.z > 0.0).take(1).collect()];
+    let mut fixed: Vec<f64> =
+        (0..repeats.clamp(1, 5)).map(|_| frame_ms(Build::best(), &one)).collect();
     let (gpu_frame_ms, gpu_adapter) = bench_gpu_per_light(repeats);
     let mut t = best_times.clone();
     PerLightBench {
@@ -437,6 +443,7 @@ pub fn bench_per_light(repeats: usize) -> PerLightBench {
         repeats: repeats.max(1),
         times_ms: best_times,
         grid3_frame_ms: median(&mut grid_times),
+        fixed_ns_per_px: median(&mut fixed) * 1e6 / (w * h) as f64,
         gpu_frame_ms,
         gpu_adapter,
     }
