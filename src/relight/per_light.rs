@@ -233,47 +233,55 @@ fn grid_terms<const T: usize>(
         }
     }
     let pieces = Pieces::new();
+    // Columns' cells, and the spans of columns between neighbouring nodes (the whole row
+    // for K = 1), the same for every row.
+    let cells: Vec<(usize, f32)> = (0..w).map(|x| grid_cell(x, w, k)).collect();
+    let mut spans: Vec<(usize, usize, usize)> = Vec::new();
+    for (x, &(c, _)) in cells.iter().enumerate() {
+        match spans.last_mut() {
+            Some(last) if last.0 == c => last.2 = x + 1,
+            _ => spans.push((c, x, x + 1)),
+        }
+    }
+    let corners: &[(usize, usize)] =
+        if k == 1 { &[(0, 0)] } else { &[(0, 0), (0, 1), (1, 0), (1, 1)] };
     out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
         let px = RowPixels::new::<T>(rti, y, mode, &phi_max);
-        let (r0, fy) = grid_cell(y, h, k);
-        // Spans of columns between neighbouring nodes (the whole row for K = 1).
-        let mut spans: Vec<(usize, usize, usize)> = Vec::new();
-        for x in 0..w {
-            let c = grid_cell(x, w, k).0;
-            match spans.last_mut() {
-                Some(last) if last.0 == c => last.2 = x + 1,
-                _ => spans.push((c, x, x + 1)),
+        let wp = px.wp;
+        let mut sums = vec![0f64; 3 * wp];
+        let mut part = vec![0f32; 3 * wp];
+        if k == 1 {
+            if !sets[0].is_empty() {
+                span_sums::<T>(build, &px, 0, w, &sets[0], mode, &pieces, &mut sums, &mut part);
+                for (x, d) in dst.chunks_exact_mut(3).enumerate() {
+                    for (c, v) in d.iter_mut().enumerate() {
+                        *v = sums[c * wp + x] as f32;
+                    }
+                }
             }
+            return;
         }
-        let corners: &[(usize, usize)] =
-            if k == 1 { &[(0, 0)] } else { &[(0, 0), (0, 1), (1, 0), (1, 1)] };
-        let mut acc = vec![0f64; 3 * px.wp];
-        let mut sums = vec![0f64; 3 * px.wp];
-        let mut part = vec![0f32; 3 * px.wp];
-        for (c0, lo, hi) in spans {
+        let (r0, fy) = grid_cell(y, h, k);
+        let mut acc = vec![0f64; 3 * wp];
+        for &(c0, lo, hi) in &spans {
             for &(dr, dc) in corners {
                 let set = &sets[(r0 + dr) * k + c0 + dc];
                 let wy = if dr == 0 { 1.0 - fy } else { fy };
-                if set.is_empty() || (k > 1 && wy == 0.0) {
+                if set.is_empty() || wy == 0.0 {
                     continue;
                 }
                 span_sums::<T>(build, &px, lo, hi, set, mode, &pieces, &mut sums, &mut part);
-                for x in lo..hi {
-                    let wx = match (k, dc) {
-                        (1, _) => 1.0,
-                        (_, 0) => 1.0 - grid_cell(x, w, k).1,
-                        _ => grid_cell(x, w, k).1,
-                    };
-                    let wgt = (wx * wy) as f64;
+                for (x, &(_, fx)) in cells.iter().enumerate().take(hi).skip(lo) {
+                    let wgt = ((if dc == 0 { 1.0 - fx } else { fx }) * wy) as f64;
                     for c in 0..3 {
-                        acc[c * px.wp + x] += wgt * sums[c * px.wp + x];
+                        acc[c * wp + x] += wgt * sums[c * wp + x];
                     }
                 }
             }
         }
-        for x in 0..w {
-            for c in 0..3 {
-                dst[x * 3 + c] = acc[c * px.wp + x] as f32;
+        for (x, d) in dst.chunks_exact_mut(3).enumerate() {
+            for (c, v) in d.iter_mut().enumerate() {
+                *v = acc[c * wp + x] as f32;
             }
         }
     });
