@@ -1,6 +1,8 @@
 // The app's live preview: an RTI relit per fragment from the sums of a K × K grid of
-// environments (Ludwig & Meyer, Eq. 3), tone-mapped for display, with zoom and pan, an A/B
-// split between two lighting states and a false-colour overlay of lux.
+// environments (Ludwig & Meyer, Eq. 3) or, in per-light mode, from every light of the
+// grid's nodes, tone-mapped for display, with zoom and pan, an A/B split between two
+// lighting states and a false-colour overlay of lux. `cs_per_light` is the per-light
+// relight as a compute pass writing linear RGB (stills: `gpu::per_light`).
 //
 // Twin of `relight::render::linear_image` followed by `display_from_linear`
 // (src/relight/render.rs): per channel c the byte-scale sum
@@ -38,7 +40,13 @@ struct View {
     lux_scale: f32,
     // 1 when the target is an sRGB format (write linear values).
     target_srgb: u32,
-    pad: u32,
+    // 1: relight per light from `lights` (`relit_per_light`); 0: from the sums in `nodes`.
+    per_light: u32,
+    // cs_per_light: the image row of the dispatch's first row (stills go in bands).
+    row0: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 struct Node {
@@ -54,6 +62,18 @@ struct Node {
 @group(0) @binding(3) var<storage, read> nodes: array<Node>;
 // Side A's G × G lux grid (rows from the top), then side B's.
 @group(0) @binding(4) var<storage, read> lux: array<f32>;
+// Per-light mode's lights, as vec4s (twin: `gpu::per_light::LightPacker::pack`):
+//   [0, 12)              per term k (16, zero past the file's) the dequantisation
+//                        a_k = (byte_k − sub_k) · mul_k + add_k: sub 0..4, mul 4..8, add 8..12;
+//   [12, 12 + nodes)     per node (side A's K², then side B's): (first record, count, 0, 0)
+//                        as u32 bits;
+//   then the records     per light ⌈terms / 4⌉ vec4s of basis values φ (zero-padded), then
+//                        (r, g, b, 0) = rgb / E_c. Only lights in front, of some colour.
+@group(0) @binding(5) var<storage, read> lights: array<vec4<f32>>;
+// cs_per_light's output: linear RGB of the band's rows, three floats a pixel.
+@group(0) @binding(6) var<storage, read_write> linear_out: array<f32>;
+
+const LIGHTS_HEADER: u32 = 12u;
 
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
@@ -182,6 +202,162 @@ fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
     return e;
 }
 
+// Twin of `color::srgb_to_linear` per channel (the exact formula, beyond 1 too), without
+// branches: values straddle the knee at random, and lanes that disagree would run both.
+fn srgb_to_linear3(e: vec3<f32>) -> vec3<f32> {
+    let p = pow((max(e, vec3<f32>(0.0, 0.0, 0.0)) + 0.055) / 1.055, vec3<f32>(2.4, 2.4, 2.4));
+    let v = select(p, e / 12.92, e <= vec3<f32>(0.04045, 0.04045, 0.04045));
+    return select(v, vec3<f32>(0.0, 0.0, 0.0), e <= vec3<f32>(0.0, 0.0, 0.0));
+}
+
+// A pixel's dequantised coefficients of one channel (0..255 file scale), four terms a
+// vec4, zero past the file's terms. Fields, not an array, so that nothing is indexed at
+// run time (registers, not scratch memory).
+struct Coeffs {
+    q0: vec4<f32>,
+    q1: vec4<f32>,
+    q2: vec4<f32>,
+    q3: vec4<f32>,
+}
+
+// Byte i of the terms from `start` (0 past the file's terms).
+fn term_byte(start: u32, i: u32) -> f32 {
+    if (i >= view.terms) {
+        return 0.0;
+    }
+    let b = start + i;
+    return f32((coeffs[b >> 2u] >> ((b & 3u) * 8u)) & 0xffu);
+}
+
+// Terms 4q..4q+3 from `start`, dequantised: a_k = (byte_k − sub_k) · mul_k + add_k.
+fn coefficient_quad(start: u32, q: u32) -> vec4<f32> {
+    let i = 4u * q;
+    let b = vec4<f32>(
+        term_byte(start, i),
+        term_byte(start, i + 1u),
+        term_byte(start, i + 2u),
+        term_byte(start, i + 3u),
+    );
+    return (b - lights[q]) * lights[4u + q] + lights[8u + q];
+}
+
+// The dequantised coefficients of the `view.terms` bytes from `start`: twin of
+// `Ptm::coefficients` and `255 · Hsh::coefficient`.
+fn coefficients(start: u32) -> Coeffs {
+    return Coeffs(
+        coefficient_quad(start, 0u),
+        coefficient_quad(start, 1u),
+        coefficient_quad(start, 2u),
+        coefficient_quad(start, 3u),
+    );
+}
+
+// a · φ of the light record at `base` (nq vec4s of φ, zero-padded).
+fn dot_phi(a: Coeffs, base: u32, nq: u32) -> f32 {
+    var t = dot(a.q0, lights[base]);
+    if (nq > 1u) {
+        t = t + dot(a.q1, lights[base + 1u]);
+    }
+    if (nq > 2u) {
+        t = t + dot(a.q2, lights[base + 2u]);
+    }
+    if (nq > 3u) {
+        t = t + dot(a.q3, lights[base + 3u]);
+    }
+    return t;
+}
+
+// One node's per-light sum at a pixel, per channel Σ_j rgb_j · decode(max(0, a_c · φ_j) / 255)
+// (decode: sRGB → linear for sRGB files, none for linear ones); with one polynomial
+// (`shared_poly`: PTM LRGB, LUM) every channel is the colour times the one value, decoded.
+// Twin of `relight::per_light::per_light_image`'s accumulate; lights are summed in blocks
+// of 64 so that thousands of them (reference) keep f32's precision.
+fn node_per_light(
+    n: u32,
+    ar: Coeffs,
+    ag: Coeffs,
+    ab: Coeffs,
+    shared_poly: bool,
+    colour: vec3<f32>,
+) -> vec3<f32> {
+    let range = bitcast<vec4<u32>>(lights[LIGHTS_HEADER + n]);
+    let nq = (view.terms + 3u) / 4u;
+    let rec = nq + 1u;
+    let srgb = view.srgb == 1u;
+    var total = vec3<f32>(0.0, 0.0, 0.0);
+    var block = vec3<f32>(0.0, 0.0, 0.0);
+    for (var j = 0u; j < range.y; j = j + 1u) {
+        let base = range.x + j * rec;
+        var v: vec3<f32>;
+        if (shared_poly) {
+            v = colour * (max(dot_phi(ar, base, nq), 0.0) * (1.0 / 255.0));
+        } else {
+            let t = vec3<f32>(dot_phi(ar, base, nq), dot_phi(ag, base, nq), dot_phi(ab, base, nq));
+            v = max(t, vec3<f32>(0.0, 0.0, 0.0)) * (1.0 / 255.0);
+        }
+        if (srgb) {
+            v = srgb_to_linear3(v);
+        }
+        block = block + lights[base + nq].xyz * v;
+        if ((j & 63u) == 63u) {
+            total = total + block;
+            block = vec3<f32>(0.0, 0.0, 0.0);
+        }
+    }
+    return total + block;
+}
+
+// Linear RGB of pixel (x, y) under side s, per light: the per-light sums of the up to four
+// nodes of the pixel's grid cell blended bilinearly (twin of
+// `relight::per_light::per_light_grid`, whose `grid_cell` is `grid_at`).
+fn relit_per_light(x: u32, y: u32, s: u32) -> vec3<f32> {
+    let k = view.k;
+    let base = s * k * k;
+    let px = (y * view.width + x) * view.stride;
+    let o = view.channel_offset;
+    let ar = coefficients(px + o.x);
+    var ag = ar;
+    var ab = ar;
+    let shared_poly = o.y == o.x && o.z == o.x;
+    if (!shared_poly) {
+        ag = coefficients(px + o.y);
+        ab = coefficients(px + o.z);
+    }
+    var colour = vec3<f32>(1.0, 1.0, 1.0);
+    if (view.has_rgb == 1u) {
+        let q = (y * view.width + x) * 3u;
+        colour = vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
+    }
+    if (k <= 1u) {
+        return node_per_light(base, ar, ag, ab, shared_poly, colour);
+    }
+    let gx = grid_at(f32(x), view.width);
+    let gy = grid_at(f32(y), view.height);
+    let i00 = base + u32(gy.x) * k + u32(gx.x);
+    // In `per_light_grid`'s order; a node of no weight adds nothing (the CPU adds 0 times
+    // its finite sum).
+    let b = vec4<f32>(
+        (1.0 - gy.y) * (1.0 - gx.y),
+        (1.0 - gy.y) * gx.y,
+        gy.y * (1.0 - gx.y),
+        gy.y * gx.y,
+    );
+    var out = vec3<f32>(0.0, 0.0, 0.0);
+    if (b.x != 0.0) {
+        out = out + b.x * node_per_light(i00, ar, ag, ab, shared_poly, colour);
+    }
+    if (b.y != 0.0) {
+        out = out + b.y * node_per_light(i00 + 1u, ar, ag, ab, shared_poly, colour);
+    }
+    if (b.z != 0.0) {
+        out = out + b.z * node_per_light(i00 + k, ar, ag, ab, shared_poly, colour);
+    }
+    if (b.w != 0.0) {
+        out = out + b.w * node_per_light(i00 + k + 1u, ar, ag, ab, shared_poly, colour);
+    }
+    return out;
+}
+
 // Lux at artwork uv under side s, bilinear between the grid's cell centres.
 fn lux_at(uv: vec2<f32>, s: u32) -> f32 {
     let g = view.lux_grid;
@@ -219,7 +395,13 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         let s = select(0u, 1u, in.uv.x >= view.split && view.sides > 1u);
         let x = min(u32(uv.x * f32(view.width)), view.width - 1u);
         let y = min(u32(uv.y * f32(view.height)), view.height - 1u);
-        let lin = relit(x, y, s) * view.exposure[s];
+        var lin: vec3<f32>;
+        if (view.per_light == 1u) {
+            lin = relit_per_light(x, y, s);
+        } else {
+            lin = relit(x, y, s);
+        }
+        lin = lin * view.exposure[s];
         out = vec3<f32>(linear_to_srgb(filmic(lin.x)), linear_to_srgb(filmic(lin.y)), linear_to_srgb(filmic(lin.z)));
         if (view.overlay == 1u) {
             let grey = dot(out, vec3<f32>(0.2126, 0.7152, 0.0722));
@@ -244,4 +426,20 @@ fn fs_blit(in: VertexOut) -> @location(0) vec4<f32> {
     let size = textureDimensions(cache);
     let p = min(vec2<u32>(in.uv * vec2<f32>(size)), size - vec2<u32>(1u, 1u));
     return textureLoad(cache, p, 0);
+}
+
+// Per-light relight of a band of image rows into `linear_out` (linear RGB, three floats a
+// pixel, rows top-down from `view.row0`): side A of the nodes in `lights`, one invocation
+// a pixel, no exposure or tone curve (the CPU writes PNG or EXR from it).
+@compute @workgroup_size(64)
+fn cs_per_light(@builtin(global_invocation_id) id: vec3<u32>) {
+    let y = view.row0 + id.y;
+    if (id.x >= view.width || y >= view.height) {
+        return;
+    }
+    let v = relit_per_light(id.x, y, 0u);
+    let o = (id.y * view.width + id.x) * 3u;
+    linear_out[o] = v.x;
+    linear_out[o + 1u] = v.y;
+    linear_out[o + 2u] = v.z;
 }

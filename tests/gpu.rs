@@ -1,9 +1,12 @@
 //! The GPU path: every shader validates with naga (no GPU needed), the uniform blocks'
 //! layouts match naga's, and on whatever adapter wgpu finds (lavapipe in CI) the compute
 //! pass equals its Rust twin and the app's preview shader equals the CPU relight it twins,
-//! for every byte layout. Without an adapter those tests skip, saying why.
+//! for every byte layout, by sums and per light.
+//! Without an adapter those tests skip, saying why.
 #![cfg(feature = "gpu")]
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
+
+mod common;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -23,6 +26,14 @@ fn every_shader_validates() {
     for (name, source) in shaders::all() {
         shaders::validate(name, source).unwrap();
     }
+    // Every entry point the GPU paths build pipelines from is there.
+    let entries = |source: &str| -> Vec<String> {
+        shaders::validate("", source).unwrap().entry_points.iter().map(|e| e.name.clone()).collect()
+    };
+    assert_eq!(entries(shaders::RELIGHT), ["main"]);
+    let mut preview = entries(shaders::PREVIEW);
+    preview.sort();
+    assert_eq!(preview, ["cs_per_light", "fs_blit", "fs_main", "vs_main"]);
     // A broken shader is caught, naming the file.
     let e = shaders::validate("broken.wgsl", "fn main( {").unwrap_err();
     assert!(e.contains("broken.wgsl"), "{e}");
@@ -188,7 +199,11 @@ fn preview_layouts_match_naga() {
         ("lux_grid", 80),
         ("lux_scale", 84),
         ("target_srgb", 88),
-        ("pad", 92),
+        ("per_light", 92),
+        ("row0", 96),
+        ("pad0", 100),
+        ("pad1", 104),
+        ("pad2", 108),
     ];
     assert_eq!(members, expect.map(|(n, o)| (n.to_string(), o)));
     let (stride, members) = span_of("nodes");
@@ -297,5 +312,274 @@ fn gpu_preview_equals_the_cpu_relight() {
         eprintln!("{name}: worst {worst} levels, {off} of {channels} channels off by more than 1");
         assert!(lit * 2 > channels, "{name}: most of the image is neither black nor white");
         assert!(worst <= 1, "{name}: worst {worst} levels, {off} channels > 1 level");
+    }
+}
+
+// ---- per-light ----
+
+use vitrine::gpu::per_light::{NodeLight, PackedLights, PerLightRelighter};
+use vitrine::gpu::preview::{PerLightLighting, PreviewRenderer, ViewGpu};
+use vitrine::relight::display::display_from_linear;
+use vitrine::relight::per_light::per_light_grid;
+use vitrine::rti::hsh::Hsh;
+
+/// The largest difference of two RGBA8 images over their colour channels, and the share of
+/// the reference's channels neither black nor white (a lit, varied image, so that the
+/// agreement is not vacuous).
+fn compare(gpu: &[u8], cpu: &[u8]) -> (i32, f64) {
+    assert_eq!(gpu.len(), cpu.len());
+    let (mut worst, mut lit, mut n) = (0, 0usize, 0usize);
+    for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        if k % 4 == 3 {
+            continue;
+        }
+        worst = worst.max((*g as i32 - *c as i32).abs());
+        lit += (*c > 10 && *c < 245) as usize;
+        n += 1;
+    }
+    (worst, lit as f64 / n as f64)
+}
+
+/// An exposure that shows the image's mean at about a fifth of full scale.
+fn exposure_for(linear: &[f32]) -> f64 {
+    let mean = linear.iter().map(|v| *v as f64).sum::<f64>() / linear.len() as f64;
+    if mean > 0.0 {
+        0.2 / mean
+    } else {
+        1.0
+    }
+}
+
+/// Small PTMs and HSHs of every layout, through the crate's writers and readers (JPEG-LRGB,
+/// which is read only, as the reader leaves it in memory: the LRGB layout), with
+/// deterministic varied bytes about each coefficient's bias, so that lights from every
+/// side give values from black to past white.
+fn per_light_models() -> Vec<(&'static str, Rti)> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(29);
+    let (w, h) = (23, 17);
+    let mut ptm = |format: PtmFormat| {
+        let n = w * h * if format == PtmFormat::Rgb { 18 } else { 6 };
+        // a0..a2 (the quadratic terms) about their bias, a5 (the constant) high.
+        let coeffs = (0..n)
+            .map(|i| match i % 6 {
+                5 => rng.random_range(150..255),
+                3 | 4 => rng.random_range(40..215),
+                _ => rng.random_range(90..165),
+            })
+            .collect();
+        let rgb = if format.has_rgb() {
+            (0..w * h * 3).map(|_| rng.random_range(40..255)).collect()
+        } else {
+            Vec::new()
+        };
+        Ptm {
+            version: PtmVersion::V1_2,
+            format,
+            width: w,
+            height: h,
+            scale: [0.9, 0.8, 0.7, 1.2, 1.1, 1.0],
+            bias: [127, 127, 127, 127, 127, 60],
+            coeffs,
+            rgb,
+        }
+    };
+    let written = |p: Ptm| Rti::parse(&Rti::Ptm(p).to_bytes()).unwrap();
+    let mut models = vec![
+        ("PTM RGB", written(ptm(PtmFormat::Rgb))),
+        ("PTM LRGB", written(ptm(PtmFormat::Lrgb))),
+        ("PTM LUM", written(ptm(PtmFormat::Lum))),
+        ("PTM JPEG-LRGB", Rti::Ptm(Ptm { format: PtmFormat::JpegLrgb, ..ptm(PtmFormat::Lrgb) })),
+    ];
+    for (name, terms) in [("HSH 4", 4usize), ("HSH 9", 9), ("HSH 16", 16)] {
+        // Term 0 (the constant) high, the rest about zero, smaller with the order.
+        let scale: Vec<f32> =
+            (0..terms).map(|k| if k == 0 { 1.2 } else { 0.9 / (k as f32).sqrt() }).collect();
+        let bias: Vec<f32> =
+            scale.iter().enumerate().map(|(k, s)| if k == 0 { 0.2 } else { -0.5 * s }).collect();
+        let data = (0..w * h * 3 * terms).map(|_| rng.random()).collect();
+        let hsh = Hsh { width: w, height: h, terms, basis_type: 2, scale, bias, data };
+        models.push((name, Rti::parse(&Rti::Hsh(hsh).to_bytes()).unwrap()));
+    }
+    models
+}
+
+/// K² nodes of lights, each its own: mostly in front, some behind the artwork (z ≤ 0, on
+/// the horizon too) and some of no colour, all of which per-light leaves out.
+fn per_light_nodes(k: usize, seed: u64) -> Vec<Vec<NodeLight>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..k * k)
+        .map(|_| {
+            (0..24)
+                .map(|i| {
+                    let z = match i % 8 {
+                        6 => -rng.random_range(0.05..0.9),
+                        7 => 0.0,
+                        _ => rng.random_range(0.05..1.0),
+                    };
+                    let phi = rng.random_range(0.0..std::f64::consts::TAU);
+                    let r = (1.0f64 - z * z).max(0.0).sqrt();
+                    let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
+                    let rgb = if i % 5 == 4 {
+                        DVec3::ZERO
+                    } else {
+                        DVec3::new(
+                            rng.random_range(0.0..0.2),
+                            rng.random_range(0.0..0.2),
+                            rng.random_range(0.0..0.2),
+                        )
+                    };
+                    (d, rgb)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The preview's per-light frame of `nodes` (one fragment per texel) and the compute path's
+/// linear image, each against the CPU's `per_light_grid` shown by `display_from_linear`:
+/// the worst level difference of each (preview, compute) and the share of the image lit.
+fn per_light_case(
+    ctx: &GpuContext,
+    rti: &Rti,
+    nodes: &[Vec<NodeLight>],
+    encoding: Encoding,
+) -> (i32, i32, f64) {
+    let k = (nodes.len() as f64).sqrt().round() as usize;
+    let (w, h) = (rti.width(), rti.height());
+    let cpu_linear = per_light_grid(rti, nodes, encoding);
+    let exposure = exposure_for(&cpu_linear);
+    let cpu = display_from_linear(&cpu_linear, exposure);
+    // The compute path, on its own context (it takes one).
+    let gpu = PerLightRelighter::new(GpuContext::new().unwrap(), rti).unwrap();
+    let linear = gpu.linear(nodes, encoding).unwrap();
+    assert_eq!(linear.len(), w * h * 3);
+    let (compute, lit) = compare(&display_from_linear(&linear, exposure), &cpu);
+    // The preview.
+    let mut r =
+        PreviewRenderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm, rti, encoding).unwrap();
+    let lighting =
+        PerLightLighting { lights: PackedLights::new(rti, k, nodes), lux_grid: 1, lux: vec![0.0] };
+    r.set_per_light_lighting(&ctx.device, &ctx.queue, &lighting).unwrap();
+    assert!(r.is_per_light());
+    let view = ViewGpu { exposure: [exposure as f32; 2], ..ViewGpu::default() };
+    let frame = r.render_offscreen(&ctx.device, &ctx.queue, &view, w as u32, h as u32).unwrap();
+    let (preview, _) = compare(&frame, &cpu);
+    (preview, compute, lit)
+}
+
+/// The preview per light and the compute path for stills against the CPU's per-light grid,
+/// within one display level, on every model, linear and sRGB, K = 1 and 3, with lights
+/// behind the artwork and of no colour among the nodes' (they must be left out).
+#[test]
+fn gpu_per_light_equals_the_cpu_on_every_model() {
+    let Some(ctx) = context() else { return };
+    eprintln!("adapter: {}", ctx.adapter);
+    let mut worst_all = 0;
+    for (name, rti) in per_light_models() {
+        let mut worst = (0, 0);
+        for encoding in [Encoding::Linear, Encoding::Srgb] {
+            for k in [1, 3] {
+                let nodes = per_light_nodes(k, 7 + k as u64);
+                let (preview, compute, lit) = per_light_case(&ctx, &rti, &nodes, encoding);
+                assert!(lit > 0.5, "{name} {encoding:?} K={k}: only {lit:.2} of the image is lit");
+                assert!(
+                    preview <= 1 && compute <= 1,
+                    "{name} {encoding:?} K={k}: preview {preview}, compute {compute} levels"
+                );
+                worst = (worst.0.max(preview), worst.1.max(compute));
+            }
+        }
+        eprintln!("{name}: worst {} levels (preview), {} (compute)", worst.0, worst.1);
+        worst_all = worst_all.max(worst.0.max(worst.1));
+    }
+    assert!(worst_all <= 1);
+}
+
+/// Lights behind the artwork or of no colour give black, on the GPU as on the CPU; an
+/// A/B split's second side relights with its own nodes.
+#[test]
+fn gpu_per_light_leaves_out_what_the_cpu_leaves_out() {
+    let Some(ctx) = context() else { return };
+    let (_, rti) = per_light_models().remove(1);
+    let (w, h) = (rti.width() as u32, rti.height() as u32);
+    let dark: Vec<NodeLight> = vec![
+        (DVec3::new(0.0, 0.6, -0.8), DVec3::ONE),
+        (DVec3::Z, DVec3::ZERO),
+        (DVec3::X, DVec3::ONE),
+    ];
+    let front = per_light_nodes(1, 3).remove(0);
+    assert!(per_light_grid(&rti, std::slice::from_ref(&dark), Encoding::Srgb)
+        .iter()
+        .all(|v| *v == 0.0));
+    let gpu = PerLightRelighter::new(GpuContext::new().unwrap(), &rti).unwrap();
+    assert!(gpu
+        .linear(std::slice::from_ref(&dark), Encoding::Srgb)
+        .unwrap()
+        .iter()
+        .all(|v| *v == 0.0));
+    // Side A dark, side B lit: the split shows black left, the lit image right.
+    let mut r =
+        PreviewRenderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm, &rti, Encoding::Srgb)
+            .unwrap();
+    let lights = PackedLights::new(&rti, 1, &[dark, front.clone()]);
+    assert_eq!(lights.sides(), 2);
+    r.set_per_light_lighting(
+        &ctx.device,
+        &ctx.queue,
+        &PerLightLighting { lights, lux_grid: 1, lux: vec![0.0; 2] },
+    )
+    .unwrap();
+    let linear = per_light_grid(&rti, &[front], Encoding::Srgb);
+    let e = exposure_for(&linear);
+    let cpu = display_from_linear(&linear, e);
+    let view = ViewGpu { exposure: [e as f32; 2], split: 0.5, ..ViewGpu::default() };
+    let frame = r.render_offscreen(&ctx.device, &ctx.queue, &view, w, h).unwrap();
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let u = (x as f32 + 0.5) / w as f32;
+            if (u - 0.5).abs() < 0.05 {
+                continue; // the split's line
+            }
+            let i = (y * w as usize + x) * 4;
+            let px = &frame[i..i + 3];
+            if u < 0.5 {
+                assert_eq!(px, [0, 0, 0], "({x}, {y}) side A");
+            } else {
+                for c in 0..3 {
+                    let d = (px[c] as i32 - cpu[i + c] as i32).abs();
+                    assert!(d <= 1, "({x}, {y}) side B: {px:?} vs {:?}", &cpu[i..i + 3]);
+                }
+            }
+        }
+    }
+}
+
+/// Real files written by another tool (Relight's relight-cli: JPEG-LRGB and RGB PTMs and a
+/// 9-term HSH, sRGB values) lit per light by the default scene's 3 × 3 grid of maps: the
+/// compute path and the preview against the CPU within one level.
+#[test]
+fn gpu_per_light_equals_the_cpu_on_real_files() {
+    use vitrine::envmap::raster::RasterOptions;
+    use vitrine::gpu::per_light::node_lights;
+    use vitrine::relight::{Method, Options};
+    use vitrine::rti::RtiFile;
+    let Some(dir) = common::shared_data("rti/relight_cli_fits") else { return };
+    let Some(ctx) = context() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let envs = vitrine::relight::pipeline::environments(
+        &scene,
+        3,
+        &RasterOptions { height: 32, ..Default::default() },
+    );
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let opts = Options { count: 32, ..Options::new(Method::PerLight, Encoding::Srgb, 40.0) };
+    let grid = node_lights(&envs, &frame, &opts).unwrap();
+    for file in ["full72_ptm_lrgb.ptm", "full72_ptm_rgb.ptm", "full72_hsh9.rti"] {
+        let rti = RtiFile::load(&dir.join(file)).unwrap().rti;
+        let (preview, compute, lit) = per_light_case(&ctx, &rti, &grid.nodes, Encoding::Srgb);
+        eprintln!("{file} ({}): worst {preview} levels (preview), {compute} (compute)", rti.kind());
+        assert!(lit > 0.3, "{file}: only {lit:.2} of the image is lit");
+        assert!(preview <= 1 && compute <= 1, "{file}: preview {preview}, compute {compute}");
     }
 }

@@ -2,8 +2,10 @@
 //! in `shaders/` and are loaded only by [`shaders`]; every WGSL function has a Rust twin
 //! that is its reference (shaders/README.md).
 
+pub mod per_light;
 pub mod preview;
 pub mod relight;
 pub mod shaders;
 
+pub use per_light::{bench_per_light_frame, PerLightRelighter};
 pub use relight::{GpuContext, GpuError, GpuRelighter};

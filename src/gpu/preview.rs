@@ -1,14 +1,16 @@
 //! The app's live preview as a wgpu render pipeline (shaders/preview.wgsl): the RTI's bytes
-//! uploaded once per artwork, the K × K grid of sums (and the lux grid for the overlay)
-//! whenever the lighting changes, and a small uniform (zoom, pan, exposure, split) every
-//! frame. It draws into whatever render pass it is given: egui's, through the app's paint
-//! callback, or an offscreen texture ([`PreviewRenderer::render_offscreen`]) for tests and
-//! benchmarks.
+//! uploaded once per artwork, the lighting (and the lux grid for the overlay) whenever it
+//! changes — the K × K grid of sums, or for `per-light` every light of the grid's nodes
+//! ([`PerLightLighting`], relit per fragment light by light) — and a small uniform (zoom,
+//! pan, exposure, split) every frame. It draws into whatever render pass it is given:
+//! egui's, through the app's paint callback, or an offscreen texture
+//! ([`PreviewRenderer::render_offscreen`]) for tests and benchmarks.
 
 use std::borrow::Cow;
 
 use wgpu::util::DeviceExt;
 
+use super::per_light::PackedLights;
 use super::relight::words;
 use super::GpuError;
 use crate::relight::sums::Sums;
@@ -143,7 +145,88 @@ impl Default for ViewGpu {
 }
 
 /// Size of the WGSL `View` uniform, bytes, as [`PreviewRenderer`] writes it.
-pub const VIEW_SIZE: usize = 96;
+pub const VIEW_SIZE: usize = 112;
+
+/// What the `View` uniform says besides the per-frame [`ViewGpu`]: the lighting's shape
+/// and mode and the target, as [`view_block`] writes them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ViewState {
+    /// The file's values are sRGB-encoded.
+    pub srgb: bool,
+    /// K of the K × K grid.
+    pub k: u32,
+    /// Lighting states present (1, or 2 for an A/B split).
+    pub sides: u32,
+    /// Cells per side of the lux grid.
+    pub lux_grid: u32,
+    /// The target is an sRGB format.
+    pub target_srgb: bool,
+    /// The lighting is per light (`lights`), not sums (`nodes`).
+    pub per_light: bool,
+    /// `cs_per_light`: the first image row of the dispatch.
+    pub row0: u32,
+}
+
+/// The `View` uniform's bytes (layout checked against naga in tests/gpu.rs).
+pub(crate) fn view_block(a: &Layout, st: &ViewState, v: &ViewGpu) -> Vec<u8> {
+    let mut out = Vec::with_capacity(VIEW_SIZE);
+    let f = |out: &mut Vec<u8>, x: f32| out.extend_from_slice(&x.to_le_bytes());
+    let u = |out: &mut Vec<u8>, x: u32| out.extend_from_slice(&x.to_le_bytes());
+    for x in v.offset.iter().chain(&v.scale) {
+        f(&mut out, *x);
+    }
+    for x in [a.width, a.height, a.stride, a.terms] {
+        u(&mut out, x);
+    }
+    for x in a.channel_offset.iter().chain(&[0]) {
+        u(&mut out, *x);
+    }
+    for x in [a.has_rgb as u32, st.srgb as u32, st.k, st.sides] {
+        u(&mut out, x);
+    }
+    f(&mut out, v.exposure[0]);
+    f(&mut out, v.exposure[1]);
+    f(&mut out, v.split);
+    u(&mut out, v.overlay.is_some() as u32);
+    u(&mut out, st.lux_grid);
+    f(&mut out, v.overlay.unwrap_or(1.0).max(1e-6));
+    for x in [st.target_srgb as u32, st.per_light as u32, st.row0, 0, 0, 0] {
+        u(&mut out, x);
+    }
+    debug_assert_eq!(out.len(), VIEW_SIZE);
+    out
+}
+
+/// An artwork's layout and its bytes on the GPU (coefficients, and the colour plane of
+/// LRGB PTMs), refused where the adapter cannot bind them.
+pub(crate) fn artwork_buffers(
+    device: &wgpu::Device,
+    rti: &Rti,
+) -> Result<(Layout, wgpu::Buffer, wgpu::Buffer), GpuError> {
+    let max = device.limits().max_storage_buffer_binding_size;
+    let art = Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))?;
+    let (bytes, colours): (&[u8], &[u8]) = match rti {
+        Rti::Ptm(p) => (&p.coeffs, &p.rgb),
+        Rti::Hsh(h) => (&h.data, &[]),
+    };
+    for (what, b) in [("the artwork's coefficients", bytes), ("the artwork's colours", colours)] {
+        if b.len() as u64 > max {
+            return Err(GpuError::Binding {
+                what: what.into(),
+                need_mib: (b.len() as u64).div_ceil(1 << 20),
+                max_mib: max / (1 << 20),
+            });
+        }
+    }
+    let storage = |label: &str, bytes: &[u8]| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: &words(bytes),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        })
+    };
+    Ok((art, storage("artwork coeffs", bytes), storage("artwork colours", colours)))
+}
 
 /// What the lighting uploads: `sides` × K² nodes and `sides` × G² lux values.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,6 +247,28 @@ impl Lighting {
     pub fn sides(&self) -> usize {
         (self.nodes.len() / (self.k * self.k).max(1)).clamp(1, 2)
     }
+}
+
+/// What the lighting uploads for `per-light`: every node's lights (side A's K² nodes, then
+/// side B's; [`PackedLights`]) and `sides` × G² lux values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerLightLighting {
+    /// The lights of every node, packed as the shader reads them (made on the lighting
+    /// thread: the basis is evaluated there, not on the UI thread).
+    pub lights: PackedLights,
+    /// Cells per side of the lux grid, G (12 in the app).
+    pub lux_grid: usize,
+    /// Side A's G × G illuminances, lux, rows from the top, then side B's.
+    pub lux: Vec<f32>,
+}
+
+/// The lighting of one frame of the preview: sums, or lights.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PreviewLighting {
+    /// The K × K grid of sums (every method with sums).
+    Sums(Lighting),
+    /// Every light of the K × K grid's nodes (`per-light`).
+    PerLight(PerLightLighting),
 }
 
 /// The relit view drawn into a texture, redrawn only when the lighting or the view changes:
@@ -193,6 +298,7 @@ pub struct PreviewRenderer {
     colours: wgpu::Buffer,
     nodes: wgpu::Buffer,
     lux: wgpu::Buffer,
+    lights: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     art: Layout,
     srgb: bool,
@@ -200,9 +306,13 @@ pub struct PreviewRenderer {
     k: u32,
     sides: u32,
     lux_grid: u32,
+    per_light: bool,
 }
 
 impl PreviewRenderer {
+    /// Storage buffers the fragment stage reads: coefficients, colours, nodes, lux, lights.
+    pub const STORAGE_BUFFERS: u32 = 5;
+
     /// Upload an artwork's bytes and build the pipeline for `target` (the colour format of
     /// the pass it will draw into).
     pub fn new(
@@ -213,17 +323,10 @@ impl PreviewRenderer {
     ) -> Result<Self, GpuError> {
         let limits = device.limits();
         let max = limits.max_storage_buffer_binding_size;
-        let art = Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))?;
-        let (bytes, colours): (&[u8], &[u8]) = match rti {
-            Rti::Ptm(p) => (&p.coeffs, &p.rgb),
-            Rti::Hsh(h) => (&h.data, &[]),
-        };
-        if limits.max_storage_buffers_per_shader_stage < 4
-            || bytes.len() as u64 > max
-            || colours.len() as u64 > max
-        {
+        if limits.max_storage_buffers_per_shader_stage < Self::STORAGE_BUFFERS {
             return Err(GpuError::TooLarge(max / (1 << 20)));
         }
+        let (art, coeffs, colours) = artwork_buffers(device, rti)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("preview.wgsl"),
             source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(super::shaders::PREVIEW)),
@@ -243,6 +346,7 @@ impl PreviewRenderer {
                 entry(2, read),
                 entry(3, read),
                 entry(4, read),
+                entry(5, read),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -309,18 +413,18 @@ impl PreviewRenderer {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             })
         };
-        let coeffs = storage("preview coeffs", bytes);
-        let colours = storage("preview colours", colours);
-        // Until lighting arrives: one dark node and one lux value.
+        // Until lighting arrives: one dark node, one lux value, no lights.
         let nodes = storage("preview nodes", &vec![0u8; NodeGpu::SIZE]);
         let lux = storage("preview lux", &[0u8; 4]);
+        let lights = storage("preview lights", &PackedLights::empty(rti).bytes());
         let view = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("preview view"),
             size: VIEW_SIZE as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = Self::bind(device, &layout, [&view, &coeffs, &colours, &nodes, &lux]);
+        let bind_group =
+            Self::bind(device, &layout, [&view, &coeffs, &colours, &nodes, &lux, &lights]);
         Ok(Self {
             pipeline,
             blit,
@@ -336,6 +440,7 @@ impl PreviewRenderer {
             colours,
             nodes,
             lux,
+            lights,
             bind_group,
             art,
             srgb: encoding == Encoding::Srgb,
@@ -343,13 +448,14 @@ impl PreviewRenderer {
             k: 1,
             sides: 1,
             lux_grid: 1,
+            per_light: false,
         })
     }
 
     fn bind(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        buffers: [&wgpu::Buffer; 5],
+        buffers: [&wgpu::Buffer; 6],
     ) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
             .iter()
@@ -367,7 +473,7 @@ impl PreviewRenderer {
     }
 
     /// Upload new lighting: only the nodes and the lux grid (a few KiB); buffers grow when
-    /// the grid does.
+    /// the grid does. The preview relights from the sums from now on.
     pub fn set_lighting(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, l: &Lighting) {
         let mut nodes = Vec::with_capacity(l.nodes.len() * NodeGpu::SIZE);
         for n in &l.nodes {
@@ -377,61 +483,116 @@ impl PreviewRenderer {
         if nodes.is_empty() || lux.is_empty() {
             return;
         }
-        let mut rebind = false;
-        for (buf, bytes, label) in
-            [(&mut self.nodes, &nodes, "preview nodes"), (&mut self.lux, &lux, "preview lux")]
-        {
-            if buf.size() < bytes.len() as u64 {
-                *buf = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: bytes.len() as u64,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                rebind = true;
-            }
-            queue.write_buffer(buf, 0, bytes);
-        }
+        let rebind = Self::upload(device, queue, &mut self.nodes, &nodes, "preview nodes")
+            | Self::upload(device, queue, &mut self.lux, &lux, "preview lux");
         if rebind {
-            self.bind_group = Self::bind(
-                device,
-                &self.layout,
-                [&self.view, &self.coeffs, &self.colours, &self.nodes, &self.lux],
-            );
+            self.rebind(device);
         }
         self.lighting_generation += 1;
         self.k = l.k.max(1) as u32;
         self.sides = l.sides() as u32;
         self.lux_grid = l.lux_grid.max(1) as u32;
+        self.per_light = false;
+    }
+
+    /// Upload new per-light lighting: every node's lights and the lux grid; the preview
+    /// relights light by light from now on. Lights larger than the adapter binds
+    /// (`max_storage_buffer_binding_size`) are refused, the lighting left as it was.
+    pub fn set_per_light_lighting(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        l: &PerLightLighting,
+    ) -> Result<(), GpuError> {
+        let lights = l.lights.bytes();
+        let lux: Vec<u8> = l.lux.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let max = device.limits().max_storage_buffer_binding_size;
+        if lights.len() as u64 > max {
+            return Err(GpuError::Binding {
+                what: "the per-light lights".into(),
+                need_mib: (lights.len() as u64).div_ceil(1 << 20),
+                max_mib: max / (1 << 20),
+            });
+        }
+        if lux.is_empty() {
+            return Ok(());
+        }
+        let rebind = Self::upload(device, queue, &mut self.lights, &lights, "preview lights")
+            | Self::upload(device, queue, &mut self.lux, &lux, "preview lux");
+        if rebind {
+            self.rebind(device);
+        }
+        self.lighting_generation += 1;
+        self.k = l.lights.k().max(1) as u32;
+        self.sides = l.lights.sides() as u32;
+        self.lux_grid = l.lux_grid.max(1) as u32;
+        self.per_light = true;
+        Ok(())
+    }
+
+    /// Upload either kind of lighting ([`Self::set_lighting`], [`Self::set_per_light_lighting`]).
+    pub fn set(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        l: &PreviewLighting,
+    ) -> Result<(), GpuError> {
+        match l {
+            PreviewLighting::Sums(s) => {
+                self.set_lighting(device, queue, s);
+                Ok(())
+            }
+            PreviewLighting::PerLight(p) => self.set_per_light_lighting(device, queue, p),
+        }
+    }
+
+    /// Write `bytes` to `buf`, first replacing it by a larger buffer where it is too small;
+    /// true when it was replaced (the bind group must be rebuilt).
+    fn upload(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buf: &mut wgpu::Buffer,
+        bytes: &[u8],
+        label: &str,
+    ) -> bool {
+        let grown = buf.size() < bytes.len() as u64;
+        if grown {
+            *buf = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        queue.write_buffer(buf, 0, bytes);
+        grown
+    }
+
+    fn rebind(&mut self, device: &wgpu::Device) {
+        self.bind_group = Self::bind(
+            device,
+            &self.layout,
+            [&self.view, &self.coeffs, &self.colours, &self.nodes, &self.lux, &self.lights],
+        );
+    }
+
+    /// Whether the lighting uploaded last is per light.
+    pub fn is_per_light(&self) -> bool {
+        self.per_light
     }
 
     /// The `View` uniform's bytes for `v` (layout checked against naga in tests/gpu.rs).
     pub fn view_bytes(&self, v: &ViewGpu) -> Vec<u8> {
-        let a = &self.art;
-        let mut out = Vec::with_capacity(VIEW_SIZE);
-        let f = |out: &mut Vec<u8>, x: f32| out.extend_from_slice(&x.to_le_bytes());
-        let u = |out: &mut Vec<u8>, x: u32| out.extend_from_slice(&x.to_le_bytes());
-        for x in v.offset.iter().chain(&v.scale) {
-            f(&mut out, *x);
-        }
-        for x in [a.width, a.height, a.stride, a.terms] {
-            u(&mut out, x);
-        }
-        for x in a.channel_offset.iter().chain(&[0]) {
-            u(&mut out, *x);
-        }
-        for x in [a.has_rgb as u32, self.srgb as u32, self.k, self.sides] {
-            u(&mut out, x);
-        }
-        f(&mut out, v.exposure[0]);
-        f(&mut out, v.exposure[1]);
-        f(&mut out, v.split);
-        u(&mut out, v.overlay.is_some() as u32);
-        u(&mut out, self.lux_grid);
-        f(&mut out, v.overlay.unwrap_or(1.0).max(1e-6));
-        u(&mut out, self.target_srgb as u32);
-        u(&mut out, 0);
-        out
+        let st = ViewState {
+            srgb: self.srgb,
+            k: self.k,
+            sides: self.sides,
+            lux_grid: self.lux_grid,
+            target_srgb: self.target_srgb,
+            per_light: self.per_light,
+            row0: 0,
+        };
+        view_block(&self.art, &st, v)
     }
 
     /// Upload `v` as the `View` uniform for the next draw (no redraw of the cache).

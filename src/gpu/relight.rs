@@ -24,6 +24,21 @@ pub enum GpuError {
     /// output exceed the adapter's largest storage binding, given in MiB.
     #[error("GPU relight needs an LRGB PTM of at most {0} MiB of coefficients on this adapter")]
     TooLarge(u64),
+    /// One storage buffer the per-light paths need is larger than the adapter binds
+    /// (`max_storage_buffer_binding_size`), or the adapter has too few storage buffers per
+    /// stage: "the per-light lights need 512 MiB in one GPU buffer; this adapter binds at
+    /// most 128 MiB".
+    #[error(
+        "{what} need {need_mib} MiB in one GPU buffer; this adapter binds at most {max_mib} MiB"
+    )]
+    Binding {
+        /// What would not fit: "the per-light lights", "the artwork's coefficients".
+        what: String,
+        /// Its size, MiB (rounded up).
+        need_mib: u64,
+        /// The adapter's `max_storage_buffer_binding_size`, MiB.
+        max_mib: u64,
+    },
     /// Mapping the result buffer back to the CPU failed (device lost, map error).
     #[error("GPU read-back: {0}")]
     Readback(String),
