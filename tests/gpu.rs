@@ -1,7 +1,7 @@
 //! The GPU path: every shader validates with naga (no GPU needed), the uniform blocks'
 //! layouts match naga's, and on whatever adapter wgpu finds (lavapipe in CI) the compute
 //! pass equals its Rust twin and the app's preview shader equals the CPU relight it twins,
-//! for every byte layout, by sums and per light.
+//! for every byte layout, by sums and per light; `relight --gpu` writes the CPU's image.
 //! Without an adapter those tests skip, saying why.
 #![cfg(feature = "gpu")]
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
@@ -581,5 +581,104 @@ fn gpu_per_light_equals_the_cpu_on_real_files() {
         eprintln!("{file} ({}): worst {preview} levels (preview), {compute} (compute)", rti.kind());
         assert!(lit > 0.3, "{file}: only {lit:.2} of the image is lit");
         assert!(preview <= 1 && compute <= 1, "{file}: preview {preview}, compute {compute}");
+    }
+}
+
+/// `relight --gpu`: the image the CPU writes, within one level, for a map (per-light,
+/// turned, and reference) and a scene (its 3 × 3 grid, a preset); `--gpu` with a sum
+/// method or a point light is a usage error naming the methods it takes.
+#[test]
+fn relight_gpu_writes_the_cpus_image() {
+    use common::{expect_usage_error, run_vitrine};
+    let art = common::scenes_dir().join("artworks/gilded-icon.ptm");
+    let art = art.to_str().unwrap();
+    let scene = common::scenes_dir().join("a-small-gallery.scene.json");
+    let scene = scene.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    expect_usage_error(
+        &["relight", art, "--scene", scene, "--gpu", "-o", &out("m.png")],
+        "--method per-light or reference",
+    );
+    expect_usage_error(
+        &["relight", art, "--scene", scene, "--method", "lights", "--gpu", "-o", &out("m.png")],
+        "not --method lights",
+    );
+    expect_usage_error(
+        &["relight", art, "--light", "0,0,1", "--gpu", "-o", &out("l.png")],
+        "not --light",
+    );
+    // Without an adapter (the Vulkan and GL drivers hidden from the loaders): one line,
+    // exit 1, naming --gpu and the way back to the CPU.
+    let no_gpu = std::process::Command::new(common::vitrine_bin())
+        .args(["relight", art, "--scene", scene, "--method", "per-light", "--gpu"])
+        .args(["--map-height", "16", "--count", "8", "-o", &out("n.png")])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("__EGL_VENDOR_LIBRARY_FILENAMES", "/nonexistent.json")
+        .env("LIBGL_DRIVERS_PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&no_gpu.stderr);
+    if no_gpu.status.success() {
+        eprintln!("SKIP the no-adapter case: an adapter was found with the drivers hidden");
+    } else {
+        let line = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR")).collect::<Vec<_>>();
+        assert_eq!(no_gpu.status.code(), Some(1), "{err}");
+        assert_eq!(line.len(), 1, "{err}");
+        assert!(
+            line[0].contains("--gpu: no GPU adapter") && line[0].contains("drop --gpu"),
+            "{err}"
+        );
+    }
+    if context().is_none() {
+        return;
+    }
+    let map = dir.path().join("sky.hdr");
+    vitrine::envmap::write_map(
+        &map,
+        &LatLong::from_fn(32, 16, |d| DVec3::new(1.0 + 3.0 * d.y.max(0.0), 1.2, 0.8 + d.x.abs())),
+    )
+    .unwrap();
+    let map = map.to_str().unwrap();
+    let cases: [(&str, Vec<&str>); 5] = [
+        ("map per-light", vec!["--env", map, "--method", "per-light", "--count", "32"]),
+        ("map turned", vec!["--env", map, "--method", "per-light", "--rotate", "40"]),
+        ("map reference", vec!["--env", map, "--method", "reference"]),
+        (
+            "scene per-light",
+            vec!["--scene", scene, "--method", "per-light", "--env-grid", "3", "--count", "24"],
+        ),
+        (
+            "scene preset",
+            vec![
+                "--scene",
+                scene,
+                "--method",
+                "per-light",
+                "--preset",
+                "left only",
+                "--count",
+                "24",
+            ],
+        ),
+    ];
+    for (i, (name, flags)) in cases.iter().enumerate() {
+        let mut imgs = Vec::new();
+        for gpu in [false, true] {
+            let o = out(&format!("{i}-{gpu}.png"));
+            let mut args = vec!["relight", art, "-o", &o, "--map-height", "16"];
+            args.extend(flags);
+            if gpu {
+                args.push("--gpu");
+            }
+            let (code, _, err) = run_vitrine(&args);
+            assert_eq!(code, 0, "{name} gpu={gpu}: {err}");
+            assert_eq!(gpu, err.contains("on the GPU"), "{err}");
+            imgs.push(image::open(&o).unwrap().to_rgb8().into_raw());
+        }
+        let worst = imgs[0].iter().zip(&imgs[1]).map(|(a, b)| (*a as i32 - *b as i32).abs()).max();
+        eprintln!("relight --gpu, {name}: worst {worst:?} levels");
+        assert!(worst.is_some_and(|w| w <= 1), "{name}: {worst:?} levels");
     }
 }

@@ -100,6 +100,13 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // A combination of flags clap cannot check (`relight --gpu` with a sum method): a
+        // usage error like clap's own.
+        Err(e) if e.downcast_ref::<clap::Error>().is_some() => {
+            let text = e.downcast_ref::<clap::Error>().map(|c| c.render().to_string());
+            eprintln!("vitrine: {}", one_line(&text.unwrap_or_default()));
+            ExitCode::from(2)
+        }
         Err(e) => {
             eprintln!("vitrine: error: {}", explain(&e));
             ExitCode::FAILURE

@@ -1,10 +1,12 @@
 //! `vitrine relight`: one point light, a map, a light list, or a scene through the one
-//! lighting pipeline.
+//! lighting pipeline; `--gpu` makes the per-light image on the GPU.
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use glam::{DVec3, Vec3};
+use vitrine::gpu::per_light::{self, GridLights};
+use vitrine::gpu::{GpuContext, PerLightRelighter};
 use vitrine::imageio;
 use vitrine::output::Input;
 use vitrine::relight::frame::ArtworkFrame;
@@ -66,6 +68,10 @@ pub struct RelightArgs {
     /// Point light PNG only: RTIViewer's integer truncation (default) or exact floats.
     #[arg(long, default_value = "viewer", value_parser = args::choice::<Decode>())]
     decode: Decode,
+    /// Make the image on the GPU (--method per-light or reference): every light evaluated
+    /// per pixel by a compute pass, the image the CPU makes.
+    #[arg(long)]
+    gpu: bool,
 }
 
 /// The output's kind, by its extension.
@@ -84,8 +90,55 @@ fn out_kind(a: &RelightArgs) -> Result<Out> {
     }
 }
 
+/// `--gpu` with a method it does not compute: a usage error (exit 2) naming the methods.
+fn check_gpu(a: &RelightArgs) -> Result<()> {
+    if !a.gpu || a.light.is_none() && a.lighting.method.is_some_and(relight::Method::is_per_light) {
+        return Ok(());
+    }
+    let (what, fix) = match (a.light.is_some(), a.lighting.method) {
+        (true, _) => ("--light".to_string(), "drop --gpu (a point light is one pass on the CPU)"),
+        (false, Some(m)) => (format!("--method {}", m.name()), "pick one of those or drop --gpu"),
+        (false, None) => ("the default method".to_string(), "add --method per-light or drop --gpu"),
+    };
+    Err(clap::Error::raw(
+        clap::error::ErrorKind::ArgumentConflict,
+        format!("--gpu computes --method per-light or reference, not {what}: {fix}\n"),
+    )
+    .into())
+}
+
+/// The per-light image of `grid`'s nodes on the GPU, as the CPU would make it; errors
+/// name `--gpu` and the way back to the CPU.
+fn gpu_relit(
+    file: &RtiFile,
+    artwork: &std::path::Path,
+    grid: &GridLights,
+    encoding: vitrine::rti::Encoding,
+    method: relight::Method,
+) -> Result<(Relit, String)> {
+    let one_line = |s: String| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    let ctx = GpuContext::new().map_err(|e| {
+        anyhow!("--gpu: {}; or drop --gpu to relight on the CPU", one_line(e.to_string()))
+    })?;
+    let gpu = PerLightRelighter::new(ctx, &file.rti).map_err(|e| {
+        anyhow!(
+            "--gpu: {}: {} (drop --gpu to relight on the CPU)",
+            artwork.display(),
+            one_line(e.to_string())
+        )
+    })?;
+    let linear = gpu.linear(&grid.nodes, encoding).map_err(|e| {
+        anyhow!(
+            "--gpu: {} (fewer lights with --count, or drop --gpu to relight on the CPU)",
+            one_line(e.to_string())
+        )
+    })?;
+    Ok((grid.relit(&file.rti, linear, method), gpu.adapter().to_string()))
+}
+
 /// `vitrine relight`.
 pub fn run(a: &RelightArgs) -> Result<()> {
+    check_gpu(a)?;
     let sources = [a.light.is_some(), a.env.is_some(), a.lights.is_some(), a.scene.is_some()];
     if sources.iter().filter(|b| **b).count() != 1 {
         bail!("relight needs exactly one of --light, --env, --lights or --scene");
@@ -119,6 +172,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
     if let Some(light) = a.light {
         return point_light(a, &file, light, out);
     }
+    let mut adapter = None;
     let (relit, k, capture_lux, capture_known) = match &a.scene {
         Some(path) => {
             let scene = crate::scene::load_scene(path, None)?;
@@ -132,21 +186,48 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             };
             let settings =
                 pipeline::Settings::resolve(&scene, &file.rti, file.sidecar.encoding, &ov)?;
-            let want = Want { image: true, ..Want::default() };
-            let lit =
-                pipeline::light_preset(&scene, a.preset.as_deref(), &file.rti, &settings, &want)?;
-            let relit = lit.relit.context("the pipeline returned no image")?;
-            (relit, lit.k, settings.capture_lux, settings.capture_lux_known)
+            let (relit, k) = if a.gpu {
+                // The pipeline on a one-pixel stand-in (its CPU image costs nothing), then
+                // the nodes' lights of its environments on the GPU.
+                let stand_in = per_light::stand_in(&file.rti);
+                let want = Want { image: false, ..Want::default() };
+                let lit = pipeline::light_preset(
+                    &scene,
+                    a.preset.as_deref(),
+                    &stand_in,
+                    &settings,
+                    &want,
+                )?;
+                let frame = ArtworkFrame::of(&lit.scene.artwork);
+                let grid =
+                    per_light::node_lights(&lit.environments, &frame, &settings.relight_options())?;
+                let (relit, name) =
+                    gpu_relit(&file, &a.artwork, &grid, settings.encoding, settings.method)?;
+                adapter = Some(name);
+                (relit, lit.k)
+            } else {
+                let want = Want { image: true, ..Want::default() };
+                let lit = pipeline::light_preset(
+                    &scene,
+                    a.preset.as_deref(),
+                    &file.rti,
+                    &settings,
+                    &want,
+                )?;
+                (lit.relit.context("the pipeline returned no image")?, lit.k)
+            };
+            (relit, k, settings.capture_lux, settings.capture_lux_known)
         }
         None => {
-            let (relit, e_c) = environment(a, &file)?;
+            let (relit, e_c, name) = environment(a, &file)?;
+            adapter = name;
             (relit, 1, e_c, a.capture_lux.is_some())
         }
     };
     let (w, h) = (relit.width, relit.height);
     write(&relit, out, a, exposure, capture_lux)?;
     eprintln!(
-        "wrote {} ({w}x{h}, {}, {k}x{k} grid{}): {:.2} on the artwork's centre against {} for the capture{}, exposure x{:.4}",
+        "wrote {} ({w}x{h}, {}, {k}x{k} grid{}{}): {:.2} on the artwork's centre against {} for the capture{}, exposure x{:.4}",
         a.output.display(),
         relit.method.name(),
         if relit.lights_per_node > 0 {
@@ -154,6 +235,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         } else {
             String::new()
         },
+        adapter.map_or(String::new(), |n| format!(", on the GPU: {n}")),
         relit.centre_ratio * capture_lux,
         capture_lux,
         if capture_known { "" } else { " (unknown: set capture.illuminance_lux or --capture-lux)" },
@@ -175,8 +257,9 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     Ok(())
 }
 
-/// A map or a light list: one environment at the artwork, options from the flags.
-fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64)> {
+/// A map or a light list: one environment at the artwork, options from the flags; with
+/// `--gpu` the image made on the GPU, whose adapter is named.
+fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64, Option<String>)> {
     let normal = a.normal.unwrap_or(DVec3::NEG_Z);
     let frame = ArtworkFrame::facing(normal, DVec3::Y)
         .or_else(|| ArtworkFrame::facing(normal, DVec3::NEG_Z))
@@ -207,7 +290,12 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64)> {
         rotate_rad: a.rotate.unwrap_or(0.0).to_radians(),
         sh_order: a.sh_order as usize,
     };
-    Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c))
+    if a.gpu {
+        let grid = per_light::node_lights(&[env], &frame, &opts)?;
+        let (relit, name) = gpu_relit(file, &a.artwork, &grid, opts.encoding, method)?;
+        return Ok((relit, e_c, Some(name)));
+    }
+    Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c, None))
 }
 
 /// `--light`: one distant point light, as RTIViewer shows it.
