@@ -682,3 +682,76 @@ fn relight_gpu_writes_the_cpus_image() {
         assert!(worst.is_some_and(|w| w <= 1), "{name}: {worst:?} levels");
     }
 }
+
+/// The app's lighting thread for `per-light` with the GPU preview: no CPU image, each
+/// node's lights for the preview (the scene's 3 × 3 grid, an A/B split's two sides), which
+/// the preview draws as the thread's CPU image of the same job shows it, within one level;
+/// an export still writes the CPU's image.
+#[cfg(feature = "app")]
+#[test]
+fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
+    use vitrine::app::worker::{light, Job, Settings as AppSettings};
+    use vitrine::gpu::preview::PreviewLighting;
+    use vitrine::relight::{Exposure, Method};
+    use vitrine::rti::RtiFile;
+    let Some(ctx) = context() else { return };
+    let root = common::scenes_dir();
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let art = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let export = dir.path().join("a.png");
+    let job = |cpu_image: bool, export: Option<std::path::PathBuf>| Job {
+        generation: 1,
+        doc: scene.document.clone(),
+        path: scene.path.clone(),
+        sides: vec![Some("left only".into()), None],
+        settings: AppSettings {
+            method: Method::PerLight,
+            count: 24,
+            map_height: 16,
+            grid: Some(3),
+            ..AppSettings::default()
+        },
+        exposure: Exposure::Lux(150.0),
+        cpu_image,
+        export,
+    };
+    let gpu = light(&job(false, Some(export.clone())), &art).unwrap();
+    let cpu = light(&job(true, None), &art).unwrap();
+    assert_eq!((gpu.k, cpu.k), (3, 3));
+    let Some(PreviewLighting::PerLight(l)) = &gpu.lighting else {
+        panic!("per-light lighting expected, got {:?}", gpu.lighting.as_ref().map(|_| "sums"))
+    };
+    assert!(cpu.lighting.is_none(), "CPU images asked: no GPU lighting");
+    assert_eq!((l.lights.k(), l.lights.sides()), (3, 2));
+    assert!(l.lights.lights() > 0 && l.lights.lights() <= 2 * 9 * 24);
+    assert!(gpu.sides[1].image.is_none(), "no CPU image for the GPU preview");
+    // The export is the CPU's image of side A.
+    let exported = image::open(&export).unwrap().to_rgb8().into_raw();
+    let cpu_a: Vec<u8> = cpu.sides[0]
+        .image
+        .as_ref()
+        .unwrap()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    assert_eq!(exported, cpu_a);
+    // The preview of the thread's lights against its CPU images, side by side.
+    let rti = &art.rti;
+    let (w, h) = (rti.width() as u32, rti.height() as u32);
+    let encoding =
+        vitrine::relight::pipeline::encoding_of(scene.artwork.encoding, art.sidecar.encoding);
+    let mut r =
+        PreviewRenderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm, rti, encoding).unwrap();
+    r.set(&ctx.device, &ctx.queue, gpu.lighting.as_ref().unwrap()).unwrap();
+    let e = (gpu.capture_lux / 150.0) as f32;
+    for side in 0..2 {
+        // Side B alone: the split at the left edge (its line is off the image).
+        let split = if side == 0 { 2.0 } else { -1.0 };
+        let view = ViewGpu { exposure: [e; 2], split, ..ViewGpu::default() };
+        let frame = r.render_offscreen(&ctx.device, &ctx.queue, &view, w, h).unwrap();
+        let (worst, lit) = compare(&frame, cpu.sides[side].image.as_ref().unwrap());
+        eprintln!("lighting thread, side {side}: worst {worst} levels, {lit:.2} lit");
+        assert!(lit > 0.2 && worst <= 1, "side {side}: {worst} levels, {lit:.2} lit");
+    }
+}

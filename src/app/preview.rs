@@ -1,13 +1,13 @@
 //! The preview panel: exposure, overlay and zoom controls, zoom about the pointer, pan and
 //! the A/B split by dragging, and the relit artwork drawn by the GPU preview in an
-//! egui-wgpu paint callback (or, without it, the lighting thread's CPU image as a texture).
+//! egui-wgpu paint callback, from sums or (`per-light`) light by light (or, without it,
+//! the lighting thread's CPU image as a texture).
 
 use eframe::egui::{self, Color32, Vec2};
 use eframe::egui_wgpu;
 
 use super::VitrineApp;
 use crate::gpu::preview::{PreviewRenderer, ViewGpu};
-use crate::relight::Method;
 
 /// The paint callback: the renderer lives in egui-wgpu's callback resources; each frame
 /// only the view uniform is written.
@@ -145,10 +145,7 @@ impl VitrineApp {
         };
         let e = factor(0);
         let split_on = self.compare.is_some() && frame.is_some_and(|f| f.sides.len() > 1);
-        if self.gpu_preview
-            && self.settings.method != Method::PerLight
-            && frame.is_some_and(|f| f.lighting.is_some())
-        {
+        if self.gpu_preview && frame.is_some_and(|f| f.lighting.is_some()) {
             let view = ViewGpu {
                 offset: [
                     (rect.left() - art_rect.left()) / size.x,

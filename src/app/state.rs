@@ -94,6 +94,9 @@ pub struct VitrineApp {
     pub(super) render_state: Option<egui_wgpu::RenderState>,
     /// The GPU preview is drawing (renderer built for this artwork).
     pub gpu_preview: bool,
+    /// The GPU preview refused per-light lighting for this artwork (more lights than the
+    /// adapter binds): `per-light` is drawn on the CPU until another artwork loads.
+    pub(super) per_light_on_cpu: bool,
     /// The last finished frame.
     pub frame: Option<Frame>,
     /// How many frames have arrived from the lighting thread since the app started.
@@ -178,6 +181,7 @@ impl VitrineApp {
             artwork_path: PathBuf::new(),
             render_state: cc.wgpu_render_state.clone(),
             gpu_preview: false,
+            per_light_on_cpu: false,
             frame: None,
             frames_received: 0,
             last_key: None,
@@ -270,10 +274,10 @@ impl VitrineApp {
         s
     }
 
-    /// The lighting thread must make the display image (no GPU preview, or `per-light`,
-    /// which has no sums for it).
+    /// The lighting thread must make the display image: no GPU preview, or `per-light`
+    /// where the preview refused its lights (otherwise the preview relights per light).
     fn cpu_image(&self) -> bool {
-        !self.gpu_preview || self.settings.method == Method::PerLight
+        !self.gpu_preview || (self.per_light_on_cpu && self.settings.method.is_per_light())
     }
 
     /// What a job for the current state depends on.
@@ -346,6 +350,7 @@ impl VitrineApp {
             match reply {
                 Reply::Artwork(Ok(art)) => {
                     self.gpu_preview = false;
+                    self.per_light_on_cpu = false;
                     if let Some(rs) = &self.render_state {
                         let enc = crate::relight::pipeline::encoding_of(
                             self.editor.doc.artwork.capture.encoding,
@@ -388,16 +393,27 @@ impl VitrineApp {
         }
     }
 
-    /// Show a finished frame: its lighting to the GPU preview, its CPU images and map as
-    /// textures, its timings and message.
-    fn show_frame(&mut self, ctx: &egui::Context, f: Frame) {
+    /// Show a finished frame: its lighting (sums or lights) to the GPU preview, its CPU
+    /// images and map as textures, its timings and message. Lights the preview refuses
+    /// are drawn on the CPU from the next job on.
+    fn show_frame(&mut self, ctx: &egui::Context, mut f: Frame) {
+        let mut refused = None;
         if let (Some(l), Some(rs)) = (&f.lighting, &self.render_state) {
             if self.gpu_preview {
                 let mut renderer = rs.renderer.write();
                 if let Some(r) = renderer.callback_resources.get_mut::<PreviewRenderer>() {
-                    r.set_lighting(&rs.device, &rs.queue, l);
+                    refused = r.set(&rs.device, &rs.queue, l).err();
                 }
             }
+        }
+        if let Some(e) = refused {
+            let why = format!("per-light on the GPU preview: {e}; drawing it on the CPU");
+            log::warn!("{why}");
+            f.message = Some(why);
+            f.lighting = None;
+            self.per_light_on_cpu = true;
+            // The next job asks for CPU images (the key now holds the exposure).
+            self.last_key = None;
         }
         self.textures.clear();
         if let Some(art) = &self.artwork {

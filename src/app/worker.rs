@@ -1,16 +1,19 @@
 //! The app's background thread: everything slow — loading the artwork, rasterising the
-//! scene at the artwork's grid of points, sampling, the sums, the lux figures, CPU images
-//! for the methods and files the GPU preview cannot draw, and exports — runs here, so the
-//! UI never waits. Jobs coalesce: the thread always takes the newest, and the UI shows the
-//! last finished frame until the next arrives.
+//! scene at the artwork's grid of points, sampling, the sums (or for `per-light` each
+//! node's lights, packed for the GPU preview), the lux figures, CPU images for the files
+//! the GPU preview cannot draw, and exports — runs here, so the UI never waits. Jobs
+//! coalesce: the thread always takes the newest, and the UI shows the last finished frame
+//! until the next arrives.
 
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::gpu::preview::{Layout, Lighting, NodeGpu};
-use crate::relight::{pipeline, Exposure, Method};
+use crate::gpu::per_light::{self, PackedLights, PREVIEW_LIGHTS_MAX_BYTES};
+use crate::gpu::preview::{Layout, Lighting, NodeGpu, PerLightLighting, PreviewLighting};
+use crate::relight::frame::ArtworkFrame;
+use crate::relight::{per_light::per_light_grid, pipeline, Exposure, Method};
 use crate::rti::RtiFile;
 use crate::sampling::DirLight;
 use crate::scene::document::SceneFile;
@@ -57,13 +60,14 @@ impl Default for Settings {
 
 impl Settings {
     /// These settings as the pipeline's overrides, for `rti` (a method it cannot take
-    /// becomes the exact one it can; the per-light methods take one environment).
+    /// becomes the exact one it can; `reference` takes one environment, every other method
+    /// the grid).
     pub fn overrides(&self, rti: &crate::rti::Rti, exposure: Exposure) -> pipeline::Overrides {
         let method = self.method.applicable(rti);
         pipeline::Overrides {
             method: Some(method),
             min_angle_rad: self.min_angle_deg.map(f64::to_radians),
-            env_grid: if method.is_per_light() { None } else { self.grid },
+            env_grid: if method == Method::Reference { None } else { self.grid },
             map_height: Some(self.map_height),
             bounce: Some(self.bounce),
             count: Some(self.count),
@@ -87,10 +91,12 @@ pub struct Job {
     pub sides: Vec<Option<String>>,
     /// The method, sampling, map and grid choices of the preview.
     pub settings: Settings,
-    /// For the CPU image (per-light, or no GPU): the display exposure.
+    /// For the CPU image (no GPU preview, or lights past what it binds): the display
+    /// exposure.
     pub exposure: Exposure,
-    /// Make display images on the CPU (the GPU preview is unavailable or the method has no
-    /// sums).
+    /// Make display images on the CPU (the GPU preview is unavailable); otherwise the
+    /// frame carries the GPU preview's lighting: sums, or for `per-light` every node's
+    /// lights.
     pub cpu_image: bool,
     /// Also write the first side's full-resolution image here (PNG).
     pub export: Option<PathBuf>,
@@ -148,8 +154,9 @@ pub struct Frame {
     pub sides: Vec<Side>,
     /// K of the K × K grid of environments used.
     pub k: usize,
-    /// Nodes and lux for the GPU preview (sum-based methods).
-    pub lighting: Option<Lighting>,
+    /// The GPU preview's lighting and lux: the nodes' sums, or for `per-light` the nodes'
+    /// lights (`None`: the sides' CPU images are the preview).
+    pub lighting: Option<PreviewLighting>,
     /// Where the time went.
     pub timings: Timings,
     /// `E_c`: the illuminance at normal incidence (lux) that the capture's light gave,
@@ -240,25 +247,49 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let method = settings.method;
     let per_light = method.is_per_light();
     let gpu_ok = Layout::of(rti).is_some();
+    // Per-light drawn by the GPU preview: the pipeline lights a one-pixel stand-in of the
+    // artwork (everything as for it, the CPU image one pixel), and each node's lights, as
+    // `relight` would have evaluated them, go to the preview.
+    let gpu_lights = per_light && gpu_ok && !job.cpu_image;
+    let stand_in = gpu_lights.then(|| per_light::stand_in(rti));
+    let lit_rti = stand_in.as_ref().unwrap_or(rti);
     let mut timings = Timings::default();
     let mut sides = Vec::new();
     let mut nodes = Vec::new();
+    let mut node_lights = Vec::new();
+    let mut centre_ratios = Vec::new();
     let mut lux = Vec::new();
     let mut k_used = 1;
     let mut message = None;
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
         let want = pipeline::Want {
-            image: per_light || job.cpu_image || !gpu_ok || export.is_some(),
+            image: !gpu_lights && (per_light || job.cpu_image || !gpu_ok || export.is_some()),
             nodes: !per_light && gpu_ok,
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
         };
-        let lit = pipeline::light_preset(&base, preset.as_deref(), rti, &settings, &want)
+        let mut lit = pipeline::light_preset(&base, preset.as_deref(), lit_rti, &settings, &want)
             .map_err(|e| e.to_string())?;
         k_used = lit.k;
         timings.lighting += lit.timings;
-        let image = match &lit.relit {
+        // The stand-in's one-pixel image is no image of the artwork.
+        let mut relit = if gpu_lights { None } else { lit.relit.take() };
+        if gpu_lights {
+            let t = Instant::now();
+            let frame = ArtworkFrame::of(&lit.scene.artwork);
+            let grid =
+                per_light::node_lights(&lit.environments, &frame, &settings.relight_options())
+                    .map_err(|e| e.to_string())?;
+            if export.is_some() {
+                let linear = per_light_grid(rti, &grid.nodes, settings.encoding);
+                relit = Some(grid.relit(rti, linear, method));
+            }
+            timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
+            centre_ratios.push(grid.centre_ratio);
+            node_lights.extend(grid.nodes);
+        }
+        let image = match &relit {
             Some(relit) => {
                 let rgba = relit.display(settings.exposure, settings.capture_lux);
                 // The export is side A at the artwork's resolution, from these same maps.
@@ -295,8 +326,43 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             image,
         });
     }
-    let lighting =
-        (!per_light && gpu_ok).then_some(Lighting { k: k_used, nodes, lux_grid: LUX_GRID, lux });
+    let mut lighting = None;
+    if !per_light && gpu_ok {
+        lighting =
+            Some(PreviewLighting::Sums(Lighting { k: k_used, nodes, lux_grid: LUX_GRID, lux }));
+    } else if gpu_lights {
+        let lights = PackedLights::new(rti, k_used, &node_lights);
+        if lights.byte_len() <= PREVIEW_LIGHTS_MAX_BYTES {
+            lighting = Some(PreviewLighting::PerLight(PerLightLighting {
+                lights,
+                lux_grid: LUX_GRID,
+                lux,
+            }));
+        } else {
+            // Past what every adapter binds: the sides' images on the CPU from these lights.
+            let t = Instant::now();
+            let per_side = k_used * k_used;
+            for ((s, nodes), ratio) in
+                sides.iter_mut().zip(node_lights.chunks(per_side)).zip(&centre_ratios)
+            {
+                let grid = per_light::GridLights {
+                    nodes: nodes.to_vec(),
+                    centre_ratio: *ratio,
+                    lights_per_node: 0,
+                };
+                let linear = per_light_grid(rti, &grid.nodes, settings.encoding);
+                let relit = grid.relit(rti, linear, method);
+                s.image = Some(Arc::new(relit.display(settings.exposure, settings.capture_lux)));
+            }
+            timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
+            message = Some(format!(
+                "per-light: {} MiB of lights are more than the GPU preview binds ({} MiB): \
+                 drawn on the CPU (fewer lights or a smaller grid draw on the GPU)",
+                lights.byte_len().div_ceil(1 << 20),
+                PREVIEW_LIGHTS_MAX_BYTES >> 20
+            ));
+        }
+    }
     if method != st.method {
         message = Some(format!(
             "{} does not apply to this {} artwork: showing {}",
