@@ -3,10 +3,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use glam::{DVec3, Vec3};
-use vitrine::gpu::per_light::{self, GridLights};
-use vitrine::gpu::{GpuContext, PerLightRelighter};
 use vitrine::imageio;
 use vitrine::output::Input;
 use vitrine::relight::frame::ArtworkFrame;
@@ -107,15 +105,49 @@ fn check_gpu(a: &RelightArgs) -> Result<()> {
     .into())
 }
 
-/// The per-light image of `grid`'s nodes on the GPU, as the CPU would make it; errors
-/// name `--gpu` and the way back to the CPU.
-fn gpu_relit(
+/// What `--gpu` relights: a scene's preset with its resolved settings, or one environment
+/// (a map or a light list) with the flags' options.
+#[cfg_attr(not(feature = "gpu"), allow(dead_code))] // built without the GPU, only refused
+enum GpuJob<'a> {
+    Scene {
+        scene: &'a vitrine::scene::Scene,
+        preset: Option<&'a str>,
+        settings: &'a pipeline::Settings,
+    },
+    Environment {
+        env: Environment,
+        frame: ArtworkFrame,
+        opts: &'a relight::Options,
+    },
+}
+
+/// The per-light image of `job` on the GPU, as the CPU would make it: the nodes' lights
+/// the CPU would evaluate (a scene through the pipeline on a one-pixel stand-in, whose CPU
+/// image costs nothing), the linear image from `gpu::PerLightRelighter`. Returns it, K and
+/// the adapter's name; errors name `--gpu` and the way back to the CPU.
+#[cfg(feature = "gpu")]
+fn relight_on_gpu(
     file: &RtiFile,
     artwork: &std::path::Path,
-    grid: &GridLights,
-    encoding: vitrine::rti::Encoding,
-    method: relight::Method,
-) -> Result<(Relit, String)> {
+    job: GpuJob<'_>,
+) -> Result<(Relit, usize, String)> {
+    use anyhow::anyhow;
+    use vitrine::gpu::per_light;
+    use vitrine::gpu::{GpuContext, PerLightRelighter};
+    let (grid, k, encoding, method) = match job {
+        GpuJob::Scene { scene, preset, settings } => {
+            let stand_in = per_light::stand_in(&file.rti);
+            let want = Want { image: false, ..Want::default() };
+            let lit = pipeline::light_preset(scene, preset, &stand_in, settings, &want)?;
+            let frame = ArtworkFrame::of(&lit.scene.artwork);
+            let grid =
+                per_light::node_lights(&lit.environments, &frame, &settings.relight_options())?;
+            (grid, lit.k, settings.encoding, settings.method)
+        }
+        GpuJob::Environment { env, frame, opts } => {
+            (per_light::node_lights(&[env], &frame, opts)?, 1, opts.encoding, opts.method)
+        }
+    };
     let one_line = |s: String| s.split_whitespace().collect::<Vec<_>>().join(" ");
     let ctx = GpuContext::new().map_err(|e| {
         anyhow!("--gpu: {}; or drop --gpu to relight on the CPU", one_line(e.to_string()))
@@ -133,7 +165,20 @@ fn gpu_relit(
             one_line(e.to_string())
         )
     })?;
-    Ok((grid.relit(&file.rti, linear, method), gpu.adapter().to_string()))
+    Ok((grid.relit(&file.rti, linear, method), k, gpu.adapter().to_string()))
+}
+
+/// Built without the GPU paths: `--gpu` is refused.
+#[cfg(not(feature = "gpu"))]
+fn relight_on_gpu(
+    _: &RtiFile,
+    _: &std::path::Path,
+    _: GpuJob<'_>,
+) -> Result<(Relit, usize, String)> {
+    bail!(
+        "--gpu: this vitrine was built without the GPU paths (feature `gpu`): drop --gpu to \
+         relight on the CPU"
+    )
 }
 
 /// `vitrine relight`.
@@ -187,24 +232,14 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             let settings =
                 pipeline::Settings::resolve(&scene, &file.rti, file.sidecar.encoding, &ov)?;
             let (relit, k) = if a.gpu {
-                // The pipeline on a one-pixel stand-in (its CPU image costs nothing), then
-                // the nodes' lights of its environments on the GPU.
-                let stand_in = per_light::stand_in(&file.rti);
-                let want = Want { image: false, ..Want::default() };
-                let lit = pipeline::light_preset(
-                    &scene,
-                    a.preset.as_deref(),
-                    &stand_in,
-                    &settings,
-                    &want,
-                )?;
-                let frame = ArtworkFrame::of(&lit.scene.artwork);
-                let grid =
-                    per_light::node_lights(&lit.environments, &frame, &settings.relight_options())?;
-                let (relit, name) =
-                    gpu_relit(&file, &a.artwork, &grid, settings.encoding, settings.method)?;
+                let job = GpuJob::Scene {
+                    scene: &scene,
+                    preset: a.preset.as_deref(),
+                    settings: &settings,
+                };
+                let (relit, k, name) = relight_on_gpu(&file, &a.artwork, job)?;
                 adapter = Some(name);
-                (relit, lit.k)
+                (relit, k)
             } else {
                 let want = Want { image: true, ..Want::default() };
                 let lit = pipeline::light_preset(
@@ -291,8 +326,8 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64, Option<St
         sh_order: a.sh_order as usize,
     };
     if a.gpu {
-        let grid = per_light::node_lights(&[env], &frame, &opts)?;
-        let (relit, name) = gpu_relit(file, &a.artwork, &grid, opts.encoding, method)?;
+        let job = GpuJob::Environment { env, frame, opts: &opts };
+        let (relit, _, name) = relight_on_gpu(file, &a.artwork, job)?;
         return Ok((relit, e_c, Some(name)));
     }
     Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c, None))
