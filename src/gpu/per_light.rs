@@ -312,7 +312,10 @@ impl PerLightRelighter {
         let limits = d.limits();
         let max = limits.max_storage_buffer_binding_size;
         if limits.max_storage_buffers_per_shader_stage < 4 {
-            return Err(GpuError::TooLarge(max / (1 << 20)));
+            return Err(GpuError::Device(format!(
+                "per-light needs 4 storage buffers in a compute shader; this adapter allows {}",
+                limits.max_storage_buffers_per_shader_stage
+            )));
         }
         let (art, coeffs, colours) = artwork_buffers(d, rti)?;
         let row_bytes = art.width as u64 * 12;

@@ -322,9 +322,13 @@ impl PreviewRenderer {
         encoding: Encoding,
     ) -> Result<Self, GpuError> {
         let limits = device.limits();
-        let max = limits.max_storage_buffer_binding_size;
         if limits.max_storage_buffers_per_shader_stage < Self::STORAGE_BUFFERS {
-            return Err(GpuError::TooLarge(max / (1 << 20)));
+            return Err(GpuError::Device(format!(
+                "the preview needs {} storage buffers in a fragment shader; this adapter \
+                 allows {}",
+                Self::STORAGE_BUFFERS,
+                limits.max_storage_buffers_per_shader_stage
+            )));
         }
         let (art, coeffs, colours) = artwork_buffers(device, rti)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
