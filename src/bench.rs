@@ -352,11 +352,12 @@ pub struct PerLightBench {
     /// The frame's cost that does not grow with the lights (rows laid out, the output and
     /// the display bytes): the frame with one light, nanoseconds per pixel (median).
     pub fixed_ns_per_px: f64,
-    /// One preview frame of a 2048 × 2048 artwork, 3 × 3 grid, 256 lights per node, on the
-    /// GPU, milliseconds, where an adapter exists ([`PerLightBench::gpu_adapter`]).
+    /// One 1280 × 800 preview frame of a 2048 × 2048 artwork, 3 × 3 grid, 256 lights per
+    /// node, on a hardware GPU, milliseconds ([`PerLightBench::gpu_adapter`]; none on a
+    /// software adapter).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_frame_ms: Option<f64>,
-    /// The adapter `gpu_frame_ms` ran on.
+    /// The adapter `gpu_frame_ms` ran on, or the software adapter that was not timed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_adapter: Option<String>,
 }
@@ -449,7 +450,22 @@ pub fn bench_per_light(repeats: usize) -> PerLightBench {
     }
 }
 
-/// The GPU preview's per-light frame, where the GPU path and an adapter exist.
+/// The GPU preview's per-light frame ([`crate::gpu::bench_per_light_frame`]) where the
+/// GPU path and a hardware adapter exist; a software adapter (lavapipe: half a minute a
+/// frame) is named with no figure.
+#[cfg(feature = "gpu")]
+fn bench_gpu_per_light(repeats: usize) -> (Option<f64>, Option<String>) {
+    match crate::gpu::GpuContext::new() {
+        Ok(ctx) if ctx.software => (None, Some(format!("{} (software: not timed)", ctx.adapter))),
+        Ok(_) => match crate::gpu::bench_per_light_frame(repeats) {
+            Some((ms, adapter)) => (Some(ms), Some(adapter)),
+            None => (None, None),
+        },
+        Err(_) => (None, None),
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
 fn bench_gpu_per_light(_repeats: usize) -> (Option<f64>, Option<String>) {
     (None, None)
 }

@@ -277,7 +277,11 @@ impl VitrineApp {
     /// The lighting thread must make the display image: no GPU preview, or `per-light`
     /// where the preview refused its lights (otherwise the preview relights per light).
     fn cpu_image(&self) -> bool {
-        !self.gpu_preview || (self.per_light_on_cpu && self.settings.method.is_per_light())
+        // Per-light on a software adapter is seconds a frame (lavapipe evaluates ~4·10⁷
+        // light·pixels a second); the CPU kernel is ~10⁹: draw the CPU's image there.
+        !self.gpu_preview
+            || ((self.per_light_on_cpu || self.software_adapter)
+                && self.settings.method.is_per_light())
     }
 
     /// What a job for the current state depends on.

@@ -52,6 +52,9 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// "name (backend)".
     pub adapter: String,
+    /// Whether the adapter is a CPU implementation (lavapipe, llvmpipe, WARP): its
+    /// timings are not a GPU's.
+    pub software: bool,
 }
 
 impl GpuContext {
@@ -69,7 +72,12 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
-        Ok(Self { device, queue, adapter: format!("{} ({:?})", info.name, info.backend) })
+        Ok(Self {
+            device,
+            queue,
+            adapter: format!("{} ({:?})", info.name, info.backend),
+            software: info.device_type == wgpu::DeviceType::Cpu,
+        })
     }
 }
 
