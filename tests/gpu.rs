@@ -560,8 +560,7 @@ fn gpu_per_light_leaves_out_what_the_cpu_leaves_out() {
 #[test]
 fn gpu_per_light_equals_the_cpu_on_real_files() {
     use vitrine::envmap::raster::RasterOptions;
-    use vitrine::gpu::per_light::node_lights;
-    use vitrine::relight::{Method, Options};
+    use vitrine::relight::{per_light_nodes, Method, Options};
     use vitrine::rti::RtiFile;
     let Some(dir) = common::shared_data("rti/relight_cli_fits") else { return };
     let Some(ctx) = context() else { return };
@@ -574,9 +573,9 @@ fn gpu_per_light_equals_the_cpu_on_real_files() {
     );
     let frame = ArtworkFrame::of(&scene.artwork);
     let opts = Options { count: 32, ..Options::new(Method::PerLight, Encoding::Srgb, 40.0) };
-    let grid = node_lights(&envs, &frame, &opts).unwrap();
     for file in ["full72_ptm_lrgb.ptm", "full72_ptm_rgb.ptm", "full72_hsh9.rti"] {
         let rti = RtiFile::load(&dir.join(file)).unwrap().rti;
+        let grid = per_light_nodes(&rti, &envs, &frame, &opts).unwrap();
         let (preview, compute, lit) = per_light_case(&ctx, &rti, &grid.nodes, Encoding::Srgb);
         eprintln!("{file} ({}): worst {preview} levels (preview), {compute} (compute)", rti.kind());
         assert!(lit > 0.3, "{file}: only {lit:.2} of the image is lit");

@@ -10,9 +10,8 @@ use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::gpu::per_light::{self, PackedLights, PREVIEW_LIGHTS_MAX_BYTES};
+use crate::gpu::per_light::{PackedLights, PREVIEW_LIGHTS_MAX_BYTES};
 use crate::gpu::preview::{Layout, Lighting, NodeGpu, PerLightLighting, PreviewLighting};
-use crate::relight::frame::ArtworkFrame;
 use crate::relight::{per_light::per_light_grid, pipeline, Exposure, Method};
 use crate::rti::RtiFile;
 use crate::sampling::DirLight;
@@ -247,12 +246,9 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let method = settings.method;
     let per_light = method.is_per_light();
     let gpu_ok = Layout::of(rti).is_some();
-    // Per-light drawn by the GPU preview: the pipeline lights a one-pixel stand-in of the
-    // artwork (everything as for it, the CPU image one pixel), and each node's lights, as
-    // `relight` would have evaluated them, go to the preview.
+    // Per-light drawn by the GPU preview: the pipeline returns each node's lights, as the
+    // CPU kernel would evaluate them, and they go to the preview.
     let gpu_lights = per_light && gpu_ok && !job.cpu_image;
-    let stand_in = gpu_lights.then(|| per_light::stand_in(rti));
-    let lit_rti = stand_in.as_ref().unwrap_or(rti);
     let mut timings = Timings::default();
     let mut sides = Vec::new();
     let mut nodes = Vec::new();
@@ -264,30 +260,19 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
         let want = pipeline::Want {
-            image: !gpu_lights && (per_light || job.cpu_image || !gpu_ok || export.is_some()),
-            nodes: !per_light && gpu_ok,
+            image: export.is_some() || (!gpu_lights && (per_light || job.cpu_image || !gpu_ok)),
+            nodes: gpu_ok && (gpu_lights || !per_light),
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
         };
-        let mut lit = pipeline::light_preset(&base, preset.as_deref(), lit_rti, &settings, &want)
+        let mut lit = pipeline::light_preset(&base, preset.as_deref(), rti, &settings, &want)
             .map_err(|e| e.to_string())?;
         k_used = lit.k;
         timings.lighting += lit.timings;
-        // The stand-in's one-pixel image is no image of the artwork.
-        let mut relit = if gpu_lights { None } else { lit.relit.take() };
+        let relit = lit.relit.take();
         if gpu_lights {
-            let t = Instant::now();
-            let frame = ArtworkFrame::of(&lit.scene.artwork);
-            let grid =
-                per_light::node_lights(&lit.environments, &frame, &settings.relight_options())
-                    .map_err(|e| e.to_string())?;
-            if export.is_some() {
-                let linear = per_light_grid(rti, &grid.nodes, settings.encoding);
-                relit = Some(grid.relit(rti, linear, method));
-            }
-            timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
-            centre_ratios.push(grid.centre_ratio);
-            node_lights.extend(grid.nodes);
+            centre_ratios.push(lit.centre_ratio);
+            node_lights.extend(std::mem::take(&mut lit.node_lights));
         }
         let image = match &relit {
             Some(relit) => {
@@ -345,7 +330,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             for ((s, nodes), ratio) in
                 sides.iter_mut().zip(node_lights.chunks(per_side)).zip(&centre_ratios)
             {
-                let grid = per_light::GridLights {
+                let grid = crate::relight::NodeLights {
                     nodes: nodes.to_vec(),
                     centre_ratio: *ratio,
                     lights_per_node: 0,

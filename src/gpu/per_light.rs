@@ -16,16 +16,14 @@
 use std::borrow::Cow;
 use std::time::Instant;
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
 use super::preview::{artwork_buffers, view_block, Layout, ViewGpu, ViewState, MAX_TERMS};
 use super::relight::{read_back, GpuContext};
 use super::GpuError;
-use crate::color::luminance;
 use crate::relight::frame::ArtworkFrame;
-use crate::relight::{Environment, Method, Options, RelightError, Relit};
 use crate::rti::basis::Basis;
-use crate::rti::{Encoding, Hsh, Ptm, Rti};
+use crate::rti::{Encoding, Rti};
 
 /// One light as per-light takes it: (direction toward the light in the artwork frame,
 /// `rgb / E_c`, its illuminance at normal incidence over the capture's).
@@ -160,127 +158,6 @@ impl PackedLights {
     /// The buffer's bytes, little-endian.
     pub fn bytes(&self) -> Vec<u8> {
         self.data.iter().flatten().flat_map(|v| v.to_le_bytes()).collect()
-    }
-}
-
-/// The lights of a K × K grid of environments, as per-light evaluates them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GridLights {
-    /// Per node (rows from the top) its lights in the artwork frame, `rgb / E_c`.
-    pub nodes: Vec<Vec<NodeLight>>,
-    /// The artwork centre's illuminance over `E_c`: the centre node's for odd K, the
-    /// nodes' mean for even K (luminance).
-    pub centre_ratio: f64,
-    /// Lights sampled at the last node (before those behind are left out).
-    pub lights_per_node: usize,
-}
-
-impl GridLights {
-    /// The relit still of these lights with a linear image made from them (on the GPU by
-    /// [`PerLightRelighter::linear`], or by `per_light_grid`).
-    pub fn relit(&self, rti: &Rti, linear: Vec<f32>, method: Method) -> Relit {
-        Relit {
-            width: rti.width(),
-            height: rti.height(),
-            linear,
-            centre_ratio: self.centre_ratio,
-            lights_per_node: self.lights_per_node,
-            method,
-        }
-    }
-}
-
-/// The lights of each environment of a K × K grid (`envs.len()` = K², rows from the top)
-/// for `per-light` (sampled: `relight::lights_of`) or `reference` (every texel:
-/// `relight::texel_lights`; one environment), in the artwork frame turned by
-/// `opts.rotate_rad`, `rgb / E_c`: the lights `relight::relight` hands `per_light_grid`,
-/// and its centre ratio, without the CPU image.
-pub fn node_lights(
-    envs: &[Environment],
-    frame: &ArtworkFrame,
-    opts: &Options,
-) -> Result<GridLights, RelightError> {
-    let k = (envs.len() as f64).sqrt().round() as usize;
-    match opts.method {
-        Method::PerLight => {}
-        Method::Reference if k == 1 => {}
-        Method::Reference => {
-            return Err(RelightError::Unsupported(
-                "reference evaluates one environment: use a 1 × 1 grid".into(),
-            ))
-        }
-        m => {
-            return Err(RelightError::Unsupported(format!(
-                "{} has sums, not lights per pixel: the GPU's per-light path takes per-light \
-                 or reference",
-                m.name()
-            )))
-        }
-    }
-    // `relight::rotated_frame`: the map turned about world +Y is the frame turned back.
-    let frame = if opts.rotate_rad == 0.0 {
-        *frame
-    } else {
-        let inv = DMat3::from_rotation_y(-opts.rotate_rad);
-        ArtworkFrame { right: inv * frame.right, up: inv * frame.up, normal: inv * frame.normal }
-    };
-    let mut nodes = Vec::with_capacity(envs.len());
-    let mut ratios = Vec::with_capacity(envs.len());
-    let mut count = 0;
-    for env in envs {
-        let lights = if opts.method == Method::Reference {
-            match env {
-                Environment::Map(m) => crate::relight::texel_lights(m, frame.normal),
-                Environment::Lights(_) => {
-                    return Err(RelightError::Unsupported(
-                        "reference needs an environment map, not a light list".into(),
-                    ))
-                }
-            }
-        } else {
-            crate::relight::lights_of(env, frame.normal, opts)
-        };
-        count = lights.len();
-        let in_art: Vec<NodeLight> = lights
-            .iter()
-            .map(|l| (frame.to_artwork(l.direction), l.rgb / opts.capture_lux))
-            .collect();
-        ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
-        nodes.push(in_art);
-    }
-    let centre_ratio = if k % 2 == 1 {
-        ratios.get((k / 2) * k + k / 2).copied().unwrap_or(0.0)
-    } else {
-        ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
-    };
-    Ok(GridLights { nodes, centre_ratio, lights_per_node: count })
-}
-
-/// A 1 × 1 RTI of `rti`'s family, layout and basis: what a caller that makes the per-light
-/// image on the GPU hands `relight::pipeline::light_preset`, so that the pipeline resolves,
-/// rasterises, samples and measures as for `rti` but its CPU image costs one pixel (the
-/// image is then made from [`node_lights`] of the pipeline's environments).
-pub fn stand_in(rti: &Rti) -> Rti {
-    match rti {
-        Rti::Ptm(p) => Rti::Ptm(Ptm {
-            version: p.version,
-            format: p.format,
-            width: 1,
-            height: 1,
-            scale: p.scale,
-            bias: p.bias,
-            coeffs: vec![0; p.coeffs_per_pixel()],
-            rgb: if p.rgb.is_empty() { Vec::new() } else { vec![0; 3] },
-        }),
-        Rti::Hsh(h) => Rti::Hsh(Hsh {
-            width: 1,
-            height: 1,
-            terms: h.terms,
-            basis_type: h.basis_type,
-            scale: h.scale.clone(),
-            bias: h.bias.clone(),
-            data: vec![0; 3 * h.terms],
-        }),
     }
 }
 
@@ -556,6 +433,7 @@ pub(crate) fn per_light_frame_ms(
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use crate::rti::{Hsh, Ptm};
 
     fn ptm(format: crate::rti::PtmFormat) -> Rti {
         let n = if format == crate::rti::PtmFormat::Rgb { 18 } else { 6 };
@@ -636,21 +514,6 @@ mod tests {
             }
         }
         assert_eq!(get(1, 9), 0.0);
-    }
-
-    #[test]
-    fn stand_ins_keep_the_layout_and_basis() {
-        for f in
-            [crate::rti::PtmFormat::Lrgb, crate::rti::PtmFormat::Rgb, crate::rti::PtmFormat::Lum]
-        {
-            let rti = ptm(f);
-            let s = stand_in(&rti);
-            assert_eq!((s.width(), s.height(), s.basis()), (1, 1, rti.basis()));
-            assert_eq!(
-                Layout::of(&s).map(|l| (l.stride, l.has_rgb)),
-                Layout::of(&rti).map(|l| (l.stride, l.has_rgb))
-            );
-        }
     }
 
     /// The bench's frame timing on a tiny workload (the real one takes seconds on lavapipe).

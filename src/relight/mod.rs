@@ -379,44 +379,10 @@ pub fn relight(
 ) -> Result<Relit, RelightError> {
     let k = (envs.len() as f64).sqrt().round() as usize;
     debug_assert_eq!(k * k, envs.len());
-    let (w, h) = (rti.width(), rti.height());
-    let rframe = rotated_frame(frame, opts.rotate_rad);
-    let e_c = opts.capture_lux;
     match opts.method {
         Method::PerLight | Method::Reference => {
-            if opts.method == Method::Reference && k != 1 {
-                return Err(RelightError::Unsupported(
-                    "reference evaluates one environment: use a 1 × 1 grid".into(),
-                ));
-            }
-            let mut nodes = Vec::with_capacity(envs.len());
-            let mut ratios = Vec::with_capacity(envs.len());
-            let mut count = 0;
-            for env in envs {
-                let lights = if opts.method == Method::Reference {
-                    texel_lights(need_map(env, opts.method)?, rframe.normal)
-                } else {
-                    lights_of(env, rframe.normal, opts)
-                };
-                count = lights.len();
-                let in_art: Vec<(DVec3, DVec3)> =
-                    lights.iter().map(|l| (rframe.to_artwork(l.direction), l.rgb / e_c)).collect();
-                ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
-                nodes.push(in_art);
-            }
-            let centre_ratio = if k % 2 == 1 {
-                ratios[(k / 2) * k + k / 2]
-            } else {
-                ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
-            };
-            Ok(Relit {
-                width: w,
-                height: h,
-                linear: per_light::per_light_grid(rti, &nodes, opts.encoding),
-                centre_ratio,
-                lights_per_node: count,
-                method: opts.method,
-            })
+            let nl = per_light_nodes(rti, envs, frame, opts)?;
+            Ok(nl.relit(rti, per_light::per_light_grid(rti, &nl.nodes, opts.encoding), opts.method))
         }
         _ => {
             let mut nodes = Vec::with_capacity(envs.len());
@@ -429,6 +395,87 @@ pub fn relight(
             Ok(relit_from_grid(rti, &SumGrid { k, nodes }, count, opts))
         }
     }
+}
+
+/// Each grid node's lights for the per-light methods, as they are evaluated per pixel.
+#[derive(Debug, Clone, Default)]
+pub struct NodeLights {
+    /// Per node (K × K, rows from the top) its lights: `(direction in the artwork frame,
+    /// rgb / E_c)` ([`per_light::per_light_grid`]'s input).
+    pub nodes: Vec<Vec<(DVec3, DVec3)>>,
+    /// The artwork centre's illuminance over `E_c`: the centre node's for odd K, the mean
+    /// of the nodes for even K.
+    pub centre_ratio: f64,
+    /// Lights of the last node (sampled, merged), as [`Relit::lights_per_node`] counts.
+    pub lights_per_node: usize,
+}
+
+impl NodeLights {
+    /// The relit image of these lights with the linear image made from them (by
+    /// [`per_light::per_light_grid`] or on the GPU).
+    pub fn relit(&self, rti: &Rti, linear: Vec<f32>, method: Method) -> Relit {
+        Relit {
+            width: rti.width(),
+            height: rti.height(),
+            linear,
+            centre_ratio: self.centre_ratio,
+            lights_per_node: self.lights_per_node,
+            method,
+        }
+    }
+}
+
+/// The lights `per-light` (sampled at each node) or `reference` (every texel; one
+/// environment) evaluates per pixel for a K × K grid of environments (`envs.len()` = K²),
+/// in the artwork frame turned by `opts.rotate_rad`: what [`relight`] hands the CPU kernel
+/// and the GPU paths take instead.
+pub fn per_light_nodes(
+    rti: &Rti,
+    envs: &[Environment],
+    frame: &ArtworkFrame,
+    opts: &Options,
+) -> Result<NodeLights, RelightError> {
+    let k = (envs.len() as f64).sqrt().round() as usize;
+    match opts.method {
+        Method::PerLight => {}
+        Method::Reference if k == 1 => {}
+        Method::Reference => {
+            return Err(RelightError::Unsupported(
+                "reference evaluates one environment: use a 1 × 1 grid".into(),
+            ))
+        }
+        m => {
+            return Err(RelightError::Unsupported(format!(
+                "{} has sums, not lights evaluated per pixel",
+                m.name()
+            )))
+        }
+    }
+    let _ = rti;
+    let rframe = rotated_frame(frame, opts.rotate_rad);
+    let mut nodes = Vec::with_capacity(envs.len());
+    let mut ratios = Vec::with_capacity(envs.len());
+    let mut count = 0;
+    for env in envs {
+        let lights = if opts.method == Method::Reference {
+            texel_lights(need_map(env, opts.method)?, rframe.normal)
+        } else {
+            lights_of(env, rframe.normal, opts)
+        };
+        count = lights.len();
+        let in_art: Vec<(DVec3, DVec3)> = lights
+            .iter()
+            .map(|l| (rframe.to_artwork(l.direction), l.rgb / opts.capture_lux))
+            .collect();
+        ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
+        nodes.push(in_art);
+    }
+    let centre_ratio = if k % 2 == 1 {
+        ratios.get((k / 2) * k + k / 2).copied().unwrap_or(0.0)
+    } else {
+        ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
+    };
+    Ok(NodeLights { nodes, centre_ratio, lights_per_node: count })
 }
 
 /// The artwork centre's illuminance over `E_c` of a K × K grid of sums: the centre node's

@@ -273,7 +273,8 @@ impl Settings {
 pub struct Want {
     /// The relit image at the artwork's resolution ([`Lit::relit`]).
     pub image: bool,
-    /// Each grid node's sums ([`Lit::nodes`]; sum-based methods only).
+    /// Each grid node's sums ([`Lit::nodes`]; sum-based methods) or lights
+    /// ([`Lit::node_lights`]; per-light methods).
     pub nodes: bool,
     /// Lights sampled at the centre node: `Some(n)` for `n` median-cut lights merged at the
     /// settings' angle (thumbnails), `None` for the method's own (none for the methods that
@@ -329,6 +330,9 @@ pub struct Lit {
     pub relit: Option<Relit>,
     /// The sums of each node, when asked and the method has sums ([`Want::nodes`]).
     pub nodes: Vec<Sums>,
+    /// Each node's lights, when asked and the method evaluates lights per pixel
+    /// ([`Want::nodes`]; [`super::per_light_nodes`]): what the GPU paths draw.
+    pub node_lights: Vec<Vec<(DVec3, DVec3)>>,
     /// The artwork centre's illuminance by its environment over `E_c` (luminance).
     pub centre_ratio: f64,
     /// Lights sampled at the centre node ([`Want::centre_lights`]).
@@ -439,11 +443,21 @@ pub fn light_preset(
         }
         None => Vec::new(),
     };
+    let mut node_lights = Vec::new();
     let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
-        // The image is the only way to the centre's ratio here: made even if not wanted.
-        let relit = super::relight(rti, &environments, &frame, &opts)?;
-        let ratio = relit.centre_ratio;
-        (want.image.then_some(relit), ratio, Vec::new())
+        let nl = super::per_light_nodes(rti, &environments, &frame, &opts)?;
+        let relit = want.image.then(|| {
+            nl.relit(
+                rti,
+                super::per_light::per_light_grid(rti, &nl.nodes, opts.encoding),
+                opts.method,
+            )
+        });
+        let ratio = nl.centre_ratio;
+        if want.nodes {
+            node_lights = nl.nodes;
+        }
+        (relit, ratio, Vec::new())
     } else {
         let mut nodes = Vec::with_capacity(environments.len());
         let mut lights_per_node = 0;
@@ -476,6 +490,7 @@ pub fn light_preset(
         environments,
         relit,
         nodes,
+        node_lights,
         centre_ratio,
         centre_lights,
         centre_map_lux,

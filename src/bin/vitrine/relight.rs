@@ -132,21 +132,24 @@ fn relight_on_gpu(
     job: GpuJob<'_>,
 ) -> Result<(Relit, usize, String)> {
     use anyhow::anyhow;
-    use vitrine::gpu::per_light;
     use vitrine::gpu::{GpuContext, PerLightRelighter};
     let (grid, k, encoding, method) = match job {
         GpuJob::Scene { scene, preset, settings } => {
-            let stand_in = per_light::stand_in(&file.rti);
-            let want = Want { image: false, ..Want::default() };
-            let lit = pipeline::light_preset(scene, preset, &stand_in, settings, &want)?;
-            let frame = ArtworkFrame::of(&lit.scene.artwork);
-            let grid =
-                per_light::node_lights(&lit.environments, &frame, &settings.relight_options())?;
+            let want = Want { image: false, nodes: true, ..Want::default() };
+            let lit = pipeline::light_preset(scene, preset, &file.rti, settings, &want)?;
+            let grid = relight::NodeLights {
+                nodes: lit.node_lights,
+                centre_ratio: lit.centre_ratio,
+                lights_per_node: 0,
+            };
             (grid, lit.k, settings.encoding, settings.method)
         }
-        GpuJob::Environment { env, frame, opts } => {
-            (per_light::node_lights(&[env], &frame, opts)?, 1, opts.encoding, opts.method)
-        }
+        GpuJob::Environment { env, frame, opts } => (
+            relight::per_light_nodes(&file.rti, &[env], &frame, opts)?,
+            1,
+            opts.encoding,
+            opts.method,
+        ),
     };
     let one_line = |s: String| s.split_whitespace().collect::<Vec<_>>().join(" ");
     let ctx = GpuContext::new().map_err(|e| {
