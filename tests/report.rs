@@ -8,8 +8,9 @@ mod common;
 use glam::DVec3;
 use vitrine::envmap::LatLong;
 use vitrine::relight::frame::ArtworkFrame;
+use vitrine::relight::metrics::Reference;
 use vitrine::relight::{relight, Environment, Method, Options};
-use vitrine::report::{self, metrics::Reference, stiff, twin, Source, SourceKind};
+use vitrine::report::{self, stiff, twin, Source, SourceKind};
 use vitrine::rti::basis::ptm_basis;
 use vitrine::rti::{Encoding, Rti};
 

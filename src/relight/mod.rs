@@ -15,6 +15,7 @@ pub mod display;
 pub mod fast;
 pub mod frame;
 pub mod grid;
+pub mod metrics;
 pub mod per_light;
 pub mod pipeline;
 pub mod sums;

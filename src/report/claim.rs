@@ -5,12 +5,13 @@
 
 use glam::DVec3;
 
-use super::metrics::Reference;
-use super::sweep::{degrees, in_artwork, size_of, Env, Model, Prepared};
+use super::sweep::{degrees, size_of, Env, Model, Prepared};
 use super::{ClaimRow, HshDiagnosis, Normalisation, Row, INVISIBLE_DE};
 use crate::envmap::LatLong;
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::grid::{linear_image, SumGrid};
+use crate::relight::metrics::in_artwork;
+use crate::relight::metrics::Reference;
 use crate::relight::{self, Environment, Method, Options, RelightError};
 use crate::rti::{Encoding, Rti};
 

@@ -5,7 +5,7 @@
 //! method of [`crate::relight`] and its parameters, each compared with `reference` (every
 //! texel of the full-size map a light through `per-light`) on an evaluation grid of the
 //! artwork's pixels ([`subsample`]): relative RMSE and maximum in linear light, CIEDE2000
-//! on the display image at one exposure ([`metrics`]). Run times are medians of repeats
+//! on the display image at one exposure ([`crate::relight::metrics`]). Run times are medians of repeats
 //! ([`crate::stats::timed`]), light preparation (sampling, sums, rasterising for the grid)
 //! apart from the per-pixel work, which is measured per pixel and scaled to the whole
 //! artwork.
@@ -21,7 +21,6 @@
 //! `recommend` (the settings to use) and `skipped` (what a scene let the pipeline skip).
 
 mod claim;
-pub mod metrics;
 pub mod output;
 mod recommend;
 mod skipped;
@@ -36,15 +35,18 @@ use serde::Serialize;
 
 use crate::envmap::{rasterise, LatLong};
 use crate::relight::frame::ArtworkFrame;
+use crate::relight::metrics::{subsample, Errors};
 use crate::relight::pipeline::{self, PipelineError};
 use crate::rti::{Encoding, Rti};
 use crate::scene::model::SceneError;
 use crate::scene::Scene;
-use metrics::Errors;
 use sweep::{map_sizes, size_of, Env, Model};
 
+/// The image metrics, which live in [`crate::relight::metrics`] (the adaptive light count
+/// measures with them too); re-exported under their old path for `board`.
+pub use crate::relight::metrics;
 pub use crate::stats::timed;
-pub use sweep::{method_error, subsample};
+pub use sweep::method_error;
 
 /// Lights swept for `lights` and `per-light`.
 pub const LIGHT_COUNTS: [usize; 6] = [4, 16, 64, 256, 1024, 4096];

@@ -4,56 +4,18 @@
 
 use glam::DVec3;
 
-use super::metrics::{Errors, Reference};
 use super::{Row, GRID_MAP_HEIGHT, GRID_REFERENCE, LIGHT_COUNTS, MIN_ANGLES_DEG, MIN_MAP_WIDTH};
-use crate::color::luminance;
 use crate::envmap::{LatLong, RasterOptions};
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::grid::{linear_image, SumGrid};
+use crate::relight::metrics::{in_artwork, map_reference, subsample, Errors, Reference};
 use crate::relight::per_light::per_light_image;
 use crate::relight::pipeline;
 use crate::relight::{self, Environment, Method, Options, RelightError};
 use crate::rti::{Encoding, Rti};
-use crate::sampling::{self, DirLight};
+use crate::sampling;
 use crate::scene::Scene;
 use crate::stats::timed;
-
-/// Every `step`-th pixel of `rti` (rows and columns) as an RTI of its own, so that any
-/// method runs on it unchanged; `step` is chosen so the grid has about `side` pixels on its
-/// longer edge.
-pub fn subsample(rti: &Rti, side: usize) -> Rti {
-    let (w, h) = (rti.width(), rti.height());
-    let step = w.max(h).div_ceil(side.max(1)).max(1);
-    let xs: Vec<usize> = (0..w).step_by(step).map(|x| x + (step / 2).min(w - 1 - x)).collect();
-    let ys: Vec<usize> = (0..h).step_by(step).map(|y| y + (step / 2).min(h - 1 - y)).collect();
-    let pick = |bytes: &[u8], per: usize| -> Vec<u8> {
-        let mut out = Vec::with_capacity(xs.len() * ys.len() * per);
-        for &y in &ys {
-            for &x in &xs {
-                let i = (y * w + x) * per;
-                out.extend_from_slice(&bytes[i..i + per]);
-            }
-        }
-        out
-    };
-    match rti {
-        Rti::Ptm(p) => {
-            let mut q = p.clone();
-            q.width = xs.len();
-            q.height = ys.len();
-            q.coeffs = pick(&p.coeffs, p.coeffs_per_pixel());
-            q.rgb = if p.rgb.is_empty() { Vec::new() } else { pick(&p.rgb, 3) };
-            Rti::Ptm(q)
-        }
-        Rti::Hsh(hs) => {
-            let mut q = hs.clone();
-            q.width = xs.len();
-            q.height = ys.len();
-            q.data = pick(&hs.data, 3 * hs.terms);
-            Rti::Hsh(q)
-        }
-    }
-}
 
 /// What a method prepares before the per-pixel work.
 pub(super) enum Prepared {
@@ -85,23 +47,6 @@ impl Model<'_> {
     }
 }
 
-/// `reference` on a map: every texel a light through `per-light`, displayed at the
-/// exposure that shows its own centre at the capture's level (the display comparison's
-/// one exposure).
-fn reference(
-    rti: &Rti,
-    encoding: Encoding,
-    map: &LatLong,
-    frame: &ArtworkFrame,
-    e_c: f64,
-) -> Reference {
-    let lights = in_artwork(&relight::texel_lights(map, frame.normal), frame, e_c);
-    let ratio = illuminance_ratio(&lights);
-    let linear = per_light_image(rti, &lights, encoding);
-    let exposure = if ratio > 0.0 && ratio.is_finite() { 1.0 / ratio } else { 1.0 };
-    Reference::new(linear, exposure)
-}
-
 /// The error of `opts` (its method and settings) on one map against `reference` on the
 /// same map, over the report's evaluation grid of `side` pixels: the figure a report row
 /// gives for this setting under this map. Boards print it per panel.
@@ -113,23 +58,9 @@ pub fn method_error(
     side: usize,
 ) -> Result<Errors, RelightError> {
     let sub = subsample(rti, side);
-    let truth = reference(&sub, opts.encoding, map, frame, opts.capture_lux);
+    let truth = map_reference(&sub, opts.encoding, map, frame, opts.capture_lux);
     let relit = relight::relight(&sub, &[Environment::Map(map.clone())], frame, opts)?;
     Ok(truth.compare(&relit.linear))
-}
-
-/// Lights in the artwork frame, divided by `E_c`.
-pub(super) fn in_artwork(
-    lights: &[DirLight],
-    frame: &ArtworkFrame,
-    e_c: f64,
-) -> Vec<(DVec3, DVec3)> {
-    lights.iter().map(|l| (frame.to_artwork(l.direction), l.rgb / e_c)).collect()
-}
-
-/// The illuminance of artwork-frame lights over `E_c` (luminance).
-pub(super) fn illuminance_ratio(lights: &[(DVec3, DVec3)]) -> f64 {
-    luminance(lights.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum())
 }
 
 /// The map at every size from `base` down to [`MIN_MAP_WIDTH`] wide.
@@ -177,7 +108,8 @@ impl Env<'_> {
     /// `reference` for a model on a map: the image, its time and the exposure of the
     /// display comparison (the reference's own centre at the capture's level).
     pub(super) fn reference(&self, model: &Model, map: &LatLong) -> (Reference, f64) {
-        let (ms, r) = timed(1, || reference(model.rti, model.encoding, map, &self.frame, self.e_c));
+        let (ms, r) =
+            timed(1, || map_reference(model.rti, model.encoding, map, &self.frame, self.e_c));
         (r, ms)
     }
 

@@ -15,12 +15,12 @@ use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::metrics::Reference;
-use super::sweep::{illuminance_ratio, in_artwork};
 use super::SynthRow;
 use crate::envmap::LatLong;
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::grid::{linear_image, SumGrid};
+use crate::relight::metrics::Reference;
+use crate::relight::metrics::{illuminance_ratio, in_artwork};
 use crate::relight::per_light::per_light_image;
 use crate::relight::{self, Environment, Method, Options, RelightError};
 use crate::rti::capture::Capture;

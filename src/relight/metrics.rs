@@ -1,13 +1,20 @@
 //! How far one relit image is from another: in linear light (relative RMSE, maximum) and
 //! as the eye sees the display image (CIEDE2000 through `palette`, brightness and colour
-//! shift in CIELAB).
+//! shift in CIELAB), on an evaluation grid of the artwork's pixels ([`subsample`]).
 
 use palette::color_difference::Ciede2000;
 use palette::{IntoColor, Lab, Srgb};
 use serde::Serialize;
 
+use glam::DVec3;
+
+use super::display::display_from_linear;
+use super::frame::ArtworkFrame;
+use super::per_light::per_light_image;
 use crate::color::luminance;
-use crate::relight::display::display_from_linear;
+use crate::envmap::LatLong;
+use crate::rti::{Encoding, Rti};
+use crate::sampling::DirLight;
 pub use crate::stats::quantile;
 
 /// A reference image prepared once for many comparisons.
@@ -68,6 +75,21 @@ impl Reference {
         Self { linear, exposure, lab, sum_sq, peak, luminance_sum }
     }
 
+    /// CIEDE2000 of every pixel of `image` (linear RGB, the reference's size) against the
+    /// reference, both displayed at the reference's exposure, in pixel order; `None` for an
+    /// image of another size or with a non-finite value.
+    pub fn delta_e(&self, image: &[f32]) -> Option<Vec<f64>> {
+        if image.len() != self.linear.len() || !image.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        Some(self.delta_e_of(&lab_of_display(&display_from_linear(image, self.exposure))))
+    }
+
+    /// CIEDE2000 of display pixels (CIELAB) against the reference's.
+    fn delta_e_of(&self, lab: &[Lab]) -> Vec<f64> {
+        lab.iter().zip(&self.lab).map(|(a, b)| a.difference(*b) as f64).collect()
+    }
+
     /// The errors of `image` (linear RGB, the reference's size) against the reference, both
     /// displayed at the reference's exposure for the CIELAB figures. An image of another
     /// size or with a non-finite value gives `finite: false` and zeros.
@@ -83,8 +105,7 @@ impl Reference {
             max = max.max(d);
         }
         let lab = lab_of_display(&display_from_linear(image, self.exposure));
-        let mut de: Vec<f64> =
-            lab.iter().zip(&self.lab).map(|(a, b)| a.difference(*b) as f64).collect();
+        let mut de = self.delta_e_of(&lab);
         let n = de.len().max(1) as f64;
         let de_mean = de.iter().sum::<f64>() / n;
         let (da, db) = lab.iter().zip(&self.lab).fold((0.0, 0.0), |(sa, sb), (a, b)| {
@@ -100,6 +121,72 @@ impl Reference {
             da: da / n,
             db: db / n,
             finite,
+        }
+    }
+}
+
+/// `reference` on a map over `rti`'s pixels: every texel a light
+/// ([`super::texel_lights`]) through `per-light`, displayed at the exposure that shows its
+/// own centre at the capture's level (`1 / ` its [`illuminance_ratio`]; the one exposure
+/// every image compared with it is displayed at).
+pub fn map_reference(
+    rti: &Rti,
+    encoding: Encoding,
+    map: &LatLong,
+    frame: &ArtworkFrame,
+    e_c: f64,
+) -> Reference {
+    let lights = in_artwork(&super::texel_lights(map, frame.normal), frame, e_c);
+    let ratio = illuminance_ratio(&lights);
+    let linear = per_light_image(rti, &lights, encoding);
+    let exposure = if ratio > 0.0 && ratio.is_finite() { 1.0 / ratio } else { 1.0 };
+    Reference::new(linear, exposure)
+}
+
+/// Lights in the artwork frame, divided by `E_c`: what `per-light` takes.
+pub fn in_artwork(lights: &[DirLight], frame: &ArtworkFrame, e_c: f64) -> Vec<(DVec3, DVec3)> {
+    lights.iter().map(|l| (frame.to_artwork(l.direction), l.rgb / e_c)).collect()
+}
+
+/// The illuminance of artwork-frame lights over `E_c` (luminance; lights behind the
+/// artwork give none).
+pub fn illuminance_ratio(lights: &[(DVec3, DVec3)]) -> f64 {
+    luminance(lights.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum())
+}
+
+/// Every `step`-th pixel of `rti` (rows and columns) as an RTI of its own, so that any
+/// method runs on it unchanged; `step` is chosen so the grid has about `side` pixels on its
+/// longer edge.
+pub fn subsample(rti: &Rti, side: usize) -> Rti {
+    let (w, h) = (rti.width(), rti.height());
+    let step = w.max(h).div_ceil(side.max(1)).max(1);
+    let xs: Vec<usize> = (0..w).step_by(step).map(|x| x + (step / 2).min(w - 1 - x)).collect();
+    let ys: Vec<usize> = (0..h).step_by(step).map(|y| y + (step / 2).min(h - 1 - y)).collect();
+    let pick = |bytes: &[u8], per: usize| -> Vec<u8> {
+        let mut out = Vec::with_capacity(xs.len() * ys.len() * per);
+        for &y in &ys {
+            for &x in &xs {
+                let i = (y * w + x) * per;
+                out.extend_from_slice(&bytes[i..i + per]);
+            }
+        }
+        out
+    };
+    match rti {
+        Rti::Ptm(p) => {
+            let mut q = p.clone();
+            q.width = xs.len();
+            q.height = ys.len();
+            q.coeffs = pick(&p.coeffs, p.coeffs_per_pixel());
+            q.rgb = if p.rgb.is_empty() { Vec::new() } else { pick(&p.rgb, 3) };
+            Rti::Ptm(q)
+        }
+        Rti::Hsh(hs) => {
+            let mut q = hs.clone();
+            q.width = xs.len();
+            q.height = ys.len();
+            q.data = pick(&hs.data, 3 * hs.terms);
+            Rti::Hsh(q)
         }
     }
 }
