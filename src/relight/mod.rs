@@ -11,6 +11,7 @@
 //! `hsh-direct` (the paper's HSH pipeline and its exact variant), `reference` (every
 //! texel a light through `per-light`).
 
+pub mod adaptive;
 pub mod display;
 pub mod fast;
 pub mod frame;
@@ -132,7 +133,8 @@ pub enum Environment {
 pub struct Options {
     /// The method.
     pub method: Method,
-    /// Lights sampled for `lights` and `per-light` from a map.
+    /// Lights sampled for `lights` and `per-light` from a map (the most, where
+    /// [`Options::auto_de95`] chooses the count).
     pub count: usize,
     /// How lights are sampled from a map (median cut or SIS).
     pub sampler: sampling::Method,
@@ -146,11 +148,15 @@ pub struct Options {
     pub rotate_rad: f64,
     /// Bands of the SH projection for `hsh-sh` (the paper's 3; up to 8).
     pub sh_order: usize,
+    /// `Some(budget)`: `per-light` samples as few lights as keep its ΔE95 against
+    /// `reference` within `budget` under each map ([`adaptive::choose`]; `count` is the
+    /// most), e.g. [`adaptive::DEFAULT_BUDGET_DE95`]; `None`: always `count`.
+    pub auto_de95: Option<f64>,
 }
 
 impl Options {
-    /// `method` with the paper's defaults: 256 median-cut lights, no merge, no turn, SH of
-    /// order 3.
+    /// `method` with the paper's defaults: 256 median-cut lights (a fixed count), no merge,
+    /// no turn, SH of order 3.
     pub fn new(method: Method, encoding: Encoding, capture_lux: f64) -> Self {
         Self {
             method,
@@ -161,6 +167,7 @@ impl Options {
             capture_lux,
             rotate_rad: 0.0,
             sh_order: 3,
+            auto_de95: None,
         }
     }
 }
@@ -239,6 +246,24 @@ pub fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLig
         Environment::Map(m) => {
             sampling::sample(m, opts.sampler, opts.count, opts.min_angle_rad, normal).lights
         }
+    }
+}
+
+/// The lights `rti` is lit with under `env` (the artwork's `frame`, turned as `opts`
+/// turns the environment): for `per-light` under a map with [`Options::auto_de95`] set, the
+/// count [`adaptive::choose`] finds within the budget (`lights.len()` is what it chose,
+/// after any merge); else [`lights_of`].
+pub fn lights_for(
+    rti: &Rti,
+    env: &Environment,
+    frame: &ArtworkFrame,
+    opts: &Options,
+) -> Vec<DirLight> {
+    match (opts.method, opts.auto_de95, env) {
+        (Method::PerLight, Some(budget), Environment::Map(map)) => {
+            adaptive::choose(rti, map, frame, opts, budget).lights
+        }
+        _ => lights_of(env, rotated_frame(frame, opts.rotate_rad).normal, opts),
     }
 }
 
@@ -397,7 +422,7 @@ pub fn relight(
                 let lights = if opts.method == Method::Reference {
                     texel_lights(need_map(env, opts.method)?, rframe.normal)
                 } else {
-                    lights_of(env, rframe.normal, opts)
+                    lights_for(rti, env, frame, opts)
                 };
                 count = lights.len();
                 let in_art: Vec<(DVec3, DVec3)> =

@@ -206,6 +206,7 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64)> {
         capture_lux: e_c,
         rotate_rad: a.rotate.unwrap_or(0.0).to_radians(),
         sh_order: a.sh_order as usize,
+        auto_de95: None,
     };
     Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c))
 }
