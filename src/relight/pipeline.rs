@@ -79,8 +79,13 @@ pub struct Overrides {
     pub map_height: Option<usize>,
     /// The one bounce off the room's surfaces (default on).
     pub bounce: Option<bool>,
-    /// Lights sampled for `lights` and `per-light` (default [`DEFAULT_LIGHT_COUNT`]).
+    /// Lights sampled for `lights` and `per-light` (default [`DEFAULT_LIGHT_COUNT`]; the
+    /// most, where the count is chosen).
     pub count: Option<usize>,
+    /// Whether `per-light` chooses its light count per environment: `Some(Some(budget))`
+    /// within a ΔE95 budget in [`super::adaptive::BUDGETS_DE95`]
+    /// ([`super::adaptive::choose`]), `Some(None)` always `count` (default: always `count`).
+    pub auto_de95: Option<Option<f64>>,
     /// How lights are sampled (default median cut).
     pub sampler: Option<sampling::Method>,
     /// SH bands for `hsh-sh` (default [`DEFAULT_SH_ORDER`]).
@@ -107,8 +112,11 @@ pub struct Settings {
     pub map_height: usize,
     /// The one bounce off the room's surfaces.
     pub bounce: bool,
-    /// Lights sampled for `lights` and `per-light`.
+    /// Lights sampled for `lights` and `per-light` (the most, where `auto_de95` is set).
     pub count: usize,
+    /// `per-light`'s ΔE95 budget where it chooses its light count per environment
+    /// ([`Options::auto_de95`]); `None`: always `count`.
+    pub auto_de95: Option<f64>,
     /// How lights are sampled.
     pub sampler: sampling::Method,
     /// SH bands for `hsh-sh`.
@@ -194,6 +202,18 @@ impl Settings {
             Some(l) => return Err(setting(format!("capture illuminance {l} lx must be positive"))),
             None => 1.0,
         };
+        let auto_de95 = match ov.auto_de95.flatten() {
+            Some(b) if super::adaptive::BUDGETS_DE95.contains(&b) => Some(b),
+            Some(b) => {
+                let r = super::adaptive::BUDGETS_DE95;
+                return Err(setting(format!(
+                    "the ΔE95 budget {b} is outside {}..={}",
+                    r.start(),
+                    r.end()
+                )));
+            }
+            None => None,
+        };
         let exposure = ov.exposure.unwrap_or(Exposure::Auto { ev: 0.0 });
         match exposure {
             Exposure::Lux(l) if !(l.is_finite() && l > 0.0) => {
@@ -224,6 +244,7 @@ impl Settings {
                 ov.count.unwrap_or(DEFAULT_LIGHT_COUNT),
                 &LIGHT_COUNTS,
             )?,
+            auto_de95,
             sampler: ov.sampler.unwrap_or(sampling::Method::MedianCut),
             sh_order: in_range(
                 scene,
@@ -249,6 +270,7 @@ impl Settings {
             capture_lux: self.capture_lux,
             rotate_rad: 0.0,
             sh_order: self.sh_order,
+            auto_de95: self.auto_de95,
         }
     }
 

@@ -10,6 +10,7 @@ use clap::builder::{PossibleValue, TypedValueParser};
 use glam::{DVec3, Vec3};
 use vitrine::choice::Choice;
 use vitrine::limits;
+use vitrine::relight::adaptive;
 use vitrine::relight::pipeline::{self, Overrides};
 use vitrine::rti::Encoding;
 
@@ -80,6 +81,35 @@ pub fn env_grid(s: &str) -> Result<usize, String> {
 /// A number of lights to sample.
 pub fn light_count(s: &str) -> Result<usize, String> {
     in_range(s, &pipeline::LIGHT_COUNTS, "the number of lights")
+}
+
+/// `--count`: a number of lights, or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LightCount {
+    /// Always this many.
+    Fixed(usize),
+    /// As few as keep `per-light` within its ΔE95 budget under each environment.
+    Auto,
+}
+
+/// `auto`, or a number of lights to sample.
+pub fn light_count_or_auto(s: &str) -> Result<LightCount, String> {
+    if s.trim().eq_ignore_ascii_case("auto") {
+        return Ok(LightCount::Auto);
+    }
+    in_range(s, &pipeline::LIGHT_COUNTS, "the number of lights (or auto)").map(LightCount::Fixed)
+}
+
+/// A ΔE95 budget in [`adaptive::BUDGETS_DE95`].
+pub fn budget_de95(s: &str) -> Result<f64, String> {
+    let r = adaptive::BUDGETS_DE95;
+    finite(s).ok().filter(|v| r.contains(v)).ok_or_else(|| {
+        format!(
+            "'{s}': give a ΔE95 budget from {} to {} (1 is just noticeable)",
+            r.start(),
+            r.end()
+        )
+    })
 }
 
 /// A finite number.
@@ -228,9 +258,16 @@ pub struct LightingArgs {
     /// moments for PTMs and hsh-direct for HSH; lights for a light list).
     #[arg(long, value_parser = choice::<vitrine::relight::Method>())]
     pub method: Option<vitrine::relight::Method>,
-    /// Lights to sample for the lights and per-light methods.
-    #[arg(long, default_value_t = pipeline::DEFAULT_LIGHT_COUNT, value_parser = light_count)]
-    pub count: usize,
+    /// Lights to sample for the lights and per-light methods [default: 256], or `auto`:
+    /// per-light samples as few (a power of two from 4, at most 1024) as keep its ΔE95
+    /// against reference within --budget under each environment, estimated on 8 × 8
+    /// pixels of the artwork.
+    #[arg(long, value_name = "N|auto", value_parser = light_count_or_auto)]
+    pub count: Option<LightCount>,
+    /// The ΔE95 budget of --count auto (CIEDE2000, 95th percentile; 1 is just noticeable)
+    /// [default: 0.75]. With a number for --count, that number is the most lights.
+    #[arg(long, value_name = "DE95", value_parser = budget_de95)]
+    pub budget: Option<f64>,
     /// How lights are sampled from a map.
     #[arg(long, default_value = "median-cut", value_parser = choice::<vitrine::sampling::Method>())]
     pub sampler: vitrine::sampling::Method,
@@ -255,6 +292,26 @@ pub struct LightingArgs {
 }
 
 impl LightingArgs {
+    /// Lights to sample: the number given, the default, or the most `auto` samples.
+    pub fn count(&self) -> usize {
+        match self.count {
+            Some(LightCount::Fixed(n)) => n,
+            Some(LightCount::Auto) => adaptive::DEFAULT_MAX_COUNT,
+            None if self.budget.is_some() => adaptive::DEFAULT_MAX_COUNT,
+            None => pipeline::DEFAULT_LIGHT_COUNT,
+        }
+    }
+
+    /// The ΔE95 budget per-light's count is chosen within (`--count auto` or `--budget`),
+    /// or `None` for a fixed count.
+    pub fn auto_de95(&self) -> Option<f64> {
+        match (self.count, self.budget) {
+            (Some(LightCount::Auto), b) => Some(b.unwrap_or(adaptive::DEFAULT_BUDGET_DE95)),
+            (_, Some(b)) => Some(b),
+            (_, None) => None,
+        }
+    }
+
     /// These flags as the pipeline's overrides.
     pub fn overrides(&self) -> Overrides {
         Overrides {
@@ -264,7 +321,8 @@ impl LightingArgs {
             env_grid: self.env_grid,
             map_height: Some(self.map_height),
             bounce: Some(!self.no_bounce),
-            count: Some(self.count),
+            count: Some(self.count()),
+            auto_de95: Some(self.auto_de95()),
             sampler: Some(self.sampler),
             ..Overrides::default()
         }
