@@ -22,11 +22,15 @@
 //! every bundled preset, a sun 10³ and 10⁵ times its sky and the three glTF rooms of
 //! `atteneder_Lights`, at map heights 64 and 128, with and without the 3° merge, for
 //! budgets 0.5 to 2: no choice was over its budget on the report's 32-pixel grid (the 95th
-//! percentile alone, without the margin, was over in up to 4 of 69 cases).
+//! percentile of the grid without the margin was over a budget of 0.75 in 6 to 8 of the 69
+//! cases).
 //!
 //! **Where no candidate is within the budget** (the merge at the capture light's width
-//! leaves ΔE95 0.8 under some probes whatever N), the candidate with the least estimate is
-//! chosen and [`Choice::within_budget`] says so.
+//! leaves ΔE95 0.8 under some probes whatever N), the most lights among the candidates whose
+//! estimate is within [`SAFETY_MARGIN_DE`] of the least are taken (closer than that the
+//! estimates are noise, and there more lights were measured no worse: uffizi's least
+//! estimate, at 128 lights, was ΔE95 0.88 against 0.76 at 512), and
+//! [`Choice::within_budget`] says so.
 //!
 //! **The cost** is the reference on the grid, `texels × 4 × 64` light-pixel evaluations
 //! through [`super::per_light::per_light_image`] (about 24 000 texel lights at map height
@@ -95,7 +99,7 @@ pub struct Choice {
     /// The estimate at the chosen count ([`Trial::de`]).
     pub estimate_de: f64,
     /// Whether the estimate is within the budget by [`SAFETY_MARGIN_DE`]; false where no
-    /// candidate up to the maximum was, and the least estimate was taken.
+    /// candidate up to the maximum was (see the module's docs for what is taken then).
     pub within_budget: bool,
     /// Every candidate tried, in order.
     pub trials: Vec<Trial>,
@@ -133,8 +137,8 @@ pub fn choose(
     let grid = subsample(rti, ESTIMATE_SIDE);
     let truth = map_reference(&grid, opts.encoding, map, &frame, opts.capture_lux);
     let mut trials = Vec::new();
-    let mut best: Option<(f64, usize, Vec<DirLight>)> = None;
-    let mut chosen = None;
+    let mut sampled = Vec::new();
+    let mut within_budget = false;
     for count in candidates(opts.count) {
         let lights =
             sampling::sample(map, opts.sampler, count, opts.min_angle_rad, frame.normal).lights;
@@ -145,16 +149,23 @@ pub fn choose(
             .delta_e(&image)
             .map_or(f64::INFINITY, |mut de| quantile(&mut de, ESTIMATE_QUANTILE));
         trials.push(Trial { count, lights: lights.len(), de });
+        sampled.push(lights);
         if de + SAFETY_MARGIN_DE <= budget_de95 {
-            chosen = Some((de, count, lights));
+            within_budget = true;
             break;
         }
-        if best.as_ref().is_none_or(|b| de < b.0) {
-            best = Some((de, count, lights));
-        }
     }
-    let within_budget = chosen.is_some();
-    let (estimate_de, count, lights) = chosen.or(best).unwrap_or((f64::INFINITY, 0, Vec::new()));
+    // Within the budget: the last tried. Else the most lights among those whose estimate is
+    // within the margin of the least: nearer than that the estimates are noise, and where
+    // they are, more lights were measured no worse.
+    let pick = if within_budget {
+        trials.len() - 1
+    } else {
+        let least = trials.iter().map(|t| t.de).fold(f64::INFINITY, f64::min);
+        trials.iter().rposition(|t| t.de <= least + SAFETY_MARGIN_DE).unwrap_or(trials.len() - 1)
+    };
+    let Trial { count, de: estimate_de, .. } = trials[pick];
+    let lights = sampled.swap_remove(pick);
     Choice {
         count,
         lights,
@@ -241,11 +252,14 @@ mod tests {
         let behind = LatLong::from_fn(32, 16, |d| DVec3::splat(if d.z > 0.5 { 1.0 } else { 0.0 }));
         let c = choose(&rti, &behind, &frame(), &opts, DEFAULT_BUDGET_DE95);
         assert!(c.within_budget && c.count == MIN_COUNT, "{c:?}");
-        // A budget below the margin: none is within; the least estimate is taken.
+        // A budget below the margin: none is within; every candidate is tried, and the most
+        // lights within the margin of the least estimate are taken.
         let c = choose(&rti, &sky_with_sun(1e3), &frame(), &opts, 0.05);
         assert!(!c.within_budget, "{c:?}");
+        assert_eq!(c.trials.len(), candidates(64).len());
         let least = c.trials.iter().map(|t| t.de).fold(f64::INFINITY, f64::min);
-        assert_eq!(c.estimate_de, least);
+        assert!(c.estimate_de <= least + SAFETY_MARGIN_DE, "{c:?}");
+        assert!(c.trials.iter().all(|t| t.count <= c.count || t.de > least + SAFETY_MARGIN_DE));
         assert!(c.trials.iter().any(|t| t.count == c.count && t.lights == c.lights.len()));
     }
 }
