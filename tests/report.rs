@@ -265,8 +265,31 @@ fn a_report_writes_its_tables_plots_and_summary() {
     assert!(coloured > 1000, "{coloured}");
     let svg = std::fs::read_to_string(dir.path().join("plots/gallery.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("moments"));
+    // The adaptive light count: one row per budget under every environment, its count the
+    // choice's, its preparation the choice's time at least; the summary sets it beside the
+    // fixed counts.
+    for e in &rep.environments {
+        assert_eq!(e.auto.len(), report::AUTO_BUDGETS_DE95.len(), "{}", e.name);
+        for a in &e.auto {
+            let setting = format!("auto ΔE95≤{}", a.budget_de95);
+            let row = e.rows.iter().find(|r| r.setting == setting).unwrap();
+            assert_eq!((row.curve.as_str(), row.method), ("per-light (auto)", "per-light"));
+            assert_eq!((row.lights, row.errors.de95), (a.lights, a.de95));
+            assert!(row.prep_ms > 0.0 && a.choice_ms > 0.0, "{a:?}");
+        }
+    }
+    // The live pick says whether it is invisible under every environment.
+    assert!(rep.live.why.contains("invisible"), "{}", rep.live.why);
     let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    for needle in ["default to", "HSH claim", "Model error", "leave out", "gallery"] {
+    for needle in [
+        "default to",
+        "HSH claim",
+        "Model error",
+        "leave out",
+        "gallery",
+        "adaptive light count",
+        "smallest fixed N invisible",
+    ] {
         assert!(md.contains(needle), "{needle}");
     }
     let json: serde_json::Value =

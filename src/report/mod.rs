@@ -48,8 +48,12 @@ pub use crate::relight::metrics;
 pub use crate::stats::timed;
 pub use sweep::method_error;
 
-/// Lights swept for `lights` and `per-light`.
-pub const LIGHT_COUNTS: [usize; 6] = [4, 16, 64, 256, 1024, 4096];
+/// Lights swept for `lights` and `per-light` (512: broad probes are invisible between
+/// 256 and 1024).
+pub const LIGHT_COUNTS: [usize; 7] = [4, 16, 64, 256, 512, 1024, 4096];
+/// Budgets the adaptive light count is swept at (ΔE95): the `--count auto` default and a
+/// strict one on the display's quantisation.
+pub const AUTO_BUDGETS_DE95: [f64; 2] = [crate::relight::adaptive::DEFAULT_BUDGET_DE95, 0.5];
 /// Merge angles swept for `lights` at 256 (degrees; 0 is in the light-count sweep).
 pub const MIN_ANGLES_DEG: [f64; 4] = [2.0, 5.0, 10.0, 20.0];
 /// The smallest map width swept, texels.
@@ -206,6 +210,25 @@ pub struct Row {
     pub errors: Errors,
 }
 
+/// What the adaptive light count chose under one environment at one budget.
+#[derive(Debug, Clone, Serialize)]
+pub struct AutoChoice {
+    /// The budget (ΔE95).
+    pub budget_de95: f64,
+    /// Lights asked of the sampler.
+    pub count: usize,
+    /// Lights it gave (the row's `lights`).
+    pub lights: usize,
+    /// The choice's own estimate (ΔE00 at the 97.5th percentile of its 8 × 8 grid).
+    pub estimate_de: f64,
+    /// Whether the estimate was within the budget (else the least estimate was taken).
+    pub within_budget: bool,
+    /// The choice's time, milliseconds (part of the row's `prep_ms`).
+    pub choice_ms: f64,
+    /// The row's measured ΔE95 against `reference` on the evaluation grid.
+    pub de95: f64,
+}
+
 /// The paper's HSH claim under one environment: each row against its own model's
 /// reference.
 #[derive(Debug, Clone, Serialize)]
@@ -301,6 +324,8 @@ pub struct EnvReport {
     /// The fastest of the artwork's settings with ΔE95 below [`INVISIBLE_DE`], as
     /// `method setting`.
     pub fastest_invisible: Option<String>,
+    /// The adaptive light count at each budget of [`AUTO_BUDGETS_DE95`].
+    pub auto: Vec<AutoChoice>,
     /// The HSH claim's rows.
     pub claim: Vec<ClaimRow>,
     /// Where the HSH error comes from.
@@ -391,7 +416,13 @@ fn machine() -> String {
 /// Settings per environment, for the progress bar.
 fn steps_of(src: &Source, sizes: usize, grids: usize) -> usize {
     // The artwork's full sweep, the twin's family sweep, the grid, four more ticks.
-    let full = sizes + 3 + 2 * LIGHT_COUNTS.len() + MIN_ANGLES_DEG.len() + 1 + LIGHT_COUNTS.len();
+    let full = sizes
+        + 3
+        + 2 * LIGHT_COUNTS.len()
+        + MIN_ANGLES_DEG.len()
+        + 1
+        + LIGHT_COUNTS.len()
+        + AUTO_BUDGETS_DE95.len();
     let twin = sizes + 3;
     let grid = match src.kind {
         SourceKind::Scene(_) => grids + 1,
@@ -447,10 +478,11 @@ pub fn run(
                 (map, ArtworkFrame::of(a), st.capture_lux, a.capture_angular_width_rad, Some(s))
             }
         };
-        let art = Model { name: art_name, rti: &sub, encoding: encoding_here, full_px };
+        let art = Model { name: art_name, rti: &sub, full: rti, encoding: encoding_here, full_px };
         let other = Model {
             name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
             rti: &twin_rti,
+            full: &twin_rti,
             encoding: encoding_here,
             full_px,
         };
@@ -476,6 +508,8 @@ pub fn run(
         let (art_ref, reference_ms) = env.reference(&art, &env.base);
         let (other_ref, _) = env.reference(&other, &env.base);
         let mut rows = sweep::method_sweep(&env, &art, &art_ref, true, &mut tick)?;
+        let (auto_rows, auto) = sweep::auto_sweep(&env, &art, &art_ref, &mut tick)?;
+        rows.extend(auto_rows);
         rows.extend(sweep::method_sweep(&env, &other, &other_ref, false, &mut tick)?);
         if let Some(scene) = scene {
             rows.extend(sweep::grid_sweep(&env, &art, scene, &opts.grids, &mut tick)?);
@@ -504,6 +538,7 @@ pub fn run(
             reference_ms,
             rows,
             fastest_invisible,
+            auto,
             claim,
             hsh: Some(diagnosis),
             synthetic,

@@ -301,6 +301,88 @@ pub fn plain_words(report: &Report) -> String {
     )
 }
 
+/// The asked count of a fixed `per-light` row (`N=256, median cut`).
+fn asked_count(r: &Row) -> Option<usize> {
+    r.setting.strip_prefix("N=")?.split(',').next()?.trim().parse().ok()
+}
+
+/// A fixed count and its ΔE95 as the adaptive table gives them: `256 (0.48)`.
+fn fixed_cell(r: Option<&Row>) -> String {
+    r.map_or("none".into(), |r| {
+        format!("{} ({})", asked_count(r).map_or("?".into(), |n| n.to_string()), f2(r.errors.de95))
+    })
+}
+
+/// The adaptive light count against the fixed-N sweep, environment by environment: the
+/// count each budget chose and its measured ΔE95 beside the smallest fixed count that was
+/// invisible there and the smallest within the budget.
+pub fn auto_section(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## The adaptive light count (`--count auto`)\n");
+    let _ = writeln!(
+        s,
+        "`per-light` chose its light count per environment (powers of two from {} up to {}): \
+         the smallest whose ΔE00 at the 97.5th percentile of an {side} × {side} grid of the \
+         artwork, against `reference` itself, is within the budget by {:.2}. Its ΔE95 here is \
+         measured on the evaluation grid, as every row's; the fixed counts are the `per-light` \
+         sweep's (median cut, no merge).\n",
+        crate::relight::adaptive::MIN_COUNT,
+        crate::relight::adaptive::DEFAULT_MAX_COUNT,
+        crate::relight::adaptive::SAFETY_MARGIN_DE,
+        side = crate::relight::adaptive::ESTIMATE_SIDE,
+    );
+    let _ = writeln!(
+        s,
+        "| environment | budget | lights chosen | its ΔE95 | within (measured / estimated) | choice ms | smallest fixed N invisible (ΔE95) | smallest fixed N within the budget (ΔE95) |\n|---|---|---|---|---|---|---|---|"
+    );
+    let yes = |b: bool| if b { "yes" } else { "**no**" };
+    for e in &report.environments {
+        let fixed: Vec<&Row> = e
+            .rows
+            .iter()
+            .filter(|r| r.model == report.artwork_model && r.curve == "per-light")
+            .collect();
+        let invisible = fixed.iter().copied().find(|r| r.errors.de95 < INVISIBLE_DE);
+        for a in &e.auto {
+            let within = fixed.iter().copied().find(|r| r.errors.de95 <= a.budget_de95);
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} ({} asked) | {} | {} / {} | {:.1} | {} | {} |",
+                e.name,
+                a.budget_de95,
+                a.lights,
+                a.count,
+                f2(a.de95),
+                yes(a.de95 <= a.budget_de95),
+                yes(a.within_budget),
+                a.choice_ms,
+                fixed_cell(invisible),
+                fixed_cell(within)
+            );
+        }
+    }
+    for budget in super::AUTO_BUDGETS_DE95 {
+        let autos: Vec<&super::AutoChoice> = report
+            .environments
+            .iter()
+            .flat_map(|e| e.auto.iter().filter(|a| a.budget_de95 == budget))
+            .collect();
+        let n = autos.len();
+        let measured = autos.iter().filter(|a| a.de95 <= budget).count();
+        let estimated = autos.iter().filter(|a| a.within_budget).count();
+        let over = autos.iter().filter(|a| a.within_budget && a.de95 > budget).count();
+        let (lo, hi) =
+            autos.iter().fold((usize::MAX, 0), |(lo, hi), a| (lo.min(a.lights), hi.max(a.lights)));
+        let _ = writeln!(
+            s,
+            "\n- Budget {budget}: the choice expected to be within it under {estimated} of {n} environments and was under {measured} (over it where it expected to be within: {over}); {} to {} lights.",
+            if n == 0 { 0 } else { lo },
+            hi
+        );
+    }
+    s
+}
+
 /// The markdown summary.
 pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let mut s = String::new();
@@ -350,6 +432,7 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
             e.elapsed_s
         );
     }
+    let _ = writeln!(s, "\n{}", auto_section(report));
     let _ = writeln!(s, "\n## The paper's HSH claim\n");
     let _ = writeln!(
         s,

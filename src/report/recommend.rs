@@ -12,8 +12,10 @@ pub(super) fn candidates<'a>(rows: &'a [Row], artwork: &'a str) -> impl Iterator
 
 /// The setting to choose. Without a budget: the fastest with ΔE95 < 1 under every
 /// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
-/// settings within it under every environment, the one with the smallest mean ΔE95 (the
-/// worst is often one environment's, shared by every fast setting).
+/// settings within it under every environment, those invisible under every one (worst
+/// ΔE95 < [`INVISIBLE_DE`]) first, and of them (else of all within it) the one with the
+/// smallest mean ΔE95 (the worst is often one environment's, shared by every fast
+/// setting), the faster on a tie.
 pub(super) fn recommend(
     envs: &[EnvReport],
     artwork: &str,
@@ -48,19 +50,33 @@ pub(super) fn recommend(
         why: why.into(),
     };
     if let Some(budget) = max_frame_ms {
-        return match all
-            .iter()
-            .filter(|(_, v)| v.1 <= budget)
-            .min_by(|a, b| a.1 .3.total_cmp(&b.1 .3).then(a.1 .1.total_cmp(&b.1 .1)))
-        {
+        let within: Vec<_> = all.iter().filter(|(_, v)| v.1 <= budget).collect();
+        let invisible: Vec<_> =
+            within.iter().copied().filter(|(_, v)| v.0 < INVISIBLE_DE).collect();
+        let pool = if invisible.is_empty() { &within } else { &invisible };
+        let least =
+            pool.iter().min_by(|a, b| a.1 .3.total_cmp(&b.1 .3).then(a.1 .1.total_cmp(&b.1 .1)));
+        return match least {
+            Some((k, v)) if !invisible.is_empty() => pick(
+                k,
+                v,
+                format!(
+                    "of the {} settings within {budget:.0} ms a frame on this CPU under all {n} environments, {} are invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    within.len(),
+                    invisible.len(),
+                    v.3 / n as f64,
+                    v.0,
+                    v.1
+                ),
+            ),
             Some((k, v)) => pick(
                 k,
                 v,
                 format!(
-                    "the least visible setting on average within {budget:.0} ms a frame on this CPU under all {n} environments (mean ΔE95 {:.2}, worst {:.2}{}, at most {:.1} ms)",
+                    "none of the {} settings within {budget:.0} ms a frame on this CPU is invisible under all {n} environments; this is the least visible on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    within.len(),
                     v.3 / n as f64,
                     v.0,
-                    if v.0 < INVISIBLE_DE { ", invisible" } else { "" },
                     v.1
                 ),
             ),

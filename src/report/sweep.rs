@@ -4,14 +4,17 @@
 
 use glam::DVec3;
 
-use super::{Row, GRID_MAP_HEIGHT, GRID_REFERENCE, LIGHT_COUNTS, MIN_ANGLES_DEG, MIN_MAP_WIDTH};
+use super::{
+    AutoChoice, Row, AUTO_BUDGETS_DE95, GRID_MAP_HEIGHT, GRID_REFERENCE, LIGHT_COUNTS,
+    MIN_ANGLES_DEG, MIN_MAP_WIDTH,
+};
 use crate::envmap::{LatLong, RasterOptions};
 use crate::relight::frame::ArtworkFrame;
 use crate::relight::grid::{linear_image, SumGrid};
 use crate::relight::metrics::{in_artwork, map_reference, subsample, Errors, Reference};
 use crate::relight::per_light::per_light_image;
 use crate::relight::pipeline;
-use crate::relight::{self, Environment, Method, Options, RelightError};
+use crate::relight::{self, adaptive, Environment, Method, Options, RelightError};
 use crate::rti::{Encoding, Rti};
 use crate::sampling;
 use crate::scene::Scene;
@@ -31,6 +34,9 @@ pub(super) struct Model<'a> {
     pub(super) name: &'static str,
     /// The model subsampled to the evaluation grid.
     pub(super) rti: &'a Rti,
+    /// The model at its full size, where the adaptive light count is chosen (as the
+    /// pipeline chooses it for the whole artwork; the twin exists only on the grid).
+    pub(super) full: &'a Rti,
     /// Whether its values are sRGB-encoded or linear.
     pub(super) encoding: Encoding,
     /// Pixels of the whole artwork, for the frame time.
@@ -189,6 +195,83 @@ impl Env<'_> {
             },
         )
     }
+}
+
+impl Env<'_> {
+    /// The row of `per-light` with its light count chosen within `budget`
+    /// ([`adaptive::choose`] on the whole artwork, up to [`adaptive::DEFAULT_MAX_COUNT`];
+    /// the choice is part of the light preparation), and what the choice made of it.
+    pub(super) fn auto_row(
+        &self,
+        model: &Model,
+        reference: &Reference,
+        base: &Options,
+        budget: f64,
+    ) -> Result<(Row, AutoChoice), RelightError> {
+        let opts = Options {
+            method: Method::PerLight,
+            count: adaptive::DEFAULT_MAX_COUNT,
+            auto_de95: Some(budget),
+            ..base.clone()
+        };
+        let mut last = None;
+        let row = self.row(
+            model,
+            reference,
+            Method::PerLight,
+            AUTO_CURVE,
+            auto_setting(budget),
+            size_of(&self.base),
+            1,
+            || {
+                let c = adaptive::choose(model.full, &self.base, &self.frame, &opts, budget);
+                let lights = in_artwork(&c.lights, &self.frame, self.e_c);
+                let n = lights.len();
+                last = Some(c);
+                Ok((Prepared::Lights(lights), n))
+            },
+        )?;
+        let c = last.ok_or_else(|| RelightError::Unsupported("no choice was made".into()))?;
+        let choice = AutoChoice {
+            budget_de95: budget,
+            count: c.count,
+            lights: c.lights.len(),
+            estimate_de: c.estimate_de,
+            within_budget: c.within_budget,
+            choice_ms: c.cost_ms,
+            de95: row.errors.de95,
+        };
+        Ok((row, choice))
+    }
+}
+
+/// The plot's curve of the adaptive light count's rows.
+pub(super) const AUTO_CURVE: &str = "per-light (auto)";
+
+/// The setting of the adaptive rows at `budget`: `auto ΔE95≤0.75` (the same under every
+/// environment, so the recommendation can compare it; the count is in `lights`).
+pub(super) fn auto_setting(budget: f64) -> String {
+    format!("auto ΔE95≤{budget}")
+}
+
+/// The adaptive light count's rows of one model (the artwork) under one environment, one
+/// per budget of [`AUTO_BUDGETS_DE95`], with what each choice made.
+pub(super) fn auto_sweep(
+    env: &Env,
+    model: &Model,
+    reference: &Reference,
+    tick: &mut dyn FnMut(&str),
+) -> Result<(Vec<Row>, Vec<AutoChoice>), RelightError> {
+    let base = env.options(Method::PerLight, model.encoding);
+    let mut rows = Vec::new();
+    let mut choices = Vec::new();
+    for budget in AUTO_BUDGETS_DE95 {
+        tick(AUTO_CURVE);
+        let (row, choice) = env.auto_row(model, reference, &base, budget)?;
+        rows.push(row);
+        choices.push(choice);
+    }
+    Ok((rows, choices))
 }
 
 /// An angle in a setting's label (degrees, as few digits as it needs).
