@@ -279,7 +279,7 @@ fn real_relight_fits_match_the_f64_sum() {
     let nodes = vec![lights(64, 31)];
     for file in ["full72_ptm_lrgb.ptm", "full72_ptm_rgb.ptm", "full72_hsh9.rti"] {
         let rti = vitrine::rti::RtiFile::load(&dir.join(file)).expect(file).rti;
-        let sub = vitrine::report::subsample(&rti, 24);
+        let sub = vitrine::relight::metrics::subsample(&rti, 24);
         let enc = Encoding::Srgb;
         let want = exact(&sub, &nodes, true);
         for build in Build::available() {
