@@ -334,7 +334,9 @@ fn per_light_agrees_with_the_sums_where_it_should() {
     let srgb = |m| Options { encoding: Encoding::Srgb, ..opts(m) };
     let a = relight(&rti, &one, &frame, &srgb(Method::Lights)).unwrap();
     let b = relight(&rti, &one, &frame, &srgb(Method::PerLight)).unwrap();
-    assert!(max_rel(&a.linear, &b.linear.iter().map(|v| *v as f64).collect::<Vec<_>>()) < 1e-5);
+    // Within the per-light kernel's decode (a cubic per octave, 2e-4 at worst).
+    let worst = max_rel(&a.linear, &b.linear.iter().map(|v| *v as f64).collect::<Vec<_>>());
+    assert!(worst < vitrine::relight::per_light::MAX_DECODE_ERROR && worst > 0.0, "{worst}");
     // And the point-light EXR's units: one light of E_c straight on is the point light.
     let straight = [Environment::Lights(vec![light(DVec3::NEG_Z, 1.0)])];
     let env_lit = relight(&rti, &straight, &frame, &opts(Method::Lights)).unwrap();

@@ -195,10 +195,31 @@ impl VitrineApp {
                 format!("{}{}", m.name(), t.unwrap_or_default()),
             );
         }
+        if let Some(de) = self.frame.as_ref().and_then(|f| f.method_de95) {
+            let words = format!("ΔE95 {de:.2} against reference under this lighting");
+            if de >= crate::report::INVISIBLE_DE {
+                ui.colored_label(egui::Color32::from_rgb(200, 60, 40), format!("{words}: visible"))
+                    .on_hover_text("per-light with more lights, or reference, shows it right");
+            } else {
+                ui.label(format!("{words}: invisible"));
+            }
+        }
         let samples = matches!(self.settings.method, Method::Lights | Method::PerLight);
+        let auto = samples && self.settings.method == Method::PerLight;
+        ui.add_enabled_ui(auto, |ui| {
+            ui.checkbox(
+                &mut self.settings.auto,
+                format!(
+                    "as few lights as keep ΔE95 ≤ {}",
+                    crate::relight::pipeline::DEFAULT_BUDGET_DE95
+                ),
+            )
+        });
         ui.add_enabled(
             samples,
-            egui::Slider::new(&mut self.settings.count, 1..=1024).logarithmic(true).text("lights"),
+            egui::Slider::new(&mut self.settings.count, 1..=1024)
+                .logarithmic(true)
+                .text(if auto && self.settings.auto { "lights at most" } else { "lights" }),
         );
         let capture_deg = self.capture_width_deg();
         let mut own_angle = self.settings.min_angle_deg.is_some();

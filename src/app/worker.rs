@@ -29,8 +29,10 @@ pub const LUX_GRID: usize = 12;
 pub struct Settings {
     /// The method asked for (one the file cannot take falls back to the exact one it can).
     pub method: Method,
-    /// Lights sampled for `lights` and `per-light`.
+    /// Lights sampled for `lights` and `per-light` (the most, where `auto`).
     pub count: usize,
+    /// `per-light` chooses its count per map within [`pipeline::DEFAULT_BUDGET_DE95`].
+    pub auto: bool,
     /// Merge angle of sampled lights (degrees); `None`: the capture light's width.
     pub min_angle_deg: Option<f64>,
     /// How lights are sampled.
@@ -46,8 +48,11 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            method: Method::Moments,
-            count: pipeline::DEFAULT_LIGHT_COUNT,
+            // The report's live recommendation: per-light, as few lights as keep ΔE95
+            // within the budget, at most what a live frame affords.
+            method: Method::PerLight,
+            count: pipeline::LIVE_MAX_COUNT,
+            auto: true,
             min_angle_deg: None,
             sampler: crate::sampling::Method::MedianCut,
             map_height: pipeline::LIVE_MAP_HEIGHT,
@@ -70,6 +75,7 @@ impl Settings {
             map_height: Some(self.map_height),
             bounce: Some(self.bounce),
             count: Some(self.count),
+            auto_de95: Some(self.auto.then_some(pipeline::DEFAULT_BUDGET_DE95)),
             sampler: Some(self.sampler),
             exposure: Some(exposure),
             ..pipeline::Overrides::default()
@@ -163,6 +169,10 @@ pub struct Frame {
     pub capture_lux: f64,
     /// A note for the status line: an export written, or a method that does not apply.
     pub message: Option<String>,
+    /// The method's error against `reference` under side A's centre map, ΔE95 on the
+    /// board's evaluation grid ([`crate::report::method_error`]; `None` where it could not
+    /// be measured): what the app shows beside the method, and warns of at 1 and above.
+    pub method_de95: Option<f64>,
 }
 
 /// What the lighting thread answers; each reply is followed by a call of `notify`.
@@ -257,6 +267,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let mut lux = Vec::new();
     let mut k_used = 1;
     let mut message = None;
+    let mut method_de95 = None;
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
         let want = pipeline::Want {
@@ -269,6 +280,16 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             .map_err(|e| e.to_string())?;
         k_used = lit.k;
         timings.lighting += lit.timings;
+        if side == 0 {
+            // As boards print it: the method on the centre map against reference there.
+            let frame = crate::relight::frame::ArtworkFrame::of(&lit.scene.artwork);
+            method_de95 = lit.centre_map().and_then(|m| {
+                let opts = settings.relight_options();
+                crate::report::method_error(rti, m, &frame, &opts, crate::report::METHOD_ERROR_SIDE)
+                    .ok()
+                    .map(|e| e.de95)
+            });
+        }
         let relit = lit.relit.take();
         if gpu_lights {
             centre_ratios.push(lit.centre_ratio);
@@ -366,5 +387,6 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         timings,
         capture_lux: settings.capture_lux,
         message,
+        method_de95,
     })
 }

@@ -311,9 +311,18 @@ fn method_words(b: &Board) -> String {
     match b.method {
         Method::Moments => "moments (Eq. 3's sums over every texel of the map, exactly)".into(),
         Method::Lights => format!("lights (Eq. 3's sums over {} sampled lights)", b.count),
-        Method::PerLight => {
-            format!("per-light ({} sampled lights, each evaluated per pixel)", b.count)
-        }
+        Method::PerLight => match b.auto_de95 {
+            Some(budget) => {
+                let n = b.panels.iter().map(|p| p.relit.lights_per_node);
+                let (lo, hi) = (n.clone().min().unwrap_or(0), n.max().unwrap_or(0));
+                let span = if lo == hi { format!("{lo}") } else { format!("{lo}–{hi}") };
+                format!(
+                    "per-light ({span} lights a map, as few as keep ΔE95 ≤ {budget} against \
+                     reference; each evaluated per pixel)"
+                )
+            }
+            None => format!("per-light ({} sampled lights, each evaluated per pixel)", b.count),
+        },
         Method::HshSh => "hsh-sh (order-3 SH of the map through SH→HSH)".into(),
         Method::HshDirect => "hsh-direct (the map projected onto the HSH basis)".into(),
         Method::Reference => "reference (every texel a light, per pixel)".into(),

@@ -44,7 +44,7 @@ pub const A3_300DPI: (usize, usize) = (4961, 3508);
 /// Print resolution the page size is given at (pixels per inch).
 pub const DPI: f64 = 300.0;
 /// Pixels on the longer side of the grid the method's error is measured on (the report's).
-pub const ERROR_SIDE: usize = 32;
+pub const ERROR_SIDE: usize = crate::report::METHOD_ERROR_SIDE;
 /// Lights drawn as dots on each environment thumbnail.
 pub const THUMBNAIL_LIGHTS: usize = 48;
 
@@ -329,8 +329,12 @@ pub struct Board {
     pub date: String,
     /// The relighting method every panel used.
     pub method: Method,
-    /// Lights sampled per map for the methods that sample them.
+    /// Lights sampled per map for the methods that sample them (the most, where the count
+    /// is chosen per map: [`Board::auto_de95`]).
     pub count: usize,
+    /// `per-light`'s ΔE95 budget where its light count is chosen per map; `None`: always
+    /// `count`.
+    pub auto_de95: Option<f64>,
     /// Height of the environment maps, texels (the width is twice it).
     pub map_height: usize,
     /// Whether the maps include one bounce off the room.
@@ -516,6 +520,7 @@ pub fn build(
         date: opts.date.clone(),
         method: settings.method,
         count: settings.count,
+        auto_de95: settings.auto_de95,
         map_height: settings.map_height,
         bounce: settings.bounce,
         exposure,

@@ -65,7 +65,7 @@ pub enum PipelineError {
 /// What a caller asks for instead of the defaults; `None` everywhere is the defaults.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
-    /// The relighting method (default: the exact sums the file takes, [`default_method`]).
+    /// The relighting method (default [`default_method`]: per-light, its count chosen).
     pub method: Option<Method>,
     /// How the file's values are encoded (default: the scene's capture settings, else the
     /// file's sidecar).
@@ -129,10 +129,27 @@ pub struct Settings {
     pub exposure: Exposure,
 }
 
-/// The exact method a file takes: `moments` for PTMs, `hsh-direct` for HSH.
-pub fn default_method(rti: &Rti) -> Method {
-    Method::Moments.applicable(rti)
+/// The method stills, boards and `relight` use unless told otherwise: `per-light` with its
+/// light count chosen per environment within [`DEFAULT_BUDGET_DE95`] (at most
+/// [`STILL_MAX_COUNT`] lights), the report's fastest setting invisible against `reference`
+/// under every environment it measures (`vitrine report`; the sums of Eq. 3 are not: they
+/// decode the total of the lights, which for the sRGB-encoded files museums have is up to
+/// ΔE95 24 too dark under broad light). Any file takes it (PTM and HSH).
+pub fn default_method(_rti: &Rti) -> Method {
+    Method::PerLight
 }
+
+/// The ΔE95 budget the default light count is chosen within
+/// ([`super::adaptive::DEFAULT_BUDGET_DE95`]: a quarter below the just noticeable 1).
+pub const DEFAULT_BUDGET_DE95: f64 = super::adaptive::DEFAULT_BUDGET_DE95;
+/// The most lights the default count may reach in a still (broad probes need 512–1024
+/// for [`DEFAULT_BUDGET_DE95`]).
+pub const STILL_MAX_COUNT: usize = super::adaptive::DEFAULT_MAX_COUNT;
+/// The most lights the app's live preview chooses among: 256 lights cost about 20 ms a
+/// frame for the bundled 0.16-megapixel icon on the 2-core CPU of this project
+/// (`vitrine bench per-light`), within the 33 ms of a live frame, and 256 per-light
+/// lights were measured no worse than ΔE95 0.84 under every environment of the report.
+pub const LIVE_MAX_COUNT: usize = 256;
 
 /// The encoding an artwork is lit with: what the scene's capture settings state
 /// (`capture.encoding`), else what the file's sidecar says.
@@ -212,7 +229,16 @@ impl Settings {
                     r.end()
                 )));
             }
+            // The default: per-light chooses its count, unless a count was given.
+            None if ov.auto_de95.is_none() && ov.count.is_none() && method == Method::PerLight => {
+                Some(DEFAULT_BUDGET_DE95)
+            }
             None => None,
+        };
+        let default_count = if auto_de95.is_some() && ov.count.is_none() {
+            STILL_MAX_COUNT
+        } else {
+            DEFAULT_LIGHT_COUNT
         };
         let exposure = ov.exposure.unwrap_or(Exposure::Auto { ev: 0.0 });
         match exposure {
@@ -241,7 +267,7 @@ impl Settings {
             count: in_range(
                 scene,
                 "the light count",
-                ov.count.unwrap_or(DEFAULT_LIGHT_COUNT),
+                ov.count.unwrap_or(default_count),
                 &LIGHT_COUNTS,
             )?,
             auto_de95,

@@ -70,6 +70,9 @@ pub const DEFAULT_CAPTURE_WIDTH_DEG: f64 = 3.0;
 /// A setting below this ΔE95 (CIEDE2000) is invisible: a ΔE00 of 1 is the figure commonly
 /// taken as just noticeable side by side.
 pub const INVISIBLE_DE: f64 = 1.0;
+/// Pixels on the longer edge of the grid a method's error is measured on where one
+/// lighting is shown (boards' panels, the app's readout; [`method_error`]).
+pub const METHOD_ERROR_SIDE: usize = 32;
 /// A frame budget for live previews on the CPU, milliseconds (30 frames a second).
 pub const LIVE_FRAME_MS: f64 = 1000.0 / 30.0;
 

@@ -254,11 +254,12 @@ pub struct MapArgs {
 /// lighting pipeline, each defaulting to the library's.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LightingArgs {
-    /// How the environment reaches the pixels (default: the exact sums the file takes,
-    /// moments for PTMs and hsh-direct for HSH; lights for a light list).
+    /// How the environment reaches the pixels (default: per-light, its light count chosen
+    /// within ΔE95 0.75 of reference, at most 1024; lights for a light list).
     #[arg(long, value_parser = choice::<vitrine::relight::Method>())]
     pub method: Option<vitrine::relight::Method>,
-    /// Lights to sample for the lights and per-light methods [default: 256], or `auto`:
+    /// Lights to sample for the lights and per-light methods [default: auto for per-light,
+    /// 256 for lights], or `auto`:
     /// per-light samples as few (a power of two from 4, at most 1024) as keep its ΔE95
     /// against reference within --budget under each environment, estimated on 8 × 8
     /// pixels of the artwork.
@@ -292,22 +293,25 @@ pub struct LightingArgs {
 }
 
 impl LightingArgs {
-    /// Lights to sample: the number given, the default, or the most `auto` samples.
-    pub fn count(&self) -> usize {
+    /// Lights to sample for `method`: the number given, or the most the chosen count may
+    /// reach (`auto`, `--budget`, or per-light by default), else the default.
+    pub fn count(&self, method: vitrine::relight::Method) -> usize {
         match self.count {
             Some(LightCount::Fixed(n)) => n,
-            Some(LightCount::Auto) => adaptive::DEFAULT_MAX_COUNT,
-            None if self.budget.is_some() => adaptive::DEFAULT_MAX_COUNT,
-            None => pipeline::DEFAULT_LIGHT_COUNT,
+            _ if self.auto_de95(method).is_some() => pipeline::STILL_MAX_COUNT,
+            _ => pipeline::DEFAULT_LIGHT_COUNT,
         }
     }
 
-    /// The ΔE95 budget per-light's count is chosen within (`--count auto` or `--budget`),
-    /// or `None` for a fixed count.
-    pub fn auto_de95(&self) -> Option<f64> {
+    /// The ΔE95 budget per-light's count is chosen within for `method` (`--count auto`,
+    /// `--budget`, or by default for per-light without a count), or `None` for a fixed
+    /// count.
+    pub fn auto_de95(&self, method: vitrine::relight::Method) -> Option<f64> {
+        let per_light = method == vitrine::relight::Method::PerLight;
         match (self.count, self.budget) {
-            (Some(LightCount::Auto), b) => Some(b.unwrap_or(adaptive::DEFAULT_BUDGET_DE95)),
+            (Some(LightCount::Auto), b) => Some(b.unwrap_or(pipeline::DEFAULT_BUDGET_DE95)),
             (_, Some(b)) => Some(b),
+            (None, None) if per_light => Some(pipeline::DEFAULT_BUDGET_DE95),
             (_, None) => None,
         }
     }
@@ -321,8 +325,20 @@ impl LightingArgs {
             env_grid: self.env_grid,
             map_height: Some(self.map_height),
             bounce: Some(!self.no_bounce),
-            count: Some(self.count()),
-            auto_de95: Some(self.auto_de95()),
+            // Unset where nothing was given: the pipeline's defaults (per-light's count
+            // chosen) apply to the method it resolves.
+            count: match self.count {
+                Some(LightCount::Fixed(n)) => Some(n),
+                Some(LightCount::Auto) => Some(pipeline::STILL_MAX_COUNT),
+                None => None,
+            },
+            auto_de95: match (self.count, self.budget) {
+                (None, None) => None,
+                (Some(LightCount::Auto), b) => {
+                    Some(Some(b.unwrap_or(pipeline::DEFAULT_BUDGET_DE95)))
+                }
+                (_, b) => Some(b),
+            },
             sampler: Some(self.sampler),
             ..Overrides::default()
         }

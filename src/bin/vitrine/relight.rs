@@ -269,7 +269,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         a.output.display(),
         relit.method.name(),
         if relit.lights_per_node > 0 {
-            let auto = match a.lighting.auto_de95() {
+            let auto = match a.lighting.auto_de95(relit.method) {
                 Some(b) if relit.method == relight::Method::PerLight => {
                     format!(" (chosen for ΔE95 ≤ {b})")
                 }
@@ -326,14 +326,14 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64, Option<St
     let e_c = a.capture_lux.unwrap_or(1.0);
     let opts = relight::Options {
         method,
-        count: l.count(),
+        count: l.count(method),
         sampler: l.sampler,
         min_angle_rad: l.min_angle.map(f64::to_radians).or(capture_width).unwrap_or(0.0),
         encoding: l.encoding.unwrap_or(file.sidecar.encoding),
         capture_lux: e_c,
         rotate_rad: a.rotate.unwrap_or(0.0).to_radians(),
         sh_order: a.sh_order as usize,
-        auto_de95: l.auto_de95(),
+        auto_de95: l.auto_de95(method),
     };
     if a.gpu {
         let job = GpuJob::Environment { env, frame, opts: &opts };
