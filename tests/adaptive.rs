@@ -242,7 +242,11 @@ fn the_pipeline_carries_the_budget_and_refuses_one_out_of_range() {
         let ov = Overrides { auto_de95, method: Some(Method::PerLight), ..Overrides::default() };
         Settings::resolve(&scene, &art.rti, art.sidecar.encoding, &ov)
     };
-    assert_eq!(resolve(None).unwrap().relight_options().auto_de95, None);
+    // The default for per-light: its count chosen within the default budget, at most the
+    // stills' maximum.
+    let default = resolve(None).unwrap();
+    assert_eq!(default.relight_options().auto_de95, Some(DEFAULT_BUDGET_DE95));
+    assert_eq!(default.count, pipeline::STILL_MAX_COUNT);
     assert_eq!(resolve(Some(None)).unwrap().relight_options().auto_de95, None);
     assert_eq!(resolve(Some(Some(0.5))).unwrap().relight_options().auto_de95, Some(0.5));
     let e = resolve(Some(Some(0.01))).unwrap_err().to_string();

@@ -286,7 +286,8 @@ fn every_line_of_a_board_has_its_glyphs_and_prints_at_least_8_pt() {
     assert!(
         all.contains("2026-12-12 20:00 UTC")
             && all.contains("gilded-icon.ptm")
-            && all.contains("moments")
+            && all.contains("per-light")
+            && all.contains("ΔE95 ≤ 0.75")
     );
 }
 
@@ -333,7 +334,7 @@ fn power_totals_the_dimmed_electric_fixtures_and_no_daylight() {
 }
 
 #[test]
-fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
+fn a_real_hsh_fit_boards_by_per_light_and_refuses_moments() {
     let Some(hsh) = common::shared_data("rti/relight_cli_fits/full72_hsh9.rti") else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("hsh.png");
@@ -354,7 +355,8 @@ fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
     ]);
     assert_eq!(code, 0, "{err}");
     let json = sidecar(&dir.path().join("hsh.json"));
-    assert_eq!(json["method"], "hsh-direct");
+    // The default method, per-light with its count chosen, takes HSH files too.
+    assert_eq!(json["method"], "per-light");
     assert_eq!(json["artwork"], "full72_hsh9.rti");
     let img = image::open(&out).unwrap().to_rgb8();
     let panels = json["panels"].as_array().unwrap();
@@ -363,7 +365,7 @@ fn a_real_hsh_fit_boards_by_hsh_direct_and_refuses_moments() {
     assert!(bright > dim + 20.0, "full ({bright:.0}) brighter than left only ({dim:.0})");
     for p in panels {
         let e = p["method_error"]["de95"].as_f64().unwrap();
-        assert!(e.is_finite() && e < 10.0, "{e}");
+        assert!(e.is_finite() && e < 1.0, "{e}: the default method is invisible");
     }
     expect_error(
         &["board", DEFAULT_SCENE, "--artwork", h, "--all", "--method", "moments", "-o", o],

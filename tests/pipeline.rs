@@ -155,11 +155,12 @@ fn settings_resolve_from_the_scene_and_overrides() {
     let scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
     let art = RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
     let s = Settings::resolve(&scene, &art.rti, Encoding::Srgb, &Overrides::default()).unwrap();
-    assert_eq!(s.method, Method::Moments, "a PTM's exact sums");
+    assert_eq!(s.method, Method::PerLight, "per-light, its count chosen");
+    assert_eq!(s.auto_de95, Some(pipeline::DEFAULT_BUDGET_DE95));
     // The bundled scene states a 3° capture light: the merge angle follows it.
     assert!((s.min_angle_rad.to_degrees() - 3.0).abs() < 1e-12);
     assert_eq!(s.map_height, pipeline::DEFAULT_MAP_HEIGHT);
-    assert_eq!(s.count, pipeline::DEFAULT_LIGHT_COUNT);
+    assert_eq!(s.count, pipeline::STILL_MAX_COUNT);
     assert!(s.bounce);
     assert_eq!(s.env_grid, None);
     assert_eq!(s.grid_for(&scene), pipeline::default_grid(&scene));

@@ -469,7 +469,7 @@ fn relight_command_from_maps_lights_and_scenes() {
         png.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("moments") && err.contains("3x3"), "{err}");
+    assert!(err.contains("per-light") && err.contains("3x3") && err.contains("chosen"), "{err}");
     let img = image::open(&png).unwrap();
     assert_eq!((img.width(), img.height()), (402, 395));
     let (code, _, err) = run_vitrine(&[

@@ -3,11 +3,12 @@
 //! The UI thread only draws and edits: the document ([`crate::scene::edit::Editor`]), the
 //! plan and elevation ([`views`]), the inspector, presets, the environment panel and
 //! readouts. Every change sends a job to the lighting thread ([`worker`]), which
-//! rasterises, samples and sums; the finished frame's grid of sums is uploaded to the GPU
-//! preview ([`crate::gpu::preview`]) — the artwork's bytes went up once — and drawn in an
-//! egui paint callback with zoom, pan, exposure, the A/B split and the lux overlay as a
-//! uniform. Where there is no usable GPU, or for `per-light`, the lighting thread also
-//! makes the display image on the CPU and the preview shows it as a texture.
+//! rasterises, samples and sums; the finished frame's grid of sums (for `per-light`, each
+//! node's lights) is uploaded to the GPU preview ([`crate::gpu::preview`]) — the artwork's
+//! bytes went up once — and drawn in an egui paint callback with zoom, pan, exposure, the
+//! A/B split and the lux overlay as a uniform. Where there is no usable GPU, or for
+//! `per-light` on a software adapter (where the CPU kernel is faster), the lighting thread
+//! also makes the display image on the CPU and the preview shows it as a texture.
 //!
 //! The files, each one part of [`VitrineApp`]: this one starts the window ([`run`]) and
 //! lays out a UI pass; `state` holds the app's state, sends jobs and takes replies;

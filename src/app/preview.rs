@@ -188,13 +188,22 @@ impl VitrineApp {
                 }
             }
             if self.overlay {
-                painter.text(
-                    rect.left_bottom() + Vec2::new(6.0, -6.0),
-                    egui::Align2::LEFT_BOTTOM,
-                    "(the lux overlay needs the GPU preview)",
-                    egui::FontId::proportional(12.0),
-                    Color32::GRAY,
-                );
+                // The lux grid's cells in the shader's false colour, over each side's half.
+                if let Some(f) = frame {
+                    let scale = f.sides.first().map_or(1.0, |s| overlay_scale(&s.lux));
+                    for (i, side) in f.sides.iter().enumerate().take(if split_on { 2 } else { 1 }) {
+                        let clip = if i == 0 && split_on {
+                            let x = rect.left() + rect.width() * self.split;
+                            egui::Rect::from_min_max(rect.min, egui::pos2(x, rect.bottom()))
+                        } else if i == 1 {
+                            let x = rect.left() + rect.width() * self.split;
+                            egui::Rect::from_min_max(egui::pos2(x, rect.top()), rect.max)
+                        } else {
+                            rect
+                        };
+                        draw_lux_cells(&ui.painter_at(clip), art_rect, &side.lux, scale);
+                    }
+                }
             }
         }
         if split_on {
@@ -238,6 +247,37 @@ impl VitrineApp {
             );
         }
         response.on_hover_text("scroll to zoom, drag to pan; shift-drag moves the A/B split");
+    }
+}
+
+/// The lux grid's cells over the artwork's rectangle in the GPU overlay's false colour
+/// (`false_colour` of `shaders/preview.wgsl`: blue, cyan, green, yellow at half the
+/// scale, red), for the preview drawn from CPU images.
+fn draw_lux_cells(
+    p: &egui::Painter,
+    art: egui::Rect,
+    lux: &crate::scene::lux::LuxReport,
+    scale: f64,
+) {
+    let (cols, rows) = (lux.grid_cols.max(1), lux.grid_rows.max(1));
+    let (cw, rh) = (art.width() / cols as f32, art.height() / rows as f32);
+    for (k, v) in lux.grid_lux.iter().enumerate().take(cols * rows) {
+        let (r, c) = (k / cols, k % cols);
+        let x = (v / scale.max(f64::MIN_POSITIVE)).clamp(0.0, 1.0) as f32 * 4.0;
+        let (red, green, blue) = match x {
+            x if x < 1.0 => (0.0, x, 1.0),
+            x if x < 2.0 => (0.0, 1.0, 2.0 - x),
+            x if x < 3.0 => (x - 2.0, 1.0, 0.0),
+            x => (1.0, 4.0 - x, 0.0),
+        };
+        let colour = Color32::from_rgba_unmultiplied(
+            (red * 255.0) as u8,
+            (green * 255.0) as u8,
+            (blue * 255.0) as u8,
+            140,
+        );
+        let min = art.min + Vec2::new(c as f32 * cw, r as f32 * rh);
+        p.rect_filled(egui::Rect::from_min_size(min, Vec2::new(cw, rh)), 0.0, colour);
     }
 }
 
