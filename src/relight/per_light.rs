@@ -232,7 +232,7 @@ fn grid_terms<const T: usize>(
             *m = m.max(*v);
         }
     }
-    let pieces = Pieces::new();
+    let pieces = Pieces::get();
     // Columns' cells, and the spans of columns between neighbouring nodes (the whole row
     // for K = 1), the same for every row.
     let cells: Vec<(usize, f32)> = (0..w).map(|x| grid_cell(x, w, k)).collect();
@@ -252,7 +252,7 @@ fn grid_terms<const T: usize>(
         let mut part = vec![0f32; 3 * wp];
         if k == 1 {
             if !sets[0].is_empty() {
-                span_sums::<T>(build, &px, 0, w, &sets[0], mode, &pieces, &mut sums, &mut part);
+                span_sums::<T>(build, &px, 0, w, &sets[0], mode, pieces, &mut sums, &mut part);
                 for (x, d) in dst.chunks_exact_mut(3).enumerate() {
                     for (c, v) in d.iter_mut().enumerate() {
                         *v = sums[c * wp + x] as f32;
@@ -270,7 +270,7 @@ fn grid_terms<const T: usize>(
                 if set.is_empty() || wy == 0.0 {
                     continue;
                 }
-                span_sums::<T>(build, &px, lo, hi, set, mode, &pieces, &mut sums, &mut part);
+                span_sums::<T>(build, &px, lo, hi, set, mode, pieces, &mut sums, &mut part);
                 for (x, &(_, fx)) in cells.iter().enumerate().take(hi).skip(lo) {
                     let wgt = ((if dc == 0 { 1.0 - fx } else { fx }) * wy) as f64;
                     for c in 0..3 {
@@ -367,6 +367,13 @@ impl Pieces {
     const Z_LIMIT_16: f32 = 8192.0;
     /// And in the eight-slot table's.
     const Z_LIMIT_8: f32 = 128.0;
+
+    /// The pieces, fitted once per process (about 0.1 ms: a tiny image must not pay it
+    /// per frame).
+    fn get() -> &'static Self {
+        static PIECES: std::sync::OnceLock<Pieces> = std::sync::OnceLock::new();
+        PIECES.get_or_init(Self::new)
+    }
 
     fn new() -> Self {
         let mut p16 = [[0f32; 16]; 4];

@@ -7,7 +7,7 @@
 //! artwork's pixels ([`subsample`]): relative RMSE and maximum in linear light, CIEDE2000
 //! on the display image at one exposure ([`crate::relight::metrics`]). Run times are medians of repeats
 //! ([`crate::stats::timed`]), light preparation (sampling, sums, rasterising for the grid)
-//! apart from the per-pixel work, which is measured per pixel and scaled to the whole
+//! apart from the per-pixel work, which is timed on a grid of [`TIMING_SIDE`] pixels a side and scaled to the whole
 //! artwork.
 //!
 //! Beside the sweep: the artwork's HSH twin ([`twin`]: an HSH fitted to the PTM's own
@@ -70,6 +70,11 @@ pub const DEFAULT_CAPTURE_WIDTH_DEG: f64 = 3.0;
 /// A setting below this ΔE95 (CIEDE2000) is invisible: a ΔE00 of 1 is the figure commonly
 /// taken as just noticeable side by side.
 pub const INVISIBLE_DE: f64 = 1.0;
+/// Pixels on the longer edge of the grid the per-pixel work is timed on (the errors are
+/// measured on the evaluation grid, `--side`): a few milliseconds of work per setting, so
+/// that what a call costs once (threads woken, rows laid out) is not scaled to the whole
+/// artwork as if it were per pixel, as a 32-pixel grid would (×165 for the icon).
+pub const TIMING_SIDE: usize = 128;
 /// Pixels on the longer edge of the grid a method's error is measured on where one
 /// lighting is shown (boards' panels, the app's readout; [`method_error`]).
 pub const METHOD_ERROR_SIDE: usize = 32;
@@ -449,6 +454,7 @@ pub fn run(
 ) -> Result<Report, PipelineError> {
     let start = Instant::now();
     let sub = subsample(rti, opts.side);
+    let timing_rti = subsample(rti, TIMING_SIDE.max(opts.side));
     let full_px = rti.width() * rti.height();
     let (twin_rti, twin_info) = twin::twin(&sub, capture_lights)?;
     let is_ptm = matches!(rti, Rti::Ptm(_));
@@ -481,11 +487,19 @@ pub fn run(
                 (map, ArtworkFrame::of(a), st.capture_lux, a.capture_angular_width_rad, Some(s))
             }
         };
-        let art = Model { name: art_name, rti: &sub, full: rti, encoding: encoding_here, full_px };
+        let art = Model {
+            name: art_name,
+            rti: &sub,
+            full: rti,
+            timing: &timing_rti,
+            encoding: encoding_here,
+            full_px,
+        };
         let other = Model {
             name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
             rti: &twin_rti,
             full: &twin_rti,
+            timing: &twin_rti,
             encoding: encoding_here,
             full_px,
         };

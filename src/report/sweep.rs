@@ -37,6 +37,10 @@ pub(super) struct Model<'a> {
     /// The model at its full size, where the adaptive light count is chosen (as the
     /// pipeline chooses it for the whole artwork; the twin exists only on the grid).
     pub(super) full: &'a Rti,
+    /// The model subsampled to the timing grid ([`super::TIMING_SIDE`]): the per-pixel
+    /// work is timed there, on enough pixels that a call's fixed cost (threads woken,
+    /// rows laid out) is not scaled up to the whole artwork as if it were per pixel.
+    pub(super) timing: &'a Rti,
     /// Whether its values are sRGB-encoded or linear.
     pub(super) encoding: Encoding,
     /// Pixels of the whole artwork, for the frame time.
@@ -46,9 +50,14 @@ pub(super) struct Model<'a> {
 impl Model<'_> {
     /// The linear image (RGB floats, rows top-down) of what `p` prepared.
     pub(super) fn pixels(&self, p: &Prepared) -> Vec<f32> {
+        self.pixels_of(self.rti, p)
+    }
+
+    /// The same for `rti` (the evaluation or the timing grid of this model).
+    fn pixels_of(&self, rti: &Rti, p: &Prepared) -> Vec<f32> {
         match p {
-            Prepared::Grid(g) => linear_image(self.rti, g, self.encoding),
-            Prepared::Lights(l) => per_light_image(self.rti, l, self.encoding),
+            Prepared::Grid(g) => linear_image(rti, g, self.encoding),
+            Prepared::Lights(l) => per_light_image(rti, l, self.encoding),
         }
     }
 }
@@ -135,8 +144,9 @@ impl Env<'_> {
     ) -> Result<Row, RelightError> {
         let (prep_ms, prepared) = timed(self.repeats, &mut prepare);
         let (prepared, lights) = prepared?;
-        let (pixel_ms, linear) = timed(self.repeats, || model.pixels(&prepared));
-        let px = (model.rti.width() * model.rti.height()).max(1) as f64;
+        let linear = model.pixels(&prepared);
+        let (pixel_ms, _) = timed(self.repeats, || model.pixels_of(model.timing, &prepared));
+        let px = (model.timing.width() * model.timing.height()).max(1) as f64;
         let pixel_ns = pixel_ms * 1e6 / px;
         Ok(Row {
             environment: self.name.to_string(),
