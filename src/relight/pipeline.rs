@@ -84,7 +84,8 @@ pub struct Overrides {
     pub count: Option<usize>,
     /// Whether `per-light` chooses its light count per environment: `Some(Some(budget))`
     /// within a ΔE95 budget in [`super::adaptive::BUDGETS_DE95`]
-    /// ([`super::adaptive::choose`]), `Some(None)` always `count` (default: always `count`).
+    /// ([`super::adaptive::choose`]), `Some(None)` always `count` (default: chosen within
+    /// [`DEFAULT_BUDGET_DE95`] for `per-light` when no `count` is given, else `count`).
     pub auto_de95: Option<Option<f64>>,
     /// How lights are sampled (default median cut).
     pub sampler: Option<sampling::Method>,
@@ -145,10 +146,11 @@ pub const DEFAULT_BUDGET_DE95: f64 = super::adaptive::DEFAULT_BUDGET_DE95;
 /// The most lights the default count may reach in a still (broad probes need 512–1024
 /// for [`DEFAULT_BUDGET_DE95`]).
 pub const STILL_MAX_COUNT: usize = super::adaptive::DEFAULT_MAX_COUNT;
-/// The most lights the app's live preview chooses among: 256 lights cost about 20 ms a
-/// frame for the bundled 0.16-megapixel icon on the 2-core CPU of this project
-/// (`vitrine bench per-light`), within the 33 ms of a live frame, and 256 per-light
-/// lights were measured no worse than ΔE95 0.84 under every environment of the report.
+/// The most lights the app's live preview chooses among: 256 lights cost 16–19 ms a frame
+/// for the bundled 0.16-megapixel icon on the 2-core CPU of this project under most of
+/// the report's environments (0.31 ns a light·pixel, `vitrine bench per-light`), within
+/// the 33 ms of a live frame, and 256 per-light lights were measured no worse than ΔE95
+/// 0.84 under every environment of the report.
 pub const LIVE_MAX_COUNT: usize = 256;
 
 /// The encoding an artwork is lit with: what the scene's capture settings state
