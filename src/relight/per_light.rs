@@ -43,7 +43,7 @@ const ALPHA: f32 = 0.5 / 0.040_45;
 /// `(direction in the artwork frame, rgb / E_c)`; lights behind the artwork (z ≤ 0) or of
 /// no colour are left out.
 pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding) -> Vec<f32> {
-    per_light_with(Build::best(), rti, std::slice::from_ref(&lights.to_vec()), encoding)
+    by_build(Build::best(), rti, &[lights], encoding)
 }
 
 /// `per-light` across the artwork: each node of a K × K grid (`nodes.len()` = K², rows
@@ -65,6 +65,12 @@ pub fn per_light_with(
     nodes: &[Vec<(DVec3, DVec3)>],
     encoding: Encoding,
 ) -> Vec<f32> {
+    let nodes: Vec<&[(DVec3, DVec3)]> = nodes.iter().map(Vec::as_slice).collect();
+    by_build(build, rti, &nodes, encoding)
+}
+
+/// [`per_light_with`] over borrowed light lists (no copy of a node's lights).
+fn by_build(build: Build, rti: &Rti, nodes: &[&[(DVec3, DVec3)]], encoding: Encoding) -> Vec<f32> {
     let build = if Build::available().contains(&build) { build } else { Build::Portable };
     let srgb = encoding == Encoding::Srgb;
     match rti.basis().terms() {
@@ -210,11 +216,11 @@ impl RowPixels {
     }
 }
 
-/// [`per_light_with`] for a basis of `T` terms.
+/// [`by_build`] for a basis of `T` terms.
 fn grid_terms<const T: usize>(
     build: Build,
     rti: &Rti,
-    nodes: &[Vec<(DVec3, DVec3)>],
+    nodes: &[&[(DVec3, DVec3)]],
     srgb: bool,
 ) -> Vec<f32> {
     let (w, h) = (rti.width(), rti.height());
