@@ -164,25 +164,23 @@ fn the_chosen_count_is_within_the_budget_under_the_reports_environments() {
     }
 }
 
-#[test]
-fn the_chosen_count_is_within_the_budget_under_environments_the_report_never_saw() {
-    let art = artwork();
+/// Environments the report never sees: the probes turned about the vertical (other parts
+/// of each in front of the artwork), a sun 10⁵ times its sky in one texel, and the glTF
+/// rooms of `atteneder_Lights` with the artwork 2 m down the first light's axis facing it.
+fn never_seen(art: &RtiFile) -> Vec<Case> {
     let mut cases = Vec::new();
-    // The probes turned about the vertical: other parts of each in front of the artwork.
-    for p in probes(&art) {
+    for p in probes(art) {
         for deg in [90.0f64, 200.0] {
             let opts = Options { rotate_rad: deg.to_radians(), ..p.opts.clone() };
             cases.push(Case { name: format!("{} turned {deg}°", p.name), opts, ..clone(&p) });
         }
     }
-    // A sun 10⁵ times its sky, one texel.
     cases.push(Case {
         name: "sun 1e5 × sky".into(),
         map: vitrine::report::stiff::sky_with_sun(1e5).halved().unwrap(),
         frame: facing_neg_z(),
         opts: auto(art.sidecar.encoding, 1.0, 0.0),
     });
-    // The glTF rooms, the artwork 2 m down the first light's axis facing it.
     for rel in
         ["Spot/LightsSpot.gltf", "Point/LightsPoint.gltf", "Directional/LightsDirectional.gltf"]
     {
@@ -205,10 +203,46 @@ fn the_chosen_count_is_within_the_budget_under_environments_the_report_never_saw
         };
         let doc = import(&path, placement).unwrap().document;
         let scene = Scene::from_document(&path.with_extension("scene.json"), doc).unwrap();
-        cases.push(scene_case(format!("glTF {rel}"), &scene, &art));
+        cases.push(scene_case(format!("glTF {rel}"), &scene, art));
     }
+    cases
+}
+
+#[test]
+fn the_chosen_count_is_within_the_budget_under_environments_the_report_never_saw() {
+    let art = artwork();
+    let cases = never_seen(&art);
     let got = hold_to_budget(&cases, &art);
     assert!(got.iter().filter(|c| c.1.within_budget).count() * 2 >= got.len());
+}
+
+/// `per-light` at a fixed count against `reference` on the report's grid (ΔE95), under
+/// the case's turn and capture settings.
+fn fixed_de95(sub: &Rti, c: &Case, count: usize) -> f64 {
+    let fixed = Options { count, auto_de95: None, ..c.opts.clone() };
+    let frame = turned(&c.frame, c.opts.rotate_rad);
+    let truth = map_reference(sub, fixed.encoding, &c.map, &frame, fixed.capture_lux);
+    let relit = relight(sub, &[Environment::Map(c.map.clone())], &c.frame, &fixed).unwrap();
+    truth.compare(&relit.linear).de95
+}
+
+#[test]
+fn the_live_setting_is_invisible_under_environments_the_report_never_saw() {
+    // The app's live default (the report's live pick, a fixed count) must hold under
+    // environments the report never saw, and under the presets with the pipeline's own
+    // capture settings (the merge at the capture light's width, which the report's
+    // per-light rows leave out). 256 lights, the pick of a noisier run, were measured at
+    // ΔE95 1.82 under ennis turned 200°.
+    let art = artwork();
+    let sub = subsample(&art.rti, SIDE);
+    let mut cases = never_seen(&art);
+    cases.extend(presets(&art));
+    assert!(cases.len() > 10, "{} cases", cases.len());
+    for c in &cases {
+        let de95 = fixed_de95(&sub, c, pipeline::LIVE_COUNT);
+        eprintln!("{:34} per-light N={} ΔE95 {de95:.2}", c.name, pipeline::LIVE_COUNT);
+        assert!(de95 < 1.0, "{}: per-light N={} ΔE95 {de95:.2}", c.name, pipeline::LIVE_COUNT);
+    }
 }
 
 fn clone(c: &Case) -> Case {

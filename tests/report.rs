@@ -355,3 +355,80 @@ fn report_without_an_environment_is_a_one_line_error() {
         "{err}"
     );
 }
+
+/// A GPU that takes `ms` for every per-light frame, counting its calls.
+#[derive(Debug)]
+struct FakeGpu {
+    ms: f64,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl report::GpuFrameTimer for FakeGpu {
+    fn adapter(&self) -> String {
+        "fake GPU (test)".into()
+    }
+
+    fn per_light_ms(&self, rti: &Rti, _: Encoding, lights: &[(DVec3, DVec3)]) -> Option<f64> {
+        assert!(rti.width() > 0 && !lights.is_empty());
+        self.calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Some(self.ms)
+    }
+}
+
+#[test]
+fn the_live_budget_reads_the_gpu_frame_where_a_gpu_timed_it() {
+    let ptm = stiff::positive_ptm();
+    let sources = vec![Source {
+        name: "sky".into(),
+        kind: SourceKind::Map(stiff::sky_with_sun(30.0).halved().unwrap()),
+    }];
+    let run = |gpu: Option<std::sync::Arc<FakeGpu>>| {
+        let o = report::ReportOptions {
+            side: 8,
+            repeats: 1,
+            stiff: false,
+            synthetic: false,
+            gpu: gpu.map(|g| g as std::sync::Arc<dyn report::GpuFrameTimer>),
+            ..Default::default()
+        };
+        // sRGB-encoded: the sums decode their total and are visibly off; per-light is not.
+        report::run("a.ptm", &ptm, Encoding::Srgb, &[], &sources, &o, &|_, _, _| {}).unwrap()
+    };
+    let cpu = run(None);
+    let rows = &cpu.environments[0].rows;
+    // Without a GPU nothing is timed there, and the rows that could be live were re-timed
+    // in interleaved rounds: their frame is still preparation plus the pixels scaled.
+    assert!(rows.iter().all(|r| r.gpu_frame_ms.is_none()));
+    assert!(cpu.retiming.rows > 0 && cpu.retiming.rounds == 3, "{:?}", cpu.retiming);
+    assert_eq!(cpu.retiming.gpu_adapter, None);
+    let px = (ptm.width() * ptm.height()) as f64;
+    for r in rows {
+        let want = r.prep_ms + r.pixel_ns * px * 1e-6;
+        assert!((r.frame_ms - want).abs() <= 1e-9 * want.max(1.0), "{r:?}");
+    }
+    // A GPU far too slow for a live frame: no per-light setting is live, and each per-light
+    // row it timed reads its frame.
+    let slow = std::sync::Arc::new(FakeGpu { ms: 1e4, calls: Default::default() });
+    let rep = run(Some(slow.clone()));
+    let timed: Vec<_> =
+        rep.environments[0].rows.iter().filter(|r| r.gpu_frame_ms.is_some()).collect();
+    assert!(!timed.is_empty());
+    assert!(timed.iter().all(|r| r.method == "per-light" && r.model == "ptm"));
+    assert!(timed.iter().all(|r| r.gpu_frame_ms.unwrap() >= 1e4 + r.prep_ms - 1e-9));
+    assert_eq!(slow.calls.load(std::sync::atomic::Ordering::Relaxed), rep.retiming.gpu_rows);
+    assert_eq!(rep.retiming.gpu_adapter.as_deref(), Some("fake GPU (test)"));
+    let live = rep.live.setting.clone().unwrap();
+    assert!(!live.starts_with("per-light"), "{live}");
+    assert!(rep.live.why.contains("fake GPU"), "{}", rep.live.why);
+    // Stills keep the CPU's time.
+    assert!(rep.recommendation.why.contains("this machine"), "{}", rep.recommendation.why);
+    // A GPU that draws any per-light frame in a microsecond: the live pick is per-light,
+    // the least visible of the settings, within the budget at its GPU frame.
+    let fast = std::sync::Arc::new(FakeGpu { ms: 1e-3, calls: Default::default() });
+    let rep = run(Some(fast));
+    let live = rep.live.setting.clone().unwrap();
+    assert!(live.starts_with("per-light"), "{live}: {}", rep.live.why);
+    assert!(rep.live.worst_frame_ms <= report::LIVE_FRAME_MS, "{:?}", rep.live);
+    let csv = report::output::rows_csv(&rep);
+    assert!(csv.lines().next().unwrap().ends_with(",gpu_frame_ms"));
+}

@@ -48,11 +48,11 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            // The report's live recommendation: per-light, as few lights as keep ΔE95
-            // within the budget, at most what a live frame affords.
+            // The report's live recommendation: per-light at a fixed count
+            // ([`pipeline::LIVE_COUNT`]); the adaptive choice is a checkbox away.
             method: Method::PerLight,
-            count: pipeline::LIVE_MAX_COUNT,
-            auto: true,
+            count: pipeline::LIVE_COUNT,
+            auto: false,
             min_angle_deg: None,
             sampler: crate::sampling::Method::MedianCut,
             map_height: pipeline::LIVE_MAP_HEIGHT,

@@ -7,5 +7,5 @@ pub mod preview;
 pub mod relight;
 pub mod shaders;
 
-pub use per_light::{bench_per_light_frame, PerLightRelighter};
+pub use per_light::{bench_per_light_frame, PerLightRelighter, PreviewFrameTimer};
 pub use relight::{GpuContext, GpuError, GpuRelighter};

@@ -377,56 +377,99 @@ pub(crate) fn per_light_frame_ms(
     size: [u32; 2],
     repeats: usize,
 ) -> Option<(f64, String)> {
-    use super::preview::{PerLightLighting, PreviewRenderer};
     let ctx = GpuContext::new().ok()?;
-    let format = wgpu::TextureFormat::Rgba8Unorm;
-    let mut r = PreviewRenderer::new(&ctx.device, format, rti, Encoding::Srgb).ok()?;
-    let lighting =
-        PerLightLighting { lights: PackedLights::new(rti, k, nodes), lux_grid: 1, lux: vec![0.0] };
-    r.set_per_light_lighting(&ctx.device, &ctx.queue, &lighting).ok()?;
-    r.set_view(&ctx.queue, &ViewGpu { exposure: [2.0; 2], ..ViewGpu::default() });
-    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("per-light bench"),
-        size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let target = texture.create_view(&Default::default());
-    let mut times = Vec::new();
-    for i in 0..=repeats.max(1) {
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("per-light bench"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            r.paint(&mut pass);
-        }
-        let buffer = encoder.finish();
-        let t = Instant::now();
-        ctx.queue.submit([buffer]);
-        ctx.device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
-        if i > 0 {
-            times.push(t.elapsed().as_secs_f64() * 1e3);
-        }
+    let adapter = ctx.adapter.clone();
+    let timer = PreviewFrameTimer::new(ctx, rti, Encoding::Srgb, size)?;
+    Some((timer.per_light_ms(k, nodes, repeats)?, adapter))
+}
+
+/// Times the app's preview frame of one artwork lit per light: the preview's render
+/// pipeline (`gpu::preview`) drawing the whole artwork into a target of a given size,
+/// from the submit to its completion (a poll that waits). `vitrine bench per-light` and
+/// the report's live budget on a GPU (`report::GpuFrameTimer`) time with it.
+pub struct PreviewFrameTimer {
+    ctx: GpuContext,
+    renderer: std::sync::Mutex<super::preview::PreviewRenderer>,
+    rti: Rti,
+    target: wgpu::TextureView,
+}
+
+impl PreviewFrameTimer {
+    /// The renderer of `rti` (values `encoding`) on `ctx`, drawing into `size` pixels;
+    /// `None` where the adapter cannot draw it.
+    pub fn new(ctx: GpuContext, rti: &Rti, encoding: Encoding, size: [u32; 2]) -> Option<Self> {
+        use super::preview::PreviewRenderer;
+        let format = wgpu::TextureFormat::Rgba8Unorm;
+        let r = PreviewRenderer::new(&ctx.device, format, rti, encoding).ok()?;
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("per-light frame timer"),
+            size: wgpu::Extent3d {
+                width: size[0].max(1),
+                height: size[1].max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let target = texture.create_view(&Default::default());
+        Some(Self { ctx, renderer: std::sync::Mutex::new(r), rti: rti.clone(), target })
     }
-    Some((crate::stats::median(&mut times), ctx.adapter))
+
+    /// The adapter it runs on, "name (backend)".
+    pub fn adapter(&self) -> &str {
+        &self.ctx.adapter
+    }
+
+    /// One frame lit by `nodes` (a K × K grid, each node's lights in the artwork's frame),
+    /// milliseconds: the median of `repeats` (at least 1) after one frame unmeasured, the
+    /// lights uploaded once before. `None` where the adapter refuses the lights.
+    pub fn per_light_ms(&self, k: usize, nodes: &[Vec<NodeLight>], repeats: usize) -> Option<f64> {
+        use super::preview::PerLightLighting;
+        let ctx = &self.ctx;
+        let mut r = self.renderer.lock().ok()?;
+        let lighting = PerLightLighting {
+            lights: PackedLights::new(&self.rti, k, nodes),
+            lux_grid: 1,
+            lux: vec![0.0],
+        };
+        r.set_per_light_lighting(&ctx.device, &ctx.queue, &lighting).ok()?;
+        r.set_view(&ctx.queue, &ViewGpu { exposure: [2.0; 2], ..ViewGpu::default() });
+        let mut times = Vec::new();
+        for i in 0..=repeats.max(1) {
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("per-light frame timer"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &self.target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                r.paint(&mut pass);
+            }
+            let buffer = encoder.finish();
+            let t = Instant::now();
+            ctx.queue.submit([buffer]);
+            ctx.device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
+            if i > 0 {
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        Some(crate::stats::median(&mut times))
+    }
 }
 
 #[cfg(test)]

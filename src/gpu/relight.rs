@@ -44,7 +44,8 @@ pub enum GpuError {
     Readback(String),
 }
 
-/// An adapter, its device and queue.
+/// An adapter, its device and queue (clones share them).
+#[derive(Clone)]
 pub struct GpuContext {
     /// The device, opened with the adapter's own limits (not wgpu's defaults).
     pub device: wgpu::Device,

@@ -146,12 +146,15 @@ pub const DEFAULT_BUDGET_DE95: f64 = super::adaptive::DEFAULT_BUDGET_DE95;
 /// The most lights the default count may reach in a still (broad probes need 512–1024
 /// for [`DEFAULT_BUDGET_DE95`]).
 pub const STILL_MAX_COUNT: usize = super::adaptive::DEFAULT_MAX_COUNT;
-/// The most lights the app's live preview chooses among: 256 lights cost 16–19 ms a frame
-/// for the bundled 0.16-megapixel icon on the 2-core CPU of this project under most of
-/// the report's environments (0.31 ns a light·pixel, `vitrine bench per-light`), within
-/// the 33 ms of a live frame, and 256 per-light lights were measured no worse than ΔE95
-/// 0.84 under every environment of the report.
-pub const LIVE_MAX_COUNT: usize = 256;
+/// The lights of the app's live preview (`per-light`, a fixed count: the report's live
+/// pick). `vitrine report` over the five probes and every bundled preset measured 512
+/// median-cut lights at worst ΔE95 0.76 and at most 30.7 ms a frame for the bundled
+/// 0.16-megapixel icon on the 2-core CPU of this project, within the 33 ms of a live
+/// frame; 256 lights, at about half the time, reached ΔE95 1.82 under a probe turned
+/// where the report never looked (`tests/adaptive.rs`). A fixed count and not the
+/// adaptive choice: choosing costs 5–20 ms a lighting change, which a drag pays every
+/// frame.
+pub const LIVE_COUNT: usize = 512;
 
 /// The encoding an artwork is lit with: what the scene's capture settings state
 /// (`capture.encoding`), else what the file's sidecar says.

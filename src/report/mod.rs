@@ -41,6 +41,7 @@ use crate::rti::{Encoding, Rti};
 use crate::scene::model::SceneError;
 use crate::scene::Scene;
 use sweep::{map_sizes, size_of, Env, Model};
+pub use sweep::{Retiming, RETIME_ROUNDS, RETIME_WITHIN_BUDGETS};
 
 /// The image metrics, which live in [`crate::relight::metrics`] (the adaptive light count
 /// measures with them too); re-exported under their old path for `board`.
@@ -168,6 +169,27 @@ pub struct ReportOptions {
     /// K of the K × K grids the grid sweep of a scene measures (against
     /// [`GRID_REFERENCE`]).
     pub grids: Vec<usize>,
+    /// Where a hardware GPU exists: its preview frame of `per-light`, which the live
+    /// budget then reads instead of the CPU's time.
+    pub gpu: Option<std::sync::Arc<dyn GpuFrameTimer>>,
+}
+
+/// Times the app's preview frame on a GPU, for the live budget where one exists. The
+/// binary supplies it with a hardware adapter (`gpu::PreviewFrameTimer`; the library's
+/// core names no wgpu type); a software adapter is never asked, its frames say nothing of
+/// a GPU's.
+pub trait GpuFrameTimer: Send + Sync + std::fmt::Debug {
+    /// The adapter, "name (backend)".
+    fn adapter(&self) -> String;
+    /// The preview's frame of the whole artwork `rti` (values `encoding`) lit per light
+    /// by `lights` (directions in the artwork's frame, rgb / E_c), milliseconds; `None`
+    /// where the adapter cannot draw it.
+    fn per_light_ms(
+        &self,
+        rti: &Rti,
+        encoding: Encoding,
+        lights: &[(DVec3, DVec3)],
+    ) -> Option<f64>;
 }
 
 impl Default for ReportOptions {
@@ -180,6 +202,7 @@ impl Default for ReportOptions {
             stiff: true,
             map_height: pipeline::DEFAULT_MAP_HEIGHT,
             grids: GRIDS.to_vec(),
+            gpu: None,
         }
     }
 }
@@ -212,6 +235,10 @@ pub struct Row {
     pub pixel_ns: f64,
     /// `prep_ms` plus the per-pixel work over the whole artwork, milliseconds.
     pub frame_ms: f64,
+    /// `prep_ms` plus the preview's frame of the whole artwork on the GPU
+    /// ([`ReportOptions::gpu`]), milliseconds; `None` where it was not timed there (no
+    /// hardware adapter, or not a `per-light` setting that could be live).
+    pub gpu_frame_ms: Option<f64>,
     /// The errors against the row's reference (`reference`, or K = [`GRID_REFERENCE`] for
     /// the grid sweep).
     #[serde(flatten)]
@@ -388,6 +415,8 @@ pub struct Report {
     pub recommendation: Recommendation,
     /// For the live preview: the least visible within [`LIVE_FRAME_MS`].
     pub live: Recommendation,
+    /// The second timing of the rows that could be live ([`sweep::retime`]).
+    pub retiming: Retiming,
     /// The HSH twin under a map SH of order 3 holds exactly: `hsh-sh` against `hsh-direct`.
     pub normalisation: Normalisation,
     /// The report's run time, seconds.
@@ -461,6 +490,7 @@ pub fn run(
     let art_name = if is_ptm { "ptm" } else { "hsh" };
     let synthetic = if opts.synthetic { Some(twin::Synthetic::new()?) } else { None };
     let mut envs = Vec::new();
+    let mut kept = Vec::new();
     let grids = opts.grids.len();
     let mut total: usize = sources.iter().map(|s| steps_of(s, 5, grids)).sum();
     let mut done = 0usize;
@@ -494,6 +524,7 @@ pub fn run(
             timing: &timing_rti,
             encoding: encoding_here,
             full_px,
+            retime: true,
         };
         let other = Model {
             name: if is_ptm { "hsh-twin" } else { "ptm-twin" },
@@ -502,6 +533,7 @@ pub fn run(
             timing: &twin_rti,
             encoding: encoding_here,
             full_px,
+            retime: false,
         };
         let capture_width_rad =
             opts.capture_width_rad.or(width).unwrap_or(DEFAULT_CAPTURE_WIDTH_DEG.to_radians());
@@ -515,6 +547,7 @@ pub fn run(
             e_c,
             capture_width_rad,
             repeats: opts.repeats,
+            kept: Default::default(),
         };
         let env_start = Instant::now();
         let mut tick = |what: &str| {
@@ -562,12 +595,30 @@ pub fn run(
             skipped,
             elapsed_s: env_start.elapsed().as_secs_f64(),
         });
+        kept.extend(env.kept.into_inner());
+    }
+    progress(total, total, "re-timing the settings that could be live");
+    let retiming = sweep::retime(
+        &mut envs,
+        &kept,
+        (&timing_rti, rti),
+        (2 * opts.repeats + 1).min(RETIME_ROUNDS),
+        opts.gpu.as_deref(),
+    );
+    drop(kept);
+    for e in &mut envs {
+        e.fastest_invisible = recommend::fastest_invisible(&e.rows, art_name);
     }
     progress(total, total, "stiff cases");
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
     let normalisation = claim::normalisation(if is_ptm { &twin_rti } else { &sub }, encoding)?;
-    let recommendation = recommend::recommend(&envs, art_name, None);
-    let live = recommend::recommend(&envs, art_name, Some(LIVE_FRAME_MS));
+    let recommendation = recommend::recommend(&envs, art_name, None, None);
+    let live = recommend::recommend(
+        &envs,
+        art_name,
+        Some(LIVE_FRAME_MS),
+        retiming.gpu_adapter.as_deref(),
+    );
     Ok(Report {
         artwork: artwork_name.to_string(),
         artwork_model: art_name,
@@ -581,6 +632,7 @@ pub fn run(
         stiff,
         recommendation,
         live,
+        retiming,
         normalisation,
         total_s: start.elapsed().as_secs_f64(),
     })

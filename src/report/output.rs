@@ -48,7 +48,7 @@ fn csv_field(s: &str) -> String {
 }
 
 /// The header line of `rows.csv`: [`Row`]'s fields, the errors flattened.
-pub const CSV_HEADER: &str = "environment,model,method,curve,setting,map,lights,grid,prep_ms,pixel_ns,frame_ms,rel_rmse,max_error,de95,de_mean,brightness_ratio,da,db,finite";
+pub const CSV_HEADER: &str = "environment,model,method,curve,setting,map,lights,grid,prep_ms,pixel_ns,frame_ms,rel_rmse,max_error,de95,de_mean,brightness_ratio,da,db,finite,gpu_frame_ms";
 
 /// `rows.csv`: [`CSV_HEADER`], then one line per row of every environment.
 pub fn rows_csv(report: &Report) -> String {
@@ -59,7 +59,7 @@ pub fn rows_csv(report: &Report) -> String {
             let x = &r.errors;
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{:.4},{:.3},{:.4},{:.6e},{:.6e},{:.4},{:.4},{:.6},{:.4},{:.4},{}",
+                "{},{},{},{},{},{},{},{},{:.4},{:.3},{:.4},{:.6e},{:.6e},{:.4},{:.4},{:.6},{:.4},{:.4},{},{}",
                 csv_field(&r.environment),
                 r.model,
                 r.method,
@@ -78,7 +78,8 @@ pub fn rows_csv(report: &Report) -> String {
                 x.brightness_ratio,
                 x.da,
                 x.db,
-                x.finite
+                x.finite,
+                r.gpu_frame_ms.map_or(String::new(), |g| format!("{g:.4}"))
             );
         }
     }
@@ -392,15 +393,22 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
         "Artwork {}×{} px ({:?} encoding), errors measured on an evaluation grid of {}×{} px; \
          every method against `reference` (every texel of the map a light through `per-light`) \
          at one exposure (the reference's centre shown at the capture's level). Times: medians \
-         on {}; frame time = light preparation + the per-pixel work scaled to the whole artwork. \
-         ΔE95 is the 95th percentile of CIEDE2000 on the display image; below {INVISIBLE_DE} the \
-         difference is invisible. Report took {:.1} s.\n",
+         on {}; frame time = light preparation + the per-pixel work scaled to the whole artwork; \
+         the per-pixel work of the {} settings within {} live frames was timed again in {} \
+         rounds interleaved across the environments ({:.1} s; medians), so that a slow second \
+         of this shared machine cannot decide the live budget. ΔE95 is the 95th percentile of \
+         CIEDE2000 on the display image; below {INVISIBLE_DE} the difference is invisible. \
+         Report took {:.1} s.\n",
         report.artwork_size[0],
         report.artwork_size[1],
         report.encoding,
         report.evaluated_size[0],
         report.evaluated_size[1],
         report.machine,
+        report.retiming.rows,
+        super::RETIME_WITHIN_BUDGETS,
+        report.retiming.rounds,
+        report.retiming.seconds,
         report.total_s
     );
     let (live, still) = (&report.live, &report.recommendation);

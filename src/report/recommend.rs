@@ -15,11 +15,14 @@ pub(super) fn candidates<'a>(rows: &'a [Row], artwork: &'a str) -> impl Iterator
 /// settings within it under every environment, those invisible under every one (worst
 /// ΔE95 < [`INVISIBLE_DE`]) first, and of them (else of all within it) the one with the
 /// smallest mean ΔE95 (the worst is often one environment's, shared by every fast
-/// setting), the faster on a tie.
+/// setting), the faster on a tie. With `gpu` (the adapter a GPU timed the `per-light`
+/// rows on, [`super::ReportOptions::gpu`]) the live budget reads their GPU frame, as the
+/// app draws per-light there; the other methods keep the CPU's time.
 pub(super) fn recommend(
     envs: &[EnvReport],
     artwork: &str,
     max_frame_ms: Option<f64>,
+    gpu: Option<&str>,
 ) -> Recommendation {
     use std::collections::BTreeMap;
     // setting -> (worst ΔE95, worst frame ms, environments seen, summed ΔE95)
@@ -29,7 +32,11 @@ pub(super) fn recommend(
             let key = format!("{} {}", r.method, r.setting);
             let v = by.entry(key).or_insert((0.0, 0.0, 0, 0.0));
             v.0 = v.0.max(r.errors.de95);
-            v.1 = v.1.max(r.frame_ms);
+            let frame_ms = match (max_frame_ms, gpu) {
+                (Some(_), Some(_)) => r.gpu_frame_ms.unwrap_or(r.frame_ms),
+                _ => r.frame_ms,
+            };
+            v.1 = v.1.max(frame_ms);
             v.2 += 1;
             v.3 += r.errors.de95;
         }
@@ -49,6 +56,10 @@ pub(super) fn recommend(
         worst_frame_ms: f64::NAN,
         why: why.into(),
     };
+    let device = match gpu {
+        Some(g) => format!("on the GPU ({g}) for per-light, this CPU for the rest"),
+        None => "on this CPU".to_string(),
+    };
     if let Some(budget) = max_frame_ms {
         let within: Vec<_> = all.iter().filter(|(_, v)| v.1 <= budget).collect();
         let invisible: Vec<_> =
@@ -61,7 +72,7 @@ pub(super) fn recommend(
                 k,
                 v,
                 format!(
-                    "of the {} settings within {budget:.0} ms a frame on this CPU under all {n} environments, {} are invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    "of the {} settings within {budget:.0} ms a frame {device} under all {n} environments, {} are invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
                     within.len(),
                     invisible.len(),
                     v.3 / n as f64,
@@ -73,7 +84,7 @@ pub(super) fn recommend(
                 k,
                 v,
                 format!(
-                    "none of the {} settings within {budget:.0} ms a frame on this CPU is invisible under all {n} environments; this is the least visible on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    "none of the {} settings within {budget:.0} ms a frame {device} is invisible under all {n} environments; this is the least visible on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
                     within.len(),
                     v.3 / n as f64,
                     v.0,

@@ -45,6 +45,9 @@ pub(super) struct Model<'a> {
     pub(super) encoding: Encoding,
     /// Pixels of the whole artwork, for the frame time.
     pub(super) full_px: usize,
+    /// Whether its rows that could be live are kept for [`retime`] (the artwork's; the
+    /// twin is never recommended).
+    pub(super) retime: bool,
 }
 
 impl Model<'_> {
@@ -112,6 +115,101 @@ pub(super) struct Env<'a> {
     pub(super) capture_width_rad: f64,
     /// Timing repeats per setting.
     pub(super) repeats: usize,
+    /// What [`Env::row`] kept for [`retime`]: the rows that could be live.
+    pub(super) kept: std::cell::RefCell<Vec<Kept>>,
+}
+
+/// A row's prepared lighting, kept for [`retime`].
+pub(super) struct Kept {
+    /// The row's environment, method, curve, setting, map and grid, which find it again.
+    key: (String, &'static str, String, String, String, usize),
+    /// What the row's method prepared.
+    prepared: Prepared,
+    /// The values' encoding under this environment.
+    encoding: Encoding,
+}
+
+/// Rows whose first frame time is within this many live frame budgets are re-timed by
+/// [`retime`]: the others cannot be live whatever the noise.
+pub const RETIME_WITHIN_BUDGETS: f64 = 3.0;
+/// The most rounds of [`retime`].
+pub const RETIME_ROUNDS: usize = 7;
+
+/// What [`retime`] did, for the summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Retiming {
+    /// Rows re-timed.
+    pub rows: usize,
+    /// Rounds over all of them.
+    pub rounds: usize,
+    /// Its run time, seconds.
+    pub seconds: f64,
+    /// The GPU the `per-light` rows among them were also timed on
+    /// ([`super::ReportOptions::gpu`]), "name (backend)".
+    pub gpu_adapter: Option<String>,
+    /// Rows timed on it.
+    pub gpu_rows: usize,
+}
+
+/// The per-pixel work of every kept row timed again, in `rounds` interleaved rounds (each
+/// round times every row once, environment after environment), and each row's `pixel_ns`
+/// and `frame_ms` set from the median over the rounds. Timed one after the other, a
+/// setting's repeats all fall in the same second, and on a shared machine a second can be
+/// twice as slow as the next (another guest takes a core); interleaved, a slow second
+/// costs each setting one round of its median, so the live budget compares settings, not
+/// seconds. The light preparation keeps its first timing (small beside the pixels for
+/// the settings that could be live). With a GPU, each `per-light` row's preview frame of
+/// the whole artwork (`full`) is timed there too, into `gpu_frame_ms`.
+pub(super) fn retime(
+    envs: &mut [super::EnvReport],
+    kept: &[Kept],
+    (timing, full): (&Rti, &Rti),
+    rounds: usize,
+    gpu: Option<&dyn super::GpuFrameTimer>,
+) -> Retiming {
+    let start = std::time::Instant::now();
+    let full_px = full.width() * full.height();
+    let rounds = rounds.max(1);
+    let px = (timing.width() * timing.height()).max(1) as f64;
+    let mut times = vec![Vec::with_capacity(rounds); kept.len()];
+    for _ in 0..rounds {
+        for (k, t) in kept.iter().zip(&mut times) {
+            let (ms, image) = crate::stats::time_ms(|| match &k.prepared {
+                Prepared::Grid(g) => linear_image(timing, g, k.encoding),
+                Prepared::Lights(l) => per_light_image(timing, l, k.encoding),
+            });
+            std::hint::black_box(image);
+            t.push(ms);
+        }
+    }
+    let mut gpu_rows = 0;
+    for (k, mut t) in kept.iter().zip(times) {
+        let gpu_ms = match (&k.prepared, gpu) {
+            (Prepared::Lights(l), Some(g)) => g.per_light_ms(full, k.encoding, l),
+            _ => None,
+        };
+        gpu_rows += usize::from(gpu_ms.is_some());
+        let (env, method, curve, setting, map, grid) = &k.key;
+        let rows = envs.iter_mut().filter(|e| &e.name == env).flat_map(|e| e.rows.iter_mut());
+        for r in rows.filter(|r| {
+            r.method == *method
+                && &r.curve == curve
+                && &r.setting == setting
+                && &r.map == map
+                && r.grid == *grid
+        }) {
+            r.pixel_ns = crate::stats::median(&mut t) * 1e6 / px;
+            r.frame_ms = r.prep_ms + r.pixel_ns * full_px as f64 * 1e-6;
+            r.gpu_frame_ms = gpu_ms.map(|g| r.prep_ms + g);
+        }
+    }
+    Retiming {
+        rows: kept.len(),
+        rounds,
+        seconds: start.elapsed().as_secs_f64(),
+        gpu_adapter: gpu.filter(|_| gpu_rows > 0).map(|g| g.adapter()),
+        gpu_rows,
+    }
 }
 
 impl Env<'_> {
@@ -148,6 +246,25 @@ impl Env<'_> {
         let (pixel_ms, _) = timed(self.repeats, || model.pixels_of(model.timing, &prepared));
         let px = (model.timing.width() * model.timing.height()).max(1) as f64;
         let pixel_ns = pixel_ms * 1e6 / px;
+        let frame_ms = prep_ms + pixel_ns * model.full_px as f64 * 1e-6;
+        if model.retime
+            && grid == 1
+            && !curve.starts_with("grid")
+            && frame_ms <= RETIME_WITHIN_BUDGETS * super::LIVE_FRAME_MS
+        {
+            self.kept.borrow_mut().push(Kept {
+                key: (
+                    self.name.to_string(),
+                    method.name(),
+                    curve.to_string(),
+                    setting.clone(),
+                    map.clone(),
+                    grid,
+                ),
+                prepared,
+                encoding: model.encoding,
+            });
+        }
         Ok(Row {
             environment: self.name.to_string(),
             model: model.name,
@@ -159,7 +276,8 @@ impl Env<'_> {
             grid,
             prep_ms,
             pixel_ns,
-            frame_ms: prep_ms + pixel_ns * model.full_px as f64 * 1e-6,
+            frame_ms,
+            gpu_frame_ms: None,
             errors: reference.compare(&linear),
         })
     }

@@ -182,6 +182,7 @@ pub fn report(a: &ReportArgs) -> Result<()> {
         } else {
             a.env_grid.clone()
         },
+        gpu: gpu_timer(),
     };
     let capture_lights = vitrine::report::capture_lights(&file, &a.artwork);
     let bar = bar(1, STEPS);
@@ -216,6 +217,58 @@ pub fn report(a: &ReportArgs) -> Result<()> {
         bail!("stiff cases over their bound: {}", failed.join(", "));
     }
     Ok(())
+}
+
+/// The report's GPU frame timer where a hardware adapter exists (a software one's frames
+/// say nothing of a GPU's); `None` without one or without the `gpu` feature.
+fn gpu_timer() -> Option<std::sync::Arc<dyn vitrine::report::GpuFrameTimer>> {
+    #[cfg(feature = "gpu")]
+    {
+        let ctx = vitrine::gpu::GpuContext::new().ok().filter(|c| !c.software)?;
+        Some(std::sync::Arc::new(GpuTimer { ctx, timers: Default::default() }))
+    }
+    #[cfg(not(feature = "gpu"))]
+    None
+}
+
+/// [`gpu_timer`]'s timer: one `gpu::PreviewFrameTimer` per encoding met, drawing the whole
+/// artwork at its own size (at most 4096 pixels a side).
+#[cfg(feature = "gpu")]
+struct GpuTimer {
+    ctx: vitrine::gpu::GpuContext,
+    timers: std::sync::Mutex<Vec<(vitrine::rti::Encoding, vitrine::gpu::PreviewFrameTimer)>>,
+}
+
+#[cfg(feature = "gpu")]
+impl std::fmt::Debug for GpuTimer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "GpuTimer({})", self.ctx.adapter)
+    }
+}
+
+#[cfg(feature = "gpu")]
+impl vitrine::report::GpuFrameTimer for GpuTimer {
+    fn adapter(&self) -> String {
+        self.ctx.adapter.clone()
+    }
+
+    fn per_light_ms(
+        &self,
+        rti: &vitrine::rti::Rti,
+        encoding: vitrine::rti::Encoding,
+        lights: &[(glam::DVec3, glam::DVec3)],
+    ) -> Option<f64> {
+        const REPEATS: usize = 5;
+        let mut timers = self.timers.lock().ok()?;
+        if !timers.iter().any(|(e, _)| *e == encoding) {
+            let side = |n: usize| n.clamp(1, 4096) as u32;
+            let size = [side(rti.width()), side(rti.height())];
+            let t = vitrine::gpu::PreviewFrameTimer::new(self.ctx.clone(), rti, encoding, size)?;
+            timers.push((encoding, t));
+        }
+        let (_, t) = timers.iter().find(|(e, _)| *e == encoding)?;
+        t.per_light_ms(1, &[lights.to_vec()], REPEATS)
+    }
 }
 
 /// `vitrine board`.
