@@ -86,7 +86,14 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
             doc: scene.document.clone(),
             path: scene.path.clone(),
             sides: vec![Some(PRESET.into())],
-            settings: AppSettings { map_height: MAP_HEIGHT, ..AppSettings::default() },
+            // The stills' count (chosen within the budget, at most STILL_MAX_COUNT) in
+            // place of the live preview's fixed one: the same settings, the same pixels.
+            settings: AppSettings {
+                map_height: MAP_HEIGHT,
+                auto: true,
+                count: pipeline::STILL_MAX_COUNT,
+                ..AppSettings::default()
+            },
             exposure: Exposure::Lux(EXPOSURE_LUX),
             cpu_image: true,
             export: None,

@@ -184,12 +184,8 @@ pub trait GpuFrameTimer: Send + Sync + std::fmt::Debug {
     /// The preview's frame of the whole artwork `rti` (values `encoding`) lit per light
     /// by `lights` (directions in the artwork's frame, rgb / E_c), milliseconds; `None`
     /// where the adapter cannot draw it.
-    fn per_light_ms(
-        &self,
-        rti: &Rti,
-        encoding: Encoding,
-        lights: &[(DVec3, DVec3)],
-    ) -> Option<f64>;
+    fn per_light_ms(&self, rti: &Rti, encoding: Encoding, lights: &[(DVec3, DVec3)])
+        -> Option<f64>;
 }
 
 impl Default for ReportOptions {
@@ -613,12 +609,8 @@ pub fn run(
     let stiff = if opts.stiff { stiff::all() } else { Vec::new() };
     let normalisation = claim::normalisation(if is_ptm { &twin_rti } else { &sub }, encoding)?;
     let recommendation = recommend::recommend(&envs, art_name, None, None);
-    let live = recommend::recommend(
-        &envs,
-        art_name,
-        Some(LIVE_FRAME_MS),
-        retiming.gpu_adapter.as_deref(),
-    );
+    let live =
+        recommend::recommend(&envs, art_name, Some(LIVE_FRAME_MS), retiming.gpu_adapter.as_deref());
     Ok(Report {
         artwork: artwork_name.to_string(),
         artwork_model: art_name,
