@@ -618,8 +618,25 @@ pub fn bench_sample(repeats: usize) -> Vec<BenchResult> {
 pub struct AppBench {
     /// Fixtures in the dragged scene: the default scene filled up to 20.
     pub fixtures: usize,
-    /// Per map height: median milliseconds per drag step (a new position each time).
+    /// Per map height `[height, ms]`: median milliseconds of the lighting thread per drag
+    /// step (one fixture of the 20 at a new position each time), through the thread's
+    /// cache of per-fixture shares as the app runs it.
     pub drag_step_ms: Vec<(usize, f64)>,
+    /// Per map height `[height, ms]`: the same steps with everything rasterised anew (an
+    /// empty cache each step: what a drag cost before the cache).
+    pub full_relight_ms: Vec<(usize, f64)>,
+    /// Per map height `[height, ms]`: one fixture's dimming changed each step, through the
+    /// cache.
+    pub dimming_step_ms: Vec<(usize, f64)>,
+    /// Per map height `[height, ms]`: of a drag step, the rasterising of the grid's maps
+    /// alone (the rest: sampling or sums, the lux figures, the method's error readout).
+    pub drag_raster_ms: Vec<(usize, f64)>,
+    /// Per map height `[height, ms]`: the method's error readout of a drag step's frame,
+    /// which the lighting thread measures after sending the frame (and skips when the
+    /// next step is already waiting).
+    pub error_readout_ms: Vec<(usize, f64)>,
+    /// The cache's bytes after the drag steps at the largest height, and its bound.
+    pub cache_bytes: (usize, usize),
     /// Side k of the k × k grid of relighting nodes across the artwork (3 for 3 × 3).
     pub grid: usize,
     /// The adapter the preview ran on, as wgpu names it; `None` where none was found
@@ -638,7 +655,7 @@ pub struct AppBench {
 /// (`repeats` or more); an error where the default scene or sample artwork cannot be read.
 #[cfg(feature = "app")]
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
-    use crate::app::worker::{light, Job, Settings};
+    use crate::app::worker::{light_with, Job, Settings};
     use crate::scene::edit::{Editor, PaletteItem};
     let mut ed =
         Editor::open(std::path::Path::new(crate::DEFAULT_SCENE)).map_err(|e| e.to_string())?;
@@ -652,37 +669,88 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
     let art = crate::rti::RtiFile::load(std::path::Path::new(crate::SAMPLE_ARTWORK))
         .map_err(|e| e.to_string())?;
     let mut drag_step_ms = Vec::new();
+    let mut full_relight_ms = Vec::new();
+    let mut dimming_step_ms = Vec::new();
+    let mut drag_raster_ms = Vec::new();
+    let mut error_readout_ms = Vec::new();
+    let mut cache_bytes = (0, 0);
     let mut grid = 1;
+    #[derive(Clone, Copy, PartialEq)]
+    enum Step {
+        Drag,
+        Full,
+        Dim,
+    }
     for height in [32, 64, 128] {
-        let mut times = Vec::new();
-        for r in 0..repeats.max(3) + 1 {
-            if let Some(p) = ed.position(0) {
-                ed.set_position(0, p + glam::DVec3::new(0.01, 0.0, 0.0));
+        let mut cache = crate::envmap::RasterCache::default();
+        for step in [Step::Full, Step::Drag, Step::Dim] {
+            let mut times = Vec::new();
+            let mut raster = Vec::new();
+            let mut readout = Vec::new();
+            for r in 0..repeats.max(3) + 1 {
+                match step {
+                    Step::Drag | Step::Full => {
+                        if let Some(p) = ed.position(0) {
+                            ed.set_position(0, p + glam::DVec3::new(0.01, 0.0, 0.0));
+                        }
+                    }
+                    Step::Dim => {
+                        let d = ed.dimming(1);
+                        ed.set_dimming(1, if d > 0.5 { d - 0.05 } else { d + 0.05 });
+                    }
+                }
+                let job = Job {
+                    generation: r as u64,
+                    doc: ed.doc.clone(),
+                    path: ed.path.clone(),
+                    sides: vec![None],
+                    settings: Settings { map_height: height, ..Settings::default() },
+                    exposure: crate::relight::Exposure::Auto { ev: 0.0 },
+                    cpu_image: false,
+                    export: None,
+                };
+                let t = Instant::now();
+                let (f, check) = if step == Step::Full {
+                    light_with(&job, &art, &mut crate::envmap::RasterCache::default())?
+                } else {
+                    light_with(&job, &art, &mut cache)?
+                };
+                let elapsed = t.elapsed().as_secs_f64() * 1e3;
+                if step == Step::Drag && r > 0 {
+                    let t = Instant::now();
+                    std::hint::black_box(check.and_then(|c| c.de95(&art.rti)));
+                    readout.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+                // The first step of each kind warms the cache (and the caches of the CPU).
+                if r > 0 {
+                    times.push(elapsed);
+                    raster.push(f.timings.lighting.raster_ms);
+                }
+                grid = f.k;
             }
-            let job = Job {
-                generation: r as u64,
-                doc: ed.doc.clone(),
-                path: ed.path.clone(),
-                sides: vec![None],
-                settings: Settings { map_height: height, ..Settings::default() },
-                exposure: crate::relight::Exposure::Auto { ev: 0.0 },
-                cpu_image: false,
-                export: None,
-            };
-            let t = Instant::now();
-            let f = light(&job, &art)?;
-            if r > 0 {
-                times.push(t.elapsed().as_secs_f64() * 1e3);
+            let row = (height, median(&mut times));
+            match step {
+                Step::Drag => {
+                    drag_step_ms.push(row);
+                    drag_raster_ms.push((height, median(&mut raster)));
+                    error_readout_ms.push((height, median(&mut readout)));
+                }
+                Step::Full => full_relight_ms.push(row),
+                Step::Dim => dimming_step_ms.push(row),
             }
-            grid = f.k;
         }
-        drag_step_ms.push((height, median(&mut times)));
+        cache_bytes = (cache.bytes(), cache.limit());
     }
     let (adapter, frame, pipelined, upload) =
         bench_preview(repeats).unwrap_or((None, None, None, None));
     Ok(AppBench {
         fixtures: ed.doc.fixtures.len(),
         drag_step_ms,
+        full_relight_ms,
+        dimming_step_ms,
+        drag_raster_ms,
+        error_readout_ms,
+        cache_bytes,
         grid,
         preview_adapter: adapter,
         preview_frame_ms: frame,

@@ -195,8 +195,18 @@ impl VitrineApp {
                 format!("{}{}", m.name(), t.unwrap_or_default()),
             );
         }
-        if let Some(de) = self.frame.as_ref().and_then(|f| f.method_de95) {
-            let words = format!("ΔE95 {de:.2} against reference under this lighting");
+        // This frame's readout, else (while it is measured, or during a drag) the last one
+        // of the same method, marked so.
+        let method_now = self.frame.as_ref().map(|f| f.settings.method);
+        let readout = match self.frame.as_ref().and_then(|f| f.method_de95) {
+            Some(de) => Some((de, "under this lighting")),
+            None => self
+                .last_method_de95
+                .filter(|(m, _)| Some(*m) == method_now)
+                .map(|(_, de)| (de, "under the last lighting measured")),
+        };
+        if let Some((de, when)) = readout {
+            let words = format!("ΔE95 {de:.2} against reference {when}");
             if de >= crate::report::INVISIBLE_DE {
                 ui.colored_label(egui::Color32::from_rgb(200, 60, 40), format!("{words}: visible"))
                     .on_hover_text("per-light with more lights, or reference, shows it right");

@@ -99,6 +99,10 @@ pub struct VitrineApp {
     pub(super) per_light_on_cpu: bool,
     /// The last finished frame.
     pub frame: Option<Frame>,
+    /// The last error readout measured (`Frame::method_de95`) and its method, shown
+    /// marked as earlier while the current frame's is measured (during a drag, until the
+    /// hand stops).
+    pub last_method_de95: Option<(crate::relight::Method, f64)>,
     /// How many frames have arrived from the lighting thread since the app started.
     pub frames_received: u64,
     /// What the last job sent depended on (`None`: send one).
@@ -183,6 +187,7 @@ impl VitrineApp {
             gpu_preview: false,
             per_light_on_cpu: false,
             frame: None,
+            last_method_de95: None,
             frames_received: 0,
             last_key: None,
             sent: 0,
@@ -383,6 +388,14 @@ impl VitrineApp {
                     self.pan = Vec2::ZERO;
                 }
                 Reply::Artwork(Err(e)) => self.status = e,
+                Reply::MethodError { generation, de95 } => {
+                    if let Some(f) = self.frame.as_mut().filter(|f| f.generation == generation) {
+                        f.method_de95 = de95;
+                        if let Some(de) = de95 {
+                            self.last_method_de95 = Some((f.settings.method, de));
+                        }
+                    }
+                }
                 Reply::Frame(r) => match *r {
                     Ok(f) => self.show_frame(ctx, f),
                     Err(e) => {
@@ -449,6 +462,11 @@ impl VitrineApp {
         }
         self.frames_received += 1;
         self.last_lighting = Some(Instant::now());
+        if let Some(old) = self.frame.as_ref() {
+            if let Some(de) = old.method_de95 {
+                self.last_method_de95 = Some((old.settings.method, de));
+            }
+        }
         self.frame = Some(f);
     }
 }

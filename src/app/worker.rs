@@ -172,6 +172,8 @@ pub struct Frame {
     /// The method's error against `reference` under side A's centre map, ΔE95 on the
     /// board's evaluation grid ([`crate::report::method_error`]; `None` where it could not
     /// be measured): what the app shows beside the method, and warns of at 1 and above.
+    /// The lighting thread sends it after the frame ([`Reply::MethodError`]); [`light`]
+    /// fills it in.
     pub method_de95: Option<f64>,
 }
 
@@ -181,6 +183,14 @@ pub enum Reply {
     Artwork(Result<Arc<RtiFile>, String>),
     /// The frame of a [`Request::Light`], or why the scene could not be lit.
     Frame(Box<Result<Frame, String>>),
+    /// The method's error readout of the frame of `generation` ([`Frame::method_de95`]),
+    /// measured after it was sent.
+    MethodError {
+        /// The frame's [`Job::generation`].
+        generation: u64,
+        /// ΔE95 against `reference`; `None` where it could not be measured.
+        de95: Option<f64>,
+    },
 }
 
 /// The lighting thread could not be started: the system refused a new thread (out of
@@ -203,7 +213,12 @@ pub fn spawn(
         .name("vitrine-lighting".into())
         .spawn(move || {
             let mut artwork: Option<Arc<RtiFile>> = None;
-            while let Ok(first) = rx.recv() {
+            // Every fixture's share of every node's map, kept for the thread's life: a
+            // drag step re-draws the dragged fixture alone, dimming re-draws nothing.
+            let mut cache = crate::envmap::RasterCache::default();
+            // A request that arrived while a readout was due: it goes first.
+            let mut waiting: Option<Request> = None;
+            while let Some(first) = waiting.take().or_else(|| rx.recv().ok()) {
                 // Take the newest of each kind that queued meanwhile.
                 let mut load = None;
                 let mut job = None;
@@ -228,11 +243,29 @@ pub fn spawn(
                     notify();
                 }
                 if let (Some(job), Some(art)) = (job, &artwork) {
-                    let r = light(&job, art);
+                    let (r, check) = match light_with(&job, art, &mut cache) {
+                        Ok((f, check)) => (Ok(f), check),
+                        Err(e) => (Err(e), None),
+                    };
                     if reply_tx.send(Reply::Frame(Box::new(r))).is_err() {
                         return;
                     }
                     notify();
+                    // The readout, unless a newer request makes this frame old already.
+                    if let Some(check) = check {
+                        match rx.try_recv() {
+                            Ok(r) => waiting = Some(r),
+                            Err(TryRecvError::Empty) => {
+                                let de95 = check.de95(&art.rti);
+                                let generation = check.generation;
+                                if reply_tx.send(Reply::MethodError { generation, de95 }).is_err() {
+                                    return;
+                                }
+                                notify();
+                            }
+                            Err(TryRecvError::Disconnected) => return,
+                        }
+                    }
                 }
             }
         })
@@ -240,8 +273,22 @@ pub fn spawn(
     Ok((tx, reply_rx))
 }
 
-/// Light the artwork for every side of a job, through the one lighting pipeline.
+/// Light the artwork for every side of a job, through the one lighting pipeline, with the
+/// method's error readout ([`Frame::method_de95`]).
 pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
+    let (mut frame, check) = light_with(job, art, &mut crate::envmap::RasterCache::default())?;
+    frame.method_de95 = check.and_then(|c| c.de95(&art.rti));
+    Ok(frame)
+}
+
+/// [`light`] rasterising through `cache` (`pipeline::light_preset_with`), as the lighting
+/// thread does, the error readout left to the caller ([`ErrorCheck`]): the thread shows
+/// the frame first and measures it after, when no newer job waits.
+pub fn light_with(
+    job: &Job,
+    art: &RtiFile,
+    cache: &mut crate::envmap::RasterCache,
+) -> Result<(Frame, Option<ErrorCheck>), String> {
     let start = Instant::now();
     let base = Scene::from_document(&job.path, job.doc.clone()).map_err(|e| e.to_string())?;
     let st = &job.settings;
@@ -267,7 +314,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
     let mut lux = Vec::new();
     let mut k_used = 1;
     let mut message = None;
-    let mut method_de95 = None;
+    let mut error_check = None;
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
         let want = pipeline::Want {
@@ -276,18 +323,18 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
         };
-        let mut lit = pipeline::light_preset(&base, preset.as_deref(), rti, &settings, &want)
-            .map_err(|e| e.to_string())?;
+        let mut lit =
+            pipeline::light_preset_with(&base, preset.as_deref(), rti, &settings, &want, cache)
+                .map_err(|e| e.to_string())?;
         k_used = lit.k;
         timings.lighting += lit.timings;
         if side == 0 {
             // As boards print it: the method on the centre map against reference there.
-            let frame = crate::relight::frame::ArtworkFrame::of(&lit.scene.artwork);
-            method_de95 = lit.centre_map().and_then(|m| {
-                let opts = settings.relight_options();
-                crate::report::method_error(rti, m, &frame, &opts, crate::report::METHOD_ERROR_SIDE)
-                    .ok()
-                    .map(|e| e.de95)
+            error_check = lit.centre_map().map(|m| ErrorCheck {
+                generation: job.generation,
+                map: m.clone(),
+                frame: crate::relight::frame::ArtworkFrame::of(&lit.scene.artwork),
+                opts: settings.relight_options(),
             });
         }
         let relit = lit.relit.take();
@@ -378,7 +425,7 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         ));
     }
     timings.total_ms = start.elapsed().as_secs_f64() * 1e3;
-    Ok(Frame {
+    let frame = Frame {
         generation: job.generation,
         settings: st.clone(),
         sides,
@@ -387,6 +434,29 @@ pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
         timings,
         capture_lux: settings.capture_lux,
         message,
-        method_de95,
-    })
+        method_de95: None,
+    };
+    Ok((frame, error_check))
+}
+
+/// The method's error readout of a frame, measured after the frame is shown (the
+/// lighting thread sends [`Reply::MethodError`] unless a newer job is waiting): the
+/// method on side A's centre map against `reference` there, as boards print it
+/// (`report::method_error` on a [`crate::report::METHOD_ERROR_SIDE`]-pixel grid).
+pub struct ErrorCheck {
+    /// The frame's [`Job::generation`].
+    pub generation: u64,
+    map: crate::envmap::LatLong,
+    frame: crate::relight::frame::ArtworkFrame,
+    opts: crate::relight::Options,
+}
+
+impl ErrorCheck {
+    /// ΔE95 of the method against `reference` on `rti`; `None` where it cannot be measured.
+    pub fn de95(&self, rti: &crate::rti::Rti) -> Option<f64> {
+        let side = crate::report::METHOD_ERROR_SIDE;
+        crate::report::method_error(rti, &self.map, &self.frame, &self.opts, side)
+            .ok()
+            .map(|e| e.de95)
+    }
 }

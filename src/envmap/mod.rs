@@ -10,8 +10,10 @@ pub mod io;
 pub mod latlong;
 pub mod raster;
 pub mod sh;
+pub mod shares;
 
 pub use cube::CubeMap;
 pub use io::{read_map, write_map, MapIoError};
 pub use latlong::{luminance, LatLong, MapMeta};
-pub use raster::{rasterise, RasterOptions, RasterStats};
+pub use raster::{rasterise, rasterise_with, RasterOptions, RasterStats};
+pub use shares::RasterCache;

@@ -29,6 +29,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::latlong::{luminance, LatLong, MapMeta};
+use super::shares::{LightKey, RasterCache, RoomKey};
 use crate::scene::lux::{c_plane_frame, fixture_illuminance_with};
 use crate::scene::model::{Fixture, Light, Scene, Surface};
 use crate::scene::photometry::{
@@ -169,135 +170,172 @@ struct Area {
     outline: Vec<DVec3>,
 }
 
-struct Emitters {
-    areas: Vec<Area>,
-    points: Vec<(DVec3, DVec3)>,
-    skipped: Vec<Skipped>,
-}
-
-/// The emitters seen from `p` in front of the plane with normal `n` (`n` zero: the whole
-/// sphere, nothing behind a plane is left out).
-fn gather(scene: &Scene, p: DVec3, n: DVec3) -> Emitters {
-    let mut e = Emitters { areas: Vec::new(), points: Vec::new(), skipped: Vec::new() };
+/// One fixture's emitters seen from `p` in front of the plane with normal `n` (`n` zero:
+/// the whole sphere, nothing behind a plane is left out), at unit output and white: its
+/// dimming and colour scale them ([`Share`]). `Err` says why it sends nothing.
+fn gather_one(
+    f: &Fixture,
+    p: DVec3,
+    n: DVec3,
+) -> Result<(Vec<Area>, Vec<(DVec3, DVec3)>), &'static str> {
+    let mut areas = Vec::new();
+    let mut points = Vec::new();
     let whole = n == DVec3::ZERO;
     let behind = |cos: f64| !whole && cos <= 0.0;
     let clip = |poly: &[DVec3]| if whole { poly.to_vec() } else { clip_to_halfspace(poly, p, n) };
     let dirs = |poly: &[DVec3]| -> Vec<DVec3> {
         poly.iter().filter_map(|q| (*q - p).try_normalize()).collect()
     };
-    for f in &scene.fixtures {
-        let skip = |reason| Skipped { id: f.id.clone(), reason };
-        if !f.on {
-            e.skipped.push(skip("off"));
-            continue;
-        }
-        if f.output() <= 0.0 {
-            e.skipped.push(skip("dimmed to 0"));
-            continue;
-        }
-        let out = f.output() * f.color;
-        match &f.light {
-            Light::Track { position, aim, aperture_diameter_m, photometry, intensity_scale } => {
-                let v = p - *position;
-                let d2 = v.length_squared();
-                let Some(toward_art) = v.try_normalize() else {
-                    e.skipped.push(skip("at the artwork's centre"));
-                    continue;
-                };
-                if behind(n.dot(-toward_art)) {
-                    e.skipped.push(skip("behind the artwork's plane"));
-                    continue;
-                }
-                let cos_theta = aim.dot(toward_art).clamp(-1.0, 1.0);
-                let (c0, c90) = c_plane_frame(*aim);
-                let phi = toward_art.dot(c90).atan2(toward_art.dot(c0));
-                let intensity = intensity_scale * photometry.intensity_cd(cos_theta.acos(), phi);
-                if intensity <= 0.0 {
-                    e.skipped.push(skip("sends no light toward the artwork"));
-                    continue;
-                }
-                let target = out * (intensity / d2);
-                let radius = 0.5 * aperture_diameter_m;
-                if radius > 0.0 && cos_theta > 0.05 {
-                    let rim = crate::scene::model::disc_polygon(
-                        *position,
-                        *aim,
-                        c_plane_frame(*aim).0,
-                        radius,
-                    );
-                    let clipped = clip(&rim);
-                    e.areas.push(Area {
-                        shape: Shape::Disc {
-                            center: *position,
-                            normal: *aim,
-                            radius2: radius * radius,
-                        },
-                        sky: None,
-                        target,
-                        outline: dirs(&clipped),
-                    });
-                } else {
-                    e.points.push((-toward_art, target));
-                }
+    let out = DVec3::ONE;
+    match &f.light {
+        Light::Track { position, aim, aperture_diameter_m, photometry, intensity_scale } => {
+            let v = p - *position;
+            let d2 = v.length_squared();
+            let Some(toward_art) = v.try_normalize() else {
+                return Err("at the artwork's centre");
+            };
+            if behind(n.dot(-toward_art)) {
+                return Err("behind the artwork's plane");
             }
-            Light::Area { polygon, normal, luminance_nits, two_sided } => {
-                if normal.dot(p - polygon[0]) <= 0.0 && !two_sided {
-                    e.skipped.push(skip("faces away from the artwork"));
-                    continue;
-                }
-                let clipped = clip(polygon);
-                if clipped.len() < 3 {
-                    e.skipped.push(skip("behind the artwork's plane"));
-                    continue;
-                }
-                e.areas.push(Area {
-                    shape: Shape::polygon(polygon, *normal),
+            let cos_theta = aim.dot(toward_art).clamp(-1.0, 1.0);
+            let (c0, c90) = c_plane_frame(*aim);
+            let phi = toward_art.dot(c90).atan2(toward_art.dot(c0));
+            let intensity = intensity_scale * photometry.intensity_cd(cos_theta.acos(), phi);
+            if intensity <= 0.0 {
+                return Err("sends no light toward the artwork");
+            }
+            let target = out * (intensity / d2);
+            let radius = 0.5 * aperture_diameter_m;
+            if radius > 0.0 && cos_theta > 0.05 {
+                let rim = crate::scene::model::disc_polygon(
+                    *position,
+                    *aim,
+                    c_plane_frame(*aim).0,
+                    radius,
+                );
+                let clipped = clip(&rim);
+                areas.push(Area {
+                    shape: Shape::Disc {
+                        center: *position,
+                        normal: *aim,
+                        radius2: radius * radius,
+                    },
                     sky: None,
-                    target: out * (luminance_nits * polygon_solid_angle(p, &clipped)),
+                    target,
                     outline: dirs(&clipped),
                 });
+            } else {
+                points.push((-toward_art, target));
             }
-            Light::Distant { direction, illuminance_lux } => {
-                if behind(n.dot(-*direction)) {
-                    e.skipped.push(skip("behind the artwork's plane"));
-                    continue;
-                }
-                e.points.push((-*direction, out * *illuminance_lux));
+        }
+        Light::Area { polygon, normal, luminance_nits, two_sided } => {
+            if normal.dot(p - polygon[0]) <= 0.0 && !two_sided {
+                return Err("faces away from the artwork");
             }
-            Light::Skylight(s) => {
-                if s.normal.dot(p - s.polygon[0]) <= 0.0 {
-                    e.skipped.push(skip("the artwork is not below it"));
-                    continue;
-                }
-                let clipped = clip(&s.polygon);
-                if clipped.len() < 3 {
-                    e.skipped.push(skip("behind the artwork's plane"));
-                    continue;
-                }
-                let shape = Shape::polygon(&s.polygon, s.normal);
-                let outline = dirs(&clipped);
-                if s.diffusing {
-                    let l = s.transmittance * s.horizontal_lux() / PI;
-                    let target = out * (l * polygon_solid_angle(p, &clipped));
-                    e.areas.push(Area { shape, sky: None, target, outline });
-                    continue;
-                }
+            let clipped = clip(polygon);
+            if clipped.len() < 3 {
+                return Err("behind the artwork's plane");
+            }
+            areas.push(Area {
+                shape: Shape::polygon(polygon, *normal),
+                sky: None,
+                target: out * (luminance_nits * polygon_solid_angle(p, &clipped)),
+                outline: dirs(&clipped),
+            });
+        }
+        Light::Distant { direction, illuminance_lux } => {
+            if behind(n.dot(-*direction)) {
+                return Err("behind the artwork's plane");
+            }
+            points.push((-*direction, out * *illuminance_lux));
+        }
+        Light::Skylight(s) => {
+            if s.normal.dot(p - s.polygon[0]) <= 0.0 {
+                return Err("the artwork is not below it");
+            }
+            let clipped = clip(&s.polygon);
+            if clipped.len() < 3 {
+                return Err("behind the artwork's plane");
+            }
+            let shape = Shape::polygon(&s.polygon, s.normal);
+            let outline = dirs(&clipped);
+            if s.diffusing {
+                let l = s.transmittance * s.horizontal_lux() / PI;
+                let target = out * (l * polygon_solid_angle(p, &clipped));
+                areas.push(Area { shape, sky: None, target, outline });
+            } else {
                 let rel =
                     polygon_solid_integral(p, &clipped, SKY_ORDER, |w| s.sky.relative_luminance(w));
                 let target = out * (s.transmittance * s.zenith_nits * rel);
-                e.areas.push(Area { shape, sky: Some(s.sky), target, outline });
+                areas.push(Area { shape, sky: Some(s.sky), target, outline });
                 if let Some((sun, e_sun)) = s.sun {
                     // The part of the sun's disc seen through the opening.
                     let opening = Shape::polygon(&s.polygon, s.normal);
                     let seen = disc_fraction(sun, SUN_ANGULAR_RADIUS_RAD, |d| opening.hit(p, d));
                     if sun.y > 0.0 && !behind(n.dot(sun)) && seen > 0.0 {
-                        e.points.push((sun, out * (s.transmittance * e_sun * seen)));
+                        points.push((sun, out * (s.transmittance * e_sun * seen)));
                     }
                 }
             }
         }
     }
-    e
+    Ok((areas, points))
+}
+
+/// One fixture's share of the map seen from one point, at unit output and white (the
+/// scene's dimming and colour scale it when the shares are summed): the texels it
+/// touches, each with its radiance and the fraction of the texel it covers (which the
+/// bounce does not shine through), and what it counts for [`RasterStats`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Share {
+    /// `(texel, radiance per unit output, covered fraction)`.
+    cells: Vec<(u32, DVec3, f64)>,
+    areas: usize,
+    splats: usize,
+    /// Exact `∫ L dω` per unit output.
+    integral: DVec3,
+}
+
+impl Share {
+    pub(crate) fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>() + self.cells.len() * std::mem::size_of::<(u32, DVec3, f64)>()
+    }
+}
+
+/// A fixture drawn from one point: its share, or why it sends nothing there.
+pub(crate) type Drawn = Result<Share, &'static str>;
+
+/// Draw one fixture (at unit output) into a share of `map`'s texels, seen from `p`.
+fn draw(f: &Fixture, map: &LatLong, p: DVec3, n: DVec3) -> Drawn {
+    let (areas, mut points) = gather_one(f, p, n)?;
+    let w = map.width();
+    let mut share = Share::default();
+    for area in &areas {
+        let cells = rasterise_area(map, area, p, n);
+        let total: f64 = cells.iter().map(|c| c.2).sum();
+        if total <= 0.0 {
+            // Thinner than the supersampling: a point at its outline's centre.
+            if let Some(c) = area.outline.iter().sum::<DVec3>().try_normalize() {
+                points.push((c, area.target));
+            }
+            continue;
+        }
+        share.areas += 1;
+        let scale = area.target / total;
+        for (k, covered, weighted) in cells {
+            let omega = map.texel_solid_angle(k / w);
+            share.cells.push((k as u32, scale * (weighted / omega), covered / omega));
+        }
+        share.integral += area.target;
+    }
+    for (dir, rgb) in &points {
+        for (k, wgt) in map.bilinear(*dir) {
+            share.cells.push((k as u32, *rgb * (wgt / map.texel_solid_angle(k / w)), 0.0));
+        }
+        share.integral += *rgb;
+        share.splats += 1;
+    }
+    Ok(share)
 }
 
 /// The texel rectangle (rows, and columns possibly wrapping) that can meet a cap of
@@ -386,47 +424,57 @@ fn in_front(map: &LatLong, i: usize, j: usize, n: DVec3) -> bool {
 
 /// Rasterise `scene` into a lat-long map seen from its artwork (or `opts.at`).
 pub fn rasterise(scene: &Scene, opts: &RasterOptions) -> (LatLong, RasterStats) {
+    rasterise_with(scene, opts, &mut RasterCache::default())
+}
+
+/// [`rasterise`] through `cache`: each fixture's share of the map (at unit output, so
+/// that dimming, switching and colour only rescale it), its direct light on the bounce
+/// patches and the room's patch table are taken from the cache where an earlier call
+/// made them for the same geometry, and made and kept otherwise. The map is the same
+/// either way, to the bit: the shares are summed in scene order by one path.
+pub fn rasterise_with(
+    scene: &Scene,
+    opts: &RasterOptions,
+    cache: &mut RasterCache,
+) -> (LatLong, RasterStats) {
     let (w, h) = (2 * opts.height.max(1), opts.height.max(1));
     let normal = scene.artwork.normal;
     let n = if opts.whole_sphere { DVec3::ZERO } else { normal };
     let p = opts.at.unwrap_or(scene.artwork.center);
     let mut map = LatLong::new(w, h);
-    let emitters = gather(scene, p, n);
     let mut acc = vec![DVec3::ZERO; w * h];
     let mut cover = vec![0.0f64; w * h];
-    let mut stats =
-        RasterStats { width: w, height: h, skipped: emitters.skipped, ..Default::default() };
+    let mut stats = RasterStats { width: w, height: h, ..Default::default() };
     stats.texels_visited =
         (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum();
-    let mut points = emitters.points;
-    for area in &emitters.areas {
-        let cells = rasterise_area(&map, area, p, n);
-        let total: f64 = cells.iter().map(|c| c.2).sum();
-        if total <= 0.0 {
-            // Thinner than the supersampling: a point at its outline's centre.
-            if let Some(c) = area.outline.iter().sum::<DVec3>().try_normalize() {
-                points.push((c, area.target));
-            }
+    for f in &scene.fixtures {
+        let skip = |reason| Skipped { id: f.id.clone(), reason };
+        if !f.on {
+            stats.skipped.push(skip("off"));
             continue;
         }
-        stats.areas += 1;
-        let scale = area.target / total;
-        for (k, covered, weighted) in cells {
-            let omega = map.texel_solid_angle(k / w);
-            acc[k] += scale * (weighted / omega);
-            cover[k] += covered / omega;
+        if f.output() <= 0.0 {
+            stats.skipped.push(skip("dimmed to 0"));
+            continue;
         }
-        stats.direct_integral_rgb += area.target;
-    }
-    for (dir, rgb) in &points {
-        for (k, wgt) in map.bilinear(*dir) {
-            acc[k] += *rgb * (wgt / map.texel_solid_angle(k / w));
+        let light = LightKey::of(f);
+        let drawn = cache.share(&light, p, n, h, || draw(f, &map, p, n));
+        match &*drawn {
+            Err(reason) => stats.skipped.push(skip(reason)),
+            Ok(share) => {
+                let out = f.output() * f.color;
+                for &(k, v, c) in &share.cells {
+                    acc[k as usize] += out * v;
+                    cover[k as usize] += c;
+                }
+                stats.areas += share.areas;
+                stats.splats += share.splats;
+                stats.direct_integral_rgb += out * share.integral;
+            }
         }
-        stats.direct_integral_rgb += *rgb;
-        stats.splats += 1;
     }
     if opts.bounce && scene.room.iter().any(|s| s.reflectance > 0.0) {
-        stats.bounce_patches = bounce(scene, &map, p, n, opts.patch_m, &cover, &mut acc);
+        stats.bounce_patches = bounce(scene, &map, p, n, opts.patch_m, &cover, &mut acc, cache);
     }
     for (t, a) in map.texels_mut().iter_mut().zip(&acc) {
         *t = a.as_vec3();
@@ -438,15 +486,110 @@ pub fn rasterise(scene: &Scene, opts: &RasterOptions) -> (LatLong, RasterStats) 
     (map, stats)
 }
 
-/// A surface cut into patches with their bounce luminance (RGB, cd/m²).
-struct Patches<'a> {
-    surface: &'a Surface,
+/// The room cut into patches of about `patch_m` (surfaces without a normal left out):
+/// each surface's index in the room, its normal, its patches across each edge and the
+/// index of its first patch among all of them; and the count of all.
+fn patch_geometry(scene: &Scene, patch_m: f64) -> (Vec<PatchGeom>, usize) {
+    let count = |edge: DVec3| ((edge.length() / patch_m.max(1e-3)).ceil() as usize).clamp(1, 64);
+    let mut offset = 0;
+    let geoms = scene
+        .room
+        .iter()
+        .enumerate()
+        .filter_map(|(surface, s)| {
+            let normal = s.edge_u.cross(s.edge_v).try_normalize()?;
+            let (nu, nv) = (count(s.edge_u), count(s.edge_v));
+            let g = PatchGeom { surface, normal, nu, nv, offset };
+            offset += nu * nv;
+            Some(g)
+        })
+        .collect();
+    (geoms, offset)
+}
+
+/// One surface's patches ([`patch_geometry`]).
+struct PatchGeom {
+    surface: usize,
     normal: DVec3,
     nu: usize,
     nv: usize,
-    luminance: Vec<DVec3>,
+    offset: usize,
 }
 
+impl PatchGeom {
+    /// The centre of patch `k` of this surface.
+    fn centre(&self, s: &Surface, k: usize) -> DVec3 {
+        let (a, b) = ((k % self.nu) as f64 + 0.5, (k / self.nu) as f64 + 0.5);
+        s.corner + s.edge_u * (a / self.nu as f64) + s.edge_v * (b / self.nv as f64)
+    }
+}
+
+/// Subsamples per texel side of the bounce's gather.
+const BOUNCE_K: usize = 2;
+
+/// Per texel, its [`BOUNCE_K`]² subsamples' nearest patch (`u32::MAX`: none, or behind
+/// the plane) and solid angle: the room's geometry seen from one point, the same whatever
+/// the fixtures do.
+pub(crate) type PatchTable = Vec<[(u32, f64); BOUNCE_K * BOUNCE_K]>;
+
+fn patch_table(
+    scene: &Scene,
+    geoms: &[PatchGeom],
+    map: &LatLong,
+    p: DVec3,
+    n: DVec3,
+) -> PatchTable {
+    let w = map.width();
+    (0..map.height())
+        .into_par_iter()
+        .flat_map_iter(|j| {
+            let (t0, t1) = map.row_theta(j);
+            (0..w).map(move |i| {
+                let mut cell = [(u32::MAX, 0.0); BOUNCE_K * BOUNCE_K];
+                if !in_front(map, i, j, n) {
+                    return cell;
+                }
+                for b in 0..BOUNCE_K {
+                    let ta = t0 + (t1 - t0) * b as f64 / BOUNCE_K as f64;
+                    let tb = t0 + (t1 - t0) * (b + 1) as f64 / BOUNCE_K as f64;
+                    let sub = TAU / (w * BOUNCE_K) as f64 * (ta.cos() - tb.cos());
+                    for a in 0..BOUNCE_K {
+                        let u = (i as f64 + (a as f64 + 0.5) / BOUNCE_K as f64) / w as f64;
+                        let omega = super::latlong::direction(u, 0.5 * (ta + tb) / PI);
+                        if n == DVec3::ZERO || n.dot(omega) > 0.0 {
+                            cell[b * BOUNCE_K + a] = (nearest_patch(scene, geoms, p, omega), sub);
+                        }
+                    }
+                }
+                cell
+            })
+        })
+        .collect()
+}
+
+/// The direct illuminance of `f` at unit output on every patch of the reflecting surfaces
+/// (0 on the others), by patch index: the same from wherever the artwork sees the room.
+fn patch_illuminance(scene: &Scene, geoms: &[PatchGeom], patches: usize, f: &Fixture) -> Vec<f64> {
+    let unit = Fixture { on: true, dimming: 1.0, ..f.clone() };
+    let mut e = vec![0.0; patches];
+    for g in geoms {
+        let s = &scene.room[g.surface];
+        if s.reflectance <= 0.0 {
+            continue;
+        }
+        e[g.offset..g.offset + g.nu * g.nv].par_iter_mut().enumerate().for_each(|(k, v)| {
+            *v = fixture_illuminance_with(&unit, g.centre(s, k), g.normal, BOUNCE_SKY_ORDER);
+        });
+    }
+    e
+}
+
+/// One bounce of the direct light off the room's surfaces into `acc`, behind what the
+/// fixtures cover; returns the patches that shine. Each patch is Lambertian with
+/// luminance `ρ E / π`, `E` its centre's direct illuminance summed over the fixtures from
+/// their cached unit parts ([`patch_illuminance`]); what each texel sees is the room's
+/// cached [`PatchTable`] from `p`.
+#[allow(clippy::too_many_arguments)]
 fn bounce(
     scene: &Scene,
     map: &LatLong,
@@ -455,106 +598,84 @@ fn bounce(
     patch_m: f64,
     cover: &[f64],
     acc: &mut [DVec3],
+    cache: &mut RasterCache,
 ) -> usize {
+    let (geoms, patches) = patch_geometry(scene, patch_m);
+    let room = RoomKey::of(scene, patch_m);
+    let mut luminance = vec![DVec3::ZERO; patches];
     let lit: Vec<&Fixture> = scene.fixtures.iter().filter(|f| f.output() > 0.0).collect();
-    let count = |edge: DVec3| ((edge.length() / patch_m.max(1e-3)).ceil() as usize).clamp(1, 64);
-    let surfaces: Vec<Patches> = scene
-        .room
+    let parts: Vec<_> = lit
         .iter()
-        .filter_map(|s| {
-            let normal = s.edge_u.cross(s.edge_v).try_normalize()?;
-            let (nu, nv) = (count(s.edge_u), count(s.edge_v));
-            let luminance = if s.reflectance > 0.0 && normal.dot(p - s.corner) > 0.0 {
-                (0..nu * nv)
-                    .into_par_iter()
-                    .map(|k| {
-                        let (a, b) = ((k % nu) as f64 + 0.5, (k / nu) as f64 + 0.5);
-                        let c = s.corner + s.edge_u * (a / nu as f64) + s.edge_v * (b / nv as f64);
-                        let e: DVec3 = lit
-                            .iter()
-                            .map(|f| {
-                                f.color * fixture_illuminance_with(f, c, normal, BOUNCE_SKY_ORDER)
-                            })
-                            .sum();
-                        e * (s.reflectance / PI)
-                    })
-                    .collect()
-            } else {
-                vec![DVec3::ZERO; nu * nv]
-            };
-            Some(Patches { surface: s, normal, nu, nv, luminance })
+        .map(|f| {
+            let light = LightKey::of(f);
+            cache.patches(&light, &room, || patch_illuminance(scene, &geoms, patches, f))
         })
         .collect();
-    let patches = surfaces
-        .iter()
-        .filter(|s| s.luminance.iter().any(|l| *l != DVec3::ZERO))
-        .map(|s| s.nu * s.nv)
-        .sum();
-    if patches == 0 {
-        return 0;
-    }
-    let w = map.width();
-    const K: usize = 2;
-    let rows: Vec<Vec<DVec3>> = (0..map.height())
-        .into_par_iter()
-        .map(|j| {
-            let (t0, t1) = map.row_theta(j);
-            let omega_texel = map.texel_solid_angle(j);
-            (0..w)
-                .map(|i| {
-                    let free = (1.0 - cover[j * w + i]).max(0.0);
-                    if free == 0.0 || !in_front(map, i, j, n) {
-                        return DVec3::ZERO;
-                    }
-                    let mut sum = DVec3::ZERO;
-                    for b in 0..K {
-                        let ta = t0 + (t1 - t0) * b as f64 / K as f64;
-                        let tb = t0 + (t1 - t0) * (b + 1) as f64 / K as f64;
-                        let sub = TAU / (w * K) as f64 * (ta.cos() - tb.cos());
-                        for a in 0..K {
-                            let u = (i as f64 + (a as f64 + 0.5) / K as f64) / w as f64;
-                            let omega = super::latlong::direction(u, 0.5 * (ta + tb) / PI);
-                            if n == DVec3::ZERO || n.dot(omega) > 0.0 {
-                                sum += nearest_patch(&surfaces, p, omega) * sub;
-                            }
-                        }
-                    }
-                    sum * (free / omega_texel)
-                })
-                .collect()
-        })
-        .collect();
-    for (j, row) in rows.into_iter().enumerate() {
-        for (i, v) in row.into_iter().enumerate() {
-            acc[j * w + i] += v;
+    let mut shining = 0;
+    for g in &geoms {
+        let s = &scene.room[g.surface];
+        if !(s.reflectance > 0.0 && g.normal.dot(p - s.corner) > 0.0) {
+            continue;
+        }
+        let mut any = false;
+        for k in g.offset..g.offset + g.nu * g.nv {
+            let e: DVec3 =
+                lit.iter().zip(&parts).map(|(f, part)| f.color * (f.output() * part[k])).sum();
+            luminance[k] = e * (s.reflectance / PI);
+            any |= luminance[k] != DVec3::ZERO;
+        }
+        if any {
+            shining += g.nu * g.nv;
         }
     }
-    patches
+    if shining == 0 {
+        return 0;
+    }
+    let table = cache.table(&room, p, n, map.height(), || patch_table(scene, &geoms, map, p, n));
+    let w = map.width();
+    acc.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
+        let omega_texel = map.texel_solid_angle(j);
+        for (i, a) in row.iter_mut().enumerate() {
+            let free = (1.0 - cover[j * w + i]).max(0.0);
+            if free == 0.0 {
+                continue;
+            }
+            let mut sum = DVec3::ZERO;
+            for &(k, sub) in &table[j * w + i] {
+                if k != u32::MAX {
+                    sum += luminance[k as usize] * sub;
+                }
+            }
+            *a += sum * (free / omega_texel);
+        }
+    });
+    shining
 }
 
-/// The luminance of the nearest surface patch along `p + t ω` (zero if none is hit).
-fn nearest_patch(surfaces: &[Patches], p: DVec3, omega: DVec3) -> DVec3 {
-    let mut best = (f64::INFINITY, DVec3::ZERO);
-    for s in surfaces {
-        let denom = s.normal.dot(omega);
+/// The index of the nearest surface patch along `p + t ω` (`u32::MAX` if none is hit).
+fn nearest_patch(scene: &Scene, geoms: &[PatchGeom], p: DVec3, omega: DVec3) -> u32 {
+    let mut best = (f64::INFINITY, u32::MAX);
+    for g in geoms {
+        let s = &scene.room[g.surface];
+        let denom = g.normal.dot(omega);
         if denom.abs() < 1e-300 {
             continue;
         }
-        let t = s.normal.dot(s.surface.corner - p) / denom;
+        let t = g.normal.dot(s.corner - p) / denom;
         if t <= 0.0 || t >= best.0 {
             continue;
         }
-        let q = p + omega * t - s.surface.corner;
-        let a = q.dot(s.surface.edge_u) / s.surface.edge_u.length_squared();
-        let b = q.dot(s.surface.edge_v) / s.surface.edge_v.length_squared();
+        let q = p + omega * t - s.corner;
+        let a = q.dot(s.edge_u) / s.edge_u.length_squared();
+        let b = q.dot(s.edge_v) / s.edge_v.length_squared();
         if !(0.0..=1.0).contains(&a) || !(0.0..=1.0).contains(&b) {
             continue;
         }
         let (iu, iv) = (
-            ((a * s.nu as f64) as usize).min(s.nu - 1),
-            ((b * s.nv as f64) as usize).min(s.nv - 1),
+            ((a * g.nu as f64) as usize).min(g.nu - 1),
+            ((b * g.nv as f64) as usize).min(g.nv - 1),
         );
-        best = (t, s.luminance[iv * s.nu + iu]);
+        best = (t, (g.offset + iv * g.nu + iu) as u32);
     }
     best.1
 }

@@ -17,7 +17,7 @@ use glam::DVec3;
 use super::grid::SumGrid;
 use super::sums::Sums;
 use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, RelightError, Relit};
-use crate::envmap::{luminance, LatLong, RasterOptions};
+use crate::envmap::{luminance, LatLong, RasterCache, RasterOptions};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
 use crate::scene::lux::{lux_report, LuxReport};
@@ -456,12 +456,25 @@ pub fn centre_index(k: usize) -> usize {
 /// Maps of `scene` rasterised at the nodes of a `k × k` grid over its artwork (rows from
 /// the top, [`SumGrid::node_position`]).
 pub fn environments(scene: &Scene, k: usize, raster: &RasterOptions) -> Vec<Environment> {
+    environments_with(scene, k, raster, &mut RasterCache::default())
+}
+
+/// [`environments`] through `cache` ([`crate::envmap::rasterise_with`]): the parts an
+/// earlier call made for the same fixtures, room and nodes are reused, so that an edit
+/// re-draws only the fixtures it touched (the nodes share the bounce's patch light even
+/// within one call).
+pub fn environments_with(
+    scene: &Scene,
+    k: usize,
+    raster: &RasterOptions,
+    cache: &mut RasterCache,
+) -> Vec<Environment> {
     let k = k.max(1);
     (0..k * k)
         .map(|n| {
             let (s, t) = SumGrid::node_position(k, n / k, n % k);
             let opts = RasterOptions { at: Some(scene.artwork.point(s, t)), ..raster.clone() };
-            Environment::Map(crate::envmap::rasterise(scene, &opts).0)
+            Environment::Map(crate::envmap::rasterise_with(scene, &opts, cache).0)
         })
         .collect()
 }
@@ -474,6 +487,19 @@ pub fn light_preset(
     settings: &Settings,
     want: &Want,
 ) -> Result<Lit, PipelineError> {
+    light_preset_with(base, preset, rti, settings, want, &mut RasterCache::default())
+}
+
+/// [`light_preset`] rasterising through `cache` ([`environments_with`]): the app's
+/// lighting thread keeps one, so that a drag step re-draws the dragged fixture alone.
+pub fn light_preset_with(
+    base: &Scene,
+    preset: Option<&str>,
+    rti: &Rti,
+    settings: &Settings,
+    want: &Want,
+    cache: &mut RasterCache,
+) -> Result<Lit, PipelineError> {
     let scene = match preset {
         Some(p) => base.with_preset(p)?,
         None => base.clone(),
@@ -481,7 +507,8 @@ pub fn light_preset(
     let frame = ArtworkFrame::of(&scene.artwork);
     let opts = settings.relight_options();
     let k = settings.grid_for(&scene);
-    let (raster_ms, environments) = time_ms(|| environments(&scene, k, &settings.raster()));
+    let (raster_ms, environments) =
+        time_ms(|| environments_with(&scene, k, &settings.raster(), cache));
 
     let t = Instant::now();
     let centre = &environments[centre_index(k)];

@@ -1,0 +1,259 @@
+//! The rasteriser's cache: what a map is summed from, kept between calls so that an edit
+//! re-draws only what it changed.
+//!
+//! Light is additive. A scene's map is the sum over its fixtures of each one's share
+//! (drawn at unit output and white, so that dimming, switching and colour only rescale
+//! it), plus one bounce that is linear in the fixtures' direct light on the room's
+//! patches. So [`RasterCache`] keeps three kinds of part, each keyed by exactly what it
+//! depends on:
+//! - a fixture's **share** of the map seen from one point: its light (geometry and
+//!   photometry), the point, the artwork's normal and the map height;
+//! - a fixture's **direct light on the bounce patches** at unit output: its light, the
+//!   room and the patch size (not the point: the patches do not move with the artwork);
+//! - the room's **patch table** seen from one point (which patch each subsample of each
+//!   texel sees): the room, the patch size, the point, the normal and the map height.
+//!
+//! Moving a fixture changes its key and nothing else's; dimming, switching or recolouring
+//! it changes no key at all. The cache is bounded in bytes ([`RasterCache::DEFAULT_BYTES`]
+//! unless told otherwise) and evicts the least recently used part first; a part larger
+//! than the whole bound is used for its call and not kept.
+
+use std::collections::HashMap;
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use super::raster::{Drawn, PatchTable};
+use crate::scene::ies::Ies;
+use crate::scene::model::{Fixture, Light, Photometry, Scene};
+
+/// What a fixture's parts depend on: a hash of its light (not its output, colour or
+/// name), and the IES table it reads, kept alive while a part made from it is (its
+/// address is part of the hash, so it cannot be reused by another table meanwhile).
+pub(crate) struct LightKey {
+    hash: u64,
+    pin: Option<Arc<Ies>>,
+}
+
+impl LightKey {
+    pub(crate) fn of(f: &Fixture) -> Self {
+        let mut h = DefaultHasher::new();
+        let pin = match &f.light {
+            Light::Track {
+                position,
+                aim,
+                aperture_diameter_m,
+                photometry: Photometry::Ies(ies),
+                intensity_scale,
+            } => {
+                format!("track {position:?} {aim:?} {aperture_diameter_m:?} {intensity_scale:?}")
+                    .hash(&mut h);
+                (Arc::as_ptr(ies) as usize).hash(&mut h);
+                Some(ies.clone())
+            }
+            other => {
+                format!("{other:?}").hash(&mut h);
+                None
+            }
+        };
+        Self { hash: h.finish(), pin }
+    }
+}
+
+/// What the bounce's parts depend on besides the light: the room and the patch size.
+pub(crate) struct RoomKey(u64);
+
+impl RoomKey {
+    pub(crate) fn of(scene: &Scene, patch_m: f64) -> Self {
+        let mut h = DefaultHasher::new();
+        for s in &scene.room {
+            format!("{:?} {:?} {:?} {:?}", s.corner, s.edge_u, s.edge_v, s.reflectance > 0.0)
+                .hash(&mut h);
+        }
+        patch_m.to_bits().hash(&mut h);
+        Self(h.finish())
+    }
+}
+
+/// One kept part.
+#[derive(Clone)]
+enum Part {
+    Share(Arc<Drawn>),
+    Patches(Arc<Vec<f64>>),
+    Table(Arc<PatchTable>),
+}
+
+struct Entry {
+    part: Part,
+    bytes: usize,
+    used: u64,
+    _pin: Option<Arc<Ies>>,
+}
+
+/// The rasteriser's parts, kept between calls (see the module's docs). One per thread
+/// that lights scenes (the app's lighting thread keeps one for its life).
+pub struct RasterCache {
+    limit: usize,
+    bytes: usize,
+    tick: u64,
+    entries: HashMap<u64, Entry>,
+    hits: u64,
+    misses: u64,
+}
+
+impl Default for RasterCache {
+    fn default() -> Self {
+        Self::new(Self::DEFAULT_BYTES)
+    }
+}
+
+impl RasterCache {
+    /// The default bound: 256 MiB. A 20-fixture scene on a 3 × 3 grid at map height 128
+    /// keeps about 10 MiB of shares and patch tables; the bound leaves room for a few
+    /// presets and undo steps at the largest map heights.
+    pub const DEFAULT_BYTES: usize = 256 << 20;
+
+    /// An empty cache of at most `limit_bytes`.
+    pub fn new(limit_bytes: usize) -> Self {
+        Self { limit: limit_bytes, bytes: 0, tick: 0, entries: HashMap::new(), hits: 0, misses: 0 }
+    }
+
+    /// Bytes kept now (each part's own size; at most [`RasterCache::limit`]).
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+
+    /// The bound, bytes.
+    pub fn limit(&self) -> usize {
+        self.limit
+    }
+
+    /// Parts kept now.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether nothing is kept.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Parts found and parts made since the cache was made.
+    pub fn hits_and_misses(&self) -> (u64, u64) {
+        (self.hits, self.misses)
+    }
+
+    /// A fixture's share of the map seen from `p` (normal `n`, zero for the whole sphere)
+    /// at `height`, made by `make` where not kept.
+    pub(crate) fn share(
+        &mut self,
+        light: &LightKey,
+        p: DVec3,
+        n: DVec3,
+        height: usize,
+        make: impl FnOnce() -> Drawn,
+    ) -> Arc<Drawn> {
+        let key = key_of(&[0, light.hash, height as u64], &[p, n]);
+        if let Some(Part::Share(s)) = self.find(key) {
+            return s;
+        }
+        let drawn = Arc::new(make());
+        let bytes = match &*drawn {
+            Ok(s) => s.bytes(),
+            Err(_) => std::mem::size_of::<Drawn>(),
+        };
+        self.keep(key, Part::Share(drawn.clone()), bytes, light.pin.clone());
+        drawn
+    }
+
+    /// A fixture's direct light at unit output on the room's patches, made by `make`
+    /// where not kept.
+    pub(crate) fn patches(
+        &mut self,
+        light: &LightKey,
+        room: &RoomKey,
+        make: impl FnOnce() -> Vec<f64>,
+    ) -> Arc<Vec<f64>> {
+        let key = key_of(&[1, light.hash, room.0], &[]);
+        if let Some(Part::Patches(e)) = self.find(key) {
+            return e;
+        }
+        let e = Arc::new(make());
+        let bytes = std::mem::size_of::<Vec<f64>>() + e.len() * 8;
+        self.keep(key, Part::Patches(e.clone()), bytes, light.pin.clone());
+        e
+    }
+
+    /// The room's patch table seen from `p` (normal `n`) at `height`, made by `make` where
+    /// not kept.
+    pub(crate) fn table(
+        &mut self,
+        room: &RoomKey,
+        p: DVec3,
+        n: DVec3,
+        height: usize,
+        make: impl FnOnce() -> PatchTable,
+    ) -> Arc<PatchTable> {
+        let key = key_of(&[2, room.0, height as u64], &[p, n]);
+        if let Some(Part::Table(t)) = self.find(key) {
+            return t;
+        }
+        let t = Arc::new(make());
+        let bytes = std::mem::size_of::<PatchTable>()
+            + t.len() * std::mem::size_of::<<PatchTable as IntoIterator>::Item>();
+        self.keep(key, Part::Table(t.clone()), bytes, None);
+        t
+    }
+
+    fn find(&mut self, key: u64) -> Option<Part> {
+        self.tick += 1;
+        match self.entries.get_mut(&key) {
+            Some(e) => {
+                e.used = self.tick;
+                self.hits += 1;
+                Some(e.part.clone())
+            }
+            None => {
+                self.misses += 1;
+                None
+            }
+        }
+    }
+
+    /// Keep `part`, then evict the least recently used parts until the bound holds; a part
+    /// larger than the bound is not kept.
+    fn keep(&mut self, key: u64, part: Part, bytes: usize, pin: Option<Arc<Ies>>) {
+        if bytes > self.limit {
+            return;
+        }
+        self.tick += 1;
+        let entry = Entry { part, bytes, used: self.tick, _pin: pin };
+        if let Some(old) = self.entries.insert(key, entry) {
+            self.bytes -= old.bytes;
+        }
+        self.bytes += bytes;
+        while self.bytes > self.limit {
+            let Some((&oldest, _)) =
+                self.entries.iter().filter(|(k, _)| **k != key).min_by_key(|(_, e)| e.used)
+            else {
+                break;
+            };
+            if let Some(e) = self.entries.remove(&oldest) {
+                self.bytes -= e.bytes;
+            }
+        }
+    }
+}
+
+/// One key from words and vectors (their exact bits).
+fn key_of(words: &[u64], vectors: &[DVec3]) -> u64 {
+    let mut h = DefaultHasher::new();
+    words.hash(&mut h);
+    for v in vectors {
+        for c in v.to_array() {
+            c.to_bits().hash(&mut h);
+        }
+    }
+    h.finish()
+}

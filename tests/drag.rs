@@ -1,0 +1,232 @@
+//! Re-lighting only what an edit changed (`envmap::RasterCache`): after long random edit
+//! sequences on a 20-fixture scene (moves, aims, dimming, on/off, add, delete, undo, redo,
+//! preset switches), the maps rasterised through one kept cache, the sums and the lux
+//! figures are those of a full re-light to the bit; the cache stays under its bound
+//! (and still answers right once it evicts); a move re-draws the moved fixture alone and
+//! dimming re-draws nothing.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
+
+mod common;
+
+use glam::DVec3;
+use vitrine::envmap::{RasterCache, RasterOptions};
+use vitrine::relight::pipeline::{self, Overrides, Settings, Want};
+use vitrine::relight::{Environment, Method};
+use vitrine::rti::RtiFile;
+use vitrine::scene::edit::{Editor, PaletteItem};
+use vitrine::scene::Scene;
+
+/// The default scene filled up to 20 fixtures, as `vitrine bench app` drags it.
+fn twenty() -> Editor {
+    let mut ed = Editor::open(std::path::Path::new(vitrine::DEFAULT_SCENE)).unwrap();
+    let kinds = [
+        PaletteItem::Spot10,
+        PaletteItem::Spot24,
+        PaletteItem::Spot36,
+        PaletteItem::WallWasher,
+        PaletteItem::Panel,
+        PaletteItem::Skylight,
+    ];
+    let mut k = 0;
+    while ed.doc.fixtures.len() < 20 {
+        ed.add(&kinds[k % kinds.len()]).unwrap();
+        k += 1;
+    }
+    ed
+}
+
+/// A small deterministic generator (xorshift64*), so that a failure replays.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// One random edit of the kinds a designer makes; returns what it was.
+fn edit(ed: &mut Editor, rng: &mut Rng) -> &'static str {
+    let n = ed.doc.fixtures.len();
+    let i = rng.below(n);
+    ed.checkpoint("edit");
+    let what = match rng.below(9) {
+        0 | 1 => {
+            if let Some(p) = ed.position(i) {
+                let d = DVec3::new(rng.unit() - 0.5, 0.0, rng.unit() - 0.5) * 0.4;
+                ed.set_position(i, p + d);
+            }
+            "move"
+        }
+        2 => {
+            if let Some(a) = ed.aim_point(i) {
+                ed.set_aim_point(i, a + DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, 0.0) * 0.3);
+            }
+            "aim"
+        }
+        3 => {
+            ed.set_dimming(i, rng.unit());
+            "dim"
+        }
+        4 => {
+            let on = ed.on(i);
+            ed.set_on(i, !on);
+            "switch"
+        }
+        5 if n < 24 => {
+            let kinds = [PaletteItem::Spot24, PaletteItem::Panel, PaletteItem::WallWasher];
+            ed.add(&kinds[rng.below(kinds.len())]).unwrap();
+            "add"
+        }
+        5 | 6 if n > 12 => {
+            ed.delete(i);
+            "delete"
+        }
+        7 => {
+            ed.end_gesture();
+            ed.undo();
+            "undo"
+        }
+        _ => {
+            ed.end_gesture();
+            ed.redo();
+            "redo"
+        }
+    };
+    ed.end_gesture();
+    what
+}
+
+/// The scene as the editor holds it, with one of its presets applied half the time.
+fn scene_of(ed: &Editor, rng: &mut Rng) -> Scene {
+    let scene = ed.scene().unwrap();
+    let presets = ed.preset_names();
+    if presets.is_empty() || rng.below(2) == 0 {
+        scene
+    } else {
+        scene.with_preset(&presets[rng.below(presets.len())]).unwrap()
+    }
+}
+
+fn maps_bits(envs: &[Environment]) -> Vec<u32> {
+    envs.iter()
+        .flat_map(|e| match e {
+            Environment::Map(m) => m.texels().iter().flat_map(|t| t.to_array()).collect::<Vec<_>>(),
+            Environment::Lights(_) => panic!("a scene's environments are maps"),
+        })
+        .map(f32::to_bits)
+        .collect()
+}
+
+/// Through `cache`, `steps` random edits each compared with a full re-light; returns the
+/// cache's largest size seen.
+fn hold_through_edits(cache: &mut RasterCache, steps: usize, seed: u64, height: usize) -> usize {
+    let mut ed = twenty();
+    let mut rng = Rng(seed);
+    let raster = RasterOptions { height, ..RasterOptions::default() };
+    let mut largest = 0;
+    for step in 0..steps {
+        let what = edit(&mut ed, &mut rng);
+        let scene = scene_of(&ed, &mut rng);
+        let full = pipeline::environments(&scene, 3, &raster);
+        let kept = pipeline::environments_with(&scene, 3, &raster, cache);
+        let (a, b) = (maps_bits(&full), maps_bits(&kept));
+        assert_eq!(a.len(), b.len());
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        assert_eq!(differ, 0, "step {step} ({what}): {differ} values differ from a full re-light");
+        assert!(
+            cache.bytes() <= cache.limit(),
+            "step {step}: {} > {}",
+            cache.bytes(),
+            cache.limit()
+        );
+        largest = largest.max(cache.bytes());
+    }
+    largest
+}
+
+#[test]
+fn maps_through_the_cache_are_a_full_relights_after_random_edits() {
+    let mut cache = RasterCache::default();
+    let largest = hold_through_edits(&mut cache, 60, 0x5EED_0001, 16);
+    let (hits, misses) = cache.hits_and_misses();
+    // Not vacuous: most parts came from the cache, and it kept something.
+    assert!(hits > 3 * misses, "{hits} hits, {misses} misses");
+    assert!(largest > 0);
+}
+
+#[test]
+fn a_small_bound_holds_and_evicted_parts_are_made_again_right() {
+    // A bound far below one step's parts: eviction on every step, the maps still right.
+    let mut cache = RasterCache::new(96 << 10);
+    let largest = hold_through_edits(&mut cache, 25, 0x5EED_0002, 16);
+    assert!(largest <= 96 << 10 && largest > 0, "{largest}");
+    let (hits, misses) = cache.hits_and_misses();
+    assert!(misses > 0 && hits > 0, "{hits} hits, {misses} misses");
+}
+
+#[test]
+fn a_move_redraws_the_moved_fixture_alone_and_dimming_nothing() {
+    let mut ed = twenty();
+    let raster = RasterOptions { height: 32, ..RasterOptions::default() };
+    let mut cache = RasterCache::default();
+    let scene = ed.scene().unwrap();
+    assert!(scene.room.iter().any(|s| s.reflectance > 0.0), "the room must bounce");
+    let k = pipeline::default_grid(&scene);
+    let nodes = k * k;
+    pipeline::environments_with(&scene, k, &raster, &mut cache);
+    // Move fixture 0 (a track light that sends light to the artwork).
+    let p = ed.position(0).unwrap();
+    ed.set_position(0, p + DVec3::new(0.05, 0.0, 0.0));
+    let (_, before) = cache.hits_and_misses();
+    pipeline::environments_with(&ed.scene().unwrap(), k, &raster, &mut cache);
+    let (_, after) = cache.hits_and_misses();
+    // Its share at each node, and its light on the bounce patches once.
+    assert_eq!(after - before, nodes as u64 + 1, "k = {k}");
+    // Dimming and switching another fixture: nothing re-drawn.
+    ed.set_dimming(1, 0.3);
+    ed.set_on(2, !ed.on(2));
+    pipeline::environments_with(&ed.scene().unwrap(), k, &raster, &mut cache);
+    let (_, dimmed) = cache.hits_and_misses();
+    assert_eq!(dimmed, after);
+}
+
+#[test]
+fn sums_and_lux_through_the_cache_are_a_full_relights() {
+    let art = RtiFile::load(std::path::Path::new(vitrine::SAMPLE_ARTWORK)).unwrap();
+    let sub = vitrine::relight::metrics::subsample(&art.rti, 24);
+    let mut ed = twenty();
+    let mut rng = Rng(0x5EED_0003);
+    let mut cache = RasterCache::default();
+    for step in 0..12 {
+        let what = edit(&mut ed, &mut rng);
+        let base = ed.scene().unwrap();
+        let ov = Overrides {
+            method: Some(Method::Moments),
+            map_height: Some(16),
+            ..Overrides::default()
+        };
+        let st = Settings::resolve(&base, &sub, art.sidecar.encoding, &ov).unwrap();
+        let want = Want { nodes: true, lux_grid: (4, 4), ..Want::default() };
+        let full = pipeline::light_preset(&base, None, &sub, &st, &want).unwrap();
+        let kept = pipeline::light_preset_with(&base, None, &sub, &st, &want, &mut cache).unwrap();
+        assert_eq!(
+            format!("{:?}", full.nodes),
+            format!("{:?}", kept.nodes),
+            "step {step} ({what}): sums"
+        );
+        assert!(!full.nodes.is_empty());
+        assert_eq!(full.lux.grid_lux, kept.lux.grid_lux, "step {step} ({what}): lux");
+        assert_eq!(full.centre_map_lux.to_bits(), kept.centre_map_lux.to_bits());
+        let (a, b) = (full.relit.unwrap().linear, kept.relit.unwrap().linear);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "step {step}: image");
+    }
+}
