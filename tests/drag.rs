@@ -13,6 +13,7 @@ use vitrine::envmap::{RasterCache, RasterOptions};
 use vitrine::relight::pipeline::{self, Overrides, Settings, Want};
 use vitrine::relight::{Environment, Method};
 use vitrine::rti::RtiFile;
+use vitrine::scene::document::{LightFile, PhotometryFile};
 use vitrine::scene::edit::{Editor, PaletteItem};
 use vitrine::scene::Scene;
 
@@ -32,6 +33,19 @@ fn twenty() -> Editor {
         ed.add(&kinds[k % kinds.len()]).unwrap();
         k += 1;
     }
+    // Two spots measured by IES files, read again each time the scene is loaded.
+    let mut ies = 0;
+    for f in ed.doc.fixtures.iter_mut() {
+        if let LightFile::Track(t) = &mut f.light {
+            if ies < 2 {
+                let file = ["erco-par38-display.ies", "erco-lightcast-downlight.ies"][ies];
+                t.photometry = PhotometryFile::Ies(format!("ies/{file}"));
+                t.intensity_scale = 1.0;
+                ies += 1;
+            }
+        }
+    }
+    assert_eq!(ies, 2);
     ed
 }
 
@@ -183,7 +197,12 @@ fn a_move_redraws_the_moved_fixture_alone_and_dimming_nothing() {
     let k = pipeline::default_grid(&scene);
     let nodes = k * k;
     pipeline::environments_with(&scene, k, &raster, &mut cache);
-    // Move fixture 0 (a track light that sends light to the artwork).
+    // Move fixture 0 (a track light that sends light to the artwork; its IES file is
+    // read again with the scene, into the same digest).
+    assert!(matches!(
+        &ed.doc.fixtures[0].light,
+        LightFile::Track(t) if matches!(t.photometry, PhotometryFile::Ies(_))
+    ));
     let p = ed.position(0).unwrap();
     ed.set_position(0, p + DVec3::new(0.05, 0.0, 0.0));
     let (_, before) = cache.hits_and_misses();

@@ -25,21 +25,19 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use super::raster::{Drawn, PatchTable};
-use crate::scene::ies::Ies;
 use crate::scene::model::{Fixture, Light, Photometry, Scene};
 
 /// What a fixture's parts depend on: a hash of its light (not its output, colour or
-/// name), and the IES table it reads, kept alive while a part made from it is (its
-/// address is part of the hash, so it cannot be reused by another table meanwhile).
+/// name); of an IES table, its file's digest ([`Ies::digest`]: a scene loaded again reads
+/// the file again, into the same digest).
 pub(crate) struct LightKey {
     hash: u64,
-    pin: Option<Arc<Ies>>,
 }
 
 impl LightKey {
     pub(crate) fn of(f: &Fixture) -> Self {
         let mut h = DefaultHasher::new();
-        let pin = match &f.light {
+        match &f.light {
             Light::Track {
                 position,
                 aim,
@@ -49,15 +47,11 @@ impl LightKey {
             } => {
                 format!("track {position:?} {aim:?} {aperture_diameter_m:?} {intensity_scale:?}")
                     .hash(&mut h);
-                (Arc::as_ptr(ies) as usize).hash(&mut h);
-                Some(ies.clone())
+                ies.digest.hash(&mut h);
             }
-            other => {
-                format!("{other:?}").hash(&mut h);
-                None
-            }
-        };
-        Self { hash: h.finish(), pin }
+            other => format!("{other:?}").hash(&mut h),
+        }
+        Self { hash: h.finish() }
     }
 }
 
@@ -88,7 +82,6 @@ struct Entry {
     part: Part,
     bytes: usize,
     used: u64,
-    _pin: Option<Arc<Ies>>,
 }
 
 /// The rasteriser's parts, kept between calls (see the module's docs). One per thread
@@ -163,7 +156,7 @@ impl RasterCache {
             Ok(s) => s.bytes(),
             Err(_) => std::mem::size_of::<Drawn>(),
         };
-        self.keep(key, Part::Share(drawn.clone()), bytes, light.pin.clone());
+        self.keep(key, Part::Share(drawn.clone()), bytes);
         drawn
     }
 
@@ -181,7 +174,7 @@ impl RasterCache {
         }
         let e = Arc::new(make());
         let bytes = std::mem::size_of::<Vec<f64>>() + e.len() * 8;
-        self.keep(key, Part::Patches(e.clone()), bytes, light.pin.clone());
+        self.keep(key, Part::Patches(e.clone()), bytes);
         e
     }
 
@@ -202,7 +195,7 @@ impl RasterCache {
         let t = Arc::new(make());
         let bytes = std::mem::size_of::<PatchTable>()
             + t.len() * std::mem::size_of::<<PatchTable as IntoIterator>::Item>();
-        self.keep(key, Part::Table(t.clone()), bytes, None);
+        self.keep(key, Part::Table(t.clone()), bytes);
         t
     }
 
@@ -223,12 +216,12 @@ impl RasterCache {
 
     /// Keep `part`, then evict the least recently used parts until the bound holds; a part
     /// larger than the bound is not kept.
-    fn keep(&mut self, key: u64, part: Part, bytes: usize, pin: Option<Arc<Ies>>) {
+    fn keep(&mut self, key: u64, part: Part, bytes: usize) {
         if bytes > self.limit {
             return;
         }
         self.tick += 1;
-        let entry = Entry { part, bytes, used: self.tick, _pin: pin };
+        let entry = Entry { part, bytes, used: self.tick };
         if let Some(old) = self.entries.insert(key, entry) {
             self.bytes -= old.bytes;
         }

@@ -106,6 +106,10 @@ pub struct Ies {
     pub candela: Vec<Vec<f64>>,
     /// TILT=INCLUDE: (angle°, factor) pairs as read.
     pub tilt: Option<Vec<(f64, f64)>>,
+    /// A hash of the file's text as read: the same file, the same digest, each time a
+    /// scene is loaded (the rasteriser's cache keys a fixture's shares on it).
+    #[serde(skip)]
+    pub digest: u64,
 }
 
 /// Photometric summary for `vitrine info FILE.ies`.
@@ -419,6 +423,12 @@ impl Ies {
             symmetry,
             candela,
             tilt,
+            digest: {
+                use std::hash::{Hash, Hasher};
+                let mut h = std::hash::DefaultHasher::new();
+                text.hash(&mut h);
+                h.finish()
+            },
         })
     }
 
