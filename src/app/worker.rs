@@ -402,6 +402,7 @@ pub fn light_with(
                     nodes: nodes.to_vec(),
                     centre_ratio: *ratio,
                     lights_per_node: 0,
+                    centre_lights: Vec::new(),
                 };
                 let linear = per_light_grid(rti, &grid.nodes, settings.encoding);
                 let relit = grid.relit(rti, linear, method);

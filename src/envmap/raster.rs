@@ -170,14 +170,13 @@ struct Area {
     outline: Vec<DVec3>,
 }
 
+/// A fixture's emitters with an extent, and its points `(direction, ∫ L dω)`.
+type Gathered = (Vec<Area>, Vec<(DVec3, DVec3)>);
+
 /// One fixture's emitters seen from `p` in front of the plane with normal `n` (`n` zero:
 /// the whole sphere, nothing behind a plane is left out), at unit output and white: its
 /// dimming and colour scale them ([`Share`]). `Err` says why it sends nothing.
-fn gather_one(
-    f: &Fixture,
-    p: DVec3,
-    n: DVec3,
-) -> Result<(Vec<Area>, Vec<(DVec3, DVec3)>), &'static str> {
+fn gather_one(f: &Fixture, p: DVec3, n: DVec3) -> Result<Gathered, &'static str> {
     let mut areas = Vec::new();
     let mut points = Vec::new();
     let whole = n == DVec3::ZERO;
@@ -445,8 +444,9 @@ pub fn rasterise_with(
     let mut acc = vec![DVec3::ZERO; w * h];
     let mut cover = vec![0.0f64; w * h];
     let mut stats = RasterStats { width: w, height: h, ..Default::default() };
-    stats.texels_visited =
-        (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum();
+    stats.texels_visited = cache.visited(n, h, || {
+        (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum()
+    });
     for f in &scene.fixtures {
         let skip = |reason| Skipped { id: f.id.clone(), reason };
         if !f.on {

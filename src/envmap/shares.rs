@@ -37,19 +37,31 @@ pub(crate) struct LightKey {
 impl LightKey {
     pub(crate) fn of(f: &Fixture) -> Self {
         let mut h = DefaultHasher::new();
+        let vec = |v: &DVec3, h: &mut DefaultHasher| v.to_array().map(f64::to_bits).hash(h);
         match &f.light {
-            Light::Track {
-                position,
-                aim,
-                aperture_diameter_m,
-                photometry: Photometry::Ies(ies),
-                intensity_scale,
-            } => {
-                format!("track {position:?} {aim:?} {aperture_diameter_m:?} {intensity_scale:?}")
-                    .hash(&mut h);
-                ies.digest.hash(&mut h);
+            Light::Track { position, aim, aperture_diameter_m, photometry, intensity_scale } => {
+                0u8.hash(&mut h);
+                vec(position, &mut h);
+                vec(aim, &mut h);
+                [*aperture_diameter_m, *intensity_scale].map(f64::to_bits).hash(&mut h);
+                match photometry {
+                    Photometry::Ies(ies) => ies.digest.hash(&mut h),
+                    Photometry::Isotropic(cd) => cd.to_bits().hash(&mut h),
+                    beam => format!("{beam:?}").hash(&mut h),
+                }
             }
-            other => format!("{other:?}").hash(&mut h),
+            Light::Area { polygon, normal, luminance_nits, two_sided } => {
+                1u8.hash(&mut h);
+                polygon.iter().for_each(|q| vec(q, &mut h));
+                vec(normal, &mut h);
+                (luminance_nits.to_bits(), two_sided).hash(&mut h);
+            }
+            Light::Distant { direction, illuminance_lux } => {
+                2u8.hash(&mut h);
+                vec(direction, &mut h);
+                illuminance_lux.to_bits().hash(&mut h);
+            }
+            sky => format!("{sky:?}").hash(&mut h),
         }
         Self { hash: h.finish() }
     }
@@ -76,6 +88,7 @@ enum Part {
     Share(Arc<Drawn>),
     Patches(Arc<Vec<f64>>),
     Table(Arc<PatchTable>),
+    Count(usize),
 }
 
 struct Entry {
@@ -197,6 +210,23 @@ impl RasterCache {
             + t.len() * std::mem::size_of::<<PatchTable as IntoIterator>::Item>();
         self.keep(key, Part::Table(t.clone()), bytes);
         t
+    }
+
+    /// The texels of a map of `height` in front of the plane of normal `n`, counted by
+    /// `count` where not kept.
+    pub(crate) fn visited(
+        &mut self,
+        n: DVec3,
+        height: usize,
+        count: impl FnOnce() -> usize,
+    ) -> usize {
+        let key = key_of(&[3, height as u64], &[n]);
+        if let Some(Part::Count(c)) = self.find(key) {
+            return c;
+        }
+        let c = count();
+        self.keep(key, Part::Count(c), std::mem::size_of::<Entry>());
+        c
     }
 
     fn find(&mut self, key: u64) -> Option<Part> {

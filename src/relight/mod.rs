@@ -434,6 +434,9 @@ pub struct NodeLights {
     pub centre_ratio: f64,
     /// Lights of the last node (sampled, merged), as [`Relit::lights_per_node`] counts.
     pub lights_per_node: usize,
+    /// The lights of the grid's centre node (`pipeline::centre_index`) in world
+    /// directions, as sampled (what the app's map plot marks).
+    pub centre_lights: Vec<DirLight>,
 }
 
 impl NodeLights {
@@ -478,15 +481,25 @@ pub fn per_light_nodes(
         }
     }
     let rframe = rotated_frame(frame, opts.rotate_rad);
+    // The nodes sample independently: in parallel.
+    use rayon::prelude::*;
+    let sampled: Vec<Result<Vec<DirLight>, RelightError>> = envs
+        .par_iter()
+        .map(|env| {
+            Ok(if opts.method == Method::Reference {
+                texel_lights(need_map(env, opts.method)?, rframe.normal)
+            } else {
+                lights_for(rti, env, frame, opts)
+            })
+        })
+        .collect();
     let mut nodes = Vec::with_capacity(envs.len());
     let mut ratios = Vec::with_capacity(envs.len());
     let mut count = 0;
-    for env in envs {
-        let lights = if opts.method == Method::Reference {
-            texel_lights(need_map(env, opts.method)?, rframe.normal)
-        } else {
-            lights_for(rti, env, frame, opts)
-        };
+    let mut centre_lights = Vec::new();
+    let centre = (k / 2) * k + k / 2;
+    for (i, lights) in sampled.into_iter().enumerate() {
+        let lights = lights?;
         count = lights.len();
         let in_art: Vec<(DVec3, DVec3)> = lights
             .iter()
@@ -494,13 +507,16 @@ pub fn per_light_nodes(
             .collect();
         ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
         nodes.push(in_art);
+        if i == centre {
+            centre_lights = lights;
+        }
     }
     let centre_ratio = if k % 2 == 1 {
         ratios.get((k / 2) * k + k / 2).copied().unwrap_or(0.0)
     } else {
         ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
     };
-    Ok(NodeLights { nodes, centre_ratio, lights_per_node: count })
+    Ok(NodeLights { nodes, centre_ratio, lights_per_node: count, centre_lights })
 }
 
 /// The artwork centre's illuminance over `E_c` of a K × K grid of sums: the centre node's

@@ -512,20 +512,22 @@ pub fn light_preset_with(
 
     let t = Instant::now();
     let centre = &environments[centre_index(k)];
-    let centre_lights = match want.centre_lights {
+    // Per-light's own centre lights come with its nodes' (sampled once).
+    let mut centre_lights = match want.centre_lights {
         Some(n) => super::lights_of(
             centre,
             frame.normal,
             &Options { count: n.max(1), sampler: sampling::Method::MedianCut, ..opts.clone() },
         ),
-        None if matches!(settings.method, Method::Lights | Method::PerLight) => {
-            super::lights_of(centre, frame.normal, &opts)
-        }
+        None if settings.method == Method::Lights => super::lights_of(centre, frame.normal, &opts),
         None => Vec::new(),
     };
     let mut node_lights = Vec::new();
     let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
-        let nl = super::per_light_nodes(rti, &environments, &frame, &opts)?;
+        let mut nl = super::per_light_nodes(rti, &environments, &frame, &opts)?;
+        if want.centre_lights.is_none() && settings.method == Method::PerLight {
+            centre_lights = std::mem::take(&mut nl.centre_lights);
+        }
         let relit = want.image.then(|| {
             nl.relit(
                 rti,

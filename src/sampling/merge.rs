@@ -4,7 +4,8 @@
 //!
 //! Pairs closer than the threshold wait in a max-heap on their cosine; a merged light
 //! retires both parts and enters with its own pairs, so each step costs O(n log n) rather
-//! than a fresh O(n²) search.
+//! than a fresh O(n²) search. The first pairs are found in a sweep over the lights sorted
+//! by height (y), which meets only lights near enough in y to be near at all.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -59,11 +60,20 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
     let mut all = lights;
     let mut alive = vec![true; all.len()];
     let mut heap = BinaryHeap::new();
-    for a in 0..all.len() {
-        for b in a + 1..all.len() {
-            let cos = all[a].direction.dot(all[b].direction);
+    // Two unit directions closer than the angle differ in y by less than their chord,
+    // √(2 − 2 cos): sorted by y, each light meets only those within that of it (the same
+    // pairs as every pair tested, so the same merges: the heap orders them totally).
+    let reach = (2.0 - 2.0 * threshold).max(0.0).sqrt() + 1e-9;
+    let mut by_y: Vec<usize> = (0..all.len()).collect();
+    by_y.sort_by(|&i, &j| all[i].direction.y.total_cmp(&all[j].direction.y));
+    for (o, &i) in by_y.iter().enumerate() {
+        for &j in &by_y[o + 1..] {
+            if all[j].direction.y - all[i].direction.y > reach {
+                break;
+            }
+            let cos = all[i].direction.dot(all[j].direction);
             if cos > threshold {
-                heap.push(Pair { cos, a, b });
+                heap.push(Pair { cos, a: i.min(j), b: i.max(j) });
             }
         }
     }
@@ -87,4 +97,83 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         alive.push(true);
     }
     all.into_iter().zip(alive).filter_map(|(l, keep)| keep.then_some(l)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+
+    /// The filter as first written: every pair tested.
+    fn every_pair(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLight> {
+        let threshold = min_angle_rad.cos();
+        let mut all = lights;
+        let mut alive = vec![true; all.len()];
+        let mut heap = BinaryHeap::new();
+        for a in 0..all.len() {
+            for b in a + 1..all.len() {
+                let cos = all[a].direction.dot(all[b].direction);
+                if cos > threshold {
+                    heap.push(Pair { cos, a, b });
+                }
+            }
+        }
+        while let Some(Pair { a, b, .. }) = heap.pop() {
+            if !(alive[a] && alive[b]) {
+                continue;
+            }
+            let merged = merge_pair(&all[a], &all[b]);
+            alive[a] = false;
+            alive[b] = false;
+            let k = all.len();
+            for (o, light) in all.iter().enumerate() {
+                if alive[o] && light.direction.dot(merged.direction) > threshold {
+                    heap.push(Pair { cos: light.direction.dot(merged.direction), a: o, b: k });
+                }
+            }
+            all.push(merged);
+            alive.push(true);
+        }
+        all.into_iter().zip(alive).filter_map(|(l, keep)| keep.then_some(l)).collect()
+    }
+
+    #[test]
+    fn the_sweep_merges_as_testing_every_pair_does() {
+        // Clustered and scattered lights, some at the poles, at several angles.
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut lights = Vec::new();
+        for i in 0..600 {
+            let d = if i % 7 == 0 {
+                DVec3::new(0.0, if i % 2 == 0 { 1.0 } else { -1.0 }, 0.0)
+            } else if i % 3 == 0 {
+                DVec3::new(0.3 + 0.02 * next(), 0.8 + 0.02 * next(), 0.5).normalize()
+            } else {
+                DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize()
+            };
+            let rgb = DVec3::new(next(), next(), next()) + 0.01;
+            lights.push(DirLight {
+                direction: d,
+                rgb,
+                solid_angle_sr: 0.01,
+                angular_width_deg: 1.0,
+            });
+        }
+        for deg in [0.5f64, 3.0, 10.0, 40.0] {
+            let a = merge_min_angle(lights.clone(), deg.to_radians());
+            let b = every_pair(lights.clone(), deg.to_radians());
+            assert_eq!(a.len(), b.len(), "{deg}°");
+            assert!(a.len() < lights.len(), "{deg}°: something merged");
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!(x.direction, y.direction, "{deg}°");
+                assert_eq!(x.rgb, y.rgb, "{deg}°");
+            }
+        }
+    }
 }

@@ -23,16 +23,26 @@ pub fn plot_rgb(map: &LatLong, lights: &[DirLight]) -> (usize, usize, Vec<u8>) {
     let key = 0.18 / log_avg;
     let scale = (1024 / map.width()).max(1);
     let (w, h) = (map.width() * scale, map.height() * scale);
-    let mut rgb = vec![0u8; w * h * 3];
-    for y in 0..h {
-        for x in 0..w {
-            let l = map.get(x / scale, y / scale).as_dvec3() * key;
+    // Each texel tone-mapped once, then enlarged.
+    let bytes: Vec<[u8; 3]> = map
+        .texels()
+        .iter()
+        .map(|t| {
+            let l = t.as_dvec3() * key;
             let yl = luminance(l);
             let mapped = if yl > 0.0 { l * (1.0 / (1.0 + yl)) } else { DVec3::ZERO };
-            let k = (y * w + x) * 3;
-            for (c, v) in [mapped.x, mapped.y, mapped.z].iter().enumerate() {
-                rgb[k + c] = crate::color::to_byte(255.0 * crate::color::linear_to_srgb(*v as f32));
-            }
+            [mapped.x, mapped.y, mapped.z]
+                .map(|v| crate::color::to_byte(255.0 * crate::color::linear_to_srgb(v as f32)))
+        })
+        .collect();
+    let mut rgb = vec![0u8; w * h * 3];
+    for (j, band) in rgb.chunks_exact_mut(w * 3 * scale).enumerate() {
+        let (first, rest) = band.split_at_mut(w * 3);
+        for (x, px) in first.chunks_exact_mut(3).enumerate() {
+            px.copy_from_slice(&bytes[j * map.width() + x / scale]);
+        }
+        for row in rest.chunks_exact_mut(w * 3) {
+            row.copy_from_slice(first);
         }
     }
     let radius = (w as f64 / 256.0).max(2.5);
@@ -68,4 +78,29 @@ pub fn plot_png(map: &LatLong, lights: &[DirLight]) -> Result<Vec<u8>, String> {
 pub fn write_plot(path: &Path, map: &LatLong, lights: &[DirLight]) -> Result<(), ImageWriteError> {
     let (w, h, rgb) = plot_rgb(map, lights);
     imageio::write_png(path, w, h, &rgb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_pixel_is_its_texel_tone_mapped() {
+        let mut map = LatLong::new(16, 8);
+        for (k, t) in map.texels_mut().iter_mut().enumerate() {
+            *t = glam::Vec3::new(k as f32 * 0.1, 1.0 + (k % 5) as f32, 0.5 * (k % 3) as f32);
+        }
+        let (w, h, rgb) = plot_rgb(&map, &[]);
+        let scale = 1024 / 16;
+        assert_eq!((w, h), (16 * scale, 8 * scale));
+        let lit: Vec<f64> = map.texels().iter().map(|t| luminance(t.as_dvec3())).collect();
+        let key = 0.18 / (lit.iter().map(|y| y.ln()).sum::<f64>() / lit.len() as f64).exp();
+        for (x, y) in [(0, 0), (w - 1, h - 1), (scale, 3 * scale - 1), (5 * scale + 7, 2 * scale)] {
+            let l = map.get(x / scale, y / scale).as_dvec3() * key;
+            let m = l / (1.0 + luminance(l));
+            let want = [m.x, m.y, m.z]
+                .map(|v| crate::color::to_byte(255.0 * crate::color::linear_to_srgb(v as f32)));
+            assert_eq!(rgb[(y * w + x) * 3..(y * w + x) * 3 + 3], want, "({x}, {y})");
+        }
+    }
 }

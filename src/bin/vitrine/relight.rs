@@ -141,6 +141,7 @@ fn relight_on_gpu(
                 nodes: lit.node_lights,
                 centre_ratio: lit.centre_ratio,
                 lights_per_node: 0,
+                centre_lights: Vec::new(),
             };
             (grid, lit.k, settings.encoding, settings.method)
         }
