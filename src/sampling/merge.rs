@@ -5,7 +5,8 @@
 //! Pairs closer than the threshold wait in a max-heap on their cosine; a merged light
 //! retires both parts and enters with its own pairs, so each step costs O(n log n) rather
 //! than a fresh O(n²) search. The first pairs are found in a sweep over the lights sorted
-//! by height (y), which meets only lights near enough in y to be near at all.
+//! by height (y), and a merged light's in bands of y, which meet only lights near enough
+//! in y to be near at all.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -77,6 +78,14 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
             }
         }
     }
+    // A merged light meets the others through bands of y as wide as `reach`: only its own
+    // band and the two beside it can hold a light near enough.
+    let bands = ((2.0 / reach).ceil() as usize).clamp(1, 1 << 16) + 1;
+    let band = |y: f64| (((y + 1.0) / reach).floor().max(0.0) as usize).min(bands - 1);
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); bands];
+    for (i, l) in all.iter().enumerate() {
+        members[band(l.direction.y)].push(i);
+    }
     while let Some(Pair { a, b, .. }) = heap.pop() {
         if !(alive[a] && alive[b]) {
             continue;
@@ -85,14 +94,18 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         alive[a] = false;
         alive[b] = false;
         let k = all.len();
-        for (o, light) in all.iter().enumerate() {
-            if alive[o] {
-                let cos = light.direction.dot(merged.direction);
-                if cos > threshold {
-                    heap.push(Pair { cos, a: o, b: k });
+        let home = band(merged.direction.y);
+        for m in home.saturating_sub(1)..=(home + 1).min(bands - 1) {
+            for &o in &members[m] {
+                if alive[o] {
+                    let cos = all[o].direction.dot(merged.direction);
+                    if cos > threshold {
+                        heap.push(Pair { cos, a: o, b: k });
+                    }
                 }
             }
         }
+        members[home].push(k);
         all.push(merged);
         alive.push(true);
     }
