@@ -95,13 +95,12 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         alive[b] = false;
         let k = all.len();
         let home = band(merged.direction.y);
-        for m in home.saturating_sub(1)..=(home + 1).min(bands - 1) {
-            for &o in &members[m] {
-                if alive[o] {
-                    let cos = all[o].direction.dot(merged.direction);
-                    if cos > threshold {
-                        heap.push(Pair { cos, a: o, b: k });
-                    }
+        let near = &members[home.saturating_sub(1)..=(home + 1).min(bands - 1)];
+        for &o in near.iter().flatten() {
+            if alive[o] {
+                let cos = all[o].direction.dot(merged.direction);
+                if cos > threshold {
+                    heap.push(Pair { cos, a: o, b: k });
                 }
             }
         }
