@@ -116,8 +116,8 @@ impl Default for RasterCache {
 
 impl RasterCache {
     /// The default bound: 256 MiB. The 20-fixture scene of `vitrine bench app` on a 3 × 3
-    /// grid keeps 19 MB after its steps at map heights 32, 64 and 128; the bound leaves
-    /// room for a few presets and undo steps at the largest map heights.
+    /// grid keeps 19 MB after its steps at map height 128; the bound leaves room for a few
+    /// presets and undo steps at the largest map heights.
     pub const DEFAULT_BYTES: usize = 256 << 20;
 
     /// An empty cache of at most `limit_bytes`.
