@@ -447,6 +447,8 @@ pub fn rasterise_with(
     stats.texels_visited = cache.visited(n, h, || {
         (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum()
     });
+    // The fixtures that give light, with their keys: the bounce reads them too.
+    let mut lit = Vec::new();
     for f in &scene.fixtures {
         let skip = |reason| Skipped { id: f.id.clone(), reason };
         if !f.on {
@@ -459,6 +461,7 @@ pub fn rasterise_with(
         }
         let light = LightKey::of(f);
         let drawn = cache.share(&light, p, n, h, || draw(f, &map, p, n));
+        lit.push((f, light));
         match &*drawn {
             Err(reason) => stats.skipped.push(skip(reason)),
             Ok(share) => {
@@ -474,7 +477,8 @@ pub fn rasterise_with(
         }
     }
     if opts.bounce && scene.room.iter().any(|s| s.reflectance > 0.0) {
-        stats.bounce_patches = bounce(scene, &map, p, n, opts.patch_m, &cover, &mut acc, cache);
+        let cells = (&cover[..], &mut acc[..]);
+        stats.bounce_patches = bounce(scene, &lit, &map, (p, n), opts.patch_m, cells, cache);
     }
     for (t, a) in map.texels_mut().iter_mut().zip(&acc) {
         *t = a.as_vec3();
@@ -589,26 +593,24 @@ fn patch_illuminance(scene: &Scene, geoms: &[PatchGeom], patches: usize, f: &Fix
 /// luminance `ρ E / π`, `E` its centre's direct illuminance summed over the fixtures from
 /// their cached unit parts ([`patch_illuminance`]); what each texel sees is the room's
 /// cached [`PatchTable`] from `p`.
-#[allow(clippy::too_many_arguments)]
+/// `lit`: the fixtures that give light with their keys; `(p, n)`: the point and the plane's
+/// normal; `(cover, acc)`: per texel, what the fixtures cover and the radiance so far.
 fn bounce(
     scene: &Scene,
+    lit: &[(&Fixture, LightKey)],
     map: &LatLong,
-    p: DVec3,
-    n: DVec3,
+    (p, n): (DVec3, DVec3),
     patch_m: f64,
-    cover: &[f64],
-    acc: &mut [DVec3],
+    (cover, acc): (&[f64], &mut [DVec3]),
     cache: &mut RasterCache,
 ) -> usize {
     let (geoms, patches) = patch_geometry(scene, patch_m);
     let room = RoomKey::of(scene, patch_m);
     let mut luminance = vec![DVec3::ZERO; patches];
-    let lit: Vec<&Fixture> = scene.fixtures.iter().filter(|f| f.output() > 0.0).collect();
     let parts: Vec<_> = lit
         .iter()
-        .map(|f| {
-            let light = LightKey::of(f);
-            cache.patches(&light, &room, || patch_illuminance(scene, &geoms, patches, f))
+        .map(|(f, light)| {
+            cache.patches(light, &room, || patch_illuminance(scene, &geoms, patches, f))
         })
         .collect();
     let mut shining = 0;
@@ -620,7 +622,7 @@ fn bounce(
         let mut any = false;
         for k in g.offset..g.offset + g.nu * g.nv {
             let e: DVec3 =
-                lit.iter().zip(&parts).map(|(f, part)| f.color * (f.output() * part[k])).sum();
+                lit.iter().zip(&parts).map(|((f, _), part)| f.color * (f.output() * part[k])).sum();
             luminance[k] = e * (s.reflectance / PI);
             any |= luminance[k] != DVec3::ZERO;
         }

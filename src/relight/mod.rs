@@ -497,7 +497,7 @@ pub fn per_light_nodes(
     let mut ratios = Vec::with_capacity(envs.len());
     let mut count = 0;
     let mut centre_lights = Vec::new();
-    let centre = (k / 2) * k + k / 2;
+    let centre = pipeline::centre_index(k);
     for (i, lights) in sampled.into_iter().enumerate() {
         let lights = lights?;
         count = lights.len();
@@ -512,7 +512,7 @@ pub fn per_light_nodes(
         }
     }
     let centre_ratio = if k % 2 == 1 {
-        ratios.get((k / 2) * k + k / 2).copied().unwrap_or(0.0)
+        ratios.get(centre).copied().unwrap_or(0.0)
     } else {
         ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
     };
@@ -523,7 +523,7 @@ pub fn per_light_nodes(
 /// for odd K, the mean of the nodes for even K.
 pub fn centre_ratio_of(nodes: &[Sums], k: usize) -> f64 {
     if k % 2 == 1 {
-        nodes[(k / 2) * k + k / 2].illuminance_ratio()
+        nodes[pipeline::centre_index(k)].illuminance_ratio()
     } else {
         nodes.iter().map(Sums::illuminance_ratio).sum::<f64>() / nodes.len().max(1) as f64
     }

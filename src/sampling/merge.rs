@@ -4,9 +4,8 @@
 //!
 //! Pairs closer than the threshold wait in a max-heap on their cosine; a merged light
 //! retires both parts and enters with its own pairs, so each step costs O(n log n) rather
-//! than a fresh O(n²) search. The first pairs are found in a sweep over the lights sorted
-//! by height (y), and a merged light's in bands of y, which meet only lights near enough
-//! in y to be near at all.
+//! than a fresh O(n²) search. Pairs are looked for in bands of height (y), which hold only
+//! lights near enough in y to be near at all.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -62,29 +61,24 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
     let mut alive = vec![true; all.len()];
     let mut heap = BinaryHeap::new();
     // Two unit directions closer than the angle differ in y by less than their chord,
-    // √(2 − 2 cos): sorted by y, each light meets only those within that of it (the same
-    // pairs as every pair tested, so the same merges: the heap orders them totally).
+    // √(2 − 2 cos): in bands of y that wide, a light meets only those of its own band and
+    // the two beside it (the same pairs as every pair tested, so the same merges: the heap
+    // orders them totally).
     let reach = (2.0 - 2.0 * threshold).max(0.0).sqrt() + 1e-9;
-    let mut by_y: Vec<usize> = (0..all.len()).collect();
-    by_y.sort_by(|&i, &j| all[i].direction.y.total_cmp(&all[j].direction.y));
-    for (o, &i) in by_y.iter().enumerate() {
-        for &j in &by_y[o + 1..] {
-            if all[j].direction.y - all[i].direction.y > reach {
-                break;
-            }
-            let cos = all[i].direction.dot(all[j].direction);
-            if cos > threshold {
-                heap.push(Pair { cos, a: i.min(j), b: i.max(j) });
-            }
-        }
-    }
-    // A merged light meets the others through bands of y as wide as `reach`: only its own
-    // band and the two beside it can hold a light near enough.
     let bands = ((2.0 / reach).ceil() as usize).clamp(1, 1 << 16) + 1;
     let band = |y: f64| (((y + 1.0) / reach).floor().max(0.0) as usize).min(bands - 1);
+    let near = |home: usize| home.saturating_sub(1)..=(home + 1).min(bands - 1);
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); bands];
     for (i, l) in all.iter().enumerate() {
         members[band(l.direction.y)].push(i);
+    }
+    for (i, l) in all.iter().enumerate() {
+        for &o in members[near(band(l.direction.y))].iter().flatten().filter(|&&o| o > i) {
+            let cos = l.direction.dot(all[o].direction);
+            if cos > threshold {
+                heap.push(Pair { cos, a: i, b: o });
+            }
+        }
     }
     while let Some(Pair { a, b, .. }) = heap.pop() {
         if !(alive[a] && alive[b]) {
@@ -95,8 +89,7 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         alive[b] = false;
         let k = all.len();
         let home = band(merged.direction.y);
-        let near = &members[home.saturating_sub(1)..=(home + 1).min(bands - 1)];
-        for &o in near.iter().flatten() {
+        for &o in members[near(home)].iter().flatten() {
             if alive[o] {
                 let cos = all[o].direction.dot(merged.direction);
                 if cos > threshold {
