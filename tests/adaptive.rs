@@ -263,7 +263,7 @@ fn relight_uses_the_choice_and_records_the_count() {
     let fixed = Options { auto_de95: None, count: 64, ..opts.clone() };
     let env = Environment::Map(map);
     let relit = relight(&sub, std::slice::from_ref(&env), &facing_neg_z(), &fixed).unwrap();
-    let sampled = vitrine::relight::lights_of(&env, DVec3::NEG_Z, &fixed).len();
+    let sampled = vitrine::relight::lights_of(&env, &fixed).len();
     assert_eq!(relit.lights_per_node, sampled);
     assert_ne!(sampled, choice.lights.len());
 }

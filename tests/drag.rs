@@ -3,7 +3,8 @@
 //! preset switches), the maps rasterised through one kept cache, the sums and the lux
 //! figures are those of a full re-light to the bit; the cache stays under its bound
 //! (and still answers right once it evicts); a move re-draws the moved fixture alone and
-//! dimming re-draws nothing.
+//! dimming re-draws nothing; the lux figures through the cache are each fixture's own,
+//! summed, and dimming recomputes none of them.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 mod common;
@@ -248,4 +249,51 @@ fn sums_and_lux_through_the_cache_are_a_full_relights() {
         let (a, b) = (full.relit.unwrap().linear, kept.relit.unwrap().linear);
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "step {step}: image");
     }
+}
+
+#[test]
+fn lux_through_the_cache_is_each_fixtures_own_sum_and_dimming_recomputes_nothing() {
+    use vitrine::scene::lux::{fixture_illuminance, lux_report_with};
+    let mut ed = twenty();
+    let mut rng = Rng(0x5EED_0004);
+    let mut cache = RasterCache::default();
+    let (cols, rows) = (6, 4);
+    for step in 0..40 {
+        let what = edit(&mut ed, &mut rng);
+        let scene = scene_of(&ed, &mut rng);
+        let kept = lux_report_with(&scene, None, cols, rows, &mut cache);
+        // Independently: every fixture's illuminance at every grid point, summed here.
+        let a = &scene.artwork;
+        for r in 0..rows {
+            for c in 0..cols {
+                let s = (c as f64 + 0.5) / cols as f64 - 0.5;
+                let t = 0.5 - (r as f64 + 0.5) / rows as f64;
+                let p = a.point(s, t);
+                let want: f64 =
+                    scene.fixtures.iter().map(|f| fixture_illuminance(f, p, a.normal)).sum();
+                let got = kept.grid_lux[r * cols + c];
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "step {step} ({what}): point ({c}, {r}) {got} lx, summed here {want} lx"
+                );
+            }
+        }
+        assert!(cache.bytes() <= cache.limit());
+    }
+    // Dimming and switching: every fixture's part is kept, nothing recomputed.
+    for i in [1, 2] {
+        ed.set_on(i, true);
+        ed.set_dimming(i, 0.8);
+    }
+    lux_report_with(&ed.scene().unwrap(), None, cols, rows, &mut cache);
+    let (_, before) = cache.hits_and_misses();
+    ed.set_dimming(1, 0.37);
+    ed.set_on(2, false);
+    lux_report_with(&ed.scene().unwrap(), None, cols, rows, &mut cache);
+    ed.set_on(2, true);
+    let dimmed = lux_report_with(&ed.scene().unwrap(), None, cols, rows, &mut cache);
+    assert_eq!(cache.hits_and_misses().1, before, "dimming recomputed a fixture's lux");
+    let fresh = vitrine::scene::lux::lux_report(&ed.scene().unwrap(), None, cols, rows);
+    assert_eq!(dimmed.grid_lux, fresh.grid_lux);
+    assert_eq!(dimmed.center_lux.to_bits(), fresh.center_lux.to_bits());
 }

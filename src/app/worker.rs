@@ -23,6 +23,10 @@ use crate::scene::Scene;
 /// (12 × 12 per side of the split).
 pub const LUX_GRID: usize = 12;
 
+/// Width the environment panel's map plot is enlarged to (at least): the side panel shows
+/// it a few hundred points wide, and it is made and uploaded each lighting frame.
+pub const MAP_PLOT_WIDTH: usize = 512;
+
 /// How the preview relights: the app's live choices, handed to the one lighting pipeline
 /// ([`pipeline::Settings::resolve`]) as overrides.
 #[derive(Debug, Clone, PartialEq)]
@@ -365,7 +369,9 @@ pub fn light_with(
         nodes.extend(lit.nodes.iter().map(|s| NodeGpu::new(rti, s)));
         lux.extend(lit.lux.grid_lux.iter().map(|v| *v as f32));
         let map_plot = match lit.centre_map() {
-            Some(m) => crate::sampling::plot::plot_rgb(m, &lit.centre_lights),
+            Some(m) => {
+                crate::sampling::plot::plot_rgb_across(m, &lit.centre_lights, MAP_PLOT_WIDTH)
+            }
             None => (1, 1, vec![0; 3]),
         };
         sides.push(Side {

@@ -15,5 +15,5 @@ pub mod shares;
 pub use cube::CubeMap;
 pub use io::{read_map, write_map, MapIoError};
 pub use latlong::{luminance, LatLong, MapMeta};
-pub use raster::{rasterise, rasterise_with, RasterOptions, RasterStats};
+pub use raster::{rasterise, rasterise_nodes, rasterise_with, RasterOptions, RasterStats};
 pub use shares::RasterCache;

@@ -24,6 +24,8 @@
 
 use std::f64::consts::{PI, TAU};
 
+use std::sync::Arc;
+
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -436,35 +438,162 @@ pub fn rasterise_with(
     opts: &RasterOptions,
     cache: &mut RasterCache,
 ) -> (LatLong, RasterStats) {
-    let (w, h) = (2 * opts.height.max(1), opts.height.max(1));
+    let mut maps = rasterise_nodes(scene, std::slice::from_ref(opts), cache);
+    maps.swap_remove(0)
+}
+
+/// One map per entry of `nodes` (the same scene seen from several points, as the
+/// lighting pipeline's grid asks), through `cache` as [`rasterise_with`]: the parts the
+/// cache lacks are drawn in parallel, the bounce's patch light is summed once for all
+/// nodes, and the maps are summed from their parts in parallel. Each map equals
+/// [`rasterise_with`]'s for its node, to the bit.
+pub fn rasterise_nodes(
+    scene: &Scene,
+    nodes: &[RasterOptions],
+    cache: &mut RasterCache,
+) -> Vec<(LatLong, RasterStats)> {
     let normal = scene.artwork.normal;
-    let n = if opts.whole_sphere { DVec3::ZERO } else { normal };
-    let p = opts.at.unwrap_or(scene.artwork.center);
-    let mut map = LatLong::new(w, h);
+    // Per node: an empty map of its size (the geometry `draw` reads), its point and the
+    // plane's normal (zero: the whole sphere).
+    let views: Vec<(LatLong, DVec3, DVec3)> = nodes
+        .iter()
+        .map(|o| {
+            let h = o.height.max(1);
+            let n = if o.whole_sphere { DVec3::ZERO } else { normal };
+            (LatLong::new(2 * h, h), o.at.unwrap_or(scene.artwork.center), n)
+        })
+        .collect();
+    // The fixtures that give light, with their keys: the bounce reads them too.
+    let lit: Vec<(usize, &Fixture, LightKey)> = scene
+        .fixtures
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.on && f.output() > 0.0)
+        .map(|(i, f)| (i, f, LightKey::of(f)))
+        .collect();
+    // Each node's shares, by lit fixture: kept ones now, missing ones drawn in parallel.
+    let mut shares: Vec<Vec<Option<Arc<Drawn>>>> = Vec::with_capacity(views.len());
+    let mut missing = Vec::new();
+    for (v, (map, p, n)) in views.iter().enumerate() {
+        let row = lit
+            .iter()
+            .enumerate()
+            .map(|(l, (_, _, light))| {
+                let key = RasterCache::share_key(light, *p, *n, map.height());
+                let found = cache.find_share(key);
+                if found.is_none() {
+                    missing.push((v, l, key));
+                }
+                found
+            })
+            .collect();
+        shares.push(row);
+    }
+    let drawn: Vec<Arc<Drawn>> = missing
+        .par_iter()
+        .map(|&(v, l, _)| {
+            let (map, p, n) = &views[v];
+            Arc::new(draw(lit[l].1, map, *p, *n))
+        })
+        .collect();
+    for ((v, l, key), d) in missing.into_iter().zip(drawn) {
+        cache.keep_share(key, d.clone());
+        shares[v][l] = Some(d);
+    }
+    // The bounce: each patch's luminance summed once from the fixtures' cached parts, then
+    // per node the patches its point faces and, where any shines, its patch table.
+    let bounces: Vec<Option<NodeBounce>> = {
+        let mut light: Option<(f64, Vec<PatchGeom>, Vec<DVec3>)> = None;
+        nodes
+            .iter()
+            .zip(&views)
+            .map(|(o, (map, p, n))| {
+                if !(o.bounce && scene.room.iter().any(|s| s.reflectance > 0.0)) {
+                    return None;
+                }
+                if light.as_ref().is_none_or(|l| l.0 != o.patch_m) {
+                    let (geoms, luminance) = patch_luminance(scene, &lit, o.patch_m, cache);
+                    light = Some((o.patch_m, geoms, luminance));
+                }
+                let (_, geoms, all) = light.as_ref()?;
+                let mut luminance = vec![DVec3::ZERO; all.len()];
+                let mut shining = 0;
+                for g in geoms {
+                    let s = &scene.room[g.surface];
+                    if !(s.reflectance > 0.0 && g.normal.dot(*p - s.corner) > 0.0) {
+                        continue;
+                    }
+                    let k = g.offset..g.offset + g.nu * g.nv;
+                    luminance[k.clone()].copy_from_slice(&all[k.clone()]);
+                    if all[k].iter().any(|l| *l != DVec3::ZERO) {
+                        shining += g.nu * g.nv;
+                    }
+                }
+                if shining == 0 {
+                    return None;
+                }
+                let room = RoomKey::of(scene, o.patch_m);
+                let table = cache
+                    .table(&room, *p, *n, map.height(), || patch_table(scene, geoms, map, *p, *n));
+                Some(NodeBounce { shining, luminance, table })
+            })
+            .collect()
+    };
+    let visited: Vec<usize> = views
+        .iter()
+        .map(|(map, _, n)| {
+            cache.visited(*n, map.height(), || {
+                let (w, h) = (map.width(), map.height());
+                (0..h).map(|j| (0..w).filter(|&i| in_front(map, i, j, *n)).count()).sum()
+            })
+        })
+        .collect();
+    views
+        .into_par_iter()
+        .zip(shares)
+        .zip(bounces)
+        .zip(visited)
+        .map(|((((map, _, _), shares), bounce), visited)| {
+            compose(scene, &lit, map, &shares, bounce, visited)
+        })
+        .collect()
+}
+
+/// One node's bounce, as [`compose`] adds it: the patches that shine, each patch's
+/// luminance (zero on surfaces the node's point does not face) and the room's patch table
+/// from the point.
+struct NodeBounce {
+    shining: usize,
+    luminance: Vec<DVec3>,
+    table: Arc<PatchTable>,
+}
+
+/// One node's map summed from its parts: the lit fixtures' shares (`shares`, by `lit`)
+/// scaled by their output and colour, then the bounce behind what they cover.
+fn compose(
+    scene: &Scene,
+    lit: &[(usize, &Fixture, LightKey)],
+    mut map: LatLong,
+    shares: &[Option<Arc<Drawn>>],
+    bounce: Option<NodeBounce>,
+    visited: usize,
+) -> (LatLong, RasterStats) {
+    let (w, h) = (map.width(), map.height());
     let mut acc = vec![DVec3::ZERO; w * h];
     let mut cover = vec![0.0f64; w * h];
-    let mut stats = RasterStats { width: w, height: h, ..Default::default() };
-    stats.texels_visited = cache.visited(n, h, || {
-        (0..h).map(|j| (0..w).filter(|&i| in_front(&map, i, j, n)).count()).sum()
-    });
-    // The fixtures that give light, with their keys: the bounce reads them too.
-    let mut lit = Vec::new();
-    for f in &scene.fixtures {
+    let mut stats =
+        RasterStats { width: w, height: h, texels_visited: visited, ..Default::default() };
+    let mut next = lit.iter().zip(shares).peekable();
+    for (i, f) in scene.fixtures.iter().enumerate() {
         let skip = |reason| Skipped { id: f.id.clone(), reason };
-        if !f.on {
-            stats.skipped.push(skip("off"));
+        let Some(((_, _, _), drawn)) = next.next_if(|((at, _, _), _)| *at == i) else {
+            stats.skipped.push(skip(if f.on { "dimmed to 0" } else { "off" }));
             continue;
-        }
-        if f.output() <= 0.0 {
-            stats.skipped.push(skip("dimmed to 0"));
-            continue;
-        }
-        let light = LightKey::of(f);
-        let drawn = cache.share(&light, p, n, h, || draw(f, &map, p, n));
-        lit.push((f, light));
-        match &*drawn {
-            Err(reason) => stats.skipped.push(skip(reason)),
-            Ok(share) => {
+        };
+        match drawn.as_deref() {
+            None => stats.skipped.push(skip("not drawn")),
+            Some(Err(reason)) => stats.skipped.push(skip(reason)),
+            Some(Ok(share)) => {
                 let out = f.output() * f.color;
                 for &(k, v, c) in &share.cells {
                     acc[k as usize] += out * v;
@@ -476,15 +605,15 @@ pub fn rasterise_with(
             }
         }
     }
-    if opts.bounce && scene.room.iter().any(|s| s.reflectance > 0.0) {
-        let cells = (&cover[..], &mut acc[..]);
-        stats.bounce_patches = bounce(scene, &lit, &map, (p, n), opts.patch_m, cells, cache);
+    if let Some(b) = bounce {
+        gather_bounce(&map, &b.luminance, &b.table, &cover, &mut acc);
+        stats.bounce_patches = b.shining;
     }
     for (t, a) in map.texels_mut().iter_mut().zip(&acc) {
         *t = a.as_vec3();
     }
     map.meta = MapMeta {
-        artwork_normal: Some(normal),
+        artwork_normal: Some(scene.artwork.normal),
         capture_width_rad: scene.artwork.capture_angular_width_rad,
     };
     (map, stats)
@@ -531,10 +660,30 @@ impl PatchGeom {
 /// Subsamples per texel side of the bounce's gather.
 const BOUNCE_K: usize = 2;
 
-/// Per texel, its [`BOUNCE_K`]² subsamples' nearest patch (`u32::MAX`: none, or behind
-/// the plane) and solid angle: the room's geometry seen from one point, the same whatever
-/// the fixtures do.
-pub(crate) type PatchTable = Vec<[(u32, f64); BOUNCE_K * BOUNCE_K]>;
+/// The room's geometry seen from one point, the same whatever the fixtures do: per texel,
+/// the patches its [`BOUNCE_K`]² subsamples see (nearest along each), each once, with the
+/// solid angle of the subsamples that see it over the texel's (subsamples that see
+/// nothing, or lie behind the plane, are left out).
+pub(crate) struct PatchTable {
+    /// Texel `t`'s patches are `seen[start[t]..start[t + 1]]`.
+    start: Vec<u32>,
+    /// `(patch, weight)`.
+    seen: Vec<(u32, f64)>,
+}
+
+impl PatchTable {
+    /// Bytes held.
+    pub(crate) fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.start.len() * std::mem::size_of::<u32>()
+            + self.seen.len() * std::mem::size_of::<(u32, f64)>()
+    }
+
+    /// The patches texel `t` sees, with their weights.
+    fn of(&self, t: usize) -> &[(u32, f64)] {
+        &self.seen[self.start[t] as usize..self.start[t + 1] as usize]
+    }
+}
 
 fn patch_table(
     scene: &Scene,
@@ -544,12 +693,13 @@ fn patch_table(
     n: DVec3,
 ) -> PatchTable {
     let w = map.width();
-    (0..map.height())
+    let texels: Vec<Vec<(u32, f64)>> = (0..map.height())
         .into_par_iter()
         .flat_map_iter(|j| {
             let (t0, t1) = map.row_theta(j);
+            let omega_texel = map.texel_solid_angle(j);
             (0..w).map(move |i| {
-                let mut cell = [(u32::MAX, 0.0); BOUNCE_K * BOUNCE_K];
+                let mut cell: Vec<(u32, f64)> = Vec::new();
                 if !in_front(map, i, j, n) {
                     return cell;
                 }
@@ -560,15 +710,34 @@ fn patch_table(
                     for a in 0..BOUNCE_K {
                         let u = (i as f64 + (a as f64 + 0.5) / BOUNCE_K as f64) / w as f64;
                         let omega = super::latlong::direction(u, 0.5 * (ta + tb) / PI);
-                        if n == DVec3::ZERO || n.dot(omega) > 0.0 {
-                            cell[b * BOUNCE_K + a] = (nearest_patch(scene, geoms, p, omega), sub);
+                        if !(n == DVec3::ZERO || n.dot(omega) > 0.0) {
+                            continue;
+                        }
+                        let k = nearest_patch(scene, geoms, p, omega);
+                        if k == u32::MAX {
+                            continue;
+                        }
+                        match cell.iter_mut().find(|(seen, _)| *seen == k) {
+                            Some(e) => e.1 += sub,
+                            None => cell.push((k, sub)),
                         }
                     }
+                }
+                for e in &mut cell {
+                    e.1 /= omega_texel;
                 }
                 cell
             })
         })
-        .collect()
+        .collect();
+    let mut start = Vec::with_capacity(texels.len() + 1);
+    start.push(0u32);
+    let mut seen = Vec::with_capacity(texels.iter().map(Vec::len).sum());
+    for cell in texels {
+        seen.extend(cell);
+        start.push(seen.len() as u32);
+    }
+    PatchTable { start, seen }
 }
 
 /// The direct illuminance of `f` at unit output on every patch of the reflecting surfaces
@@ -588,70 +757,63 @@ fn patch_illuminance(scene: &Scene, geoms: &[PatchGeom], patches: usize, f: &Fix
     e
 }
 
-/// One bounce of the direct light off the room's surfaces into `acc`, behind what the
-/// fixtures cover; returns the patches that shine. Each patch is Lambertian with
-/// luminance `ρ E / π`, `E` its centre's direct illuminance summed over the fixtures from
-/// their cached unit parts ([`patch_illuminance`]); what each texel sees is the room's
-/// cached [`PatchTable`] from `p`.
-/// `lit`: the fixtures that give light with their keys; `(p, n)`: the point and the plane's
-/// normal; `(cover, acc)`: per texel, what the fixtures cover and the radiance so far.
-fn bounce(
+/// The room's patches ([`patch_geometry`]) and each one's luminance `ρ E / π` (zero where
+/// the surface does not reflect), `E` its centre's direct illuminance summed over the
+/// fixtures that give light (`lit`) from their cached unit parts ([`patch_illuminance`]).
+fn patch_luminance(
     scene: &Scene,
-    lit: &[(&Fixture, LightKey)],
-    map: &LatLong,
-    (p, n): (DVec3, DVec3),
+    lit: &[(usize, &Fixture, LightKey)],
     patch_m: f64,
-    (cover, acc): (&[f64], &mut [DVec3]),
     cache: &mut RasterCache,
-) -> usize {
+) -> (Vec<PatchGeom>, Vec<DVec3>) {
     let (geoms, patches) = patch_geometry(scene, patch_m);
     let room = RoomKey::of(scene, patch_m);
-    let mut luminance = vec![DVec3::ZERO; patches];
     let parts: Vec<_> = lit
         .iter()
-        .map(|(f, light)| {
+        .map(|(_, f, light)| {
             cache.patches(light, &room, || patch_illuminance(scene, &geoms, patches, f))
         })
         .collect();
-    let mut shining = 0;
+    let mut luminance = vec![DVec3::ZERO; patches];
     for g in &geoms {
         let s = &scene.room[g.surface];
-        if !(s.reflectance > 0.0 && g.normal.dot(p - s.corner) > 0.0) {
+        if s.reflectance <= 0.0 {
             continue;
         }
-        let mut any = false;
         for k in g.offset..g.offset + g.nu * g.nv {
-            let e: DVec3 =
-                lit.iter().zip(&parts).map(|((f, _), part)| f.color * (f.output() * part[k])).sum();
+            let e: DVec3 = lit
+                .iter()
+                .zip(&parts)
+                .map(|((_, f, _), part)| f.color * (f.output() * part[k]))
+                .sum();
             luminance[k] = e * (s.reflectance / PI);
-            any |= luminance[k] != DVec3::ZERO;
-        }
-        if any {
-            shining += g.nu * g.nv;
         }
     }
-    if shining == 0 {
-        return 0;
-    }
-    let table = cache.table(&room, p, n, map.height(), || patch_table(scene, &geoms, map, p, n));
+    (geoms, luminance)
+}
+
+/// One bounce of the direct light into `acc`, behind what the fixtures `cover`: each
+/// texel gathers the `luminance` of the patches it sees (`table`, the room's
+/// [`PatchTable`] from the map's point), weighted by their share of its solid angle.
+fn gather_bounce(
+    map: &LatLong,
+    luminance: &[DVec3],
+    table: &PatchTable,
+    cover: &[f64],
+    acc: &mut [DVec3],
+) {
     let w = map.width();
     acc.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
-        let omega_texel = map.texel_solid_angle(j);
         for (i, a) in row.iter_mut().enumerate() {
-            let free = (1.0 - cover[j * w + i]).max(0.0);
+            let t = j * w + i;
+            let free = (1.0 - cover[t]).max(0.0);
             if free == 0.0 {
                 continue;
             }
-            let mut sum = DVec3::ZERO;
-            for &(k, sub) in &table[j * w + i] {
-                if k != u32::MAX {
-                    sum += luminance[k as usize] * sub;
-                }
-            }
-            *a += sum * (free / omega_texel);
+            let sum: DVec3 = table.of(t).iter().map(|&(k, wgt)| luminance[k as usize] * wgt).sum();
+            *a += sum * free;
         }
     });
-    shining
 }
 
 /// The index of the nearest surface patch along `p + t ω` (`u32::MAX` if none is hit).

@@ -11,7 +11,10 @@
 //! - a fixture's **direct light on the bounce patches** at unit output: its light, the
 //!   room and the patch size (not the point: the patches do not move with the artwork);
 //! - the room's **patch table** seen from one point (which patch each subsample of each
-//!   texel sees): the room, the patch size, the point, the normal and the map height.
+//!   texel sees): the room, the patch size, the point, the normal and the map height;
+//! - a fixture's **illuminance on the artwork** at unit output, at its centre and on the
+//!   lux grid ([`crate::scene::lux::lux_report_with`]): its light, the artwork's placement
+//!   and the grid.
 //!
 //! Moving a fixture changes its key and nothing else's; dimming, switching or recolouring
 //! it changes no key at all. The cache is bounded in bytes ([`RasterCache::DEFAULT_BYTES`]
@@ -87,6 +90,7 @@ impl RoomKey {
 enum Part {
     Share(Arc<Drawn>),
     Patches(Arc<Vec<f64>>),
+    Lux(Arc<Vec<f64>>),
     Table(Arc<PatchTable>),
     Count(usize),
 }
@@ -150,27 +154,27 @@ impl RasterCache {
         (self.hits, self.misses)
     }
 
-    /// A fixture's share of the map seen from `p` (normal `n`, zero for the whole sphere)
-    /// at `height`, made by `make` where not kept.
-    pub(crate) fn share(
-        &mut self,
-        light: &LightKey,
-        p: DVec3,
-        n: DVec3,
-        height: usize,
-        make: impl FnOnce() -> Drawn,
-    ) -> Arc<Drawn> {
-        let key = key_of(&[0, light.hash, height as u64], &[p, n]);
-        if let Some(Part::Share(s)) = self.find(key) {
-            return s;
+    /// The key of a fixture's share of the map seen from `p` (normal `n`, zero for the
+    /// whole sphere) at `height`.
+    pub(crate) fn share_key(light: &LightKey, p: DVec3, n: DVec3, height: usize) -> u64 {
+        key_of(&[0, light.hash, height as u64], &[p, n])
+    }
+
+    /// The share kept under `key` ([`RasterCache::share_key`]), if any.
+    pub(crate) fn find_share(&mut self, key: u64) -> Option<Arc<Drawn>> {
+        match self.find(key) {
+            Some(Part::Share(s)) => Some(s),
+            _ => None,
         }
-        let drawn = Arc::new(make());
+    }
+
+    /// Keep a share drawn under `key`.
+    pub(crate) fn keep_share(&mut self, key: u64, drawn: Arc<Drawn>) {
         let bytes = match &*drawn {
             Ok(s) => s.bytes(),
             Err(_) => std::mem::size_of::<Drawn>(),
         };
-        self.keep(key, Part::Share(drawn.clone()), bytes);
-        drawn
+        self.keep(key, Part::Share(drawn), bytes);
     }
 
     /// A fixture's direct light at unit output on the room's patches, made by `make`
@@ -206,10 +210,29 @@ impl RasterCache {
             return t;
         }
         let t = Arc::new(make());
-        let bytes = std::mem::size_of::<PatchTable>()
-            + t.len() * std::mem::size_of::<<PatchTable as IntoIterator>::Item>();
+        let bytes = t.bytes();
         self.keep(key, Part::Table(t.clone()), bytes);
         t
+    }
+
+    /// A fixture's illuminance at unit output on the artwork's centre and its lux grid of
+    /// `grid` (columns, rows), the artwork placed as `placement` says (three of its
+    /// points and its normal), made by `make` where not kept.
+    pub(crate) fn lux(
+        &mut self,
+        light: &LightKey,
+        placement: &[DVec3],
+        grid: (usize, usize),
+        make: impl FnOnce() -> Vec<f64>,
+    ) -> Arc<Vec<f64>> {
+        let key = key_of(&[4, light.hash, grid.0 as u64, grid.1 as u64], placement);
+        if let Some(Part::Lux(e)) = self.find(key) {
+            return e;
+        }
+        let e = Arc::new(make());
+        let bytes = std::mem::size_of::<Vec<f64>>() + e.len() * 8;
+        self.keep(key, Part::Lux(e.clone()), bytes);
+        e
     }
 
     /// The texels of a map of `height` in front of the plane of normal `n`, counted by

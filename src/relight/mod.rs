@@ -237,15 +237,13 @@ fn rotated_frame(frame: &ArtworkFrame, rotate_rad: f64) -> ArtworkFrame {
 }
 
 /// The sampled (and merged) lights of an environment.
-pub fn lights_of(env: &Environment, normal: DVec3, opts: &Options) -> Vec<DirLight> {
+pub fn lights_of(env: &Environment, opts: &Options) -> Vec<DirLight> {
     match env {
         Environment::Lights(l) if opts.min_angle_rad > 0.0 => {
             sampling::merge::merge_min_angle(l.clone(), opts.min_angle_rad)
         }
         Environment::Lights(l) => l.clone(),
-        Environment::Map(m) => {
-            sampling::sample(m, opts.sampler, opts.count, opts.min_angle_rad, normal).lights
-        }
+        Environment::Map(m) => sampling::lights(m, opts.sampler, opts.count, opts.min_angle_rad),
     }
 }
 
@@ -263,7 +261,7 @@ pub fn lights_for(
         (Method::PerLight, Some(budget), Environment::Map(map)) => {
             adaptive::choose(rti, map, frame, opts, budget).lights
         }
-        _ => lights_of(env, rotated_frame(frame, opts.rotate_rad).normal, opts),
+        _ => lights_of(env, opts),
     }
 }
 
@@ -364,7 +362,7 @@ pub fn sums_of(
             Ok((Sums::ptm_moments(need_map(env, opts.method)?, &frame, e_c), 0))
         }
         Method::Lights => {
-            let lights = lights_of(env, frame.normal, opts);
+            let lights = lights_of(env, opts);
             Ok((Sums::from_lights(&lights, &frame, rti.basis(), e_c), lights.len()))
         }
         Method::HshSh | Method::HshDirect => {

@@ -20,7 +20,7 @@ use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, Relight
 use crate::envmap::{luminance, LatLong, RasterCache, RasterOptions};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
-use crate::scene::lux::{lux_report, LuxReport};
+use crate::scene::lux::{lux_report_with, LuxReport};
 use crate::scene::model::SceneError;
 use crate::scene::Scene;
 use crate::stats::time_ms;
@@ -459,23 +459,31 @@ pub fn environments(scene: &Scene, k: usize, raster: &RasterOptions) -> Vec<Envi
     environments_with(scene, k, raster, &mut RasterCache::default())
 }
 
-/// [`environments`] through `cache` ([`crate::envmap::rasterise_with`]): the parts an
+/// The raster options of each node of a `k × k` grid over `scene`'s artwork (rows from
+/// the top, [`SumGrid::node_position`]): `raster` seen from the node.
+pub fn grid_nodes(scene: &Scene, k: usize, raster: &RasterOptions) -> Vec<RasterOptions> {
+    let k = k.max(1);
+    (0..k * k)
+        .map(|n| {
+            let (s, t) = SumGrid::node_position(k, n / k, n % k);
+            RasterOptions { at: Some(scene.artwork.point(s, t)), ..raster.clone() }
+        })
+        .collect()
+}
+
+/// [`environments`] through `cache` ([`crate::envmap::rasterise_nodes`]): the parts an
 /// earlier call made for the same fixtures, room and nodes are reused, so that an edit
-/// re-draws only the fixtures it touched (the nodes share the bounce's patch light even
-/// within one call).
+/// re-draws only the fixtures it touched; the nodes share the bounce's patch light, and
+/// what is drawn and summed is drawn and summed in parallel.
 pub fn environments_with(
     scene: &Scene,
     k: usize,
     raster: &RasterOptions,
     cache: &mut RasterCache,
 ) -> Vec<Environment> {
-    let k = k.max(1);
-    (0..k * k)
-        .map(|n| {
-            let (s, t) = SumGrid::node_position(k, n / k, n % k);
-            let opts = RasterOptions { at: Some(scene.artwork.point(s, t)), ..raster.clone() };
-            Environment::Map(crate::envmap::rasterise_with(scene, &opts, cache).0)
-        })
+    crate::envmap::rasterise_nodes(scene, &grid_nodes(scene, k, raster), cache)
+        .into_iter()
+        .map(|(map, _)| Environment::Map(map))
         .collect()
 }
 
@@ -516,10 +524,9 @@ pub fn light_preset_with(
     let mut centre_lights = match want.centre_lights {
         Some(n) => super::lights_of(
             centre,
-            frame.normal,
             &Options { count: n.max(1), sampler: sampling::Method::MedianCut, ..opts.clone() },
         ),
-        None if settings.method == Method::Lights => super::lights_of(centre, frame.normal, &opts),
+        None if settings.method == Method::Lights => super::lights_of(centre, &opts),
         None => Vec::new(),
     };
     let mut node_lights = Vec::new();
@@ -561,7 +568,8 @@ pub fn light_preset_with(
             l.iter().map(|l| l.rgb * l.direction.dot(frame.normal).max(0.0)).sum::<DVec3>(),
         ),
     };
-    let (lux_ms, lux) = time_ms(|| lux_report(&scene, preset, want.lux_grid.0, want.lux_grid.1));
+    let (lux_ms, lux) =
+        time_ms(|| lux_report_with(&scene, preset, want.lux_grid.0, want.lux_grid.1, cache));
     let (power_w, power_known) = scene.power_w();
     Ok(Lit {
         preset: preset.map(str::to_string),

@@ -323,9 +323,22 @@ pub struct Skipped {
     /// Rasterising without the bounce, milliseconds: [`Skipped::raster_ms`] minus this
     /// is the bounce's cost.
     pub raster_no_bounce_ms: f64,
+    /// Fixtures whose beam reaches none of the grid's nodes (field angle or the IES
+    /// table's zero region): their direct light is left out of every node's map (their
+    /// light on the room still feeds the bounce).
+    pub beams_missing_nodes: Vec<String>,
     /// K of the K × K grid the scene needs (`pipeline::default_grid`; 1 where the light
     /// barely changes across the artwork).
     pub grid_needed: usize,
+    /// Rasterising that grid's maps with nothing kept, milliseconds (median of the
+    /// repeats).
+    pub grid_raster_ms: f64,
+    /// The same with every fixture's parts kept ([`crate::envmap::RasterCache`]): what a
+    /// dimming or switching step leaves to do.
+    pub grid_raster_kept_ms: f64,
+    /// The same with one track light moved each time (a drag step: its parts drawn again,
+    /// the rest kept); `None` where no track light is on.
+    pub grid_raster_moved_ms: Option<f64>,
     /// Light preparation of a 3 × 3 grid in the grid sweep, milliseconds (NaN where the
     /// sweep did not run K = 3).
     pub grid3_prep_ms: f64,

@@ -523,29 +523,30 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let _ = writeln!(s, "\n## What each scene let the pipeline leave out\n");
     let _ = writeln!(
         s,
-        "| scene | texels visited | raster ms (whole sphere) | fixtures skipped | bounce patches (ms without) | grid needed | grid prep 3×3 / 1×1 ms |\n|---|---|---|---|---|---|---|"
+        "| scene | texels visited | raster ms (whole sphere) | fixtures skipped | beams missing every node | bounce patches (ms without) | grid needed | grid prep 3×3 / 1×1 ms | grid raster ms: anew / parts kept / one moved |\n|---|---|---|---|---|---|---|---|---|"
     );
+    let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     for e in &report.environments {
         if let Some(k) = &e.skipped {
             let _ = writeln!(
                 s,
-                "| {} | {} of {} | {:.1} ({:.1}) | {} | {} ({:.1}) | {}×{} | {:.1} / {:.1} |",
+                "| {} | {} of {} | {:.1} ({:.1}) | {} | {} | {} ({:.1}) | {}×{} | {:.1} / {:.1} | {:.2} / {:.2} / {} |",
                 e.name,
                 k.texels_visited,
                 k.texels_total,
                 k.raster_ms,
                 k.raster_whole_sphere_ms,
-                if k.fixtures_skipped.is_empty() {
-                    "none".into()
-                } else {
-                    k.fixtures_skipped.join(", ")
-                },
+                list(&k.fixtures_skipped),
+                list(&k.beams_missing_nodes),
                 k.bounce_patches,
                 k.raster_no_bounce_ms,
                 k.grid_needed,
                 k.grid_needed,
                 k.grid3_prep_ms,
-                k.grid1_prep_ms
+                k.grid1_prep_ms,
+                k.grid_raster_ms,
+                k.grid_raster_kept_ms,
+                k.grid_raster_moved_ms.map_or("no track light".into(), |m| format!("{m:.2}"))
             );
         }
     }

@@ -317,7 +317,7 @@ impl Env<'_> {
             size_of(&self.base),
             1,
             || {
-                let lights = relight::lights_of(&env, self.frame.normal, opts);
+                let lights = relight::lights_of(&env, opts);
                 let n = lights.len();
                 Ok((Prepared::Lights(in_artwork(&lights, &self.frame, self.e_c)), n))
             },

@@ -117,8 +117,10 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
         if order.is_empty() {
             break;
         }
-        order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        order.truncate(count - regions.len());
+        if order.len() > count - regions.len() {
+            order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            order.truncate(count - regions.len());
+        }
         let mut cuts: Vec<Option<(Rect, Rect)>> = vec![None; regions.len()];
         for (k, _, halves) in order {
             cuts[k] = Some(halves);
@@ -136,20 +138,25 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
         regions = next;
     }
     let geometry = map.geometry();
-    regions
-        .par_iter()
-        .filter_map(|r| {
-            let mut sums = RegionSums::default();
-            for j in r.y0..r.y1 {
-                for i in r.x0..r.x1 {
-                    sums.add(map, &geometry, i, j);
-                }
+    // Within the pool (the grid's nodes sampled in parallel) the regions are summed in
+    // turn; alone, in parallel.
+    let light = |r: &Rect| {
+        let mut sums = RegionSums::default();
+        for j in r.y0..r.y1 {
+            for i in r.x0..r.x1 {
+                sums.add(map, &geometry, i, j);
             }
-            let centre = crate::envmap::latlong::direction(
+        }
+        sums.light(|| {
+            crate::envmap::latlong::direction(
                 0.5 * (r.x0 + r.x1) as f64 / map.width() as f64,
                 0.5 * (r.y0 + r.y1) as f64 / map.height() as f64,
-            );
-            sums.light(centre)
+            )
         })
-        .collect()
+    };
+    if rayon::current_thread_index().is_some() {
+        regions.iter().filter_map(light).collect()
+    } else {
+        regions.par_iter().with_min_len(64).filter_map(light).collect()
+    }
 }

@@ -4,11 +4,13 @@
 //!
 //! Pairs closer than the threshold wait in a max-heap on their cosine; a merged light
 //! retires both parts and enters with its own pairs, so each step costs O(n log n) rather
-//! than a fresh O(n²) search. Pairs are looked for in bands of height (y), which hold only
-//! lights near enough in y to be near at all.
+//! than a fresh O(n²) search. Pairs are looked for in cells of two coordinates across the
+//! lights' mean direction, which hold only lights near enough to be near at all.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+
+use glam::DVec3;
 
 use super::DirLight;
 use crate::envmap::luminance;
@@ -59,27 +61,68 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
     let threshold = min_angle_rad.cos();
     let mut all = lights;
     let mut alive = vec![true; all.len()];
-    let mut heap = BinaryHeap::new();
-    // Two unit directions closer than the angle differ in y by less than their chord,
-    // √(2 − 2 cos): in bands of y that wide, a light meets only those of its own band and
-    // the two beside it (the same pairs as every pair tested, so the same merges: the heap
-    // orders them totally).
+    // Two unit directions closer than the angle differ along any axis by less than their
+    // chord, √(2 − 2 cos): in cells of two coordinates at least that wide, a light meets
+    // only those of its own cell and the eight around it (the same pairs as every pair
+    // tested, so the same merges: the heap orders them totally). The coordinates are
+    // across the lights' mean direction, where they resolve the lights best.
     let reach = (2.0 - 2.0 * threshold).max(0.0).sqrt() + 1e-9;
-    let bands = ((2.0 / reach).ceil() as usize).clamp(1, 1 << 16) + 1;
-    let band = |y: f64| (((y + 1.0) / reach).floor().max(0.0) as usize).min(bands - 1);
-    let near = |home: usize| home.saturating_sub(1)..=(home + 1).min(bands - 1);
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); bands];
-    for (i, l) in all.iter().enumerate() {
-        members[band(l.direction.y)].push(i);
+    let side = ((2.0 / reach).floor() as usize).clamp(1, 64);
+    let mean = all.iter().map(|l| l.direction).sum::<DVec3>().try_normalize().unwrap_or(DVec3::Z);
+    let (u, v) = mean.any_orthonormal_pair();
+    let cell_of = |c: f64| (((c + 1.0) * 0.5 * side as f64).max(0.0) as usize).min(side - 1);
+    let home = |d: DVec3| (cell_of(d.dot(u)), cell_of(d.dot(v)));
+    // The lights given, by cell (counted, then placed: `start[c]..start[c + 1]` of
+    // `placed`); the merged ones, few, in a list of their own.
+    let homes: Vec<usize> = all
+        .iter()
+        .map(|l| {
+            let (x, y) = home(l.direction);
+            y * side + x
+        })
+        .collect();
+    let mut start = vec![0u32; side * side + 1];
+    for &c in &homes {
+        start[c + 1] += 1;
     }
+    for c in 0..side * side {
+        start[c + 1] += start[c];
+    }
+    let mut placed = vec![0u32; all.len()];
+    let mut fill = start.clone();
+    for (i, &c) in homes.iter().enumerate() {
+        placed[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    let mut merged_homes: Vec<((usize, usize), usize)> = Vec::new();
+    // The lights given in the nine cells around `(cx, cy)`, then the merged ones near it.
+    let near =
+        |merged_homes: &[((usize, usize), usize)], (cx, cy): (usize, usize), out: &mut Vec<u32>| {
+            out.clear();
+            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(side - 1));
+            for y in cy.saturating_sub(1)..=(cy + 1).min(side - 1) {
+                let run = start[y * side + x0] as usize..start[y * side + x1 + 1] as usize;
+                out.extend_from_slice(&placed[run]);
+            }
+            out.extend(
+                merged_homes
+                    .iter()
+                    .filter(|((x, y), _)| x.abs_diff(cx) <= 1 && y.abs_diff(cy) <= 1)
+                    .map(|(_, k)| *k as u32),
+            );
+        };
+    let mut found = Vec::new();
+    let mut pairs = Vec::new();
     for (i, l) in all.iter().enumerate() {
-        for &o in members[near(band(l.direction.y))].iter().flatten().filter(|&&o| o > i) {
-            let cos = l.direction.dot(all[o].direction);
+        near(&merged_homes, home(l.direction), &mut found);
+        for &o in found.iter().filter(|&&o| o as usize > i) {
+            let cos = l.direction.dot(all[o as usize].direction);
             if cos > threshold {
-                heap.push(Pair { cos, a: i, b: o });
+                pairs.push(Pair { cos, a: i, b: o as usize });
             }
         }
     }
+    let mut heap = BinaryHeap::from(pairs);
     while let Some(Pair { a, b, .. }) = heap.pop() {
         if !(alive[a] && alive[b]) {
             continue;
@@ -88,16 +131,16 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         alive[a] = false;
         alive[b] = false;
         let k = all.len();
-        let home = band(merged.direction.y);
-        for &o in members[near(home)].iter().flatten() {
-            if alive[o] {
-                let cos = all[o].direction.dot(merged.direction);
-                if cos > threshold {
-                    heap.push(Pair { cos, a: o, b: k });
-                }
+        let at = home(merged.direction);
+        near(&merged_homes, at, &mut found);
+        for &o in found.iter().filter(|&&o| alive[o as usize]) {
+            let cos = all[o as usize].direction.dot(merged.direction);
+            if cos > threshold {
+                heap.push(Pair { cos, a: o as usize, b: k });
             }
         }
-        members[home].push(k);
+        merged_homes.retain(|(_, m)| alive[*m]);
+        merged_homes.push((at, k));
         all.push(merged);
         alive.push(true);
     }

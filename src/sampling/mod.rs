@@ -78,14 +78,14 @@ impl RegionSums {
         }
     }
 
-    /// The light, or `None` for a region without energy. `fallback` is the direction used
-    /// when the moment cancels (a region covering the whole sphere evenly).
-    pub fn light(&self, fallback: DVec3) -> Option<DirLight> {
+    /// The light, or `None` for a region without energy. `fallback` gives the direction
+    /// used when the moment cancels (a region covering the whole sphere evenly).
+    pub fn light(&self, fallback: impl FnOnce() -> DVec3) -> Option<DirLight> {
         if luminance(self.rgb) <= 0.0 {
             return None;
         }
         Some(DirLight {
-            direction: self.moment.try_normalize().unwrap_or(fallback),
+            direction: self.moment.try_normalize().unwrap_or_else(fallback),
             rgb: self.rgb,
             solid_angle_sr: self.solid_angle,
             angular_width_deg: cap_width_deg(self.solid_angle),
@@ -293,6 +293,20 @@ impl LightSet {
     }
 }
 
+/// The lights of [`sample`] alone (without its figures): `count` lights by `method`,
+/// merged at `min_angle_rad` where it is positive.
+pub fn lights(map: &LatLong, method: Method, count: usize, min_angle_rad: f64) -> Vec<DirLight> {
+    let raw = match method {
+        Method::MedianCut => median_cut::median_cut(map, count),
+        Method::Sis => sis::structured_importance(map, count),
+    };
+    if min_angle_rad > 0.0 {
+        merge::merge_min_angle(raw, min_angle_rad)
+    } else {
+        raw
+    }
+}
+
 /// Sample `count` lights by `method`, merge those closer than `min_angle_rad`, and report
 /// the sums on the plane of unit normal `n`.
 pub fn sample(
@@ -302,11 +316,7 @@ pub fn sample(
     min_angle_rad: f64,
     n: DVec3,
 ) -> LightSet {
-    let raw = match method {
-        Method::MedianCut => median_cut::median_cut(map, count),
-        Method::Sis => sis::structured_importance(map, count),
-    };
-    let lights = if min_angle_rad > 0.0 { merge::merge_min_angle(raw, min_angle_rad) } else { raw };
+    let lights = lights(map, method, count, min_angle_rad);
     let map_e = map.illuminance(n);
     let lights_e: DVec3 = lights.iter().map(|l| l.illuminance(n)).sum();
     LightSet {

@@ -10,18 +10,33 @@ use crate::envmap::latlong::uv_of;
 use crate::envmap::{luminance, LatLong};
 use crate::imageio::{self, ImageWriteError};
 
+/// Width [`plot_rgb`] enlarges a map to (at least): boards print it.
+pub const PLOT_WIDTH: usize = 1024;
+
 /// Tone-map (Reinhard's global operator keyed to 0.18 at the log-average luminance, then
-/// sRGB), enlarged to at least 1024 texels across, with the lights as dots.
+/// sRGB), enlarged to at least [`PLOT_WIDTH`] texels across, with the lights as dots.
 pub fn plot_rgb(map: &LatLong, lights: &[DirLight]) -> (usize, usize, Vec<u8>) {
-    let lit: Vec<f64> =
-        map.texels().iter().map(|t| luminance(t.as_dvec3())).filter(|y| *y > 0.0).collect();
-    let log_avg = if lit.is_empty() {
-        1.0
-    } else {
-        (lit.iter().map(|y| y.ln()).sum::<f64>() / lit.len() as f64).exp()
-    };
+    plot_rgb_across(map, lights, PLOT_WIDTH)
+}
+
+/// [`plot_rgb`] enlarged to at least `width` texels across (the app's panel asks for
+/// less than a board, each lighting frame).
+pub fn plot_rgb_across(
+    map: &LatLong,
+    lights: &[DirLight],
+    width: usize,
+) -> (usize, usize, Vec<u8>) {
+    let (sum, lit) = map.texels().iter().fold((0.0f64, 0usize), |(sum, n), t| {
+        let y = luminance(t.as_dvec3());
+        if y > 0.0 {
+            (sum + y.ln(), n + 1)
+        } else {
+            (sum, n)
+        }
+    });
+    let log_avg = if lit == 0 { 1.0 } else { (sum / lit as f64).exp() };
     let key = 0.18 / log_avg;
-    let scale = (1024 / map.width()).max(1);
+    let scale = (width / map.width()).max(1);
     let (w, h) = (map.width() * scale, map.height() * scale);
     // Each texel tone-mapped once, then enlarged.
     let bytes: Vec<[u8; 3]> = map

@@ -93,7 +93,7 @@ pub fn structured_importance(map: &LatLong, count: usize) -> Vec<DirLight> {
         for (&k, &o) in layer.iter().zip(&owner) {
             sums[o].add(map, &geometry, k % w, k / w);
         }
-        lights.extend(sums.iter().filter_map(|s| s.light(glam::DVec3::Y)));
+        lights.extend(sums.iter().filter_map(|s| s.light(|| glam::DVec3::Y)));
     }
     lights
 }

@@ -18,6 +18,7 @@ use super::model::{conservation_limits, Fixture, Light, Scene, Skylight};
 use super::photometry::{
     disc_fraction, polygon_integral, polygon_irradiance, SkyShape, SUN_ANGULAR_RADIUS_RAD,
 };
+use crate::envmap::shares::{LightKey, RasterCache};
 
 /// Quadrature order per triangle of a skylight opening (Gauss–Legendre, squared), the
 /// opening subdivided toward the point lit ([`super::photometry::polygon_solid_integral`]).
@@ -43,7 +44,12 @@ pub fn fixture_illuminance_with(f: &Fixture, p: DVec3, n: DVec3, sky_order: usiz
     if out == 0.0 {
         return 0.0;
     }
-    out * match &f.light {
+    out * unit_illuminance(f, p, n, sky_order)
+}
+
+/// [`fixture_illuminance_with`] at unit output (as if on and undimmed): what it scales.
+fn unit_illuminance(f: &Fixture, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
+    match &f.light {
         Light::Track { position, aim, photometry, intensity_scale, .. } => {
             let v = p - *position;
             let d2 = v.length_squared();
@@ -240,6 +246,21 @@ pub const DEFAULT_GRID: (usize, usize) = (5, 3);
 /// `cols × rows` points over its artwork: centre, minimum, maximum, mean, uniformity and
 /// the CIE 157 verdict.
 pub fn lux_report(scene: &Scene, preset: Option<&str>, cols: usize, rows: usize) -> LuxReport {
+    lux_report_with(scene, preset, cols, rows, &mut RasterCache::default())
+}
+
+/// [`lux_report`] through `cache`: each fixture's illuminance at unit output on the
+/// centre and the grid is kept there under its light and the artwork's placement, so
+/// that dimming or switching a fixture only rescales it and a move recomputes the moved
+/// fixture alone (the app's lighting thread keeps one cache for this and the maps). The
+/// figures are the same either way, to the bit.
+pub fn lux_report_with(
+    scene: &Scene,
+    preset: Option<&str>,
+    cols: usize,
+    rows: usize,
+    cache: &mut RasterCache,
+) -> LuxReport {
     let a = &scene.artwork;
     let (cols, rows) = (cols.max(1), rows.max(1));
     let points: Vec<DVec3> = (0..rows)
@@ -249,14 +270,25 @@ pub fn lux_report(scene: &Scene, preset: Option<&str>, cols: usize, rows: usize)
         })
         .map(|(s, t)| a.point(s, t))
         .collect();
+    // The artwork's placement: its points are affine in (s, t).
+    let placement = [a.point(0.0, 0.0), a.point(1.0, 0.0), a.point(0.0, 1.0), a.normal];
     let per_fixture: Vec<FixtureLux> = scene
         .fixtures
         .iter()
-        .map(|f| FixtureLux {
-            id: f.id.clone(),
-            name: f.name.clone(),
-            center_lux: fixture_illuminance(f, a.center, a.normal),
-            grid_lux: points.iter().map(|p| fixture_illuminance(f, *p, a.normal)).collect(),
+        .map(|f| {
+            let out = f.output();
+            let (center_lux, grid_lux) = if out == 0.0 {
+                (0.0, vec![0.0; points.len()])
+            } else {
+                let unit = cache.lux(&LightKey::of(f), &placement, (cols, rows), || {
+                    std::iter::once(a.center)
+                        .chain(points.iter().copied())
+                        .map(|p| unit_illuminance(f, p, a.normal, SKY_ORDER))
+                        .collect()
+                });
+                (out * unit[0], unit[1..].iter().map(|u| out * u).collect())
+            };
+            FixtureLux { id: f.id.clone(), name: f.name.clone(), center_lux, grid_lux }
         })
         .collect();
     let grid: Vec<f64> =
