@@ -655,7 +655,7 @@ pub struct AppBench {
 /// (`repeats` or more); an error where the default scene or sample artwork cannot be read.
 #[cfg(feature = "app")]
 pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
-    use crate::app::worker::{light_with, Job, Settings};
+    use crate::app::worker::{light_reweighting, light_with, Job, Settings};
     use crate::scene::edit::{Editor, PaletteItem};
     let mut ed =
         Editor::open(std::path::Path::new(crate::DEFAULT_SCENE)).map_err(|e| e.to_string())?;
@@ -710,10 +710,12 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
                     export: None,
                 };
                 let t = Instant::now();
+                // As the lighting thread answers a step during a gesture (the frame it
+                // sends at rest, sampled afresh, follows only when no step waits).
                 let (f, check) = if step == Step::Full {
                     light_with(&job, &art, &mut crate::envmap::RasterCache::default())?
                 } else {
-                    light_with(&job, &art, &mut cache)?
+                    light_reweighting(&job, &art, &mut cache)?
                 };
                 let elapsed = t.elapsed().as_secs_f64() * 1e3;
                 if step == Step::Drag && r > 0 {

@@ -297,3 +297,127 @@ fn lux_through_the_cache_is_each_fixtures_own_sum_and_dimming_recomputes_nothing
     assert_eq!(dimmed.grid_lux, fresh.grid_lux);
     assert_eq!(dimmed.center_lux.to_bits(), fresh.center_lux.to_bits());
 }
+
+/// The fixture that gives the artwork's centre the most light.
+fn brightest(scene: &Scene) -> usize {
+    let lux = vitrine::scene::lux::lux_report(scene, None, 1, 1);
+    (0..lux.per_fixture.len())
+        .max_by(|&a, &b| lux.per_fixture[a].center_lux.total_cmp(&lux.per_fixture[b].center_lux))
+        .unwrap()
+}
+
+#[test]
+fn reweighted_lights_are_the_maps_own_light_and_invisible_across_a_dimming_gesture() {
+    use vitrine::relight::frame::ArtworkFrame;
+    use vitrine::relight::metrics::{in_artwork, map_reference, subsample};
+    use vitrine::relight::per_light::per_light_image;
+    let art = RtiFile::load(std::path::Path::new(vitrine::SAMPLE_ARTWORK)).unwrap();
+    let sub = subsample(&art.rti, 32);
+    let mut ed = twenty();
+    // The fixture that lights the artwork most, at half output: dimmed to a quarter and
+    // brought up to full in the gesture.
+    let i = brightest(&ed.scene().unwrap());
+    ed.set_on(i, true);
+    ed.set_dimming(i, 0.5);
+    let base = ed.scene().unwrap();
+    let ov = Overrides {
+        method: Some(Method::PerLight),
+        map_height: Some(64),
+        count: Some(pipeline::LIVE_COUNT),
+        auto_de95: Some(None),
+        ..Overrides::default()
+    };
+    let st = Settings::resolve(&base, &art.rti, art.sidecar.encoding, &ov).unwrap();
+    let opts = st.relight_options();
+    let raster = st.raster();
+    let frame = ArtworkFrame::of(&base.artwork);
+    let map0 = vitrine::envmap::rasterise(&base, &raster).0;
+    let (lights0, part) =
+        vitrine::sampling::lights_partitioned(&map0, pipeline::LIVE_COUNT, opts.min_angle_rad);
+    // The same map: the same lights, to the bit, as sampling gives.
+    assert_eq!(part.lights(&map0).unwrap(), lights0);
+    assert_eq!(
+        lights0,
+        vitrine::sampling::lights(
+            &map0,
+            vitrine::sampling::Method::MedianCut,
+            pipeline::LIVE_COUNT,
+            opts.min_angle_rad
+        )
+    );
+    for factor in [0.5, 0.7, 1.4, 2.0] {
+        ed.set_dimming(i, 0.5 * factor);
+        let scene = ed.scene().unwrap();
+        let map = vitrine::envmap::rasterise(&scene, &raster).0;
+        let lights = part.lights(&map).unwrap();
+        // Each light is the new map's own light in its regions: they sum to its ∫ L dω.
+        let sum: DVec3 = lights.iter().map(|l| l.rgb).sum();
+        let integral = map.integral();
+        assert!(
+            (sum - integral).length() <= 1e-6 * integral.length(),
+            "×{factor}: lights {sum:?}, map {integral:?}"
+        );
+        let truth = map_reference(&sub, opts.encoding, &map, &frame, opts.capture_lux);
+        let de = |l: &[vitrine::sampling::DirLight]| {
+            truth
+                .compare(&per_light_image(
+                    &sub,
+                    &in_artwork(l, &frame, opts.capture_lux),
+                    opts.encoding,
+                ))
+                .de95
+        };
+        let fresh =
+            vitrine::sampling::lights_partitioned(&map, pipeline::LIVE_COUNT, opts.min_angle_rad).0;
+        let (reweighted, sampled) = (de(&lights), de(&fresh));
+        eprintln!(
+            "fixture {i} ×{factor}: ΔE95 re-weighted {reweighted:.3}, sampled afresh {sampled:.3}"
+        );
+        assert!(reweighted < 1.0, "×{factor}: re-weighted ΔE95 {reweighted:.2}");
+    }
+}
+
+#[test]
+fn the_pipeline_reweights_within_a_factor_of_two_of_the_same_fixtures_and_samples_afresh_otherwise()
+{
+    let art = RtiFile::load(std::path::Path::new(vitrine::SAMPLE_ARTWORK)).unwrap();
+    let sub = vitrine::relight::metrics::subsample(&art.rti, 16);
+    let mut ed = twenty();
+    let mut cache = RasterCache::default();
+    let ov = Overrides {
+        method: Some(Method::PerLight),
+        map_height: Some(16),
+        count: Some(64),
+        auto_de95: Some(None),
+        ..Overrides::default()
+    };
+    let light = |ed: &Editor, reweight: bool, cache: &mut RasterCache| {
+        let base = ed.scene().unwrap();
+        let st = Settings::resolve(&base, &sub, art.sidecar.encoding, &ov).unwrap();
+        let want = Want { nodes: true, image: false, reweight_lights: reweight, ..Want::default() };
+        pipeline::light_preset_with(&base, None, &sub, &st, &want, cache).unwrap()
+    };
+    let i = brightest(&ed.scene().unwrap());
+    ed.set_on(i, true);
+    ed.set_dimming(i, 0.8);
+    let first = light(&ed, true, &mut cache);
+    assert!(!first.lights_reweighted, "nothing kept yet: sampled afresh");
+    assert_eq!(first.k, 3);
+    ed.set_dimming(i, 0.5);
+    let dimmed = light(&ed, true, &mut cache);
+    assert!(dimmed.lights_reweighted, "0.8 → 0.5 is within a factor of 2");
+    assert_eq!(dimmed.node_lights.len(), 9);
+    // Not asked (a frame at rest): sampled afresh, and that sampling is kept.
+    assert!(!light(&ed, false, &mut cache).lights_reweighted, "not asked: sampled afresh");
+    ed.set_dimming(i, 0.2);
+    assert!(!light(&ed, true, &mut cache).lights_reweighted, "0.5 → 0.2 is past a factor of 2");
+    ed.set_dimming(i, 0.35);
+    assert!(light(&ed, true, &mut cache).lights_reweighted, "0.2 → 0.35 is within it");
+    // A move, a switch: sampled afresh.
+    let p = ed.position(i).unwrap();
+    ed.set_position(i, p + DVec3::new(0.02, 0.0, 0.0));
+    assert!(!light(&ed, true, &mut cache).lights_reweighted, "moved");
+    let j = (i + 1) % ed.doc.fixtures.len();
+    ed.set_on(j, !ed.on(j));
+    assert!(!light(&ed, true, &mut cache).lights_reweighted, "switched");
+}

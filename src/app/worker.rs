@@ -179,6 +179,10 @@ pub struct Frame {
     /// The lighting thread sends it after the frame ([`Reply::MethodError`]); [`light`]
     /// fills it in.
     pub method_de95: Option<f64>,
+    /// Whether per-light's node lights were re-weighted from the last sampling's
+    /// partitions ([`light_reweighting`]): the lighting thread follows such a frame with
+    /// one sampled afresh unless a newer job waits.
+    pub lights_reweighted: bool,
 }
 
 /// What the lighting thread answers; each reply is followed by a call of `notify`.
@@ -247,28 +251,44 @@ pub fn spawn(
                     notify();
                 }
                 if let (Some(job), Some(art)) = (job, &artwork) {
-                    let (r, check) = match light_with(&job, art, &mut cache) {
-                        Ok((f, check)) => (Ok(f), check),
-                        Err(e) => (Err(e), None),
-                    };
-                    if reply_tx.send(Reply::Frame(Box::new(r))).is_err() {
-                        return;
-                    }
-                    notify();
-                    // The readout, unless a newer request makes this frame old already.
-                    if let Some(check) = check {
-                        match rx.try_recv() {
-                            Ok(r) => waiting = Some(r),
-                            Err(TryRecvError::Empty) => {
-                                let de95 = check.de95(&art.rti);
-                                let generation = check.generation;
-                                if reply_tx.send(Reply::MethodError { generation, de95 }).is_err() {
-                                    return;
-                                }
-                                notify();
+                    // During a gesture the node lights may be re-weighted; at rest (no newer
+                    // request) they are sampled afresh and the frame sent again.
+                    let mut reweight = true;
+                    loop {
+                        let (r, check, again) = match light_live(&job, art, &mut cache, reweight) {
+                            Ok((f, check)) => {
+                                let again = f.lights_reweighted;
+                                (Ok(f), check, again)
                             }
+                            Err(e) => (Err(e), None, false),
+                        };
+                        if reply_tx.send(Reply::Frame(Box::new(r))).is_err() {
+                            return;
+                        }
+                        notify();
+                        // A newer request makes this frame old already: it goes first.
+                        match rx.try_recv() {
+                            Ok(r) => {
+                                waiting = Some(r);
+                                break;
+                            }
+                            Err(TryRecvError::Empty) => {}
                             Err(TryRecvError::Disconnected) => return,
                         }
+                        if again {
+                            reweight = false;
+                            continue;
+                        }
+                        // The readout of the frame as it rests.
+                        if let Some(check) = check {
+                            let de95 = check.de95(&art.rti);
+                            let generation = check.generation;
+                            if reply_tx.send(Reply::MethodError { generation, de95 }).is_err() {
+                                return;
+                            }
+                            notify();
+                        }
+                        break;
                     }
                 }
             }
@@ -292,6 +312,27 @@ pub fn light_with(
     job: &Job,
     art: &RtiFile,
     cache: &mut crate::envmap::RasterCache,
+) -> Result<(Frame, Option<ErrorCheck>), String> {
+    light_live(job, art, cache, false)
+}
+
+/// [`light_with`] as the lighting thread answers a job first: per-light's node lights
+/// re-weighted from the partitions of the last sampling where the cache holds them for
+/// the same fixtures at weights within a factor of 2 (`pipeline::Want::reweight_lights`;
+/// [`Frame::lights_reweighted`] says so), sampled afresh otherwise.
+pub fn light_reweighting(
+    job: &Job,
+    art: &RtiFile,
+    cache: &mut crate::envmap::RasterCache,
+) -> Result<(Frame, Option<ErrorCheck>), String> {
+    light_live(job, art, cache, true)
+}
+
+fn light_live(
+    job: &Job,
+    art: &RtiFile,
+    cache: &mut crate::envmap::RasterCache,
+    reweight: bool,
 ) -> Result<(Frame, Option<ErrorCheck>), String> {
     let start = Instant::now();
     let base = Scene::from_document(&job.path, job.doc.clone()).map_err(|e| e.to_string())?;
@@ -317,6 +358,7 @@ pub fn light_with(
     let mut centre_ratios = Vec::new();
     let mut lux = Vec::new();
     let mut k_used = 1;
+    let mut lights_reweighted = false;
     let mut message = None;
     let mut error_check = None;
     for (side, preset) in job.sides.iter().enumerate() {
@@ -326,11 +368,13 @@ pub fn light_with(
             nodes: gpu_ok && (gpu_lights || !per_light),
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
+            reweight_lights: reweight,
         };
         let mut lit =
             pipeline::light_preset_with(&base, preset.as_deref(), rti, &settings, &want, cache)
                 .map_err(|e| e.to_string())?;
         k_used = lit.k;
+        lights_reweighted |= lit.lights_reweighted;
         timings.lighting += lit.timings;
         if side == 0 {
             // As boards print it: the method on the centre map against reference there.
@@ -442,6 +486,7 @@ pub fn light_with(
         capture_lux: settings.capture_lux,
         message,
         method_de95: None,
+        lights_reweighted,
     };
     Ok((frame, error_check))
 }

@@ -448,6 +448,7 @@ pub fn build(
         nodes: false,
         centre_lights: Some(THUMBNAIL_LIGHTS),
         lux_grid: LUX_GRID,
+        reweight_lights: false,
     };
     let total = opts.presets.len() * 3 + 1;
     let mut done = 0;

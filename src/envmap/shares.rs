@@ -38,6 +38,11 @@ pub(crate) struct LightKey {
 }
 
 impl LightKey {
+    /// The hash itself.
+    pub(crate) fn id(&self) -> u64 {
+        self.hash
+    }
+
     pub(crate) fn of(f: &Fixture) -> Self {
         let mut h = DefaultHasher::new();
         let vec = |v: &DVec3, h: &mut DefaultHasher| v.to_array().map(f64::to_bits).hash(h);
@@ -74,6 +79,11 @@ impl LightKey {
 pub(crate) struct RoomKey(u64);
 
 impl RoomKey {
+    /// The hash itself.
+    pub(crate) fn id(&self) -> u64 {
+        self.0
+    }
+
     pub(crate) fn of(scene: &Scene, patch_m: f64) -> Self {
         let mut h = DefaultHasher::new();
         for s in &scene.room {
@@ -85,12 +95,43 @@ impl RoomKey {
     }
 }
 
+/// A grid's sampling partitions ([`crate::sampling::Partition`], one per node), kept with
+/// the fixtures' weights they were cut at: `(light key, output × luminance of colour)` of
+/// each fixture that gave light, in scene order.
+pub(crate) struct KeptPartitions {
+    pub(crate) parts: Vec<crate::sampling::Partition>,
+    pub(crate) weights: Vec<(u64, f64)>,
+}
+
+impl KeptPartitions {
+    /// Widest change of a fixture's weight the kept partitions are re-weighted across
+    /// (either way); past it, or with any fixture moved, added or switched, the nodes are
+    /// sampled afresh.
+    pub(crate) const WEIGHT_RATIO: f64 = 2.0;
+
+    /// Whether the partitions still fit fixtures of these weights: the same fixtures
+    /// giving light, each within [`KeptPartitions::WEIGHT_RATIO`] of its weight then.
+    pub(crate) fn fit(&self, now: &[(u64, f64)]) -> bool {
+        self.weights.len() == now.len()
+            && self.weights.iter().zip(now).all(|(a, b)| {
+                a.0 == b.0 && b.1 <= a.1 * Self::WEIGHT_RATIO && a.1 <= b.1 * Self::WEIGHT_RATIO
+            })
+    }
+
+    fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.parts.iter().map(crate::sampling::Partition::bytes).sum::<usize>()
+            + self.weights.len() * 16
+    }
+}
+
 /// One kept part.
 #[derive(Clone)]
 enum Part {
     Share(Arc<Drawn>),
     Patches(Arc<Vec<f64>>),
     Lux(Arc<Vec<f64>>),
+    Partitions(Arc<KeptPartitions>),
     Table(Arc<PatchTable>),
     Count(usize),
 }
@@ -233,6 +274,28 @@ impl RasterCache {
         let bytes = std::mem::size_of::<Vec<f64>>() + e.len() * 8;
         self.keep(key, Part::Lux(e.clone()), bytes);
         e
+    }
+
+    /// The key of a grid's kept partitions: `words` and `vectors` name the grid, the
+    /// map and the sampling settings.
+    pub(crate) fn partitions_key(words: &[u64], vectors: &[DVec3]) -> u64 {
+        let mut w = vec![5];
+        w.extend_from_slice(words);
+        key_of(&w, vectors)
+    }
+
+    /// The partitions kept under `key`, if any.
+    pub(crate) fn partitions(&mut self, key: u64) -> Option<Arc<KeptPartitions>> {
+        match self.find(key) {
+            Some(Part::Partitions(p)) => Some(p),
+            _ => None,
+        }
+    }
+
+    /// Keep a grid's partitions under `key`.
+    pub(crate) fn keep_partitions(&mut self, key: u64, kept: KeptPartitions) {
+        let bytes = kept.bytes();
+        self.keep(key, Part::Partitions(Arc::new(kept)), bytes);
     }
 
     /// The texels of a map of `height` in front of the plane of normal `n`, counted by

@@ -462,6 +462,21 @@ pub fn per_light_nodes(
     frame: &ArtworkFrame,
     opts: &Options,
 ) -> Result<NodeLights, RelightError> {
+    Ok(per_light_nodes_with(rti, envs, frame, opts, None)?.0)
+}
+
+/// [`per_light_nodes`], each node's lights made again from `reuse`'s partition of that
+/// node where given ([`sampling::Partition::lights`]: the same regions and merges, the
+/// new map's light in them) and sampled afresh otherwise; with the partitions of the
+/// nodes sampled afresh where the settings sample by a fixed count of median-cut lights
+/// (`None` for the others, and for every node made from `reuse`).
+pub fn per_light_nodes_with(
+    rti: &Rti,
+    envs: &[Environment],
+    frame: &ArtworkFrame,
+    opts: &Options,
+    reuse: Option<&[sampling::Partition]>,
+) -> Result<(NodeLights, Vec<Option<sampling::Partition>>), RelightError> {
     let k = (envs.len() as f64).sqrt().round() as usize;
     match opts.method {
         Method::PerLight => {}
@@ -481,14 +496,32 @@ pub fn per_light_nodes(
     let rframe = rotated_frame(frame, opts.rotate_rad);
     // The nodes sample independently: in parallel.
     use rayon::prelude::*;
-    let sampled: Vec<Result<Vec<DirLight>, RelightError>> = envs
+    let partitioned = opts.method == Method::PerLight
+        && opts.auto_de95.is_none()
+        && opts.sampler == sampling::Method::MedianCut;
+    let reuse = reuse.filter(|r| partitioned && r.len() == envs.len());
+    type Sampled = Result<(Vec<DirLight>, Option<sampling::Partition>), RelightError>;
+    let sampled: Vec<Sampled> = envs
         .par_iter()
-        .map(|env| {
-            Ok(if opts.method == Method::Reference {
-                texel_lights(need_map(env, opts.method)?, rframe.normal)
-            } else {
-                lights_for(rti, env, frame, opts)
-            })
+        .enumerate()
+        .map(|(i, env)| {
+            if opts.method == Method::Reference {
+                return Ok((texel_lights(need_map(env, opts.method)?, rframe.normal), None));
+            }
+            match (env, reuse) {
+                (Environment::Map(map), Some(parts)) => {
+                    if let Some(lights) = parts[i].lights(map) {
+                        return Ok((lights, None));
+                    }
+                }
+                (Environment::Map(map), None) if partitioned => {
+                    let (lights, part) =
+                        sampling::lights_partitioned(map, opts.count, opts.min_angle_rad);
+                    return Ok((lights, Some(part)));
+                }
+                _ => {}
+            }
+            Ok((lights_for(rti, env, frame, opts), None))
         })
         .collect();
     let mut nodes = Vec::with_capacity(envs.len());
@@ -496,8 +529,10 @@ pub fn per_light_nodes(
     let mut count = 0;
     let mut centre_lights = Vec::new();
     let centre = pipeline::centre_index(k);
+    let mut partitions = Vec::with_capacity(envs.len());
     for (i, lights) in sampled.into_iter().enumerate() {
-        let lights = lights?;
+        let (lights, partition) = lights?;
+        partitions.push(partition);
         count = lights.len();
         let in_art: Vec<(DVec3, DVec3)> = lights
             .iter()
@@ -514,7 +549,7 @@ pub fn per_light_nodes(
     } else {
         ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
     };
-    Ok(NodeLights { nodes, centre_ratio, lights_per_node: count, centre_lights })
+    Ok((NodeLights { nodes, centre_ratio, lights_per_node: count, centre_lights }, partitions))
 }
 
 /// The artwork centre's illuminance over `E_c` of a K × K grid of sums: the centre node's

@@ -17,6 +17,7 @@ use glam::DVec3;
 use super::grid::SumGrid;
 use super::sums::Sums;
 use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, RelightError, Relit};
+use crate::envmap::shares::{KeptPartitions, LightKey, RoomKey};
 use crate::envmap::{luminance, LatLong, RasterCache, RasterOptions};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
@@ -335,6 +336,13 @@ pub struct Want {
     pub centre_lights: Option<usize>,
     /// Columns × rows of the lux grid over the artwork.
     pub lux_grid: (usize, usize),
+    /// Per-light by a fixed count of median-cut lights: where the cache keeps the nodes'
+    /// partitions from a sampling of the same fixtures at weights within a factor of 2 of
+    /// these (a dimming gesture), make each node's lights from its partition — the exact
+    /// light of the new map in the same regions, merged as before — instead of sampling
+    /// afresh ([`Lit::lights_reweighted`]). The app's live frames ask it while a gesture
+    /// goes on and sample afresh when it rests; nothing else does.
+    pub reweight_lights: bool,
 }
 
 impl Default for Want {
@@ -344,6 +352,7 @@ impl Default for Want {
             nodes: false,
             centre_lights: None,
             lux_grid: crate::scene::lux::DEFAULT_GRID,
+            reweight_lights: false,
         }
     }
 }
@@ -404,6 +413,9 @@ pub struct Lit {
     pub power_known: bool,
     /// Where the time went.
     pub timings: Timings,
+    /// Whether the nodes' lights were made from kept partitions ([`Want::reweight_lights`])
+    /// rather than sampled afresh.
+    pub lights_reweighted: bool,
 }
 
 impl Lit {
@@ -530,8 +542,38 @@ pub fn light_preset_with(
         None => Vec::new(),
     };
     let mut node_lights = Vec::new();
+    let mut lights_reweighted = false;
     let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
-        let mut nl = super::per_light_nodes(rti, &environments, &frame, &opts)?;
+        // The fixtures' weights and the grid's key, for partitions kept between calls.
+        let weights: Vec<(u64, f64)> = scene
+            .fixtures
+            .iter()
+            .filter(|f| f.on && f.output() > 0.0)
+            .map(|f| (LightKey::of(f).id(), f.output() * luminance(f.color)))
+            .collect();
+        let raster = settings.raster();
+        let a = &scene.artwork;
+        let key = RasterCache::partitions_key(
+            &[
+                k as u64,
+                raster.height as u64,
+                u64::from(raster.bounce),
+                raster.patch_m.to_bits(),
+                opts.count as u64,
+                opts.min_angle_rad.to_bits(),
+                RoomKey::of(&scene, raster.patch_m).id(),
+            ],
+            &[a.point(0.0, 0.0), a.point(1.0, 0.0), a.point(0.0, 1.0), a.normal],
+        );
+        let kept = if want.reweight_lights { cache.partitions(key) } else { None };
+        let reuse = kept.as_ref().filter(|kp| kp.fit(&weights)).map(|kp| kp.parts.as_slice());
+        lights_reweighted = reuse.is_some();
+        let (mut nl, made) = super::per_light_nodes_with(rti, &environments, &frame, &opts, reuse)?;
+        if !lights_reweighted {
+            if let Some(parts) = made.into_iter().collect::<Option<Vec<_>>>() {
+                cache.keep_partitions(key, KeptPartitions { parts, weights });
+            }
+        }
         if want.centre_lights.is_none() && settings.method == Method::PerLight {
             centre_lights = std::mem::take(&mut nl.centre_lights);
         }
@@ -588,5 +630,6 @@ pub fn light_preset_with(
         power_w,
         power_known,
         timings: Timings { raster_ms, relight_ms, lux_ms },
+        lights_reweighted,
     })
 }

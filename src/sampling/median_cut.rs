@@ -48,12 +48,22 @@ impl Sat {
 }
 
 /// Texel rectangle `[x0, x1) × [y0, y1)`.
-#[derive(Debug, Clone, Copy)]
-struct Rect {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rect {
     x0: usize,
     y0: usize,
     x1: usize,
     y1: usize,
+}
+
+impl Rect {
+    /// The direction of its centre on `map`.
+    pub(crate) fn centre(&self, map: &LatLong) -> glam::DVec3 {
+        crate::envmap::latlong::direction(
+            0.5 * (self.x0 + self.x1) as f64 / map.width() as f64,
+            0.5 * (self.y0 + self.y1) as f64 / map.height() as f64,
+        )
+    }
 }
 
 /// Cut `r` at its energy median across its longest side; `None` if it cannot be cut.
@@ -101,6 +111,13 @@ fn cut(sat: &Sat, map: &LatLong, r: &Rect) -> Option<(Rect, Rect)> {
 
 /// At most `count` lights by median cut (fewer where the map has fewer texels with energy).
 pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
+    let regions = median_cut_regions(map, count);
+    region_lights(map, &regions).into_iter().flatten().collect()
+}
+
+/// The regions of [`median_cut`], in order (its lights are theirs, less those without
+/// energy).
+pub(crate) fn median_cut_regions(map: &LatLong, count: usize) -> Vec<Rect> {
     let sat = Sat::new(map);
     let mut regions = vec![Rect { x0: 0, y0: 0, x1: map.width(), y1: map.height() }];
     let count = count.max(1);
@@ -137,6 +154,11 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
         }
         regions = next;
     }
+    regions
+}
+
+/// Each region's light on `map` (`None` where it holds no energy there).
+pub(crate) fn region_lights(map: &LatLong, regions: &[Rect]) -> Vec<Option<DirLight>> {
     let geometry = map.geometry();
     // Within the pool (the grid's nodes sampled in parallel) the regions are summed in
     // turn; alone, in parallel.
@@ -147,16 +169,11 @@ pub fn median_cut(map: &LatLong, count: usize) -> Vec<DirLight> {
                 sums.add(map, &geometry, i, j);
             }
         }
-        sums.light(|| {
-            crate::envmap::latlong::direction(
-                0.5 * (r.x0 + r.x1) as f64 / map.width() as f64,
-                0.5 * (r.y0 + r.y1) as f64 / map.height() as f64,
-            )
-        })
+        sums.light(|| r.centre(map))
     };
     if rayon::current_thread_index().is_some() {
-        regions.iter().filter_map(light).collect()
+        regions.iter().map(light).collect()
     } else {
-        regions.par_iter().with_min_len(64).filter_map(light).collect()
+        regions.par_iter().with_min_len(64).map(light).collect()
     }
 }

@@ -58,6 +58,17 @@ pub fn merge_pair(x: &DirLight, y: &DirLight) -> DirLight {
 
 /// Merge until no two lights are closer than `min_angle_rad`.
 pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLight> {
+    merge_traced(lights, min_angle_rad).0
+}
+
+/// [`merge_min_angle`] with the merges it made, in order: each pair of indices into the
+/// lights given followed by the merged ones as they were made (the `k`-th merge makes
+/// light `n + k`). [`replay`] makes the same merges of other lights.
+pub(crate) fn merge_traced(
+    lights: Vec<DirLight>,
+    min_angle_rad: f64,
+) -> (Vec<DirLight>, Vec<(u32, u32)>) {
+    let mut merges = Vec::new();
     let threshold = min_angle_rad.cos();
     let mut all = lights;
     let mut alive = vec![true; all.len()];
@@ -73,7 +84,7 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
     let cell_of = |c: f64| (((c + 1.0) * 0.5 * side as f64).max(0.0) as usize).min(side - 1);
     let home = |d: DVec3| (cell_of(d.dot(u)), cell_of(d.dot(v)));
     // The lights given, by cell (counted, then placed: `start[c]..start[c + 1]` of
-    // `placed`); the merged ones, few, in a list of their own.
+    // `placed`); the merged ones in a list per cell (parts stay there and are passed over).
     let homes: Vec<usize> = all
         .iter()
         .map(|l| {
@@ -94,27 +105,23 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         placed[fill[c] as usize] = i as u32;
         fill[c] += 1;
     }
-    let mut merged_homes: Vec<((usize, usize), usize)> = Vec::new();
-    // The lights given in the nine cells around `(cx, cy)`, then the merged ones near it.
-    let near =
-        |merged_homes: &[((usize, usize), usize)], (cx, cy): (usize, usize), out: &mut Vec<u32>| {
-            out.clear();
-            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(side - 1));
-            for y in cy.saturating_sub(1)..=(cy + 1).min(side - 1) {
-                let run = start[y * side + x0] as usize..start[y * side + x1 + 1] as usize;
-                out.extend_from_slice(&placed[run]);
+    let mut merged_in: Vec<Vec<u32>> = vec![Vec::new(); side * side];
+    // The lights in the nine cells around `(cx, cy)`: given ones, then merged ones.
+    let near = |merged_in: &[Vec<u32>], (cx, cy): (usize, usize), out: &mut Vec<u32>| {
+        out.clear();
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(side - 1));
+        for y in cy.saturating_sub(1)..=(cy + 1).min(side - 1) {
+            let run = start[y * side + x0] as usize..start[y * side + x1 + 1] as usize;
+            out.extend_from_slice(&placed[run]);
+            for x in x0..=x1 {
+                out.extend_from_slice(&merged_in[y * side + x]);
             }
-            out.extend(
-                merged_homes
-                    .iter()
-                    .filter(|((x, y), _)| x.abs_diff(cx) <= 1 && y.abs_diff(cy) <= 1)
-                    .map(|(_, k)| *k as u32),
-            );
-        };
+        }
+    };
     let mut found = Vec::new();
     let mut pairs = Vec::new();
     for (i, l) in all.iter().enumerate() {
-        near(&merged_homes, home(l.direction), &mut found);
+        near(&merged_in, home(l.direction), &mut found);
         for &o in found.iter().filter(|&&o| o as usize > i) {
             let cos = l.direction.dot(all[o as usize].direction);
             if cos > threshold {
@@ -130,17 +137,33 @@ pub fn merge_min_angle(lights: Vec<DirLight>, min_angle_rad: f64) -> Vec<DirLigh
         let merged = merge_pair(&all[a], &all[b]);
         alive[a] = false;
         alive[b] = false;
+        merges.push((a as u32, b as u32));
         let k = all.len();
         let at = home(merged.direction);
-        near(&merged_homes, at, &mut found);
+        near(&merged_in, at, &mut found);
         for &o in found.iter().filter(|&&o| alive[o as usize]) {
             let cos = all[o as usize].direction.dot(merged.direction);
             if cos > threshold {
                 heap.push(Pair { cos, a: o as usize, b: k });
             }
         }
-        merged_homes.retain(|(_, m)| alive[*m]);
-        merged_homes.push((at, k));
+        merged_in[at.1 * side + at.0].push(k as u32);
+        all.push(merged);
+        alive.push(true);
+    }
+    (all.into_iter().zip(alive).filter_map(|(l, keep)| keep.then_some(l)).collect(), merges)
+}
+
+/// The `merges` of [`merge_traced`] made again, in order, of `lights` (as many as it was
+/// given): the lights left, in its order.
+pub(crate) fn replay(lights: Vec<DirLight>, merges: &[(u32, u32)]) -> Vec<DirLight> {
+    let mut all = lights;
+    let mut alive = vec![true; all.len()];
+    for &(a, b) in merges {
+        let (a, b) = (a as usize, b as usize);
+        let merged = merge_pair(&all[a], &all[b]);
+        alive[a] = false;
+        alive[b] = false;
         all.push(merged);
         alive.push(true);
     }

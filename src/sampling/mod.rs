@@ -293,6 +293,71 @@ impl LightSet {
     }
 }
 
+/// How [`lights`] cut a map by median cut and merged the regions' lights, kept so that the
+/// same cut and merges can be made of another map of the same size
+/// ([`Partition::lights`]): each light is then the exact `∫ L dω` of the new map over the
+/// same regions. The app re-weights a node's lights this way while a fixture is dimmed,
+/// and samples afresh when the gesture rests.
+#[derive(Debug, Clone)]
+pub struct Partition {
+    width: usize,
+    height: usize,
+    /// The regions that held energy, in the order of the lights before the merge.
+    regions: Vec<median_cut::Rect>,
+    /// [`merge::merge_traced`]'s merges.
+    merges: Vec<(u32, u32)>,
+}
+
+impl Partition {
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.regions.len() * std::mem::size_of::<median_cut::Rect>()
+            + self.merges.len() * std::mem::size_of::<(u32, u32)>()
+    }
+
+    /// The lights of the same regions and merges on `map` (`None` where its size
+    /// differs); regions dark on `map` give no light.
+    pub fn lights(&self, map: &LatLong) -> Option<Vec<DirLight>> {
+        if (map.width(), map.height()) != (self.width, self.height) {
+            return None;
+        }
+        let base = median_cut::region_lights(map, &self.regions)
+            .into_iter()
+            .zip(&self.regions)
+            .map(|(l, r)| {
+                l.unwrap_or_else(|| DirLight {
+                    direction: r.centre(map),
+                    rgb: DVec3::ZERO,
+                    solid_angle_sr: 0.0,
+                    angular_width_deg: 0.0,
+                })
+            })
+            .collect();
+        let mut lights = merge::replay(base, &self.merges);
+        lights.retain(|l| luminance(l.rgb) > 0.0);
+        Some(lights)
+    }
+}
+
+/// [`lights`] by median cut, with the [`Partition`] that made them.
+pub fn lights_partitioned(
+    map: &LatLong,
+    count: usize,
+    min_angle_rad: f64,
+) -> (Vec<DirLight>, Partition) {
+    let all = median_cut::median_cut_regions(map, count);
+    let lit = median_cut::region_lights(map, &all);
+    let (regions, base): (Vec<_>, Vec<_>) =
+        all.into_iter().zip(lit).filter_map(|(r, l)| l.map(|l| (r, l))).unzip();
+    let (lights, merges) = if min_angle_rad > 0.0 {
+        merge::merge_traced(base, min_angle_rad)
+    } else {
+        (base, Vec::new())
+    };
+    (lights, Partition { width: map.width(), height: map.height(), regions, merges })
+}
+
 /// The lights of [`sample`] alone (without its figures): `count` lights by `method`,
 /// merged at `min_angle_rad` where it is positive.
 pub fn lights(map: &LatLong, method: Method, count: usize, min_angle_rad: f64) -> Vec<DirLight> {
