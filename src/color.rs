@@ -41,6 +41,35 @@ pub fn linear_to_srgb(linear: f32) -> f32 {
     }
 }
 
+/// `to_byte(255 · linear_to_srgb(linear))` ([`to_byte`], [`linear_to_srgb`]) by a search
+/// of the 256 thresholds where the byte steps up, for hot loops that encode to bytes.
+pub fn linear_to_srgb_byte(linear: f32) -> u8 {
+    static STEPS: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    let steps = STEPS.get_or_init(|| {
+        // steps[b]: the least non-negative f32 that encodes to byte b or more (bisection
+        // on the bits of non-negative floats, which order as the floats do).
+        let byte = |v: f32| to_byte(255.0 * linear_to_srgb(v));
+        let mut steps = [0.0f32; 256];
+        for (b, step) in steps.iter_mut().enumerate().skip(1) {
+            let (mut lo, mut hi) = (0u32, 2.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if usize::from(byte(f32::from_bits(mid))) >= b {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *step = f32::from_bits(lo);
+        }
+        steps
+    });
+    if linear.is_nan() || linear <= 0.0 {
+        return 0;
+    }
+    (steps.partition_point(|s| *s <= linear) - 1) as u8
+}
+
 /// Lookup table of [`srgb_to_linear`] for the 256 byte values, for hot loops over 8-bit
 /// photographs.
 pub fn srgb_byte_to_linear_table() -> [f32; 256] {
@@ -68,6 +97,21 @@ pub fn to_byte_f64(value: f64) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_byte_search_encodes_as_the_formula_does() {
+        let mut v = 0.0f32;
+        let mut n = 0;
+        while v < 1.5 {
+            assert_eq!(linear_to_srgb_byte(v), to_byte(255.0 * linear_to_srgb(v)), "{v}");
+            v = v * 1.0007 + 1e-7;
+            n += 1;
+        }
+        assert!(n > 10_000, "{n}");
+        for v in [-1.0, 0.0, f32::NAN, f32::INFINITY, 1.0, 1e-30] {
+            assert_eq!(linear_to_srgb_byte(v), to_byte(255.0 * linear_to_srgb(v)), "{v}");
+        }
+    }
 
     #[test]
     fn srgb_round_trips_every_byte() {

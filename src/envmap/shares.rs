@@ -55,7 +55,9 @@ impl LightKey {
                 match photometry {
                     Photometry::Ies(ies) => ies.digest.hash(&mut h),
                     Photometry::Isotropic(cd) => cd.to_bits().hash(&mut h),
-                    beam => format!("{beam:?}").hash(&mut h),
+                    Photometry::Beam(b) => [b.peak_cd, b.beam_half_rad, b.field_half_rad]
+                        .map(f64::to_bits)
+                        .hash(&mut h),
                 }
             }
             Light::Area { polygon, normal, luminance_nits, two_sided } => {
@@ -87,8 +89,10 @@ impl RoomKey {
     pub(crate) fn of(scene: &Scene, patch_m: f64) -> Self {
         let mut h = DefaultHasher::new();
         for s in &scene.room {
-            format!("{:?} {:?} {:?} {:?}", s.corner, s.edge_u, s.edge_v, s.reflectance > 0.0)
-                .hash(&mut h);
+            for v in [s.corner, s.edge_u, s.edge_v] {
+                v.to_array().map(f64::to_bits).hash(&mut h);
+            }
+            (s.reflectance > 0.0).hash(&mut h);
         }
         patch_m.to_bits().hash(&mut h);
         Self(h.finish())

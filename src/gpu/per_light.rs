@@ -98,13 +98,14 @@ impl LightPacker {
             let mut count = 0u32;
             for (d, rgb) in node.iter().filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO) {
                 self.basis.eval(d.as_vec3(), &mut phi);
-                let mut r = vec![[0f32; 4]; rec];
+                let at = data.len();
+                data.resize(at + rec, [0.0; 4]);
+                let r = &mut data[at..];
                 for (i, v) in phi.iter().enumerate() {
                     r[i / 4][i % 4] = *v as f32;
                 }
                 let c = rgb.as_vec3();
                 r[rec - 1] = [c.x, c.y, c.z, 0.0];
-                data.extend_from_slice(&r);
                 count += 1;
             }
             lights += count as usize;

@@ -27,9 +27,9 @@ pub fn plot_rgb_across(
     width: usize,
 ) -> (usize, usize, Vec<u8>) {
     let (sum, lit) = map.texels().iter().fold((0.0f64, 0usize), |(sum, n), t| {
-        let y = luminance(t.as_dvec3());
+        let y = luminance(t.as_dvec3()) as f32;
         if y > 0.0 {
-            (sum + y.ln(), n + 1)
+            (sum + f64::from(y.ln()), n + 1)
         } else {
             (sum, n)
         }
@@ -46,8 +46,7 @@ pub fn plot_rgb_across(
             let l = t.as_dvec3() * key;
             let yl = luminance(l);
             let mapped = if yl > 0.0 { l * (1.0 / (1.0 + yl)) } else { DVec3::ZERO };
-            [mapped.x, mapped.y, mapped.z]
-                .map(|v| crate::color::to_byte(255.0 * crate::color::linear_to_srgb(v as f32)))
+            [mapped.x, mapped.y, mapped.z].map(|v| crate::color::linear_to_srgb_byte(v as f32))
         })
         .collect();
     let mut rgb = vec![0u8; w * h * 3];
@@ -65,16 +64,22 @@ pub fn plot_rgb_across(
         let (u, v) = uv_of(light.direction);
         let (cx, cy) = (u * w as f64, v * h as f64);
         let reach = radius + 1.5;
+        let (r2, reach2) = (radius * radius, reach * reach);
+        let (w_i, x0) = (w as i64, cx.floor() as i64);
         for y in ((cy - reach).floor().max(0.0) as usize)..((cy + reach).ceil() as usize).min(h) {
+            let dy2 = (y as f64 + 0.5 - cy).powi(2);
             for dx in -(reach.ceil() as i64)..=(reach.ceil() as i64) {
-                // Dots wrap across the φ seam.
-                let x = ((cx.floor() as i64 + dx).rem_euclid(w as i64)) as usize;
-                let (px, py) = (cx.floor() + dx as f64 + 0.5, y as f64 + 0.5);
-                let d = ((px - cx).powi(2) + (py - cy).powi(2)).sqrt();
+                // Dots wrap across the φ seam (a dot is far narrower than the map).
+                let x = match x0 + dx {
+                    x if x < 0 => x + w_i,
+                    x if x >= w_i => x - w_i,
+                    x => x,
+                } as usize;
+                let d2 = (x0 as f64 + dx as f64 + 0.5 - cx).powi(2) + dy2;
                 let k = (y * w + x) * 3;
-                if d <= radius {
+                if d2 <= r2 {
                     rgb[k..k + 3].copy_from_slice(&[255, 0, 0]);
-                } else if d <= reach {
+                } else if d2 <= reach2 {
                     rgb[k..k + 3].copy_from_slice(&[0, 0, 0]);
                 }
             }
