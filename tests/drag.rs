@@ -421,3 +421,37 @@ fn the_pipeline_reweights_within_a_factor_of_two_of_the_same_fixtures_and_sample
     ed.set_on(j, !ed.on(j));
     assert!(!light(&ed, true, &mut cache).lights_reweighted, "switched");
 }
+
+#[test]
+fn a_beam_that_reaches_no_node_is_left_out_of_every_map_and_still_lights_the_room() {
+    let mut ed = twenty();
+    // Fixture 0 reads erco-par38-display.ies, a table that ends at 90°: aimed at the
+    // room straight away from the artwork, it sends nothing toward it.
+    let p = ed.position(0).unwrap();
+    let c = ed.scene().unwrap().artwork.center;
+    ed.set_aim_point(0, p - (c - p));
+    let scene = ed.scene().unwrap();
+    let id = scene.fixtures[0].id.clone();
+    let raster = RasterOptions { height: 32, ..RasterOptions::default() };
+    let nodes = pipeline::grid_nodes(&scene, 3, &raster);
+    let maps = vitrine::envmap::rasterise_nodes(&scene, &nodes, &mut RasterCache::default());
+    for (n, (_, stats)) in maps.iter().enumerate() {
+        let s = stats.skipped.iter().find(|s| s.id == id);
+        assert_eq!(s.map(|s| s.reason), Some("sends no light toward the artwork"), "node {n}");
+    }
+    // Independently: no light of it at any node's point.
+    for o in &nodes {
+        let at = o.at.unwrap();
+        let e =
+            vitrine::scene::lux::fixture_illuminance(&scene.fixtures[0], at, scene.artwork.normal);
+        assert_eq!(e, 0.0);
+    }
+    // Its light on the room still comes back: switched off, the maps are darker.
+    ed.set_on(0, false);
+    let off =
+        vitrine::envmap::rasterise_nodes(&ed.scene().unwrap(), &nodes, &mut RasterCache::default());
+    for ((on, _), (off, _)) in maps.iter().zip(&off) {
+        let (a, b) = (on.integral(), off.integral());
+        assert!(a.x > b.x && a.y > b.y && a.z > b.z, "on {a:?}, off {b:?}");
+    }
+}
