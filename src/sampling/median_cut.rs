@@ -159,21 +159,30 @@ pub(crate) fn median_cut_regions(map: &LatLong, count: usize) -> Vec<Rect> {
 
 /// Each region's light on `map` (`None` where it holds no energy there).
 pub(crate) fn region_lights(map: &LatLong, regions: &[Rect]) -> Vec<Option<DirLight>> {
+    region_sums(map, regions)
+        .iter()
+        .zip(regions)
+        .map(|(sums, r)| sums.light(|| r.centre(map)))
+        .collect()
+}
+
+/// Each region's sums on `map`.
+pub(crate) fn region_sums(map: &LatLong, regions: &[Rect]) -> Vec<RegionSums> {
     let geometry = map.geometry();
     // Within the pool (the grid's nodes sampled in parallel) the regions are summed in
     // turn; alone, in parallel.
-    let light = |r: &Rect| {
+    let sum = |r: &Rect| {
         let mut sums = RegionSums::default();
         for j in r.y0..r.y1 {
             for i in r.x0..r.x1 {
                 sums.add(map, &geometry, i, j);
             }
         }
-        sums.light(|| r.centre(map))
+        sums
     };
     if rayon::current_thread_index().is_some() {
-        regions.iter().map(light).collect()
+        regions.iter().map(sum).collect()
     } else {
-        regions.par_iter().with_min_len(64).map(light).collect()
+        regions.par_iter().with_min_len(64).map(sum).collect()
     }
 }

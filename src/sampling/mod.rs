@@ -304,6 +304,9 @@ pub struct Partition {
     height: usize,
     /// The regions that held energy, in the order of the lights before the merge.
     regions: Vec<median_cut::Rect>,
+    /// Each region's solid angle and width ([`DirLight::solid_angle_sr`],
+    /// [`DirLight::angular_width_deg`]).
+    shapes: Vec<(f64, f64)>,
     /// [`merge::merge_traced`]'s merges.
     merges: Vec<(u32, u32)>,
 }
@@ -313,6 +316,7 @@ impl Partition {
     pub fn bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.regions.len() * std::mem::size_of::<median_cut::Rect>()
+            + self.shapes.len() * std::mem::size_of::<(f64, f64)>()
             + self.merges.len() * std::mem::size_of::<(u32, u32)>()
     }
 
@@ -322,16 +326,24 @@ impl Partition {
         if (map.width(), map.height()) != (self.width, self.height) {
             return None;
         }
-        let base = median_cut::region_lights(map, &self.regions)
-            .into_iter()
+        // A region's solid angle and width do not change with the map: kept, not
+        // computed again.
+        let base = median_cut::region_sums(map, &self.regions)
+            .iter()
             .zip(&self.regions)
-            .map(|(l, r)| {
-                l.unwrap_or_else(|| DirLight {
-                    direction: r.centre(map),
-                    rgb: DVec3::ZERO,
-                    solid_angle_sr: 0.0,
-                    angular_width_deg: 0.0,
-                })
+            .zip(&self.shapes)
+            .map(|((sums, r), &(solid_angle_sr, angular_width_deg))| {
+                let lit = luminance(sums.rgb) > 0.0;
+                DirLight {
+                    direction: sums
+                        .moment
+                        .try_normalize()
+                        .filter(|_| lit)
+                        .unwrap_or_else(|| r.centre(map)),
+                    rgb: if lit { sums.rgb } else { DVec3::ZERO },
+                    solid_angle_sr,
+                    angular_width_deg,
+                }
             })
             .collect();
         let mut lights = merge::replay(base, &self.merges);
@@ -350,12 +362,13 @@ pub fn lights_partitioned(
     let lit = median_cut::region_lights(map, &all);
     let (regions, base): (Vec<_>, Vec<_>) =
         all.into_iter().zip(lit).filter_map(|(r, l)| l.map(|l| (r, l))).unzip();
+    let shapes = base.iter().map(|l| (l.solid_angle_sr, l.angular_width_deg)).collect();
     let (lights, merges) = if min_angle_rad > 0.0 {
         merge::merge_traced(base, min_angle_rad)
     } else {
         (base, Vec::new())
     };
-    (lights, Partition { width: map.width(), height: map.height(), regions, merges })
+    (lights, Partition { width: map.width(), height: map.height(), regions, shapes, merges })
 }
 
 /// The lights of [`sample`] alone (without its figures): `count` lights by `method`,
