@@ -455,3 +455,54 @@ fn a_beam_that_reaches_no_node_is_left_out_of_every_map_and_still_lights_the_roo
         assert!(a.x > b.x && a.y > b.y && a.z > b.z, "on {a:?}, off {b:?}");
     }
 }
+
+#[test]
+fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_rest() {
+    use vitrine::app::worker::{spawn, Job, Reply, Request, Settings};
+    let (tx, rx) = spawn(|| {}).unwrap();
+    tx.send(Request::Artwork(vitrine::SAMPLE_ARTWORK.into())).unwrap();
+    assert!(matches!(rx.recv().unwrap(), Reply::Artwork(Ok(_))));
+    let mut ed = twenty();
+    let i = brightest(&ed.scene().unwrap());
+    ed.set_on(i, true);
+    ed.set_dimming(i, 0.8);
+    let job = |ed: &Editor, generation: u64| {
+        Box::new(Job {
+            generation,
+            doc: ed.doc.clone(),
+            path: ed.path.clone(),
+            sides: vec![None],
+            settings: Settings { map_height: 16, ..Settings::default() },
+            exposure: vitrine::relight::Exposure::Auto { ev: 0.0 },
+            cpu_image: false,
+            export: None,
+        })
+    };
+    // Every reply up to the readout of `generation`: (generation, re-weighted) per frame.
+    let replies = |generation: u64| {
+        let mut frames = Vec::new();
+        loop {
+            match rx.recv_timeout(std::time::Duration::from_secs(120)).unwrap() {
+                Reply::Frame(f) => {
+                    let f = (*f).unwrap();
+                    frames.push((f.generation, f.lights_reweighted));
+                }
+                Reply::MethodError { generation: g, de95 } => {
+                    assert_eq!(g, generation);
+                    assert!(de95.is_some_and(|d| d < 1.0), "{de95:?}");
+                    return frames;
+                }
+                Reply::Artwork(_) => panic!("no artwork was asked"),
+            }
+        }
+    };
+    tx.send(Request::Light(job(&ed, 1))).unwrap();
+    assert_eq!(replies(1), [(1, false)], "the first frame is sampled");
+    ed.set_dimming(i, 0.6);
+    tx.send(Request::Light(job(&ed, 2))).unwrap();
+    assert_eq!(replies(2), [(2, true), (2, false)], "re-weighted, then sampled at rest");
+    let p = ed.position(i).unwrap();
+    ed.set_position(i, p + DVec3::new(0.03, 0.0, 0.0));
+    tx.send(Request::Light(job(&ed, 3))).unwrap();
+    assert_eq!(replies(3), [(3, false)], "a move is sampled at once");
+}
