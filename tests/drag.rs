@@ -456,6 +456,7 @@ fn a_beam_that_reaches_no_node_is_left_out_of_every_map_and_still_lights_the_roo
     }
 }
 
+#[cfg(feature = "app")]
 #[test]
 fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_rest() {
     use vitrine::app::worker::{spawn, Job, Reply, Request, Settings};

@@ -46,26 +46,48 @@ enum Side {
     Straddles,
 }
 
-fn side(map: &LatLong, i: usize, j: usize, n: DVec3) -> Side {
-    let (w, h) = (map.width() as f64, map.height() as f64);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for a in 0..3 {
-        for b in 0..3 {
-            let d = crate::envmap::latlong::direction(
-                (i as f64 + 0.5 * a as f64) / w,
-                (j as f64 + 0.5 * b as f64) / h,
-            );
-            let c = n.dot(d);
-            lo = lo.min(c);
-            hi = hi.max(c);
-        }
+/// Which side of the artwork's plane (normal `n`) each texel of a map lies on, from its
+/// corners, edge midpoints and centre: the nine directions of every texel come from
+/// tables of the half-texel steps in φ and θ (the same values `latlong::direction` gives,
+/// without its trigonometry per texel).
+struct Sides {
+    n: DVec3,
+    /// `(sin, cos)` of φ at column `k / 2`, `k` in `0..=2w`.
+    phi: Vec<(f64, f64)>,
+    /// `(sin, cos)` of θ at row `k / 2`, `k` in `0..=2h`.
+    theta: Vec<(f64, f64)>,
+}
+
+impl Sides {
+    fn new(map: &LatLong, n: DVec3) -> Self {
+        let (w, h) = (map.width() as f64, map.height() as f64);
+        let phi = (0..=2 * map.width())
+            .map(|k| (std::f64::consts::TAU * (k as f64 * 0.5 / w)).sin_cos())
+            .collect();
+        let theta = (0..=2 * map.height())
+            .map(|k| (std::f64::consts::PI * (k as f64 * 0.5 / h)).sin_cos())
+            .collect();
+        Self { n, phi, theta }
     }
-    if lo > 0.0 {
-        Side::Front
-    } else if hi <= 0.0 {
-        Side::Behind
-    } else {
-        Side::Straddles
+
+    fn of(&self, i: usize, j: usize) -> Side {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for a in 0..3 {
+            let (sp, cp) = self.phi[2 * i + a];
+            for b in 0..3 {
+                let (st, ct) = self.theta[2 * j + b];
+                let c = self.n.dot(DVec3::new(-st * sp, ct, st * cp));
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+        }
+        if lo > 0.0 {
+            Side::Front
+        } else if hi <= 0.0 {
+            Side::Behind
+        } else {
+            Side::Straddles
+        }
     }
 }
 
@@ -134,13 +156,14 @@ impl Sums {
         let mut phi = vec![0.0; basis.terms()];
         let g = map.geometry();
         let n = frame.normal;
+        let sides = Sides::new(map, n);
         for j in 0..map.height() {
             for i in 0..map.width() {
                 let l = map.get(i, j).as_dvec3() / e_c;
                 if l == DVec3::ZERO {
                     continue;
                 }
-                match side(map, i, j, n) {
+                match sides.of(i, j) {
                     Side::Behind => {}
                     Side::Front => s.add(
                         frame.to_artwork(map.texel_direction(i, j)),
@@ -167,13 +190,14 @@ impl Sums {
         let mut m0 = DVec3::ZERO;
         let mut m1 = [DVec3::ZERO; 3];
         let mut m2 = [DVec3::ZERO; 6];
+        let sides = Sides::new(map, n);
         for j in 0..map.height() {
             for i in 0..map.width() {
                 let l = map.get(i, j).as_dvec3();
                 if l == DVec3::ZERO {
                     continue;
                 }
-                match side(map, i, j, n) {
+                match sides.of(i, j) {
                     Side::Behind => {}
                     Side::Front => {
                         m0 += l * g.solid_angle(j);
