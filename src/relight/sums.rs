@@ -91,6 +91,65 @@ impl Sides {
     }
 }
 
+/// The geometry [`Sums::ptm_moments`] weighs each texel's radiance by, for maps of one size
+/// seen against one plane: per texel not wholly behind it, the solid angle, first moment
+/// (3) and second moment (xx yy zz xy xz yz) of its part in front — the whole texel in
+/// closed form, or a straddling texel's parts summed. The same for every node of a grid
+/// (one size, one normal): the last table made is kept.
+struct MomentTable {
+    size: (usize, usize),
+    n: DVec3,
+    texels: Vec<(u32, [f64; 10])>,
+}
+
+impl MomentTable {
+    fn of(map: &LatLong, n: DVec3) -> std::sync::Arc<Self> {
+        use std::sync::{Arc, Mutex};
+        static LAST: Mutex<Option<Arc<MomentTable>>> = Mutex::new(None);
+        let size = (map.width(), map.height());
+        let kept = LAST.lock().ok().and_then(|last| last.clone());
+        if let Some(t) = kept.filter(|t| t.size == size && t.n == n) {
+            return t;
+        }
+        let t = Arc::new(Self::new(map, n));
+        if let Ok(mut last) = LAST.lock() {
+            *last = Some(t.clone());
+        }
+        t
+    }
+
+    fn new(map: &LatLong, n: DVec3) -> Self {
+        let g = map.geometry();
+        let sides = Sides::new(map, n);
+        let mut texels = Vec::new();
+        for j in 0..map.height() {
+            for i in 0..map.width() {
+                let mut e = [0.0; 10];
+                match sides.of(i, j) {
+                    Side::Behind => continue,
+                    Side::Front => {
+                        e[0] = g.solid_angle(j);
+                        e[1..4].copy_from_slice(&g.moment(i, j).to_array());
+                        e[4..].copy_from_slice(&g.second_moment(i, j));
+                    }
+                    Side::Straddles => straddling_parts(map, i, j, n, |d, omega| {
+                        e[0] += omega;
+                        for a in 0..3 {
+                            e[1 + a] += d[a] * omega;
+                        }
+                        let q = [d.x * d.x, d.y * d.y, d.z * d.z, d.x * d.y, d.x * d.z, d.y * d.z];
+                        for (acc, q) in e[4..].iter_mut().zip(q) {
+                            *acc += q * omega;
+                        }
+                    }),
+                }
+                texels.push(((j * map.width() + i) as u32, e));
+            }
+        }
+        Self { size: (map.width(), map.height()), n, texels }
+    }
+}
+
 /// Parts per side of a texel straddling the artwork's horizon.
 const STRADDLE_PARTS: usize = 8;
 
@@ -183,43 +242,25 @@ impl Sums {
     /// `∫ L ω ωᵀ dω` per texel in closed form, projected on the artwork's axes
     /// (u = ω·x, v = ω·y). Texels straddling the horizon are split into parts.
     pub fn ptm_moments(map: &LatLong, frame: &ArtworkFrame, e_c: f64) -> Self {
-        let g = map.geometry();
         let n = frame.normal;
         // World moments of the front part, per channel: m0, m1 (3), m2 (xx yy zz xy xz yz),
-        // and the cosine moment (n·m1).
+        // and the cosine moment (n·m1): each texel's radiance times its geometry.
+        let table = MomentTable::of(map, n);
         let mut m0 = DVec3::ZERO;
         let mut m1 = [DVec3::ZERO; 3];
         let mut m2 = [DVec3::ZERO; 6];
-        let sides = Sides::new(map, n);
-        for j in 0..map.height() {
-            for i in 0..map.width() {
-                let l = map.get(i, j).as_dvec3();
-                if l == DVec3::ZERO {
-                    continue;
-                }
-                match sides.of(i, j) {
-                    Side::Behind => {}
-                    Side::Front => {
-                        m0 += l * g.solid_angle(j);
-                        let m = g.moment(i, j);
-                        for a in 0..3 {
-                            m1[a] += l * m[a];
-                        }
-                        for (acc, q) in m2.iter_mut().zip(g.second_moment(i, j)) {
-                            *acc += l * q;
-                        }
-                    }
-                    Side::Straddles => straddling_parts(map, i, j, n, |d, omega| {
-                        m0 += l * omega;
-                        for a in 0..3 {
-                            m1[a] += l * (d[a] * omega);
-                        }
-                        let q = [d.x * d.x, d.y * d.y, d.z * d.z, d.x * d.y, d.x * d.z, d.y * d.z];
-                        for (acc, q) in m2.iter_mut().zip(q) {
-                            *acc += l * (q * omega);
-                        }
-                    }),
-                }
+        let texels = map.texels();
+        for (t, g) in &table.texels {
+            let l = texels[*t as usize].as_dvec3();
+            if l == DVec3::ZERO {
+                continue;
+            }
+            m0 += l * g[0];
+            for a in 0..3 {
+                m1[a] += l * g[1 + a];
+            }
+            for (acc, q) in m2.iter_mut().zip(&g[4..]) {
+                *acc += l * *q;
             }
         }
         let first = |axis: DVec3| -> DVec3 { m1[0] * axis.x + m1[1] * axis.y + m1[2] * axis.z };
