@@ -803,17 +803,28 @@ fn gather_bounce(
     acc: &mut [DVec3],
 ) {
     let w = map.width();
-    acc.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
+    let row = |(j, row): (usize, &mut [DVec3])| {
         for (i, a) in row.iter_mut().enumerate() {
             let t = j * w + i;
+            let seen = table.of(t);
+            if seen.is_empty() {
+                continue;
+            }
             let free = (1.0 - cover[t]).max(0.0);
             if free == 0.0 {
                 continue;
             }
-            let sum: DVec3 = table.of(t).iter().map(|&(k, wgt)| luminance[k as usize] * wgt).sum();
+            let sum: DVec3 = seen.iter().map(|&(k, wgt)| luminance[k as usize] * wgt).sum();
             *a += sum * free;
         }
-    });
+    };
+    // Within the pool (the grid's nodes summed in parallel) the rows go in turn; alone, in
+    // parallel.
+    if rayon::current_thread_index().is_some() {
+        acc.chunks_mut(w).enumerate().for_each(row);
+    } else {
+        acc.par_chunks_mut(w).enumerate().for_each(row);
+    }
 }
 
 /// The index of the nearest surface patch along `p + t ω` (`u32::MAX` if none is hit).
