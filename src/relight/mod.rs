@@ -465,18 +465,28 @@ pub fn per_light_nodes(
     Ok(per_light_nodes_with(rti, envs, frame, opts, None)?.0)
 }
 
+/// How [`per_light_nodes_with`] made a node's lights.
+#[derive(Debug, Clone)]
+pub enum NodeSampling {
+    /// Sampled afresh, with the partition where the settings sample a fixed count of
+    /// median-cut lights.
+    Sampled(Option<sampling::Partition>),
+    /// Made from the partition given.
+    Reused,
+}
+
 /// [`per_light_nodes`], each node's lights made again from `reuse`'s partition of that
-/// node where given ([`sampling::Partition::lights`]: the same regions and merges, the
-/// new map's light in them) and sampled afresh otherwise; with the partitions of the
-/// nodes sampled afresh where the settings sample by a fixed count of median-cut lights
-/// (`None` for the others, and for every node made from `reuse`).
+/// node where given and it applies ([`sampling::Partition::lights`]: the same regions and
+/// merges, the new map's light in them; the settings must sample a fixed count of
+/// median-cut lights, the maps be of the partitions' size) and sampled afresh otherwise;
+/// with how each node's lights were made.
 pub fn per_light_nodes_with(
     rti: &Rti,
     envs: &[Environment],
     frame: &ArtworkFrame,
     opts: &Options,
     reuse: Option<&[sampling::Partition]>,
-) -> Result<(NodeLights, Vec<Option<sampling::Partition>>), RelightError> {
+) -> Result<(NodeLights, Vec<NodeSampling>), RelightError> {
     let k = (envs.len() as f64).sqrt().round() as usize;
     match opts.method {
         Method::PerLight => {}
@@ -500,28 +510,24 @@ pub fn per_light_nodes_with(
         && opts.auto_de95.is_none()
         && opts.sampler == sampling::Method::MedianCut;
     let reuse = reuse.filter(|r| partitioned && r.len() == envs.len());
-    type Sampled = Result<(Vec<DirLight>, Option<sampling::Partition>), RelightError>;
+    type Sampled = Result<(Vec<DirLight>, NodeSampling), RelightError>;
     let sampled: Vec<Sampled> = envs
         .par_iter()
         .enumerate()
         .map(|(i, env)| {
             if opts.method == Method::Reference {
-                return Ok((texel_lights(need_map(env, opts.method)?, rframe.normal), None));
+                let lights = texel_lights(need_map(env, opts.method)?, rframe.normal);
+                return Ok((lights, NodeSampling::Sampled(None)));
             }
-            match (env, reuse) {
-                (Environment::Map(map), Some(parts)) => {
-                    if let Some(lights) = parts[i].lights(map) {
-                        return Ok((lights, None));
-                    }
+            if let (Environment::Map(map), true) = (env, partitioned) {
+                if let Some(lights) = reuse.and_then(|parts| parts[i].lights(map)) {
+                    return Ok((lights, NodeSampling::Reused));
                 }
-                (Environment::Map(map), None) if partitioned => {
-                    let (lights, part) =
-                        sampling::lights_partitioned(map, opts.count, opts.min_angle_rad);
-                    return Ok((lights, Some(part)));
-                }
-                _ => {}
+                let (lights, part) =
+                    sampling::lights_partitioned(map, opts.count, opts.min_angle_rad);
+                return Ok((lights, NodeSampling::Sampled(Some(part))));
             }
-            Ok((lights_for(rti, env, frame, opts), None))
+            Ok((lights_for(rti, env, frame, opts), NodeSampling::Sampled(None)))
         })
         .collect();
     let mut nodes = Vec::with_capacity(envs.len());

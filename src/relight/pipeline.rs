@@ -567,12 +567,18 @@ pub fn light_preset_with(
         );
         let kept = if want.reweight_lights { cache.partitions(key) } else { None };
         let reuse = kept.as_ref().filter(|kp| kp.fit(&weights)).map(|kp| kp.parts.as_slice());
-        lights_reweighted = reuse.is_some();
         let (mut nl, made) = super::per_light_nodes_with(rti, &environments, &frame, &opts, reuse)?;
-        if !lights_reweighted {
-            if let Some(parts) = made.into_iter().collect::<Option<Vec<_>>>() {
-                cache.keep_partitions(key, KeptPartitions { parts, weights });
-            }
+        lights_reweighted = made.iter().all(|m| matches!(m, super::NodeSampling::Reused));
+        // Every node sampled afresh with its partition: those are kept.
+        let parts: Option<Vec<_>> = made
+            .into_iter()
+            .map(|m| match m {
+                super::NodeSampling::Sampled(p) => p,
+                super::NodeSampling::Reused => None,
+            })
+            .collect();
+        if let Some(parts) = parts {
+            cache.keep_partitions(key, KeptPartitions { parts, weights });
         }
         if want.centre_lights.is_none() && settings.method == Method::PerLight {
             centre_lights = std::mem::take(&mut nl.centre_lights);
