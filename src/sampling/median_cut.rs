@@ -48,7 +48,7 @@ impl Sat {
 }
 
 /// Texel rectangle `[x0, x1) × [y0, y1)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Rect {
     x0: usize,
     y0: usize,

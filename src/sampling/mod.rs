@@ -81,14 +81,25 @@ impl RegionSums {
     /// The light, or `None` for a region without energy. `fallback` gives the direction
     /// used when the moment cancels (a region covering the whole sphere evenly).
     pub fn light(&self, fallback: impl FnOnce() -> DVec3) -> Option<DirLight> {
+        self.light_shaped(fallback, || (self.solid_angle, cap_width_deg(self.solid_angle)))
+    }
+
+    /// [`RegionSums::light`] with the region's solid angle and width from `shape` (a
+    /// [`Partition`] keeps them: they do not change with the map).
+    fn light_shaped(
+        &self,
+        fallback: impl FnOnce() -> DVec3,
+        shape: impl FnOnce() -> (f64, f64),
+    ) -> Option<DirLight> {
         if luminance(self.rgb) <= 0.0 {
             return None;
         }
+        let (solid_angle_sr, angular_width_deg) = shape();
         Some(DirLight {
             direction: self.moment.try_normalize().unwrap_or_else(fallback),
             rgb: self.rgb,
-            solid_angle_sr: self.solid_angle,
-            angular_width_deg: cap_width_deg(self.solid_angle),
+            solid_angle_sr,
+            angular_width_deg,
         })
     }
 }
@@ -332,18 +343,15 @@ impl Partition {
             .iter()
             .zip(&self.regions)
             .zip(&self.shapes)
-            .map(|((sums, r), &(solid_angle_sr, angular_width_deg))| {
-                let lit = luminance(sums.rgb) > 0.0;
-                DirLight {
-                    direction: sums
-                        .moment
-                        .try_normalize()
-                        .filter(|_| lit)
-                        .unwrap_or_else(|| r.centre(map)),
-                    rgb: if lit { sums.rgb } else { DVec3::ZERO },
-                    solid_angle_sr,
-                    angular_width_deg,
-                }
+            .map(|((sums, r), &shape)| {
+                // A region dark on this map stays in its place, with no light, for the
+                // merges to be made as before.
+                sums.light_shaped(|| r.centre(map), || shape).unwrap_or(DirLight {
+                    direction: r.centre(map),
+                    rgb: DVec3::ZERO,
+                    solid_angle_sr: shape.0,
+                    angular_width_deg: shape.1,
+                })
             })
             .collect();
         let mut lights = merge::replay(base, &self.merges);
