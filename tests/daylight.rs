@@ -91,6 +91,7 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
     let doc = SceneFile {
         name: "opening".into(),
         description: None,
+        site: None,
         room: None,
         artwork: ArtworkFile {
             center: [0.0, 0.0, 0.0],
@@ -102,6 +103,8 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
             capture: CaptureFile::default(),
             conservation: Conservation::Medium,
             display_hours_per_year: 1000.0,
+            uv_limit_uw_per_lm: None,
+            cri_floor_ra: None,
         },
         fixtures: vec![FixtureFile {
             id: "roof".into(),
@@ -110,6 +113,9 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
             dimming: 1.0,
             color: None,
             power_w: None,
+            uv_uw_per_lm: None,
+            cri_ra: None,
+            cri_r9: None,
             light: LightFile::Skylight(SkylightFile {
                 center: [0.0, H, 0.0],
                 normal: [0.0, -1.0, 0.0],

@@ -10,7 +10,7 @@ use super::views;
 use super::VitrineApp;
 use crate::relight::Method;
 use crate::scene::edit::PaletteItem;
-use crate::scene::lux::thousands;
+use crate::scene::lux::{category_words, figure, thousands};
 
 impl VitrineApp {
     /// File and Edit menus, the scene's name and whether it is unsaved.
@@ -306,16 +306,45 @@ impl VitrineApp {
                 ui.label(format!("{:.1} lx", r.center_lux));
                 ui.end_row();
                 ui.label("min / max");
-                ui.label(format!("{:.1} / {:.1} lx", r.min_lux, r.max_lux));
+                ui.label(format!("{:.1} / {:.1} lx", r.min_lux, r.max_lux)).on_hover_text(format!(
+                    "anywhere on the work; max at {:+.2} m right, {:+.2} m up of the centre",
+                    r.max_at.right_m, r.max_at.up_m
+                ));
                 ui.end_row();
                 ui.label("uniformity");
                 ui.label(format!(
-                    "{:.2} min/mean, {:.2} min/max",
-                    r.uniformity_min_mean, r.uniformity_min_max
+                    "{:.2} min/mean, {:.2} min/max ({}×{} grid)",
+                    r.uniformity_min_mean,
+                    r.uniformity_min_max,
+                    r.uniformity_grid[0],
+                    r.uniformity_grid[1]
                 ));
                 ui.end_row();
                 ui.label("annual");
-                ui.label(format!("{} lx·h/yr", thousands(r.annual_lux_hours)));
+                ui.label(format!("{} lx·h/yr", thousands(r.annual_lux_hours)))
+                    .on_hover_text(&r.annual.method);
+                ui.end_row();
+                ui.label("UV, colour");
+                let ok = r.uv_passes && r.cri_passes;
+                ui.label(
+                    RichText::new(format!(
+                        "UV {} {} µW/lm, Ra {} {}",
+                        if r.uv_passes { "within" } else { "above" },
+                        figure(r.uv_limit_uw_per_lm),
+                        if r.cri_passes { "at least" } else { "below" },
+                        figure(r.cri_floor_ra)
+                    ))
+                    .color(if ok {
+                        ui.visuals().text_color()
+                    } else {
+                        egui::Color32::from_rgb(220, 60, 50)
+                    }),
+                )
+                .on_hover_text(if r.flags.is_empty() {
+                    "no findings".to_string()
+                } else {
+                    r.flags.join("\n")
+                });
                 ui.end_row();
                 let (colour, verdict) = verdict(r);
                 ui.label("verdict");
@@ -326,13 +355,23 @@ impl VitrineApp {
                 ui.end_row();
                 if let Some(l) = r.limit_lux {
                     ui.label("limit");
-                    ui.label(format!("{l:.0} lx ({:?})", r.conservation));
+                    ui.label(format!(
+                        "{l:.0} lx (CIE 157 {} responsivity)",
+                        category_words(r.conservation)
+                    ));
                     ui.end_row();
                 }
                 ui.label("fixtures");
                 ui.label(format!("{} on, {:.0} W", s.fixtures_on, s.power_w));
                 ui.end_row();
             });
+            for w in r.warnings.iter().chain(&r.flags) {
+                ui.label(
+                    RichText::new(format!("warning: {w}"))
+                        .color(egui::Color32::from_rgb(220, 140, 40))
+                        .small(),
+                );
+            }
         }
     }
 

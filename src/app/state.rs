@@ -28,7 +28,7 @@ pub(super) struct ExposureUi {
     /// artwork centre does, shifted by `ev`.
     pub(super) locked: bool,
     /// The illuminance (lux) that shows at the capture's brightness while locked; 150 lx
-    /// to start (CIE 157 allows an oil painting 50 lx, a low-responsivity object 200 lx).
+    /// to start (CIE 157 allows a watercolour 50 lx, an oil or tempera painting 200 lx).
     pub(super) lux: f64,
     /// Exposure offset of the unlocked view in stops (EV); +1 shows twice as bright.
     pub(super) ev: f64,

@@ -24,7 +24,7 @@ const SMALL: f64 = 33.0;
 /// Line pitch over the font size.
 const LEADING: f64 = 1.4;
 /// Rows of figures under each panel's pictures.
-const FIGURE_ROWS: usize = 8;
+const FIGURE_ROWS: usize = 9;
 /// The narrowest a panel may get before the page grows (pixels).
 const MIN_CELL: (i32, i32) = (900, 1500);
 
@@ -168,9 +168,15 @@ fn layout_panel(cell: R, artwork_aspect: f64) -> PanelLayout {
     PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
 }
 
-/// The height of the title block: the title and three lines of body text.
-fn title_height() -> i32 {
-    line(TITLE) + 3 * line(BODY) + 40
+/// The height of the title block: the title, three lines of body text and one per
+/// warning of the scene.
+fn title_height(b: &Board) -> i32 {
+    line(TITLE) + (3 + warnings(b).len() as i32) * line(BODY) + 40
+}
+
+/// The scene's warnings, as every panel's lux report carries them.
+fn warnings(b: &Board) -> &[String] {
+    b.panels.first().map_or(&[], |p| p.lux.warnings.as_slice())
 }
 
 fn blit(dst: &mut [u8], dst_w: usize, dst_h: usize, r: R, src: (usize, usize, &[u8])) {
@@ -368,8 +374,8 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     let first = &b.panels[0].lux;
     let conservation = match (first.limit_lux, first.annual_limit_lux_hours) {
         (Some(l), Some(h)) => format!(
-            "CIE 157 category {}: {} lx, {} lx·h a year",
-            format!("{:?}", first.conservation).to_lowercase(),
+            "CIE 157:2004 {} responsivity: {} lx, {} lx·h a year",
+            crate::scene::lux::category_words(first.conservation),
             lux(l),
             thousands(h)
         ),
@@ -425,16 +431,28 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{} · lux: direct, {}×{} grid",
+            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{} · lux: direct; table {}×{} at cell centres, min and max searched over the whole work, mean and uniformity on a {}×{} grid · annual: {}",
             THUMBNAIL_LIGHTS,
             b.capture_width_deg.map_or(String::new(), |w| format!(" merged at the capture's {w:.0}°")),
             super::LUX_GRID.0,
-            super::LUX_GRID.1
+            super::LUX_GRID.1,
+            first.uniformity_grid[0],
+            first.uniformity_grid[1],
+            b.panels
+                .iter()
+                .map(|p| &p.lux.annual)
+                .max_by_key(|a| a.daylight != "none")
+                .map_or(String::new(), |a| a.method.clone())
         ),
         GREY,
         right - x,
     )?;
-    y += line(BODY) + 12;
+    y += line(BODY);
+    for w in warnings(b) {
+        pen.text_fit(x, y, BODY, &format!("Warning: {w}"), FAIL, right - x)?;
+        y += line(BODY);
+    }
+    y += 12;
     pen.path(vec![(x, y), (right, y)], RULE.to_rgba(), 3)
 }
 
@@ -601,6 +619,21 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         Some(lim) => format!("max {} of {} lx", lux(l.max_lux), lux(lim)),
         None => format!("max {} lx (no limit)", lux(l.max_lux)),
     };
+    let lit: Vec<_> = l.per_fixture.iter().filter(|f| f.lit).collect();
+    let unstated = |n: usize, what: &str| match n {
+        0 => String::new(),
+        1 => format!(", 1 fixture's {what} not stated"),
+        n => format!(", {n} fixtures' {what} not stated"),
+    };
+    let quality = format!(
+        "UV {} {} µW/lm{} · Ra {} {}{}",
+        if l.uv_passes { "within" } else { "above" },
+        crate::scene::lux::figure(l.uv_limit_uw_per_lm),
+        unstated(lit.iter().filter(|f| f.uv_uw_per_lm.is_none()).count(), "UV"),
+        if l.cri_passes { "at least" } else { "below" },
+        crate::scene::lux::figure(l.cri_floor_ra),
+        unstated(lit.iter().filter(|f| !f.daylight && f.cri_ra.is_none()).count(), "Ra"),
+    );
     let watts = |w: f64| if w < 10.0 { format!("{w:.1} W") } else { format!("{w:.0} W") };
     let power = if p.power_known {
         watts(p.power_w)
@@ -622,16 +655,28 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         ("Centre", centre, INK),
         (
             "Min, max",
-            format!("{}, {} lx (mean {})", lux(l.min_lux), lux(l.max_lux), lux(l.mean_lux)),
+            format!(
+                "{}, {} lx anywhere on the work (mean {})",
+                lux(l.min_lux),
+                lux(l.max_lux),
+                lux(l.mean_lux)
+            ),
             INK,
         ),
         (
             "Uniformity",
-            format!("{:.2} min/mean · {:.2} min/max", l.uniformity_min_mean, l.uniformity_min_max),
+            format!(
+                "{:.2} min/mean · {:.2} min/max ({}×{} grid)",
+                l.uniformity_min_mean,
+                l.uniformity_min_max,
+                l.uniformity_grid[0],
+                l.uniformity_grid[1]
+            ),
             INK,
         ),
         ("Annual", annual, vc),
         ("Limit", format!("{peak} · {}", verdict.words()), vc),
+        ("UV, colour", quality, if l.uv_passes && l.cri_passes { INK } else { FAIL }),
         ("Fixtures", format!("{} of {} on · {power}", p.fixtures_on, p.fixtures), INK),
         (
             "Method error",
@@ -715,7 +760,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
     let cols = columns_for(n, b.columns) as i32;
     let rows = (n as i32 + cols - 1) / cols;
     let width = (b.page.0 as i32).max(2 * MARGIN + cols * MIN_CELL.0 + (cols - 1) * GAP);
-    let title = title_height();
+    let title = title_height(b);
     let avail = b.page.1 as i32 - 2 * MARGIN - title - (rows - 1) * GAP;
     let cell_h = (avail / rows).max(MIN_CELL.1);
     let height = (2 * MARGIN + title + rows * cell_h + (rows - 1) * GAP).max(b.page.1 as i32);

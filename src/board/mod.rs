@@ -32,7 +32,7 @@ use crate::relight::{self, frame::ArtworkFrame, Exposure, Method, RelightError};
 use crate::report::metrics::Errors;
 use crate::rti::{Encoding, Rti, RtiFile};
 use crate::sampling::DirLight;
-use crate::scene::lux::{LuxReport, Verdict};
+use crate::scene::lux::{AnnualExposure, ArtworkPoint, LuxReport, Verdict};
 use crate::scene::model::{Light, SceneError};
 use crate::scene::Scene;
 
@@ -557,23 +557,38 @@ pub struct PanelFigures {
     pub preset: Option<String>,
     /// Illuminance at the artwork's centre, lux, direct light only (as `vitrine lux`).
     pub center_lux: f64,
-    /// Lowest illuminance over the lux grid and the centre, lux.
+    /// The lowest illuminance anywhere on the artwork, lux (as `vitrine lux`).
     pub min_lux: f64,
-    /// Highest illuminance over the lux grid and the centre, lux.
+    /// Where it lies.
+    pub min_at: ArtworkPoint,
+    /// The highest illuminance anywhere on the artwork, lux: what the limits are checked
+    /// against.
     pub max_lux: f64,
-    /// Mean of the lux grid, lux.
+    /// Where it lies.
+    pub max_at: ArtworkPoint,
+    /// Area mean over the uniformity grid, lux.
     pub mean_lux: f64,
+    /// Columns × rows of nodes of the grid the mean and uniformity are taken on.
+    pub uniformity_grid: [usize; 2],
     /// E_min / E_avg.
     pub uniformity: f64,
     /// E_min / E_max.
     pub uniformity_min_max: f64,
-    /// Annual exposure of the brightest point: `max_lux` × display hours, lx·h per year.
+    /// Annual exposure of the brightest point, lx·h per year (`annual` says how).
     pub annual_lux_hours: f64,
+    /// The annual exposure's parts and method.
+    pub annual: AnnualExposure,
+    /// No lit fixture's stated UV is above the artwork's limit.
+    pub uv_passes: bool,
+    /// No lit electric fixture's stated Ra is below the artwork's floor.
+    pub cri_passes: bool,
+    /// UV and colour rendering findings, one line each.
+    pub flags: Vec<String>,
     /// The conservation category's annual limit, lx·h per year; `null` for none.
     pub annual_limit_lux_hours: Option<f64>,
     /// The category's illuminance limit, lux; `null` for none.
     pub limit_lux: Option<f64>,
-    /// Both limits hold (true where there are none).
+    /// The lux, annual and UV limits hold (true where there are none).
     pub passes: bool,
     /// Within, near (past 80 % of a limit) or over.
     pub verdict: Verdict,
@@ -625,6 +640,9 @@ pub struct Sidecar {
     pub build_s: f64,
     /// One entry per panel, in the sheet's order.
     pub panels: Vec<PanelFigures>,
+    /// The scene's warnings (a fixture outside the room, an artwork off its wall), one
+    /// line each, as the sheet prints them.
+    pub warnings: Vec<String>,
 }
 
 impl Sidecar {
@@ -640,11 +658,18 @@ impl Sidecar {
                     preset: p.preset.clone(),
                     center_lux: l.center_lux,
                     min_lux: l.min_lux,
+                    min_at: l.min_at,
                     max_lux: l.max_lux,
+                    max_at: l.max_at,
                     mean_lux: l.mean_lux,
+                    uniformity_grid: l.uniformity_grid,
                     uniformity: l.uniformity_min_mean,
                     uniformity_min_max: l.uniformity_min_max,
                     annual_lux_hours: l.annual_lux_hours,
+                    annual: l.annual.clone(),
+                    uv_passes: l.uv_passes,
+                    cri_passes: l.cri_passes,
+                    flags: l.flags.clone(),
                     annual_limit_lux_hours: l.annual_limit_lux_hours,
                     limit_lux: l.limit_lux,
                     passes: l.passes,
@@ -666,6 +691,7 @@ impl Sidecar {
             })
             .collect();
         Self {
+            warnings: board.panels.first().map(|p| p.lux.warnings.clone()).unwrap_or_default(),
             scene: board.scene_name.clone(),
             scene_file: board.scene_file.clone(),
             artwork: board.artwork_name.clone(),

@@ -260,17 +260,19 @@ impl RasterCache {
         t
     }
 
-    /// A fixture's illuminance at unit output on the artwork's centre and its lux grid of
-    /// `grid` (columns, rows), the artwork placed as `placement` says (three of its
-    /// points and its normal), made by `make` where not kept.
+    /// A fixture's illuminance figures at unit output on the artwork (its lux grid, its
+    /// search grid, its year of daylight at a point), named by `what` (the kind of figure
+    /// and its grid), the artwork placed as `placement` says (three of its points and its
+    /// normal, and any point the figure is at), made by `make` where not kept.
     pub(crate) fn lux(
         &mut self,
         light: &LightKey,
         placement: &[DVec3],
-        grid: (usize, usize),
+        what: &[u64],
         make: impl FnOnce() -> Vec<f64>,
     ) -> Arc<Vec<f64>> {
-        let key = key_of(&[4, light.hash, grid.0 as u64, grid.1 as u64], placement);
+        let words: Vec<u64> = [4, light.hash].into_iter().chain(what.iter().copied()).collect();
+        let key = key_of(&words, placement);
         if let Some(Part::Lux(e)) = self.find(key) {
             return e;
         }

@@ -90,6 +90,41 @@ impl Rti {
     }
 }
 
+/// The width and height in texels of the RTI at `path`, from its header alone (the
+/// first 64 KiB are read, not the coefficients): what the scene's checks compare with the
+/// artwork's size.
+pub fn dimensions(path: &Path) -> Result<(usize, usize), RtiError> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(64 * 1024).read_to_end(&mut head))
+        .map_err(|e| fsutil::FileError::new(path, e))?;
+    header_dimensions(&head).map_err(|e| RtiError::parse(path, e))
+}
+
+/// [`dimensions`] of a file's first bytes.
+fn header_dimensions(bytes: &[u8]) -> Result<(usize, usize), ParseError> {
+    let start = bytes.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
+    let mut r = header::HeaderReader::new(bytes);
+    if bytes[start..].starts_with(b"PTM_") {
+        r.token("version")?;
+        r.token("format")?;
+    } else if bytes[start..].starts_with(b"#") {
+        while r.peek_nonspace() == Some(b'#') {
+            r.rest_of_line();
+        }
+        r.usize("RTI type", 1000)?;
+    } else {
+        return Err(ParseError::new(
+            "byte 0",
+            "not an RTI file: a PTM starts with 'PTM_1.x', an HSH .rti with '#HSH1.2'",
+        ));
+    }
+    let width = r.usize("width", ptm::MAX_SIDE)?;
+    let height = r.usize("height", ptm::MAX_SIDE)?;
+    Ok((width, height))
+}
+
 /// An RTI file with what its sidecar says about it.
 #[derive(Debug, Clone)]
 pub struct RtiFile {

@@ -18,6 +18,11 @@ pub struct SceneFile {
     /// Free text for the people who use the scene; Vitrine does not interpret it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// Where the building stands: the annual daylight exposure follows the sun over it
+    /// through the year. Without it, the first sun given by `position` stands for the
+    /// site; with neither, daylight counts at its design level for every display hour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<SiteFile>,
     /// Room surfaces with diffuse reflectance (for inter-reflection); none by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub room: Option<RoomFile>,
@@ -28,6 +33,19 @@ pub struct SceneFile {
     /// Named lighting states.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub presets: Vec<PresetFile>,
+}
+
+/// A building's place on the Earth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SiteFile {
+    /// Degrees north of the equator, −90..90 (Florence: 43.77).
+    pub latitude_deg: f64,
+    /// Degrees east of Greenwich, −180..180 (Florence: 11.25).
+    pub longitude_deg: f64,
+    /// The world direction of north (horizontal); −Z by default, so east is +X.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub north: Option<Vec3File>,
 }
 
 /// The room's reflecting surfaces, which give the one bounce of inter-reflection.
@@ -88,10 +106,21 @@ pub struct ArtworkFile {
     /// What is known about the light the RTI was captured under; nothing by default.
     #[serde(default)]
     pub capture: CaptureFile,
-    /// The artwork's light responsivity, which sets its illuminance and exposure limits.
+    /// The artwork's light responsivity (CIE 157:2004), which sets its illuminance and
+    /// exposure limits: `low` for oil and tempera paintings, `medium` for watercolours,
+    /// prints, drawings and textiles, `high` for silk and fugitive colorants.
     pub conservation: Conservation,
     /// Hours on display per year (a museum open 8 h a day, 6 days a week: about 2 500).
+    /// Daylight is counted over them spread evenly through the year, centred on solar noon.
     pub display_hours_per_year: f64,
+    /// The most ultraviolet a lit fixture may carry, µW per lumen; 75 when absent (the
+    /// long-standing museum figure; UV-filtered sources give under 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uv_limit_uw_per_lm: Option<f64>,
+    /// The least colour rendering index (Ra) a lit electric fixture should have; 90 when
+    /// absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cri_floor_ra: Option<f64>,
 }
 
 /// The RTI capture's light, where known: it fixes the scale of the relit images.
@@ -110,17 +139,24 @@ pub struct CaptureFile {
     pub encoding: Option<crate::rti::Encoding>,
 }
 
-/// CIE 157:2004 responsivity categories.
+/// The responsivity categories of CIE 157:2004, *Control of damage to museum objects by
+/// optical radiation*, Table 4.3: how fast an object's materials fade or change under light,
+/// which sets the illuminance and the annual exposure it may receive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Conservation {
-    /// Highly responsive (works on paper, textiles, watercolours): 50 lx, 15 000 lx·h/year.
+    /// Highly responsive: silk, highly fugitive colorants and dyes, most graphic art
+    /// (newspapers and other poor papers), some photographs. 50 lx and 15 000 lx·h a year.
     High,
-    /// Moderately responsive (oil and tempera paintings): 50 lx, 150 000 lx·h/year.
+    /// Medium responsivity: watercolours, prints and drawings, manuscripts, textiles and
+    /// costumes, tapestries, most natural-history objects (botanical specimens, fur,
+    /// feathers), wallpapers. 50 lx and 150 000 lx·h a year.
     Medium,
-    /// Low responsivity (some pigments, bone): 200 lx, 600 000 lx·h/year.
+    /// Low responsivity: oil and tempera paintings, fresco, undyed leather and wood, horn,
+    /// bone, ivory, lacquerware, some plastics. 200 lx and 600 000 lx·h a year.
     Low,
-    /// Irresponsive (stone, metal, glass): no limit.
+    /// Irresponsive: metal, stone, most glass, ceramics, enamel, most minerals. No limit
+    /// from light (heat and UV still matter).
     None,
 }
 
@@ -144,6 +180,18 @@ pub struct FixtureFile {
     /// Electrical power in watts, where known (boards total it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub power_w: Option<f64>,
+    /// Ultraviolet content, µW per lumen (radiant power below 400 nm per lumen), where
+    /// known; else the library type's or the IES file's `[_UV]` figure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uv_uw_per_lm: Option<f64>,
+    /// General colour rendering index Ra (CIE 13.3), 0..100, where known; else the
+    /// library type's or the IES file's `[_CRI]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cri_ra: Option<f64>,
+    /// Special colour rendering index R9 (saturated red), −100..100, where known; else the
+    /// library type's or the IES file's `[_R9]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cri_r9: Option<f64>,
     /// What kind of source it is, where, and how much light it gives.
     pub light: LightFile,
 }

@@ -520,6 +520,9 @@ impl Editor {
             dimming: 1.0,
             color,
             power_w: entry.power_w,
+            uv_uw_per_lm: entry.uv_uw_per_lm,
+            cri_ra: entry.cri_ra,
+            cri_r9: entry.cri_r9,
             light,
         });
         Ok(self.doc.fixtures.len() - 1)

@@ -705,6 +705,9 @@ pub fn import_bytes(
                         dimming: 1.0,
                         color: Some(ColorFile::CctK(6500.0)),
                         power_w: None,
+                        uv_uw_per_lm: None,
+                        cri_ra: None,
+                        cri_r9: None,
                         light: LightFile::Skylight(SkylightFile {
                             center: position.tidy(),
                             normal: normal.tidy(),
@@ -850,6 +853,9 @@ pub fn import_bytes(
                 dimming: 1.0,
                 color: color_of(rgb),
                 power_w: None,
+                uv_uw_per_lm: None,
+                cri_ra: None,
+                cri_r9: None,
                 light: light_file,
             });
         }
@@ -945,6 +951,9 @@ pub fn import_bytes(
                         dimming: 1.0,
                         color: color_of(e.map(|v| v as f32)),
                         power_w: None,
+                        uv_uw_per_lm: None,
+                        cri_ra: None,
+                        cri_r9: None,
                         light: LightFile::Area(AreaFile {
                             shape: AreaShape::Polygon {
                                 vertices: vec![a.tidy(), b.tidy(), c.tidy()],
@@ -1007,6 +1016,7 @@ pub fn import_bytes(
     let document = SceneFile {
         name: name.clone(),
         description: Some(format!("Imported from {}", path.display())),
+        site: None,
         room: None,
         artwork,
         fixtures: kept,
@@ -1042,8 +1052,12 @@ fn artwork_file(center: DVec3, normal: DVec3, up: DVec3, w: f64, h: f64) -> Artw
         height_m: h,
         rti: None,
         capture: CaptureFile::default(),
+        // A glTF file says nothing of the work's materials: medium (50 lx) until the user
+        // files it (oil and tempera are low, silk and fugitive dyes high).
         conservation: Conservation::Medium,
         display_hours_per_year: 2500.0,
+        uv_limit_uw_per_lm: None,
+        cri_floor_ra: None,
     }
 }
 

@@ -13,8 +13,11 @@
 use glam::DVec3;
 use serde::Serialize;
 
+use rayon::prelude::*;
+
 use super::document::Conservation;
-use super::model::{conservation_limits, Fixture, Light, Scene, Skylight};
+use super::exposure::{self, DaylightCount};
+use super::model::{conservation_limits, Artwork, Fixture, Light, Scene, Skylight};
 use super::photometry::{
     disc_fraction, polygon_integral, polygon_irradiance, SkyShape, SUN_ANGULAR_RADIUS_RAD,
 };
@@ -77,7 +80,9 @@ fn unit_illuminance(f: &Fixture, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
     }
 }
 
-fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
+/// Illuminance at `p` (normal `n`) from skylight `s`: its sky and its sun, through the
+/// glazing.
+pub(crate) fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
     if s.normal.dot(p - s.polygon[0]) <= 0.0 {
         return 0.0; // outside the room
     }
@@ -86,23 +91,38 @@ fn skylight_illuminance(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f
         return s.transmittance * s.horizontal_lux() / std::f64::consts::PI
             * polygon_irradiance(p, n, &s.polygon);
     }
+    skylight_sky(s, p, n, sky_order) + skylight_sun(s, p, n)
+}
+
+/// The sky's part of a clear-glazed skylight's illuminance at `p`, through the glazing.
+pub(crate) fn skylight_sky(s: &Skylight, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
+    if s.normal.dot(p - s.polygon[0]) <= 0.0 || s.zenith_nits == 0.0 {
+        return 0.0;
+    }
     let sky = match s.sky {
         SkyShape::Uniform => polygon_irradiance(p, n, &s.polygon),
         shape => {
             polygon_integral(p, n, &s.polygon, sky_order, |omega| shape.relative_luminance(omega))
         }
     };
-    // The sun's disc, the part of it seen through the opening.
-    let sun = s.sun.map_or(0.0, |(dir, e)| {
+    s.transmittance * s.zenith_nits * sky
+}
+
+/// The sun's part of a clear-glazed skylight's illuminance at `p`: the part of its disc
+/// seen through the opening, through the glazing.
+pub(crate) fn skylight_sun(s: &Skylight, p: DVec3, n: DVec3) -> f64 {
+    if s.normal.dot(p - s.polygon[0]) <= 0.0 {
+        return 0.0;
+    }
+    s.sun.map_or(0.0, |(dir, e)| {
         let cos = n.dot(dir);
         if cos <= 0.0 || dir.y <= 0.0 {
             return 0.0;
         }
         let seen =
             disc_fraction(dir, SUN_ANGULAR_RADIUS_RAD, |d| ray_hits_rectangle(p, d, &s.polygon));
-        e * cos * seen
-    });
-    s.transmittance * (s.zenith_nits * sky + sun)
+        s.transmittance * e * cos * seen
+    })
 }
 
 /// Whether the ray `p + t·dir`, t > 0, passes through the rectangle `r` (corners in order).
@@ -134,10 +154,56 @@ pub struct FixtureLux {
     pub center_lux: f64,
     /// This fixture's share of the grid, same layout as [`LuxReport::grid_lux`].
     pub grid_lux: Vec<f64>,
+    /// Whether it gives light in this state (on, dimmed above zero).
+    pub lit: bool,
+    /// Daylight (a skylight or a distant light): no power, the reference colour rendering.
+    pub daylight: bool,
+    /// Its illuminance at the brightest point ([`LuxReport::max_at`]), lux; the fixtures'
+    /// values sum to `max_lux`.
+    pub max_point_lux: f64,
+    /// Its UV content, µW per lumen, where known.
+    pub uv_uw_per_lm: Option<f64>,
+    /// Its colour rendering index Ra, where known.
+    pub cri_ra: Option<f64>,
+    /// Its R9 (saturated red), where known.
+    pub cri_r9: Option<f64>,
+}
+
+/// A point of the artwork: where an extreme lies.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ArtworkPoint {
+    /// Metres right of the artwork's centre (along its image x).
+    pub right_m: f64,
+    /// Metres up from the artwork's centre.
+    pub up_m: f64,
+    /// The point in the world, metres.
+    pub world_m: [f64; 3],
+}
+
+/// The annual exposure of the brightest point and how it was computed.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnnualExposure {
+    /// Illuminance × hours a year at the brightest point, lx·h: electric plus daylight
+    /// (the same figure as [`LuxReport::annual_lux_hours`]).
+    pub lux_hours: f64,
+    /// The electric fixtures' part: their illuminance at the brightest point × the
+    /// display hours, lx·h.
+    pub electric_lux_hours: f64,
+    /// Daylight's part, lx·h: summed over the year's display hours at the site, or its
+    /// design level × the display hours where the scene has no site (`daylight` says).
+    pub daylight_lux_hours: f64,
+    /// Hours on display a year.
+    pub display_hours_per_year: f64,
+    /// How daylight was counted: `"none"` (no daylight lit), `"year"` (the sun's
+    /// positions over the year at the site), `"design_level"` (no site).
+    pub daylight: &'static str,
+    /// The method in words, as boards and `vitrine lux` print it.
+    pub method: String,
 }
 
 /// What `vitrine lux` reports: the direct illuminance on the artwork (no bounce) from
-/// every fixture, on a grid, against the artwork's conservation limits.
+/// every fixture, on a grid, its true extremes, the annual exposure, UV and colour
+/// rendering against the artwork's conservation limits, and the scene's warnings.
 #[derive(Debug, Clone, Serialize)]
 pub struct LuxReport {
     /// The scene's name.
@@ -154,30 +220,57 @@ pub struct LuxReport {
     /// Grid over the artwork at cell centres, lux, rows from the top, left to right:
     /// `grid_rows × grid_cols` values.
     pub grid_lux: Vec<f64>,
-    /// Lowest illuminance over the grid and the centre, lux.
+    /// The lowest illuminance anywhere on the artwork, lux: found on a fine search grid
+    /// (edges and corners included) and refined, so it does not depend on `grid_cols` ×
+    /// `grid_rows`.
     pub min_lux: f64,
-    /// Highest illuminance over the grid and the centre, lux: what the limits are
-    /// checked against.
+    /// Where `min_lux` lies.
+    pub min_at: ArtworkPoint,
+    /// The highest illuminance anywhere on the artwork, lux: the search grid's maxima and
+    /// every fixture's beam axis and nearest point on the artwork, each refined; what the
+    /// limits are checked against.
     pub max_lux: f64,
-    /// Mean of the grid's values, lux.
+    /// Where `max_lux` lies.
+    pub max_at: ArtworkPoint,
+    /// The mean illuminance over the artwork, lux: the area mean over the uniformity
+    /// grid ([`Self::uniformity_grid`]).
     pub mean_lux: f64,
-    /// E_min / E_avg.
+    /// Columns × rows of nodes (edges included) of the grid the mean and the search for
+    /// the extremes use: about 2 400 nodes spaced alike on both sides.
+    pub uniformity_grid: [usize; 2],
+    /// E_min / E_avg (true minimum over the mean).
     pub uniformity_min_mean: f64,
-    /// E_min / E_max.
+    /// E_min / E_max (true extremes).
     pub uniformity_min_max: f64,
     /// Each fixture's share, in scene order; they sum to `center_lux` and `grid_lux`.
     pub per_fixture: Vec<FixtureLux>,
-    /// The artwork's CIE 157 responsivity category.
+    /// The artwork's CIE 157:2004 responsivity category.
     pub conservation: Conservation,
     /// The category's illuminance limit, lux (50 for high and medium, 200 for low); `None`
     /// for irresponsive works.
     pub limit_lux: Option<f64>,
-    /// Annual exposure of the brightest point: max_lux × display hours.
+    /// Annual exposure of the brightest point, lx·h ([`Self::annual`] says how).
     pub annual_lux_hours: f64,
     /// The category's annual exposure limit, lx·h per year (15 000 high, 150 000 medium,
     /// 600 000 low); `None` for irresponsive works.
     pub annual_limit_lux_hours: Option<f64>,
-    /// Both the lux limit and the annual limit hold (true where there is no limit).
+    /// The annual exposure's parts and method.
+    pub annual: AnnualExposure,
+    /// The most UV a lit fixture may carry, µW/lm (the artwork's, 75 by default).
+    pub uv_limit_uw_per_lm: f64,
+    /// The least Ra a lit electric fixture should have (the artwork's, 90 by default).
+    pub cri_floor_ra: f64,
+    /// No lit fixture's stated UV is above the limit.
+    pub uv_passes: bool,
+    /// No lit electric fixture's stated Ra is below the floor.
+    pub cri_passes: bool,
+    /// UV and colour rendering findings, one line each naming the fixture.
+    pub flags: Vec<String>,
+    /// Mistakes the scene seems to hold (a fixture outside the room, an artwork off its
+    /// wall), one line each; see [`crate::scene::model::Scene::warnings`].
+    pub warnings: Vec<String>,
+    /// The lux limit, the annual limit and the UV limit all hold (true where there is no
+    /// limit).
     pub passes: bool,
 }
 
@@ -242,18 +335,200 @@ pub fn illuminance(scene: &Scene, p: DVec3) -> f64 {
 /// and every board's figures).
 pub const DEFAULT_GRID: (usize, usize) = (5, 3);
 
+/// About how many nodes the search grid over the artwork has: the mean, and the search
+/// for the extremes, start on it.
+const SEARCH_NODES: f64 = 2400.0;
+
+/// Columns × rows of nodes (edges and corners included) of the search grid over an
+/// artwork of `width_m` × `height_m`: about [`SEARCH_NODES`], spaced alike on both sides.
+pub fn search_grid(width_m: f64, height_m: f64) -> (usize, usize) {
+    let aspect = (width_m / height_m).clamp(1e-3, 1e3);
+    let n = |v: f64| (v.sqrt().round() as usize).clamp(9, 401);
+    (n(SEARCH_NODES * aspect), n(SEARCH_NODES / aspect))
+}
+
+/// (s, t) of node (`i`, `j`) of a `cols × rows` search grid, rows from the top.
+fn node(cols: usize, rows: usize, i: usize, j: usize) -> (f64, f64) {
+    (i as f64 / (cols - 1) as f64 - 0.5, 0.5 - j as f64 / (rows - 1) as f64)
+}
+
+/// The lit fixtures' total illuminance over the artwork, point by point.
+struct Field<'a> {
+    artwork: &'a Artwork,
+    lit: Vec<(&'a Fixture, f64)>,
+}
+
+impl Field<'_> {
+    fn at(&self, s: f64, t: f64) -> f64 {
+        let p = self.artwork.point(s, t);
+        self.lit
+            .iter()
+            .map(|(f, o)| o * unit_illuminance(f, p, self.artwork.normal, SKY_ORDER))
+            .sum()
+    }
+
+    /// Climb from `start` (s, t, E) toward larger `sign · E` by compass search in eight
+    /// directions, inside the artwork, from steps of (`hs`, `ht`) down to 1/1024 of them.
+    fn climb(&self, start: (f64, f64, f64), sign: f64, hs: f64, ht: f64) -> (f64, f64, f64) {
+        const DIRS: [(f64, f64); 8] =
+            [(1., 0.), (-1., 0.), (0., 1.), (0., -1.), (1., 1.), (1., -1.), (-1., 1.), (-1., -1.)];
+        let (mut best, mut k, mut evals) = (start, 1.0, 0);
+        while k > 1.0 / 1024.0 && evals < 4000 {
+            let mut next = best;
+            for (ds, dt) in DIRS {
+                let s = (best.0 + ds * k * hs).clamp(-0.5, 0.5);
+                let t = (best.1 + dt * k * ht).clamp(-0.5, 0.5);
+                if (s, t) == (best.0, best.1) {
+                    continue;
+                }
+                let v = self.at(s, t);
+                evals += 1;
+                if sign * (v - next.2) > 0.0 {
+                    next = (s, t, v);
+                }
+            }
+            if next == best {
+                k *= 0.5;
+            } else {
+                best = next;
+            }
+        }
+        best
+    }
+}
+
+/// (s, t) of the artwork point nearest to world point `q` in the artwork's plane.
+fn artwork_st(a: &Artwork, q: DVec3) -> (f64, f64) {
+    let d = q - a.center;
+    ((d.dot(a.right) / a.width_m).clamp(-0.5, 0.5), (d.dot(a.up) / a.height_m).clamp(-0.5, 0.5))
+}
+
+/// Where each lit fixture's own peak on the artwork may be: a track light's beam axis
+/// on the artwork's plane and the point nearest to it (its 1/d² peak), an area light's
+/// nearest point, each clamped into the artwork.
+fn fixture_seeds(a: &Artwork, lit: &[(&Fixture, f64)]) -> Vec<(f64, f64)> {
+    let mut seeds = Vec::new();
+    for (f, _) in lit {
+        let origin = match &f.light {
+            Light::Track { position, aim, .. } => {
+                let along = aim.dot(a.normal);
+                if along < 0.0 {
+                    let t = (a.center - *position).dot(a.normal) / along;
+                    seeds.push(artwork_st(a, *position + *aim * t));
+                }
+                *position
+            }
+            Light::Area { polygon, .. } => {
+                polygon.iter().copied().sum::<DVec3>() / polygon.len().max(1) as f64
+            }
+            Light::Skylight(s) => {
+                s.polygon.iter().copied().sum::<DVec3>() / s.polygon.len().max(1) as f64
+            }
+            Light::Distant { .. } => continue,
+        };
+        seeds.push(artwork_st(a, origin));
+    }
+    seeds
+}
+
+/// Nodes of a `cols × rows` grid of `values` no neighbour of which is above (`sign` 1)
+/// or below (`sign` −1) it, as (s, t, value), the most extreme first.
+fn grid_extremes(values: &[f64], cols: usize, rows: usize, sign: f64) -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::new();
+    for j in 0..rows {
+        for i in 0..cols {
+            let v = values[j * cols + i];
+            let mut extreme = true;
+            for (dj, di) in
+                [(-1i64, -1i64), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+            {
+                let (jj, ii) = (j as i64 + dj, i as i64 + di);
+                if jj < 0 || ii < 0 || jj >= rows as i64 || ii >= cols as i64 {
+                    continue;
+                }
+                if sign * (values[jj as usize * cols + ii as usize] - v) > 0.0 {
+                    extreme = false;
+                    break;
+                }
+            }
+            if extreme {
+                let (s, t) = node(cols, rows, i, j);
+                out.push((s, t, v));
+            }
+        }
+    }
+    out.sort_by(|a, b| (sign * b.2).total_cmp(&(sign * a.2)));
+    out
+}
+
+/// How many seeds of each kind the search refines at most.
+const MAX_CLIMBS: usize = 6;
+
+/// The true extremes of `field` over the artwork, from the search grid's `values` and
+/// `candidates` (points already evaluated: the centre and the lux grid): the most
+/// extreme of the grid's local extremes, the fixtures' `seeds` and the candidates, each
+/// seed within 30 % of the best refined by [`Field::climb`]. `sign` 1 gives the maximum.
+#[allow(clippy::too_many_arguments)]
+fn extreme(
+    field: &Field,
+    values: &[f64],
+    (cols, rows): (usize, usize),
+    seeds: &[(f64, f64)],
+    candidates: &[(f64, f64, f64)],
+    sign: f64,
+) -> (f64, f64, f64) {
+    let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
+    let mut starts = grid_extremes(values, cols, rows, sign);
+    starts.truncate(MAX_CLIMBS);
+    if sign > 0.0 {
+        starts.extend(seeds.iter().map(|&(s, t)| (s, t, field.at(s, t))));
+    }
+    starts.sort_by(|a, b| (sign * b.2).total_cmp(&(sign * a.2)));
+    let mut best = candidates
+        .iter()
+        .chain(starts.first())
+        .copied()
+        .fold(None, |b: Option<(f64, f64, f64)>, c| match b {
+            Some(b) if sign * (b.2 - c.2) >= 0.0 => Some(b),
+            _ => Some(c),
+        })
+        .unwrap_or((0.0, 0.0, field.at(0.0, 0.0)));
+    let mut climbed: Vec<(f64, f64)> = Vec::new();
+    for start in starts.into_iter().take(2 * MAX_CLIMBS) {
+        // A minimum of zero cannot go lower; a seed far off the best will not pass it.
+        let promising = if sign > 0.0 {
+            start.2 >= 0.7 * best.2
+        } else {
+            start.2 > 0.0 && start.2 <= 1.3 * best.2
+        };
+        if !promising && !(sign < 0.0 && best.2 > 0.0 && start.2 <= best.2) {
+            continue;
+        }
+        if climbed.iter().any(|&(s, t)| (s - start.0).abs() < hs && (t - start.1).abs() < ht) {
+            continue;
+        }
+        let top = field.climb(start, sign, hs, ht);
+        climbed.push((top.0, top.1));
+        if sign * (top.2 - best.2) > 0.0 {
+            best = top;
+        }
+    }
+    best
+}
+
 /// The lux figures of `scene` (with `preset` applied, named in the report) on a grid of
-/// `cols × rows` points over its artwork: centre, minimum, maximum, mean, uniformity and
-/// the CIE 157 verdict.
+/// `cols × rows` points over its artwork: centre, true minimum and maximum, mean,
+/// uniformity, the annual exposure, UV and colour rendering and the CIE 157 verdict.
 pub fn lux_report(scene: &Scene, preset: Option<&str>, cols: usize, rows: usize) -> LuxReport {
     lux_report_with(scene, preset, cols, rows, &mut RasterCache::default())
 }
 
 /// [`lux_report`] through `cache`: each fixture's illuminance at unit output on the
-/// centre and the grid is kept there under its light and the artwork's placement, so
-/// that dimming or switching a fixture only rescales it and a move recomputes the moved
-/// fixture alone (the app's lighting thread keeps one cache for this and the maps). The
-/// figures are the same either way, to the bit.
+/// centre, its lux grid and the search grid (and a skylight's year at the brightest
+/// point) is kept there under its light and the artwork's placement, so that dimming or
+/// switching a fixture only rescales it and a move recomputes the moved fixture alone
+/// (the app's lighting thread keeps one cache for this and the maps). The figures are the
+/// same either way, to the bit.
 pub fn lux_report_with(
     scene: &Scene,
     preset: Option<&str>,
@@ -263,44 +538,113 @@ pub fn lux_report_with(
 ) -> LuxReport {
     let a = &scene.artwork;
     let (cols, rows) = (cols.max(1), rows.max(1));
+    let cell = |r: usize, c: usize| {
+        ((c as f64 + 0.5) / cols as f64 - 0.5, 0.5 - (r as f64 + 0.5) / rows as f64)
+    };
     let points: Vec<DVec3> = (0..rows)
-        .flat_map(|r| {
-            let t = 0.5 - (r as f64 + 0.5) / rows as f64;
-            (0..cols).map(move |c| ((c as f64 + 0.5) / cols as f64 - 0.5, t))
+        .flat_map(|r| (0..cols).map(move |c| (r, c)))
+        .map(|(r, c)| {
+            let (s, t) = cell(r, c);
+            a.point(s, t)
         })
-        .map(|(s, t)| a.point(s, t))
+        .collect();
+    let search = search_grid(a.width_m, a.height_m);
+    let nodes: Vec<DVec3> = (0..search.1)
+        .flat_map(|j| (0..search.0).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (s, t) = node(search.0, search.1, i, j);
+            a.point(s, t)
+        })
         .collect();
     // The artwork's placement: its points are affine in (s, t).
     let placement = [a.point(0.0, 0.0), a.point(1.0, 0.0), a.point(0.0, 1.0), a.normal];
-    let per_fixture: Vec<FixtureLux> = scene
-        .fixtures
-        .iter()
-        .map(|f| {
-            let out = f.output();
-            let (center_lux, grid_lux) = if out == 0.0 {
-                (0.0, vec![0.0; points.len()])
-            } else {
-                let unit = cache.lux(&LightKey::of(f), &placement, (cols, rows), || {
-                    std::iter::once(a.center)
-                        .chain(points.iter().copied())
-                        .map(|p| unit_illuminance(f, p, a.normal, SKY_ORDER))
-                        .collect()
+    let mut search_values = vec![0.0; nodes.len()];
+    let mut per_fixture: Vec<FixtureLux> = Vec::with_capacity(scene.fixtures.len());
+    for f in &scene.fixtures {
+        let out = f.output();
+        let key = LightKey::of(f);
+        let (center_lux, grid_lux) = if out == 0.0 {
+            (0.0, vec![0.0; points.len()])
+        } else {
+            let unit = cache.lux(&key, &placement, &[0, cols as u64, rows as u64], || {
+                std::iter::once(a.center)
+                    .chain(points.iter().copied())
+                    .map(|p| unit_illuminance(f, p, a.normal, SKY_ORDER))
+                    .collect()
+            });
+            let on_nodes =
+                cache.lux(&key, &placement, &[1, search.0 as u64, search.1 as u64], || {
+                    nodes.par_iter().map(|&p| unit_illuminance(f, p, a.normal, SKY_ORDER)).collect()
                 });
-                (out * unit[0], unit[1..].iter().map(|u| out * u).collect())
-            };
-            FixtureLux { id: f.id.clone(), name: f.name.clone(), center_lux, grid_lux }
-        })
-        .collect();
+            for (v, u) in search_values.iter_mut().zip(on_nodes.iter()) {
+                *v += out * u;
+            }
+            (out * unit[0], unit[1..].iter().map(|u| out * u).collect())
+        };
+        per_fixture.push(FixtureLux {
+            id: f.id.clone(),
+            name: f.name.clone(),
+            center_lux,
+            grid_lux,
+            lit: out > 0.0,
+            daylight: f.light.is_daylight(),
+            max_point_lux: 0.0,
+            uv_uw_per_lm: f.quality.uv_uw_per_lm,
+            cri_ra: f.quality.cri_ra,
+            cri_r9: f.quality.cri_r9,
+        });
+    }
     let grid: Vec<f64> =
         (0..points.len()).map(|i| per_fixture.iter().map(|f| f.grid_lux[i]).sum()).collect();
     let center_lux: f64 = per_fixture.iter().map(|f| f.center_lux).sum();
-    let min = grid.iter().copied().fold(f64::INFINITY, f64::min).min(center_lux);
-    let max = grid.iter().copied().fold(0.0, f64::max).max(center_lux);
-    let mean = grid.iter().sum::<f64>() / grid.len() as f64;
+
+    // The true extremes: every value already computed is a candidate, the search grid's
+    // local extremes and the fixtures' own peaks are refined.
+    let field = Field {
+        artwork: a,
+        lit: scene.fixtures.iter().map(|f| (f, f.output())).filter(|l| l.1 > 0.0).collect(),
+    };
+    let candidates: Vec<(f64, f64, f64)> = std::iter::once((0.0, 0.0, center_lux))
+        .chain((0..rows).flat_map(|r| (0..cols).map(move |c| (r, c))).map(|(r, c)| {
+            let (s, t) = cell(r, c);
+            (s, t, grid[r * cols + c])
+        }))
+        .collect();
+    let seeds = fixture_seeds(a, &field.lit);
+    let (max_s, max_t, max) = extreme(&field, &search_values, search, &seeds, &candidates, 1.0);
+    let (min_s, min_t, min) = extreme(&field, &search_values, search, &[], &candidates, -1.0);
+    let at = |s: f64, t: f64| ArtworkPoint {
+        right_m: s * a.width_m,
+        up_m: t * a.height_m,
+        world_m: a.point(s, t).to_array(),
+    };
+    let p_max = a.point(max_s, max_t);
+    for (fx, f) in per_fixture.iter_mut().zip(&scene.fixtures) {
+        let out = f.output();
+        if out > 0.0 {
+            fx.max_point_lux = out * unit_illuminance(f, p_max, a.normal, SKY_ORDER);
+        }
+    }
+
+    // The area mean over the search grid (trapezoid weights: edges half, corners a
+    // quarter).
+    let weight = |k: usize, n: usize| if k == 0 || k + 1 == n { 0.5 } else { 1.0 };
+    let (mut sum, mut wsum) = (0.0, 0.0);
+    for j in 0..search.1 {
+        for i in 0..search.0 {
+            let w = weight(i, search.0) * weight(j, search.1);
+            sum += w * search_values[j * search.0 + i];
+            wsum += w;
+        }
+    }
+    let mean = sum / wsum;
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+
+    let annual = annual_exposure(scene, &per_fixture, p_max, &placement, cache);
+    let (uv_passes, cri_passes, flags) = quality_checks(scene);
     let limits = conservation_limits(a.conservation);
-    let annual = max * a.display_hours_per_year;
-    let passes = limits.is_none_or(|(lux, hours)| max <= lux && annual <= hours);
+    let passes =
+        uv_passes && limits.is_none_or(|(lux, hours)| max <= lux && annual.lux_hours <= hours);
     LuxReport {
         scene: scene.name.clone(),
         preset: preset.map(str::to_string),
@@ -309,16 +653,134 @@ pub fn lux_report_with(
         grid_rows: rows,
         grid_lux: grid,
         min_lux: min,
+        min_at: at(min_s, min_t),
         max_lux: max,
+        max_at: at(max_s, max_t),
         mean_lux: mean,
+        uniformity_grid: [search.0, search.1],
         uniformity_min_mean: ratio(min, mean),
         uniformity_min_max: ratio(min, max),
         per_fixture,
         conservation: a.conservation,
         limit_lux: limits.map(|l| l.0),
-        annual_lux_hours: annual,
+        annual_lux_hours: annual.lux_hours,
         annual_limit_lux_hours: limits.map(|l| l.1),
+        annual,
+        uv_limit_uw_per_lm: a.uv_limit_uw_per_lm,
+        cri_floor_ra: a.cri_floor_ra,
+        uv_passes,
+        cri_passes,
+        flags,
+        warnings: scene.warnings.clone(),
         passes,
+    }
+}
+
+/// The annual exposure at the brightest point `p_max`, the fixtures' shares there given
+/// by `per_fixture`: electric light × display hours, daylight over the year at the site
+/// ([`crate::scene::exposure`]) or at its design level where there is no site.
+fn annual_exposure(
+    scene: &Scene,
+    per_fixture: &[FixtureLux],
+    p_max: DVec3,
+    placement: &[DVec3],
+    cache: &mut RasterCache,
+) -> AnnualExposure {
+    let a = &scene.artwork;
+    let hours = a.display_hours_per_year;
+    let (mut electric, mut daylight, mut any_daylight) = (0.0, 0.0, false);
+    for (f, fx) in scene.fixtures.iter().zip(per_fixture) {
+        let out = f.output();
+        if out == 0.0 {
+            continue;
+        }
+        if !f.light.is_daylight() {
+            electric += fx.max_point_lux * hours;
+            continue;
+        }
+        any_daylight = true;
+        daylight += match (&f.light, &scene.site) {
+            (Light::Skylight(sky), Some(site)) => {
+                let at: Vec<DVec3> = placement.iter().copied().chain([p_max, site.north]).collect();
+                let what =
+                    [2, hours.to_bits(), site.latitude_deg.to_bits(), site.longitude_deg.to_bits()];
+                let year = cache.lux(&LightKey::of(f), &at, &what, || {
+                    vec![exposure::skylight_year_lux_hours(sky, p_max, a.normal, site, hours)]
+                });
+                out * year[0]
+            }
+            _ => fx.max_point_lux * hours,
+        };
+    }
+    let count = match (&scene.site, any_daylight) {
+        (_, false) => DaylightCount::None,
+        (Some(site), true) => DaylightCount::Year(*site),
+        (None, true) => DaylightCount::DesignLevel,
+    };
+    AnnualExposure {
+        lux_hours: electric + daylight,
+        electric_lux_hours: electric,
+        daylight_lux_hours: daylight,
+        display_hours_per_year: hours,
+        daylight: match count {
+            DaylightCount::None => "none",
+            DaylightCount::Year(_) => "year",
+            DaylightCount::DesignLevel => "design_level",
+        },
+        method: count.describe(hours),
+    }
+}
+
+/// The UV and colour rendering checks of the lit fixtures against the artwork's limit and
+/// floor: (UV passes, CRI passes, one line per finding).
+fn quality_checks(scene: &Scene) -> (bool, bool, Vec<String>) {
+    let a = &scene.artwork;
+    let (mut uv_ok, mut cri_ok, mut flags) = (true, true, Vec::new());
+    for f in scene.fixtures.iter().filter(|f| f.output() > 0.0) {
+        match f.quality.uv_uw_per_lm {
+            Some(uv) if uv > a.uv_limit_uw_per_lm => {
+                uv_ok = false;
+                flags.push(format!(
+                    "{}: UV {} µW/lm, above the {} µW/lm limit: filter it or choose a source \
+                     without UV",
+                    f.id,
+                    figure(uv),
+                    figure(a.uv_limit_uw_per_lm)
+                ));
+            }
+            None if f.light.is_daylight() => flags.push(format!(
+                "{}: UV not stated; daylight through glazing without a UV filter carries \
+                 hundreds of µW/lm: state the glazing's figure (uv_uw_per_lm)",
+                f.id
+            )),
+            _ => {}
+        }
+        if f.light.is_daylight() {
+            continue; // daylight is the reference colour rendering
+        }
+        if let Some(ra) = f.quality.cri_ra.filter(|&ra| ra < a.cri_floor_ra) {
+            cri_ok = false;
+            flags.push(format!(
+                "{}: colour rendering Ra {}, below the floor of {}: colours on the work will \
+                 look off",
+                f.id,
+                figure(ra),
+                figure(a.cri_floor_ra)
+            ));
+        }
+    }
+    (uv_ok, cri_ok, flags)
+}
+
+/// A figure at the precision it is read at: whole above 100, one decimal below, no
+/// signed zero.
+pub fn figure(v: f64) -> String {
+    let s = if v.abs() >= 100.0 { format!("{v:.0}") } else { format!("{v:.1}") };
+    let s = s.strip_suffix(".0").map(str::to_string).unwrap_or(s);
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0".to_string()
+    } else {
+        s
     }
 }
 
@@ -326,15 +788,29 @@ impl std::fmt::Display for LuxReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{}{}",
+            "{}{} — direct illuminance on the artwork (no bounce)",
             self.scene,
-            self.preset.as_ref().map_or(String::new(), |p| format!(" — preset {p}"))
+            self.preset.as_ref().map_or(String::new(), |p| format!(", preset {p}"))
         )?;
         writeln!(f, "centre      {:.1} lx", self.center_lux)?;
         for fx in &self.per_fixture {
-            writeln!(f, "  {:<24} {:>9.1} lx", fx.id, fx.center_lux)?;
+            let mut notes = Vec::new();
+            notes.push(match fx.uv_uw_per_lm {
+                Some(uv) => format!("UV {} µW/lm", figure(uv)),
+                None => "UV not stated".to_string(),
+            });
+            notes.push(match (fx.cri_ra, fx.cri_r9) {
+                (Some(ra), Some(r9)) => format!("Ra {} R9 {}", figure(ra), figure(r9)),
+                (Some(ra), None) => format!("Ra {}", figure(ra)),
+                _ => "Ra not stated".to_string(),
+            });
+            writeln!(f, "  {:<24} {:>9.1} lx   {}", fx.id, fx.center_lux, notes.join(", "))?;
         }
-        writeln!(f, "grid {}x{} (rows from the top):", self.grid_cols, self.grid_rows)?;
+        writeln!(
+            f,
+            "grid {} × {} at cell centres, lx (rows from the top):",
+            self.grid_cols, self.grid_rows
+        )?;
         for r in self.grid_lux.chunks(self.grid_cols) {
             writeln!(
                 f,
@@ -342,26 +818,69 @@ impl std::fmt::Display for LuxReport {
                 r.iter().map(|v| format!("{v:8.1}")).collect::<Vec<_>>().join(" ")
             )?;
         }
+        let place = |p: &ArtworkPoint| {
+            format!("{:+.3} m right, {:+.3} m up of the centre", p.right_m, p.up_m)
+        };
+        writeln!(f, "max  {:.1} lx at {}", self.max_lux, place(&self.max_at))?;
+        writeln!(f, "min  {:.1} lx at {}", self.min_lux, place(&self.min_at))?;
         writeln!(
             f,
-            "min / mean / max  {:.1} / {:.1} / {:.1} lx",
-            self.min_lux, self.mean_lux, self.max_lux
+            "mean {:.1} lx over a {} × {} grid (edges included); uniformity Emin/Eavg {:.3}, \
+             Emin/Emax {:.3}",
+            self.mean_lux,
+            self.uniformity_grid[0],
+            self.uniformity_grid[1],
+            self.uniformity_min_mean,
+            self.uniformity_min_max
         )?;
         writeln!(
             f,
-            "uniformity  Emin/Eavg {:.3}, Emin/Emax {:.3}",
-            self.uniformity_min_mean, self.uniformity_min_max
+            "annual exposure {} lx·h ({})",
+            thousands(self.annual_lux_hours),
+            self.annual.method
         )?;
+        writeln!(
+            f,
+            "UV limit {} µW/lm: {}; colour rendering floor Ra {}: {}",
+            figure(self.uv_limit_uw_per_lm),
+            if self.uv_passes { "met" } else { "NOT MET" },
+            figure(self.cri_floor_ra),
+            if self.cri_passes { "met" } else { "NOT MET" }
+        )?;
+        for line in &self.flags {
+            writeln!(f, "  {line}")?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "warning: {w}")?;
+        }
         match (self.limit_lux, self.annual_limit_lux_hours) {
             (Some(l), Some(h)) => write!(
                 f,
-                "conservation {:?}: max {:.1} lx against {l} lx, {:.0} lx·h/year against {h} — {}",
-                self.conservation,
+                "CIE 157 {} responsivity: max {:.1} lx against {} lx, {} lx·h a year against \
+                 {} — {}",
+                category_words(self.conservation),
                 self.max_lux,
-                self.annual_lux_hours,
+                figure(l),
+                thousands(self.annual_lux_hours),
+                thousands(h),
                 if self.passes { "PASS" } else { "FAIL" }
             ),
-            _ => write!(f, "conservation none: {:.0} lx·h/year, no limit", self.annual_lux_hours),
+            _ => write!(
+                f,
+                "CIE 157 irresponsive: {} lx·h a year, no limit — {}",
+                thousands(self.annual_lux_hours),
+                if self.passes { "PASS" } else { "FAIL (UV)" }
+            ),
         }
+    }
+}
+
+/// The category as CIE 157 names it: "low", "medium", "high".
+pub fn category_words(c: Conservation) -> &'static str {
+    match c {
+        Conservation::High => "high",
+        Conservation::Medium => "medium",
+        Conservation::Low => "low",
+        Conservation::None => "irresponsive",
     }
 }

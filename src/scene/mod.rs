@@ -4,6 +4,7 @@
 
 pub mod document;
 pub mod edit;
+pub mod exposure;
 pub mod gltf_import;
 pub mod ies;
 pub mod lux;

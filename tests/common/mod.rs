@@ -103,6 +103,7 @@ pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
     let doc = SceneFile {
         name: "test".into(),
         description: None,
+        site: None,
         room: None,
         artwork: ArtworkFile {
             center: [0.0, 0.0, 0.0],
@@ -114,6 +115,8 @@ pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
             capture: CaptureFile::default(),
             conservation: Conservation::Medium,
             display_hours_per_year: 1000.0,
+            uv_limit_uw_per_lm: None,
+            cri_floor_ra: None,
         },
         fixtures,
         presets: vec![],
@@ -129,6 +132,9 @@ pub fn fixture(light: LightFile) -> FixtureFile {
         dimming: 1.0,
         color: None,
         power_w: None,
+        uv_uw_per_lm: None,
+        cri_ra: None,
+        cri_r9: None,
         light,
     }
 }

@@ -23,6 +23,15 @@ pub struct LibraryEntry {
     /// Electrical power, watts (an LED track spot 12 W; none for daylight openings).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub power_w: Option<f64>,
+    /// Ultraviolet content, µW per lumen, where the maker states it (museum LEDs: about 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uv_uw_per_lm: Option<f64>,
+    /// Colour rendering index Ra, where stated (museum LEDs: 95 and above).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cri_ra: Option<f64>,
+    /// Special colour rendering index R9 (saturated red), where stated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cri_r9: Option<f64>,
     /// What kind of emitter it is, with its figures.
     pub light: LibraryLight,
 }

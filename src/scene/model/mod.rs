@@ -9,6 +9,7 @@
 //! presets. Units as in the files: metres, candela, cd/m², lux; angles in radians once
 //! validated.
 
+mod checks;
 mod library;
 mod presets;
 mod validate;
@@ -27,7 +28,8 @@ pub use library::{library_path, load_library, Library, LibraryEntry, LibraryLigh
 pub use presets::{set_preset, PresetChange};
 pub use validate::{disc_polygon, sun_world_direction, MAX_COORD_M, MAX_MAGNITUDE};
 
-/// Limits of CIE 157:2004 by category: (lux, lx·h per year).
+/// Limits of CIE 157:2004 (Table 4.3) by responsivity category: (illuminance, lux; annual
+/// exposure, lx·h per year). None for irresponsive objects.
 pub fn conservation_limits(c: Conservation) -> Option<(f64, f64)> {
     match c {
         Conservation::High => Some((50.0, 15_000.0)),
@@ -117,7 +119,19 @@ pub struct Artwork {
     /// Hours on display per year, 0..8 784 (a museum open 8 h a day, 6 days a week: about
     /// 2 500).
     pub display_hours_per_year: f64,
+    /// The most UV a lit fixture may carry, µW/lm (75 unless the scene says otherwise).
+    pub uv_limit_uw_per_lm: f64,
+    /// The least colour rendering index Ra a lit electric fixture should have (90 unless
+    /// the scene says otherwise).
+    pub cri_floor_ra: f64,
 }
+
+/// The UV limit of a scene that states none, µW/lm: the long-standing museum figure
+/// (Thomson, *The Museum Environment*; CIE 157:2004 §4.3 asks for UV to be removed).
+pub const DEFAULT_UV_LIMIT_UW_PER_LM: f64 = 75.0;
+
+/// The colour rendering floor of a scene that states none, Ra.
+pub const DEFAULT_CRI_FLOOR_RA: f64 = 90.0;
 
 impl Artwork {
     /// The point at (s, t) ∈ [−½, ½]² of the artwork (s right, t up).
@@ -230,8 +244,31 @@ pub struct Fixture {
     pub color: DVec3,
     /// Electrical power at full output, watts (an LED track spot about 12 W), where known.
     pub power_w: Option<f64>,
+    /// Its UV content and colour rendering, where known.
+    pub quality: LightQuality,
     /// The emitter.
     pub light: Light,
+}
+
+/// What a fixture's spectrum means for the work: its UV content and colour rendering,
+/// each where known (the fixture's own figure, else its library type's, else its IES
+/// file's `[_UV]`, `[_CRI]`, `[_R9]` keywords).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LightQuality {
+    /// Ultraviolet content, µW per lumen.
+    pub uv_uw_per_lm: Option<f64>,
+    /// General colour rendering index Ra.
+    pub cri_ra: Option<f64>,
+    /// Special colour rendering index R9 (saturated red).
+    pub cri_r9: Option<f64>,
+}
+
+impl Light {
+    /// Daylight (skylights and distant lights): what the sun and sky give, drawing no
+    /// power, following the sun through the year.
+    pub fn is_daylight(&self) -> bool {
+        matches!(self, Light::Skylight(_) | Light::Distant { .. })
+    }
 }
 
 impl Fixture {
@@ -243,6 +280,17 @@ impl Fixture {
             0.0
         }
     }
+}
+
+/// A place on the Earth and the world's north there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Site {
+    /// Degrees north of the equator.
+    pub latitude_deg: f64,
+    /// Degrees east of Greenwich.
+    pub longitude_deg: f64,
+    /// Unit horizontal world direction of north.
+    pub north: DVec3,
 }
 
 /// A diffuse rectangle of the room (for the bounce): `corner + u·edge_u + v·edge_v` for
@@ -273,8 +321,16 @@ pub struct Scene {
     pub room: Vec<Surface>,
     /// The artwork.
     pub artwork: Artwork,
+    /// Where the building stands (the scene's `site`, else the first sun given by its
+    /// position); `None` where neither is given.
+    pub site: Option<Site>,
     /// Every fixture, in the file's order (off ones too).
     pub fixtures: Vec<Fixture>,
+    /// Mistakes the scene seems to hold though it is valid, one line each naming the
+    /// fixture and what is wrong: a fixture outside the room or behind the artwork's wall,
+    /// a spot whose field misses the artwork, an artwork off its wall, a capture whose
+    /// pixel aspect differs from width / height by more than 5 %.
+    pub warnings: Vec<String>,
     /// The document as read, for saving.
     pub document: SceneFile,
 }
@@ -322,9 +378,7 @@ impl Scene {
     /// daylight draws none), dimmed (W; dimming taken as linear in power), and whether
     /// every one of them states its power.
     pub fn power_w(&self) -> (f64, bool) {
-        let on = self.fixtures.iter().filter(|f| {
-            f.output() > 0.0 && matches!(f.light, Light::Track { .. } | Light::Area { .. })
-        });
+        let on = self.fixtures.iter().filter(|f| f.output() > 0.0 && !f.light.is_daylight());
         let all_known = on.clone().all(|f| f.power_w.is_some());
         (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
     }

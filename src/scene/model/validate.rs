@@ -11,7 +11,8 @@ use glam::DVec3;
 
 use super::library::{library_path, load_library, Library, LibraryLight};
 use super::{
-    parse_json, Artwork, Fixture, Light, Photometry, Scene, SceneError, Skylight, Surface,
+    parse_json, Artwork, Fixture, Light, LightQuality, Photometry, Scene, SceneError, Site,
+    Skylight, Surface, DEFAULT_CRI_FLOOR_RA, DEFAULT_UV_LIMIT_UW_PER_LM,
 };
 use crate::color::luminance;
 use crate::fsutil;
@@ -228,6 +229,14 @@ impl Scene {
                 8784.0,
                 true,
             )?,
+            uv_limit_uw_per_lm: a
+                .uv_limit_uw_per_lm
+                .map_or(Ok(DEFAULT_UV_LIMIT_UW_PER_LM), |v| {
+                    c.non_negative("artwork.uv_limit_uw_per_lm", v)
+                })?,
+            cri_floor_ra: a.cri_floor_ra.map_or(Ok(DEFAULT_CRI_FLOOR_RA), |v| {
+                c.range("artwork.cri_floor_ra", v, 0.0, 100.0, true)
+            })?,
         };
         let room = match &document.room {
             None => Vec::new(),
@@ -364,6 +373,7 @@ impl Scene {
             let power_w =
                 f.power_w.map(|w| c.non_negative(&format!("{p}.power_w"), w)).transpose()?;
             let light = validate_light(&c, &p, &f.light, library.as_ref())?;
+            let quality = light_quality(&c, &p, f, library.as_ref(), &light)?;
             fixtures.push(Fixture {
                 id: f.id.clone(),
                 name: f.name.clone(),
@@ -371,6 +381,7 @@ impl Scene {
                 dimming,
                 color,
                 power_w,
+                quality,
                 light,
             });
         }
@@ -407,14 +418,19 @@ impl Scene {
         {
             return Err(c.err("presets", "…", "preset names must be unique"));
         }
-        Ok(Self {
+        let site = site_of(&c, &document)?;
+        let mut scene = Self {
             path: path.to_path_buf(),
             name: document.name.clone(),
             room,
             artwork,
+            site,
             fixtures,
+            warnings: Vec::new(),
             document,
-        })
+        };
+        scene.warnings = super::checks::scene_warnings(&scene);
+        Ok(scene)
     }
 }
 
@@ -437,6 +453,49 @@ fn aim_direction(
             })
         }
     }
+}
+
+/// A fixture's UV and colour rendering: its own figures, else its library type's, else
+/// its IES file's `[_UV]`, `[_CRI]` and `[_R9]` keywords (user keywords of LM-63; a value
+/// that is not a number there counts as not stated).
+fn light_quality(
+    c: &Check,
+    p: &str,
+    f: &FixtureFile,
+    library: Option<&(PathBuf, Library)>,
+    light: &Light,
+) -> Result<LightQuality, SceneError> {
+    let entry = match (&f.light, library) {
+        (LightFile::Track(t), Some((_, lib))) => match &t.photometry {
+            PhotometryFile::Library(id) => lib.fixtures.iter().find(|e| &e.id == id),
+            _ => None,
+        },
+        _ => None,
+    };
+    let ies = match light {
+        Light::Track { photometry: Photometry::Ies(ies), .. } => Some(ies.as_ref()),
+        _ => None,
+    };
+    let keyword = |names: &[&str]| {
+        ies.and_then(|ies| {
+            ies.keywords.iter().find_map(|(k, v)| {
+                names
+                    .iter()
+                    .any(|n| k.eq_ignore_ascii_case(n))
+                    .then(|| v.split_whitespace().next()?.parse::<f64>().ok())
+                    .flatten()
+                    .filter(|v| v.is_finite())
+            })
+        })
+    };
+    let uv = f.uv_uw_per_lm.or(entry.and_then(|e| e.uv_uw_per_lm)).or(keyword(&["_UV"]));
+    let ra = f.cri_ra.or(entry.and_then(|e| e.cri_ra)).or(keyword(&["_CRI", "_RA"]));
+    let r9 = f.cri_r9.or(entry.and_then(|e| e.cri_r9)).or(keyword(&["_R9"]));
+    Ok(LightQuality {
+        uv_uw_per_lm: uv.map(|v| c.non_negative(&format!("{p}.uv_uw_per_lm"), v)).transpose()?,
+        cri_ra: ra.map(|v| c.range(&format!("{p}.cri_ra"), v, 0.0, 100.0, true)).transpose()?,
+        cri_r9: r9.map(|v| c.range(&format!("{p}.cri_r9"), v, -500.0, 100.0, true)).transpose()?,
+    })
 }
 
 fn validate_photometry(
@@ -675,20 +734,8 @@ fn sun_direction(c: &Check, path: &str, sun: &SunFile) -> Result<DVec3, SceneErr
     match (&sun.direction, &sun.position) {
         (Some(d), None) => c.unit(&format!("{path}.direction"), *d),
         (None, Some(p)) => {
-            let lat = c.range(
-                &format!("{path}.position.latitude_deg"),
-                p.latitude_deg,
-                -90.0,
-                90.0,
-                true,
-            )?;
-            let lon = c.range(
-                &format!("{path}.position.longitude_deg"),
-                p.longitude_deg,
-                -180.0,
-                180.0,
-                true,
-            )?;
+            let (lat, lon, north) =
+                place(c, &format!("{path}.position"), p.latitude_deg, p.longitude_deg, p.north)?;
             let when = humantime::parse_rfc3339(&p.datetime_utc).map_err(|e| {
                 c.err(
                     &format!("{path}.position.datetime_utc"),
@@ -700,23 +747,50 @@ fn sun_direction(c: &Check, path: &str, sun: &SunFile) -> Result<DVec3, SceneErr
                 Ok(d) => d.as_millis() as i64,
                 Err(e) => -(e.duration().as_millis() as i64),
             };
-            let north = match p.north {
-                Some(n) => {
-                    let v = c.unit(&format!("{path}.position.north"), n)?;
-                    (v - DVec3::Y * v.y).try_normalize().ok_or_else(|| {
-                        c.err(
-                            &format!("{path}.position.north"),
-                            format!("{n:?}"),
-                            "must be horizontal",
-                        )
-                    })?
-                }
-                None => DVec3::NEG_Z,
-            };
             Ok(sun_world_direction(ms, lat, lon, north))
         }
         _ => Err(c.err(path, "…", "give exactly one of direction and position")),
     }
+}
+
+/// Latitude, longitude (degrees) and the horizontal unit north of a place at `path`.
+fn place(
+    c: &Check,
+    path: &str,
+    latitude_deg: f64,
+    longitude_deg: f64,
+    north: Option<Vec3File>,
+) -> Result<(f64, f64, DVec3), SceneError> {
+    let lat = c.range(&format!("{path}.latitude_deg"), latitude_deg, -90.0, 90.0, true)?;
+    let lon = c.range(&format!("{path}.longitude_deg"), longitude_deg, -180.0, 180.0, true)?;
+    let north = match north {
+        Some(n) => {
+            let v = c.unit(&format!("{path}.north"), n)?;
+            (v - DVec3::Y * v.y).try_normalize().ok_or_else(|| {
+                c.err(&format!("{path}.north"), format!("{n:?}"), "must be horizontal")
+            })?
+        }
+        None => DVec3::NEG_Z,
+    };
+    Ok((lat, lon, north))
+}
+
+/// The scene's site: its `site`, else the place of the first sun given by position.
+fn site_of(c: &Check, doc: &SceneFile) -> Result<Option<Site>, SceneError> {
+    let site = |(latitude_deg, longitude_deg, north)| Site { latitude_deg, longitude_deg, north };
+    if let Some(s) = &doc.site {
+        return place(c, "site", s.latitude_deg, s.longitude_deg, s.north).map(|p| Some(site(p)));
+    }
+    for (i, f) in doc.fixtures.iter().enumerate() {
+        if let LightFile::Skylight(sk) = &f.light {
+            if let Some(p) = sk.sky.sun.as_ref().and_then(|s| s.position.as_ref()) {
+                let at = format!("fixtures[{i}].light.skylight.sky.sun.position");
+                return place(c, &at, p.latitude_deg, p.longitude_deg, p.north)
+                    .map(|p| Some(site(p)));
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// The unit vector toward the sun at `unix_ms` seen from (`lat`, `lon`) degrees, in a
