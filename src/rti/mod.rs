@@ -91,13 +91,13 @@ impl Rti {
 }
 
 /// The width and height in texels of the RTI at `path`, from its header alone (the
-/// first 64 KiB are read, not the coefficients): what the scene's checks compare with the
+/// first 16 KiB are read, not the coefficients): what the scene's checks compare with the
 /// artwork's size.
 pub fn dimensions(path: &Path) -> Result<(usize, usize), RtiError> {
     use std::io::Read;
     let mut head = Vec::new();
     std::fs::File::open(path)
-        .and_then(|f| f.take(64 * 1024).read_to_end(&mut head))
+        .and_then(|f| f.take(16 * 1024).read_to_end(&mut head))
         .map_err(|e| fsutil::FileError::new(path, e))?;
     header_dimensions(&head).map_err(|e| RtiError::parse(path, e))
 }

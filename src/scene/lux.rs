@@ -10,6 +10,8 @@
 //!
 //! Light from behind the artwork's plane contributes nothing.
 
+use std::sync::Arc;
+
 use glam::DVec3;
 use serde::Serialize;
 
@@ -17,7 +19,7 @@ use rayon::prelude::*;
 
 use super::document::Conservation;
 use super::exposure::{self, DaylightCount};
-use super::model::{conservation_limits, Artwork, Fixture, Light, Scene, Skylight};
+use super::model::{conservation_limits, Artwork, Fixture, Light, Photometry, Scene, Skylight};
 use super::photometry::{
     disc_fraction, polygon_integral, polygon_irradiance, SkyShape, SUN_ANGULAR_RADIUS_RAD,
 };
@@ -62,8 +64,14 @@ fn unit_illuminance(f: &Fixture, p: DVec3, n: DVec3, sky_order: usize) -> f64 {
                 return 0.0;
             }
             let theta = aim.dot(dir).clamp(-1.0, 1.0).acos();
-            let (c0, c90) = c_plane_frame(*aim);
-            let phi = dir.dot(c90).atan2(dir.dot(c0));
+            // The C-plane matters only to a table that varies around its axis.
+            let phi = match photometry {
+                Photometry::Ies(_) => {
+                    let (c0, c90) = c_plane_frame(*aim);
+                    dir.dot(c90).atan2(dir.dot(c0))
+                }
+                _ => 0.0,
+            };
             intensity_scale * photometry.intensity_cd(theta, phi) * cos_alpha / d2
         }
         Light::Area { polygon, normal, luminance_nits, two_sided } => {
@@ -355,25 +363,90 @@ fn node(cols: usize, rows: usize, i: usize, j: usize) -> (f64, f64) {
 /// The lit fixtures' total illuminance over the artwork, point by point.
 struct Field<'a> {
     artwork: &'a Artwork,
-    lit: Vec<(&'a Fixture, f64)>,
+    /// Each lit fixture, its output, its unit illuminance on the search grid's nodes and
+    /// the (s, t) where its own peak may be ([`fixture_seeds`]).
+    lit: Vec<Lit<'a>>,
+    /// Columns × rows of the search grid.
+    grid: (usize, usize),
 }
 
-impl Field<'_> {
+struct Lit<'a> {
+    fixture: &'a Fixture,
+    output: f64,
+    on_nodes: Arc<Vec<f64>>,
+    seeds: Vec<(f64, f64)>,
+}
+
+/// A fixture giving less than this share of the light around a point is left out of the
+/// climb there (the climbed point's value is then taken with every fixture).
+const NEGLIGIBLE: f64 = 1e-4;
+
+impl<'a> Field<'a> {
     fn at(&self, s: f64, t: f64) -> f64 {
         let p = self.artwork.point(s, t);
         self.lit
             .iter()
-            .map(|(f, o)| o * unit_illuminance(f, p, self.artwork.normal, SKY_ORDER))
+            .map(|l| l.output * unit_illuminance(l.fixture, p, self.artwork.normal, SKY_ORDER))
             .sum()
     }
 
+    /// The fixtures that matter around (s, t): those giving at least [`NEGLIGIBLE`] of the
+    /// largest total on the nodes within two of it, or with a peak of their own there.
+    fn near(&self, s: f64, t: f64) -> Field<'a> {
+        let (cols, rows) = self.grid;
+        let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
+        let i = ((s + 0.5) / hs).round() as i64;
+        let j = ((0.5 - t) / ht).round() as i64;
+        let window: Vec<usize> = (j - 2..=j + 2)
+            .filter(|&jj| jj >= 0 && jj < rows as i64)
+            .flat_map(|jj| {
+                (i - 2..=i + 2)
+                    .filter(|&ii| ii >= 0 && ii < cols as i64)
+                    .map(move |ii| jj as usize * cols + ii as usize)
+            })
+            .collect();
+        let total = window
+            .iter()
+            .map(|&k| self.lit.iter().map(|l| l.output * l.on_nodes[k]).sum::<f64>())
+            .fold(0.0, f64::max);
+        let lit = self
+            .lit
+            .iter()
+            .filter(|l| {
+                l.seeds
+                    .iter()
+                    .any(|&(ss, tt)| (ss - s).abs() <= 2.5 * hs && (tt - t).abs() <= 2.5 * ht)
+                    || window.iter().any(|&k| l.output * l.on_nodes[k] >= NEGLIGIBLE * total)
+            })
+            .map(|l| Lit {
+                fixture: l.fixture,
+                output: l.output,
+                on_nodes: l.on_nodes.clone(),
+                seeds: l.seeds.clone(),
+            })
+            .collect();
+        Field { artwork: self.artwork, lit, grid: self.grid }
+    }
+
     /// Climb from `start` (s, t, E) toward larger `sign · E` by compass search in eight
-    /// directions, inside the artwork, from steps of (`hs`, `ht`) down to 1/1024 of them.
-    fn climb(&self, start: (f64, f64, f64), sign: f64, hs: f64, ht: f64) -> (f64, f64, f64) {
+    /// directions, inside the artwork, from steps of (`hs`, `ht`) down to 1/64 of them
+    /// (under half a millimetre on a metre-wide work), or until a halving of the step
+    /// gains under 1e-5 of the value, with the fixtures that matter there; the
+    /// point reached is valued with every fixture.
+    fn climb(
+        &self,
+        start: (f64, f64, f64),
+        sign: f64,
+        known: &[(f64, f64, f64)],
+    ) -> Option<(f64, f64, f64)> {
         const DIRS: [(f64, f64); 8] =
             [(1., 0.), (-1., 0.), (0., 1.), (0., -1.), (1., 1.), (1., -1.), (-1., 1.), (-1., -1.)];
-        let (mut best, mut k, mut evals) = (start, 1.0, 0);
-        while k > 1.0 / 1024.0 && evals < 4000 {
+        let (cols, rows) = self.grid;
+        let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
+        let local = self.near(start.0, start.1);
+        let mut best = (start.0, start.1, local.at(start.0, start.1));
+        let (mut k, mut evals, mut at_halving) = (0.5, 0, best.2);
+        while k > 1.0 / 64.0 && evals < 4000 {
             let mut next = best;
             for (ds, dt) in DIRS {
                 let s = (best.0 + ds * k * hs).clamp(-0.5, 0.5);
@@ -381,19 +454,32 @@ impl Field<'_> {
                 if (s, t) == (best.0, best.1) {
                     continue;
                 }
-                let v = self.at(s, t);
+                let v = local.at(s, t);
                 evals += 1;
                 if sign * (v - next.2) > 0.0 {
                     next = (s, t, v);
                 }
             }
+            if next != best
+                && known
+                    .iter()
+                    .any(|p| (p.0 - next.0).abs() < hs / 2.0 && (p.1 - next.1).abs() < ht / 2.0)
+            {
+                return None; // it has joined a summit already climbed
+            }
             if next == best {
+                // Converged once a halving gains under 1e-5 of the value.
+                if k < 0.5 && sign * (best.2 - at_halving) <= 1e-5 * best.2.abs() {
+                    break;
+                }
+                at_halving = best.2;
                 k *= 0.5;
             } else {
                 best = next;
             }
         }
-        best
+        let exact = (best.0, best.1, self.at(best.0, best.1));
+        Some(if sign * (exact.2 - start.2) >= 0.0 { exact } else { start })
     }
 }
 
@@ -403,32 +489,28 @@ fn artwork_st(a: &Artwork, q: DVec3) -> (f64, f64) {
     ((d.dot(a.right) / a.width_m).clamp(-0.5, 0.5), (d.dot(a.up) / a.height_m).clamp(-0.5, 0.5))
 }
 
-/// Where each lit fixture's own peak on the artwork may be: a track light's beam axis
-/// on the artwork's plane and the point nearest to it (its 1/d² peak), an area light's
-/// nearest point, each clamped into the artwork.
-fn fixture_seeds(a: &Artwork, lit: &[(&Fixture, f64)]) -> Vec<(f64, f64)> {
-    let mut seeds = Vec::new();
-    for (f, _) in lit {
-        let origin = match &f.light {
-            Light::Track { position, aim, .. } => {
-                let along = aim.dot(a.normal);
-                if along < 0.0 {
-                    let t = (a.center - *position).dot(a.normal) / along;
-                    seeds.push(artwork_st(a, *position + *aim * t));
-                }
-                *position
+/// Where a lit fixture's own peak on the artwork may be narrower than the search grid
+/// (whose nodes are `spacing_m` apart): a track light's beam axis on the artwork's plane,
+/// clamped into the artwork, where its beam (50 %) is under four nodes across there, and
+/// for every IES table (its peak may lie off the axis). Broader light, from floods,
+/// panels and skylights, varies little between nodes: the grid's own extremes find it.
+fn fixture_seeds(a: &Artwork, f: &Fixture, spacing_m: f64) -> Vec<(f64, f64)> {
+    match &f.light {
+        Light::Track { position, aim, photometry, .. } if aim.dot(a.normal) < 0.0 => {
+            let t = (a.center - *position).dot(a.normal) / aim.dot(a.normal);
+            let narrow = match photometry {
+                Photometry::Beam(b) => t * b.beam_half_rad.tan() < 2.0 * spacing_m,
+                Photometry::Ies(_) => true,
+                Photometry::Isotropic(_) => false,
+            };
+            if narrow {
+                vec![artwork_st(a, *position + *aim * t)]
+            } else {
+                Vec::new()
             }
-            Light::Area { polygon, .. } => {
-                polygon.iter().copied().sum::<DVec3>() / polygon.len().max(1) as f64
-            }
-            Light::Skylight(s) => {
-                s.polygon.iter().copied().sum::<DVec3>() / s.polygon.len().max(1) as f64
-            }
-            Light::Distant { .. } => continue,
-        };
-        seeds.push(artwork_st(a, origin));
+        }
+        _ => Vec::new(),
     }
-    seeds
 }
 
 /// Nodes of a `cols × rows` grid of `values` no neighbour of which is above (`sign` 1)
@@ -466,25 +548,34 @@ const MAX_CLIMBS: usize = 6;
 
 /// The true extremes of `field` over the artwork, from the search grid's `values` and
 /// `candidates` (points already evaluated: the centre and the lux grid): the most
-/// extreme of the grid's local extremes, the fixtures' `seeds` and the candidates, each
-/// seed within 30 % of the best refined by [`Field::climb`]. `sign` 1 gives the maximum.
-#[allow(clippy::too_many_arguments)]
+/// extreme of the grid's local extremes and (for the maximum) the fixtures' own peaks,
+/// each start within 20 % of the best (30 % for a minimum above zero) refined by
+/// [`Field::climb`], the highest first (a climb that reaches a summit already found
+/// stops there). `sign` 1 gives the maximum.
 fn extreme(
     field: &Field,
     values: &[f64],
-    (cols, rows): (usize, usize),
-    seeds: &[(f64, f64)],
     candidates: &[(f64, f64, f64)],
     sign: f64,
 ) -> (f64, f64, f64) {
+    let (cols, rows) = field.grid;
     let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
     let mut starts = grid_extremes(values, cols, rows, sign);
     starts.truncate(MAX_CLIMBS);
     if sign > 0.0 {
-        starts.extend(seeds.iter().map(|&(s, t)| (s, t, field.at(s, t))));
+        // The beams' axes, those within a node of another once.
+        let mut seeds: Vec<(f64, f64)> = Vec::new();
+        for &(s, t) in field.lit.iter().flat_map(|l| &l.seeds) {
+            if !seeds.iter().any(|q| (q.0 - s).abs() < hs && (q.1 - t).abs() < ht) {
+                seeds.push((s, t));
+            }
+        }
+        let valued: Vec<(f64, f64, f64)> =
+            seeds.iter().map(|&(s, t)| (s, t, field.at(s, t))).collect();
+        starts.extend(valued);
     }
     starts.sort_by(|a, b| (sign * b.2).total_cmp(&(sign * a.2)));
-    let mut best = candidates
+    let best = candidates
         .iter()
         .chain(starts.first())
         .copied()
@@ -493,27 +584,28 @@ fn extreme(
             _ => Some(c),
         })
         .unwrap_or((0.0, 0.0, field.at(0.0, 0.0)));
-    let mut climbed: Vec<(f64, f64)> = Vec::new();
-    for start in starts.into_iter().take(2 * MAX_CLIMBS) {
-        // A minimum of zero cannot go lower; a seed far off the best will not pass it.
+    // A minimum of zero cannot go lower; a start far off the best will not pass it; two
+    // starts within a node of each other climb the same slope.
+    let mut chosen: Vec<(f64, f64, f64)> = Vec::new();
+    for start in starts {
         let promising = if sign > 0.0 {
-            start.2 >= 0.7 * best.2
+            start.2 >= 0.8 * best.2
         } else {
-            start.2 > 0.0 && start.2 <= 1.3 * best.2
+            best.2 > 0.0 && start.2 <= 1.3 * best.2
         };
-        if !promising && !(sign < 0.0 && best.2 > 0.0 && start.2 <= best.2) {
-            continue;
-        }
-        if climbed.iter().any(|&(s, t)| (s - start.0).abs() < hs && (t - start.1).abs() < ht) {
-            continue;
-        }
-        let top = field.climb(start, sign, hs, ht);
-        climbed.push((top.0, top.1));
-        if sign * (top.2 - best.2) > 0.0 {
-            best = top;
+        let near_one =
+            chosen.iter().any(|c| (c.0 - start.0).abs() < hs && (c.1 - start.1).abs() < ht);
+        if promising && !near_one && chosen.len() < MAX_CLIMBS {
+            chosen.push(start);
         }
     }
-    best
+    let mut summits: Vec<(f64, f64, f64)> = Vec::new();
+    for start in chosen {
+        if let Some(top) = field.climb(start, sign, &summits) {
+            summits.push(top);
+        }
+    }
+    summits.into_iter().fold(best, |b, c| if sign * (c.2 - b.2) > 0.0 { c } else { b })
 }
 
 /// The lux figures of `scene` (with `preset` applied, named in the report) on a grid of
@@ -559,6 +651,8 @@ pub fn lux_report_with(
     // The artwork's placement: its points are affine in (s, t).
     let placement = [a.point(0.0, 0.0), a.point(1.0, 0.0), a.point(0.0, 1.0), a.normal];
     let mut search_values = vec![0.0; nodes.len()];
+    let spacing_m = (a.width_m / (search.0 - 1) as f64).max(a.height_m / (search.1 - 1) as f64);
+    let mut lit = Vec::new();
     let mut per_fixture: Vec<FixtureLux> = Vec::with_capacity(scene.fixtures.len());
     for f in &scene.fixtures {
         let out = f.output();
@@ -579,6 +673,12 @@ pub fn lux_report_with(
             for (v, u) in search_values.iter_mut().zip(on_nodes.iter()) {
                 *v += out * u;
             }
+            lit.push(Lit {
+                fixture: f,
+                output: out,
+                on_nodes,
+                seeds: fixture_seeds(a, f, spacing_m),
+            });
             (out * unit[0], unit[1..].iter().map(|u| out * u).collect())
         };
         per_fixture.push(FixtureLux {
@@ -600,19 +700,15 @@ pub fn lux_report_with(
 
     // The true extremes: every value already computed is a candidate, the search grid's
     // local extremes and the fixtures' own peaks are refined.
-    let field = Field {
-        artwork: a,
-        lit: scene.fixtures.iter().map(|f| (f, f.output())).filter(|l| l.1 > 0.0).collect(),
-    };
+    let field = Field { artwork: a, lit, grid: search };
     let candidates: Vec<(f64, f64, f64)> = std::iter::once((0.0, 0.0, center_lux))
         .chain((0..rows).flat_map(|r| (0..cols).map(move |c| (r, c))).map(|(r, c)| {
             let (s, t) = cell(r, c);
             (s, t, grid[r * cols + c])
         }))
         .collect();
-    let seeds = fixture_seeds(a, &field.lit);
-    let (max_s, max_t, max) = extreme(&field, &search_values, search, &seeds, &candidates, 1.0);
-    let (min_s, min_t, min) = extreme(&field, &search_values, search, &[], &candidates, -1.0);
+    let (max_s, max_t, max) = extreme(&field, &search_values, &candidates, 1.0);
+    let (min_s, min_t, min) = extreme(&field, &search_values, &candidates, -1.0);
     let at = |s: f64, t: f64| ArtworkPoint {
         right_m: s * a.width_m,
         up_m: t * a.height_m,
