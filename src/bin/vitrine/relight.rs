@@ -266,7 +266,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
     let (w, h) = (relit.width, relit.height);
     write(&relit, out, a, exposure, capture_lux)?;
     eprintln!(
-        "wrote {} ({w}x{h}, {}, {k}x{k} grid{}{}): {:.2} on the artwork's centre against {} for the capture{}, exposure x{:.4}",
+        "wrote {} ({w}x{h}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display",
         a.output.display(),
         relit.method.name(),
         if relit.lights_per_node > 0 {
@@ -281,12 +281,21 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             String::new()
         },
         adapter.map_or(String::new(), |n| format!(", on the GPU: {n}")),
-        relit.centre_ratio * capture_lux,
-        capture_lux,
-        if capture_known { "" } else { " (unknown: set capture.illuminance_lux or --capture-lux)" },
-        relit.exposure_factor(exposure, capture_lux)
+        vitrine::scene::lux::figure(relit.centre_ratio * capture_lux),
+        vitrine::scene::lux::figure(capture_lux),
+        if capture_known { "" } else { " (assumed: set capture.illuminance_lux or --capture-lux)" },
+        sig(relit.exposure_factor(exposure, capture_lux))
     );
     Ok(())
+}
+
+/// `v` to four significant figures, no signed zero: 0.01234, 1.234, 1234.
+fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{}", v.abs());
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{v:.digits$}")
 }
 
 fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64) -> Result<()> {

@@ -72,6 +72,11 @@ pub struct EnvmapArgs {
     output: PathBuf,
 }
 
+/// "1 area", "3 areas".
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// `vitrine sample`.
 #[derive(clap::Args)]
 pub struct SampleArgs {
@@ -279,7 +284,7 @@ pub fn envmap(a: &EnvmapArgs) -> Result<()> {
     let direct = vitrine::scene::lux::illuminance(&scene, a.at.unwrap_or(scene.artwork.center));
     eprintln!(
         "wrote {} ({}x{}): {:.1} lx on the artwork plane ({:.1} lx direct by `vitrine lux`{}), \
-         {} areas, {} point sources, {} of {} texels in front",
+         {}, {}, {} of {} texels in front",
         a.output.display(),
         map.width(),
         map.height(),
@@ -290,8 +295,8 @@ pub fn envmap(a: &EnvmapArgs) -> Result<()> {
         } else {
             String::new()
         },
-        stats.areas,
-        stats.splats,
+        plural(stats.areas, "area", "areas"),
+        plural(stats.splats, "point source", "point sources"),
         stats.texels_visited,
         map.width() * map.height()
     );
