@@ -99,7 +99,7 @@ fn lux_json_gives_cie_157_limits_for_each_category() {
     }
 }
 
-/// Every bundled preset's maximum (and minimum) on the default grid within 1 % of a
+/// Every bundled preset's maximum (and minimum) on the default grid within 1 % (here 0.25 %) of a
 /// 301 × 226 grid's; the grid alone misses one by more (so this test can fail).
 #[test]
 fn bundled_presets_max_is_the_fine_grids_within_one_percent() {
@@ -117,7 +117,12 @@ fn bundled_presets_max_is_the_fine_grids_within_one_percent() {
             let r = lux_report(&s, preset.as_deref(), DEFAULT_GRID.0, DEFAULT_GRID.1);
             let (hi, lo) = grid_extremes(&s, 301, 226);
             let at = format!("{name} {preset:?}: {} against {hi}", r.max_lux);
-            assert!((r.max_lux - hi).abs() <= 0.01 * hi, "{at}");
+            eprintln!(
+                "{name} {preset:?}: max {:+.4} %, min {:+.4} % against 301 × 226",
+                100.0 * (r.max_lux / hi - 1.0),
+                100.0 * (r.min_lux / lo.max(1e-300) - 1.0)
+            );
+            assert!((r.max_lux - hi).abs() <= 0.0025 * hi, "{at}"); // the issue asks 1 %
             assert!(
                 r.min_lux <= lo * 1.0001 + 1e-9 && r.min_lux >= 0.99 * lo,
                 "{name} {preset:?} min {} against {lo}",
@@ -160,7 +165,12 @@ fn narrow_spots_between_grid_points_do_not_hide_the_peak() {
         let s = scene(json!({}), Value::Array(fixtures), json!({}));
         let r = lux_report(&s, None, DEFAULT_GRID.0, DEFAULT_GRID.1);
         let (hi, _) = grid_extremes(&s, 301, 226);
-        assert!((r.max_lux - hi).abs() <= 0.01 * hi, "case {case}: {} against {hi}", r.max_lux);
+        assert!((r.max_lux - hi).abs() <= 0.0025 * hi, "case {case}: {} against {hi}", r.max_lux);
+        eprintln!(
+            "case {case}: max {:+.4} % against 301 × 226 (the 5 × 3 grid alone: {:+.1} %)",
+            100.0 * (r.max_lux / hi - 1.0),
+            100.0 * (r.grid_lux.iter().copied().fold(r.center_lux, f64::max) / hi - 1.0)
+        );
         let grid_max = r.grid_lux.iter().copied().fold(r.center_lux, f64::max);
         if grid_max < 0.99 * hi {
             missed_by_grid += 1;
@@ -438,4 +448,45 @@ fn clear_sky_and_electric_light_add_in_the_annual_exposure() {
     );
     let sum: f64 = r.per_fixture.iter().map(|f| f.max_point_lux).sum();
     assert!((sum - r.max_lux).abs() < 1e-9 * r.max_lux);
+}
+
+/// Figures said with their units: `preset --set ID=50%` is a dimming of 0.5, and
+/// `relight` states the centre's illuminance in lux against the capture's.
+#[test]
+fn messages_and_settings_in_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.scene.json");
+    let mut doc: Value = serde_json::from_slice(
+        &std::fs::read(common::scenes_dir().join("c-skylit-room.scene.json")).unwrap(),
+    )
+    .unwrap();
+    doc["artwork"]["rti"] = json!(null);
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let p = path.to_str().unwrap();
+    let (code, _, err) = common::run_vitrine(&["preset", p, "half", "--set", "sky-overcast=50%"]);
+    assert_eq!(code, 0, "{err}");
+    let s = Scene::load(&path).unwrap();
+    let preset = s.document.presets.iter().find(|p| p.name == "half").unwrap();
+    assert_eq!(preset.fixtures["sky-overcast"].dimming, Some(0.5));
+    let (code, _, err) = common::run_vitrine(&["preset", p, "bad", "--set", "sky-overcast=half"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("0..100 %"), "{err}");
+
+    let out = dir.path().join("r.png");
+    let (code, _, err) = common::run_vitrine(&[
+        "relight",
+        common::scenes_dir().join("artworks/gilded-icon.ptm").to_str().unwrap(),
+        "--scene",
+        common::scenes_dir().join("a-small-gallery.scene.json").to_str().unwrap(),
+        "--map-height",
+        "32",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("the artwork's centre gets")
+            && err.contains(" lx, against 1 lx of the capture's light (assumed"),
+        "{err}"
+    );
 }

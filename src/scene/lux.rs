@@ -10,8 +10,6 @@
 //!
 //! Light from behind the artwork's plane contributes nothing.
 
-use std::sync::Arc;
-
 use glam::DVec3;
 use serde::Serialize;
 
@@ -363,8 +361,8 @@ fn node(cols: usize, rows: usize, i: usize, j: usize) -> (f64, f64) {
 /// The lit fixtures' total illuminance over the artwork, point by point.
 struct Field<'a> {
     artwork: &'a Artwork,
-    /// Each lit fixture, its output, its unit illuminance on the search grid's nodes and
-    /// the (s, t) where its own peak may be ([`fixture_seeds`]).
+    /// Each lit fixture, its output, its key in the cache and the (s, t) where its own
+    /// peak may be ([`fixture_seeds`]).
     lit: Vec<Lit<'a>>,
     /// Columns × rows of the search grid.
     grid: (usize, usize),
@@ -373,15 +371,15 @@ struct Field<'a> {
 struct Lit<'a> {
     fixture: &'a Fixture,
     output: f64,
-    on_nodes: Arc<Vec<f64>>,
+    key: LightKey,
     seeds: Vec<(f64, f64)>,
 }
 
-/// A fixture giving less than this share of the light around a point is left out of the
-/// climb there (the climbed point's value is then taken with every fixture).
-const NEGLIGIBLE: f64 = 1e-4;
+/// Points per side of the patch a start is refined on: a node either side of it at a
+/// quarter of the node spacing.
+const PATCH: usize = 9;
 
-impl<'a> Field<'a> {
+impl Field<'_> {
     fn at(&self, s: f64, t: f64) -> f64 {
         let p = self.artwork.point(s, t);
         self.lit
@@ -390,96 +388,74 @@ impl<'a> Field<'a> {
             .sum()
     }
 
-    /// The fixtures that matter around (s, t): those giving at least [`NEGLIGIBLE`] of the
-    /// largest total on the nodes within two of it, or with a peak of their own there.
-    fn near(&self, s: f64, t: f64) -> Field<'a> {
-        let (cols, rows) = self.grid;
-        let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
-        let i = ((s + 0.5) / hs).round() as i64;
-        let j = ((0.5 - t) / ht).round() as i64;
-        let window: Vec<usize> = (j - 2..=j + 2)
-            .filter(|&jj| jj >= 0 && jj < rows as i64)
-            .flat_map(|jj| {
-                (i - 2..=i + 2)
-                    .filter(|&ii| ii >= 0 && ii < cols as i64)
-                    .map(move |ii| jj as usize * cols + ii as usize)
-            })
-            .collect();
-        let total = window
-            .iter()
-            .map(|&k| self.lit.iter().map(|l| l.output * l.on_nodes[k]).sum::<f64>())
-            .fold(0.0, f64::max);
-        let lit = self
-            .lit
-            .iter()
-            .filter(|l| {
-                l.seeds
-                    .iter()
-                    .any(|&(ss, tt)| (ss - s).abs() <= 2.5 * hs && (tt - t).abs() <= 2.5 * ht)
-                    || window.iter().any(|&k| l.output * l.on_nodes[k] >= NEGLIGIBLE * total)
-            })
-            .map(|l| Lit {
-                fixture: l.fixture,
-                output: l.output,
-                on_nodes: l.on_nodes.clone(),
-                seeds: l.seeds.clone(),
-            })
-            .collect();
-        Field { artwork: self.artwork, lit, grid: self.grid }
-    }
-
-    /// Climb from `start` (s, t, E) toward larger `sign · E` by compass search in eight
-    /// directions, inside the artwork, from steps of (`hs`, `ht`) down to 1/64 of them
-    /// (under half a millimetre on a metre-wide work), or until a halving of the step
-    /// gains under 1e-5 of the value, with the fixtures that matter there; the
-    /// point reached is valued with every fixture.
-    fn climb(
+    /// The extreme (`sign` 1: the maximum) around `start`: the total on a
+    /// [`PATCH`]² patch of points a quarter node apart reaching a node either side of it
+    /// (each fixture's unit figures there kept in `cache` under its light, so a dimming
+    /// only re-weights them), its most extreme point and the vertex of the parabolas
+    /// through it and its neighbours along s and t, whichever is more extreme valued
+    /// with every fixture.
+    fn refine(
         &self,
-        start: (f64, f64, f64),
+        start: (f64, f64),
         sign: f64,
-        known: &[(f64, f64, f64)],
-    ) -> Option<(f64, f64, f64)> {
-        const DIRS: [(f64, f64); 8] =
-            [(1., 0.), (-1., 0.), (0., 1.), (0., -1.), (1., 1.), (1., -1.), (-1., 1.), (-1., -1.)];
+        placement: &[DVec3],
+        cache: &mut RasterCache,
+    ) -> (f64, f64, f64) {
         let (cols, rows) = self.grid;
-        let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
-        let local = self.near(start.0, start.1);
-        let mut best = (start.0, start.1, local.at(start.0, start.1));
-        let (mut k, mut evals, mut at_halving) = (0.5, 0, best.2);
-        while k > 1.0 / 64.0 && evals < 4000 {
-            let mut next = best;
-            for (ds, dt) in DIRS {
-                let s = (best.0 + ds * k * hs).clamp(-0.5, 0.5);
-                let t = (best.1 + dt * k * ht).clamp(-0.5, 0.5);
-                if (s, t) == (best.0, best.1) {
-                    continue;
-                }
-                let v = local.at(s, t);
-                evals += 1;
-                if sign * (v - next.2) > 0.0 {
-                    next = (s, t, v);
-                }
-            }
-            if next != best
-                && known
+        let (qs, qt) = (0.25 / (cols - 1) as f64, 0.25 / (rows - 1) as f64);
+        let half = (PATCH / 2) as f64;
+        let points: Vec<(f64, f64)> = (0..PATCH * PATCH)
+            .map(|k| {
+                let (i, j) = ((k % PATCH) as f64 - half, (k / PATCH) as f64 - half);
+                ((start.0 + i * qs).clamp(-0.5, 0.5), (start.1 + j * qt).clamp(-0.5, 0.5))
+            })
+            .collect();
+        let a = self.artwork;
+        let what = [6, start.0.to_bits(), start.1.to_bits(), qs.to_bits(), qt.to_bits()];
+        let mut total = vec![0.0; points.len()];
+        for l in &self.lit {
+            let unit = cache.lux(&l.key, placement, &what, || {
+                points
                     .iter()
-                    .any(|p| (p.0 - next.0).abs() < hs / 2.0 && (p.1 - next.1).abs() < ht / 2.0)
-            {
-                return None; // it has joined a summit already climbed
-            }
-            if next == best {
-                // Converged once a halving gains under 1e-5 of the value.
-                if k < 0.5 && sign * (best.2 - at_halving) <= 1e-5 * best.2.abs() {
-                    break;
-                }
-                at_halving = best.2;
-                k *= 0.5;
-            } else {
-                best = next;
+                    .map(|&(s, t)| unit_illuminance(l.fixture, a.point(s, t), a.normal, SKY_ORDER))
+                    .collect()
+            });
+            for (v, u) in total.iter_mut().zip(unit.iter()) {
+                *v += l.output * u;
             }
         }
-        let exact = (best.0, best.1, self.at(best.0, best.1));
-        Some(if sign * (exact.2 - start.2) >= 0.0 { exact } else { start })
+        let k = (0..total.len())
+            .max_by(|&x, &y| (sign * total[x]).total_cmp(&(sign * total[y])))
+            .unwrap_or(0);
+        let (i, j) = (k % PATCH, k / PATCH);
+        // The parabola through three points a step apart: its vertex, in steps, where it
+        // curves the extreme's way.
+        let vertex = |lo: f64, mid: f64, hi: f64| {
+            let curve = lo - 2.0 * mid + hi;
+            if sign * curve < 0.0 {
+                (0.5 * (lo - hi) / curve).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            }
+        };
+        let ds =
+            if i > 0 && i + 1 < PATCH { vertex(total[k - 1], total[k], total[k + 1]) } else { 0.0 };
+        let dt = if j > 0 && j + 1 < PATCH {
+            vertex(total[k - PATCH], total[k], total[k + PATCH])
+        } else {
+            0.0
+        };
+        let best = (points[k].0, points[k].1, total[k]);
+        if ds == 0.0 && dt == 0.0 {
+            return best;
+        }
+        let (s, t) = ((best.0 + ds * qs).clamp(-0.5, 0.5), (best.1 + dt * qt).clamp(-0.5, 0.5));
+        let v = self.at(s, t);
+        if sign * (v - best.2) > 0.0 {
+            (s, t, v)
+        } else {
+            best
+        }
     }
 }
 
@@ -513,13 +489,23 @@ fn fixture_seeds(a: &Artwork, f: &Fixture, spacing_m: f64) -> Vec<(f64, f64)> {
     }
 }
 
-/// Nodes of a `cols × rows` grid of `values` no neighbour of which is above (`sign` 1)
-/// or below (`sign` −1) it, as (s, t, value), the most extreme first.
-fn grid_extremes(values: &[f64], cols: usize, rows: usize, sign: f64) -> Vec<(f64, f64, f64)> {
+/// Nodes of a `cols × rows` grid of `values` that `keep` accepts and no neighbour of
+/// which is above (`sign` 1) or below (`sign` −1) it, as (s, t, value), the most extreme
+/// first.
+fn grid_extremes(
+    values: &[f64],
+    cols: usize,
+    rows: usize,
+    sign: f64,
+    keep: impl Fn(f64) -> bool,
+) -> Vec<(f64, f64, f64)> {
     let mut out = Vec::new();
     for j in 0..rows {
         for i in 0..cols {
             let v = values[j * cols + i];
+            if !keep(v) {
+                continue;
+            }
             let mut extreme = true;
             for (dj, di) in
                 [(-1i64, -1i64), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
@@ -543,69 +529,61 @@ fn grid_extremes(values: &[f64], cols: usize, rows: usize, sign: f64) -> Vec<(f6
     out
 }
 
-/// How many seeds of each kind the search refines at most.
-const MAX_CLIMBS: usize = 6;
+/// How many starts of each kind the search refines at most.
+const MAX_STARTS: usize = 6;
 
 /// The true extremes of `field` over the artwork, from the search grid's `values` and
-/// `candidates` (points already evaluated: the centre and the lux grid): the most
-/// extreme of the grid's local extremes and (for the maximum) the fixtures' own peaks,
-/// each start within 20 % of the best (30 % for a minimum above zero) refined by
-/// [`Field::climb`], the highest first (a climb that reaches a summit already found
-/// stops there). `sign` 1 gives the maximum.
+/// `candidates` (points already evaluated: the centre and the lux grid): the grid's local
+/// extremes within 20 % of its best (30 % for a minimum above zero) and, for the maximum,
+/// the narrow beams' axes, each refined by [`Field::refine`]. `sign` 1 gives the maximum.
 fn extreme(
     field: &Field,
     values: &[f64],
     candidates: &[(f64, f64, f64)],
     sign: f64,
+    placement: &[DVec3],
+    cache: &mut RasterCache,
 ) -> (f64, f64, f64) {
     let (cols, rows) = field.grid;
     let (hs, ht) = (1.0 / (cols - 1) as f64, 1.0 / (rows - 1) as f64);
-    let mut starts = grid_extremes(values, cols, rows, sign);
-    starts.truncate(MAX_CLIMBS);
+    let node_best =
+        values.iter().fold(-sign * f64::INFINITY, |b, &v| if sign * (v - b) > 0.0 { v } else { b });
+    let promising = |v: f64| {
+        if sign > 0.0 {
+            v >= 0.8 * node_best
+        } else {
+            node_best > 0.0 && v <= 1.3 * node_best
+        }
+    };
+    let mut starts: Vec<(f64, f64)> = grid_extremes(values, cols, rows, sign, promising)
+        .into_iter()
+        .take(MAX_STARTS)
+        .map(|(s, t, _)| (s, t))
+        .collect();
     if sign > 0.0 {
-        // The beams' axes, those within a node of another once.
-        let mut seeds: Vec<(f64, f64)> = Vec::new();
+        // The narrow beams' axes, those within a node of another start once.
+        let mut seeds = 0;
         for &(s, t) in field.lit.iter().flat_map(|l| &l.seeds) {
-            if !seeds.iter().any(|q| (q.0 - s).abs() < hs && (q.1 - t).abs() < ht) {
-                seeds.push((s, t));
+            if seeds < MAX_STARTS
+                && !starts.iter().any(|q| (q.0 - s).abs() < hs && (q.1 - t).abs() < ht)
+            {
+                starts.push((s, t));
+                seeds += 1;
             }
         }
-        let valued: Vec<(f64, f64, f64)> =
-            seeds.iter().map(|&(s, t)| (s, t, field.at(s, t))).collect();
-        starts.extend(valued);
     }
-    starts.sort_by(|a, b| (sign * b.2).total_cmp(&(sign * a.2)));
     let best = candidates
         .iter()
-        .chain(starts.first())
         .copied()
         .fold(None, |b: Option<(f64, f64, f64)>, c| match b {
             Some(b) if sign * (b.2 - c.2) >= 0.0 => Some(b),
             _ => Some(c),
         })
         .unwrap_or((0.0, 0.0, field.at(0.0, 0.0)));
-    // A minimum of zero cannot go lower; a start far off the best will not pass it; two
-    // starts within a node of each other climb the same slope.
-    let mut chosen: Vec<(f64, f64, f64)> = Vec::new();
-    for start in starts {
-        let promising = if sign > 0.0 {
-            start.2 >= 0.8 * best.2
-        } else {
-            best.2 > 0.0 && start.2 <= 1.3 * best.2
-        };
-        let near_one =
-            chosen.iter().any(|c| (c.0 - start.0).abs() < hs && (c.1 - start.1).abs() < ht);
-        if promising && !near_one && chosen.len() < MAX_CLIMBS {
-            chosen.push(start);
-        }
-    }
-    let mut summits: Vec<(f64, f64, f64)> = Vec::new();
-    for start in chosen {
-        if let Some(top) = field.climb(start, sign, &summits) {
-            summits.push(top);
-        }
-    }
-    summits.into_iter().fold(best, |b, c| if sign * (c.2 - b.2) > 0.0 { c } else { b })
+    starts
+        .into_iter()
+        .map(|start| field.refine(start, sign, placement, cache))
+        .fold(best, |b, c| if sign * (c.2 - b.2) > 0.0 { c } else { b })
 }
 
 /// The lux figures of `scene` (with `preset` applied, named in the report) on a grid of
@@ -673,12 +651,7 @@ pub fn lux_report_with(
             for (v, u) in search_values.iter_mut().zip(on_nodes.iter()) {
                 *v += out * u;
             }
-            lit.push(Lit {
-                fixture: f,
-                output: out,
-                on_nodes,
-                seeds: fixture_seeds(a, f, spacing_m),
-            });
+            lit.push(Lit { fixture: f, output: out, key, seeds: fixture_seeds(a, f, spacing_m) });
             (out * unit[0], unit[1..].iter().map(|u| out * u).collect())
         };
         per_fixture.push(FixtureLux {
@@ -707,8 +680,8 @@ pub fn lux_report_with(
             (s, t, grid[r * cols + c])
         }))
         .collect();
-    let (max_s, max_t, max) = extreme(&field, &search_values, &candidates, 1.0);
-    let (min_s, min_t, min) = extreme(&field, &search_values, &candidates, -1.0);
+    let (max_s, max_t, max) = extreme(&field, &search_values, &candidates, 1.0, &placement, cache);
+    let (min_s, min_t, min) = extreme(&field, &search_values, &candidates, -1.0, &placement, cache);
     let at = |s: f64, t: f64| ArtworkPoint {
         right_m: s * a.width_m,
         up_m: t * a.height_m,

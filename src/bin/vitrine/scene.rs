@@ -52,8 +52,8 @@ pub struct PresetArgs {
     scene: PathBuf,
     /// The preset's name (created if missing).
     name: String,
-    /// Overrides: ID=on, ID=off, or ID=DIMMING (0..1). Repeatable.
-    #[arg(long = "set", value_name = "ID=on|off|DIMMING", value_parser = preset_change)]
+    /// Overrides: ID=on, ID=off, ID=DIMMING (0..1) or ID=PERCENT% (0..100 %). Repeatable.
+    #[arg(long = "set", value_name = "ID=on|off|DIMMING|PERCENT%", value_parser = preset_change)]
     set: Vec<(String, PresetChange)>,
 }
 
@@ -121,19 +121,23 @@ pub struct ShArgs {
     map: MapArgs,
 }
 
-/// `ID=on`, `ID=off` or `ID=DIMMING` of `vitrine preset --set`.
+/// `ID=on`, `ID=off`, `ID=DIMMING` or `ID=PERCENT%` of `vitrine preset --set`.
 fn preset_change(s: &str) -> Result<(String, PresetChange), String> {
     let (id, value) =
         s.split_once('=').ok_or_else(|| format!("'{s}': expected ID=on, ID=off or ID=DIMMING"))?;
+    let level = |v: &str| {
+        let (number, scale) = match v.trim().strip_suffix('%') {
+            Some(p) => (p.trim(), 0.01),
+            None => (v.trim(), 1.0),
+        };
+        number.parse::<f64>().ok().map(|d| d * scale).filter(|d| d.is_finite())
+    };
     let change = match value {
         "on" => PresetChange::On,
         "off" => PresetChange::Off,
-        v => PresetChange::Dimming(
-            v.parse::<f64>()
-                .ok()
-                .filter(|d| d.is_finite())
-                .ok_or_else(|| format!("'{s}': '{v}' is not on, off or a dimming level 0..1"))?,
-        ),
+        v => PresetChange::Dimming(level(v).ok_or_else(|| {
+            format!("'{s}': '{v}' is not on, off or a dimming level 0..1 (or 0..100 %)")
+        })?),
     };
     Ok((id.to_string(), change))
 }
