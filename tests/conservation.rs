@@ -490,3 +490,66 @@ fn messages_and_settings_in_units() {
         "{err}"
     );
 }
+
+/// A board of a scene with a mistake and unstated UV: `BOARD.json` carries the warning,
+/// each panel's true extremes and where they are, the annual exposure's method and the UV
+/// and colour findings, as `vitrine lux` gives them.
+#[test]
+fn boards_carry_the_warnings_extremes_and_methods() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["fixtures.json"] {
+        std::fs::copy(common::scenes_dir().join(f), dir.path().join(f)).unwrap();
+    }
+    std::fs::create_dir(dir.path().join("artworks")).unwrap();
+    for f in ["gilded-icon.ptm", "gilded-icon.ptm.json"] {
+        std::fs::copy(
+            common::scenes_dir().join("artworks").join(f),
+            dir.path().join("artworks").join(f),
+        )
+        .unwrap();
+    }
+    let mut doc: Value = serde_json::from_slice(
+        &std::fs::read(common::scenes_dir().join("a-small-gallery.scene.json")).unwrap(),
+    )
+    .unwrap();
+    // The narrow accent hung 0.5 m above the ceiling.
+    let narrow = doc["fixtures"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|f| f["id"] == "spot-narrow")
+        .unwrap();
+    narrow["light"]["track"]["position"][1] = json!(3.5);
+    narrow["on"] = json!(true);
+    narrow["dimming"] = json!(0.2);
+    let path = dir.path().join("s.scene.json");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let out = dir.path().join("b.png");
+    let (code, _, err) = common::run_vitrine(&[
+        "board",
+        path.to_str().unwrap(),
+        "--presets",
+        "full",
+        "--map-height",
+        "32",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let board: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("b.json")).unwrap()).unwrap();
+    let warnings = board["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].as_str().unwrap().contains("'spot-narrow'")
+            && warnings[0].as_str().unwrap().contains("above the ceiling")
+    );
+    let s = Scene::load(&path).unwrap().with_preset("full").unwrap();
+    let lux = lux_report(&s, Some("full"), DEFAULT_GRID.0, DEFAULT_GRID.1);
+    let panel = &board["panels"][0];
+    assert_eq!(panel["max_lux"], json!(lux.max_lux));
+    assert_eq!(panel["max_at"]["world_m"], json!(lux.max_at.world_m));
+    assert_eq!(panel["annual"]["method"], json!(lux.annual.method));
+    assert_eq!(panel["uniformity_grid"], json!(lux.uniformity_grid));
+    assert_eq!(panel["uv_passes"], json!(true));
+}

@@ -168,10 +168,10 @@ fn layout_panel(cell: R, artwork_aspect: f64) -> PanelLayout {
     PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
 }
 
-/// The height of the title block: the title, three lines of body text and one per
+/// The height of the title block: the title, four lines of body text and one per
 /// warning of the scene.
 fn title_height(b: &Board) -> i32 {
-    line(TITLE) + (3 + warnings(b).len() as i32) * line(BODY) + 40
+    line(TITLE) + (4 + warnings(b).len() as i32) * line(BODY) + 40
 }
 
 /// The scene's warnings, as every panel's lux report carries them.
@@ -431,9 +431,20 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{} · lux: direct; table {}×{} at cell centres, min and max searched over the whole work, mean and uniformity on a {}×{} grid · annual: {}",
+            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{}",
             THUMBNAIL_LIGHTS,
             b.capture_width_deg.map_or(String::new(), |w| format!(" merged at the capture's {w:.0}°")),
+        ),
+        GREY,
+        right - x,
+    )?;
+    y += line(BODY);
+    pen.text_fit(
+        x,
+        y,
+        BODY,
+        &format!(
+            "Lux: direct; table {}×{} at cell centres; min and max searched over the whole work; mean and uniformity on a {}×{} grid · annual: {}",
             super::LUX_GRID.0,
             super::LUX_GRID.1,
             first.uniformity_grid[0],
@@ -620,19 +631,18 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         None => format!("max {} lx (no limit)", lux(l.max_lux)),
     };
     let lit: Vec<_> = l.per_fixture.iter().filter(|f| f.lit).collect();
-    let unstated = |n: usize, what: &str| match n {
+    let unstated = |n: usize| match n {
         0 => String::new(),
-        1 => format!(", 1 fixture's {what} not stated"),
-        n => format!(", {n} fixtures' {what} not stated"),
+        n => format!(" ({n} unstated)"),
     };
     let quality = format!(
         "UV {} {} µW/lm{} · Ra {} {}{}",
         if l.uv_passes { "within" } else { "above" },
         crate::scene::lux::figure(l.uv_limit_uw_per_lm),
-        unstated(lit.iter().filter(|f| f.uv_uw_per_lm.is_none()).count(), "UV"),
+        unstated(lit.iter().filter(|f| f.uv_uw_per_lm.is_none()).count()),
         if l.cri_passes { "at least" } else { "below" },
         crate::scene::lux::figure(l.cri_floor_ra),
-        unstated(lit.iter().filter(|f| !f.daylight && f.cri_ra.is_none()).count(), "Ra"),
+        unstated(lit.iter().filter(|f| !f.daylight && f.cri_ra.is_none()).count()),
     );
     let watts = |w: f64| if w < 10.0 { format!("{w:.1} W") } else { format!("{w:.0} W") };
     let power = if p.power_known {
