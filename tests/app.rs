@@ -408,3 +408,31 @@ fn import_a_gltf_room_and_open_another_rti() {
     }
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
+
+/// The readouts carry the conservation figures of `vitrine lux`: the true maximum, UV and
+/// colour rendering, and the scene's warnings (here a spot hung above the ceiling).
+#[test]
+fn readouts_show_the_scenes_warnings_and_uv_and_colour() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::default_scene_copy(dir.path());
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
+    for f in doc["fixtures"].as_array_mut().unwrap() {
+        if f["id"] == "spot-narrow" {
+            f["light"]["track"]["position"][1] = serde_json::json!(3.5);
+        }
+    }
+    std::fs::write(&scene, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    let mut h = harness(scene.clone());
+    settle(&mut h);
+    assert!(
+        h.query_by_label_contains("warning: fixture 'spot-narrow'").is_some(),
+        "no warning shown"
+    );
+    assert!(h.query_by_label_contains("UV within 75 µW/lm").is_some(), "no UV readout");
+    let s = vitrine::scene::Scene::load(&scene).unwrap();
+    let lux = vitrine::scene::lux::lux_report(&s, None, 12, 12);
+    let shown = format!("{:.1} / {:.1} lx", lux.min_lux, lux.max_lux);
+    assert!(h.query_by_label(&shown).is_some(), "min / max {shown} not shown");
+    assert!(errors().is_empty(), "{:?}", errors());
+}

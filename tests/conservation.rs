@@ -497,9 +497,8 @@ fn messages_and_settings_in_units() {
 #[test]
 fn boards_carry_the_warnings_extremes_and_methods() {
     let dir = tempfile::tempdir().unwrap();
-    for f in ["fixtures.json"] {
-        std::fs::copy(common::scenes_dir().join(f), dir.path().join(f)).unwrap();
-    }
+    let library = "fixtures.json";
+    std::fs::copy(common::scenes_dir().join(library), dir.path().join(library)).unwrap();
     std::fs::create_dir(dir.path().join("artworks")).unwrap();
     for f in ["gilded-icon.ptm", "gilded-icon.ptm.json"] {
         std::fs::copy(

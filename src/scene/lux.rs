@@ -572,9 +572,16 @@ fn extreme(
             }
         }
     }
+    // The grid's own most extreme node is a candidate too (a minimum of zero there needs
+    // no refining).
+    let node_at = values.iter().position(|&v| v == node_best).map(|k| {
+        let (s, t) = node(cols, rows, k % cols, k / cols);
+        (s, t, node_best)
+    });
     let best = candidates
         .iter()
         .copied()
+        .chain(node_at)
         .fold(None, |b: Option<(f64, f64, f64)>, c| match b {
             Some(b) if sign * (b.2 - c.2) >= 0.0 => Some(b),
             _ => Some(c),
