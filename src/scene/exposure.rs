@@ -25,6 +25,7 @@ use std::f64::consts::TAU;
 use std::sync::OnceLock;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::lux::{skylight_illuminance, skylight_sky, skylight_sun};
 use super::model::{sun_world_direction, Site, Skylight};
@@ -136,25 +137,43 @@ pub enum DaylightCount {
 }
 
 impl DaylightCount {
-    /// One line for reports and boards: how the daylight was counted.
-    pub fn describe(&self, hours_per_year: f64) -> String {
+    /// One line for reports and boards: how the exposure was counted, `electric` saying
+    /// whether electric light is lit.
+    pub fn describe(&self, hours_per_year: f64, electric: bool) -> String {
         let hours = super::lux::thousands(hours_per_year);
+        let lamps = if electric {
+            format!("electric light at the brightest point × {hours} display hours")
+        } else {
+            String::new()
+        };
+        let join = |daylight: String| {
+            if electric {
+                format!("{lamps}, plus {daylight}")
+            } else {
+                daylight
+            }
+        };
         match self {
-            Self::None => format!("electric light at the brightest point × {hours} display hours"),
-            Self::Year(s) => format!(
-                "electric light at the brightest point × {hours} display hours, plus daylight \
-                 summed over those hours ({:.1} h a day around solar noon) with the sun's \
-                 positions at {:.2}° {}, {:.2}° {}",
+            Self::None => {
+                if electric {
+                    lamps
+                } else {
+                    "no light lit".to_string()
+                }
+            }
+            Self::Year(s) => join(format!(
+                "daylight at the brightest point summed over the {hours} display hours ({:.1} h \
+                 a day around solar noon) with the sun's positions at {:.2}° {}, {:.2}° {}",
                 hours_per_year / DAYS as f64,
                 s.latitude_deg.abs(),
                 if s.latitude_deg >= 0.0 { "N" } else { "S" },
                 s.longitude_deg.abs(),
                 if s.longitude_deg >= 0.0 { "E" } else { "W" },
-            ),
-            Self::DesignLevel => format!(
-                "light at the brightest point × {hours} display hours, daylight at its design \
-                 level for every hour (the scene has no site: give `site` for the year's sum)"
-            ),
+            )),
+            Self::DesignLevel => join(format!(
+                "daylight at the brightest point at its design level for every one of the \
+                 {hours} display hours (the scene has no site: give `site` for the year's sum)"
+            )),
         }
     }
 }
@@ -212,28 +231,32 @@ pub fn skylight_year_lux_hours(
         0.0
     };
     let fixed_sky = if clear || s.diffusing { 0.0 } else { skylight_sky(s, p, n, 16) };
-    let mut sum = 0.0;
-    for (ms, dt) in steps {
-        let dir = sun_world_direction(ms, site.latitude_deg, site.longitude_deg, site.north);
-        let alt = dir.y.clamp(-1.0, 1.0).asin();
-        if alt <= 0.0 {
-            continue;
-        }
-        let day = ((ms - YEAR_START_MS) / 86_400_000).clamp(0, DAYS as i64 - 1) as usize;
-        let sun = s.sun.map(|(_, e)| (dir, e * sun_normal_lux(alt, day) / sun_design));
-        let hour = Skylight { sun, ..s.clone() };
-        let e = if s.diffusing {
-            glow * (sky_design * level(alt) + sun.map_or(0.0, |(d, e)| e * d.y))
-        } else if clear {
-            let zenith = sky_design * level(alt) / clear_per_zenith_nit(alt);
-            let hour = Skylight { sky: SkyShape::Clear { sun: dir }, zenith_nits: zenith, ..hour };
-            skylight_sky(&hour, p, n, YEAR_SKY_ORDER) + skylight_sun(&hour, p, n)
-        } else {
-            fixed_sky * level(alt) + skylight_sun(&hour, p, n)
-        };
-        sum += e * dt;
-    }
-    sum
+    // The steps in parallel, summed in order (the same figure every time).
+    let parts: Vec<f64> = steps
+        .par_iter()
+        .map(|&(ms, dt)| {
+            let dir = sun_world_direction(ms, site.latitude_deg, site.longitude_deg, site.north);
+            let alt = dir.y.clamp(-1.0, 1.0).asin();
+            if alt <= 0.0 {
+                return 0.0;
+            }
+            let day = ((ms - YEAR_START_MS) / 86_400_000).clamp(0, DAYS as i64 - 1) as usize;
+            let sun = s.sun.map(|(_, e)| (dir, e * sun_normal_lux(alt, day) / sun_design));
+            let hour = Skylight { sun, ..s.clone() };
+            let e = if s.diffusing {
+                glow * (sky_design * level(alt) + sun.map_or(0.0, |(d, e)| e * d.y))
+            } else if clear {
+                let zenith = sky_design * level(alt) / clear_per_zenith_nit(alt);
+                let hour =
+                    Skylight { sky: SkyShape::Clear { sun: dir }, zenith_nits: zenith, ..hour };
+                skylight_sky(&hour, p, n, YEAR_SKY_ORDER) + skylight_sun(&hour, p, n)
+            } else {
+                fixed_sky * level(alt) + skylight_sun(&hour, p, n)
+            };
+            e * dt
+        })
+        .collect();
+    parts.iter().sum()
 }
 
 #[cfg(test)]

@@ -765,6 +765,7 @@ fn annual_exposure(
     let a = &scene.artwork;
     let hours = a.display_hours_per_year;
     let (mut electric, mut daylight, mut any_daylight) = (0.0, 0.0, false);
+    let electric_lit = scene.fixtures.iter().any(|f| f.output() > 0.0 && !f.light.is_daylight());
     for (f, fx) in scene.fixtures.iter().zip(per_fixture) {
         let out = f.output();
         if out == 0.0 {
@@ -803,7 +804,7 @@ fn annual_exposure(
             DaylightCount::Year(_) => "year",
             DaylightCount::DesignLevel => "design_level",
         },
-        method: count.describe(hours),
+        method: count.describe(hours, electric_lit),
     }
 }
 

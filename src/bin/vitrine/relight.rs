@@ -368,7 +368,7 @@ fn point_light(a: &RelightArgs, file: &RtiFile, light: Vec3, out: Out) -> Result
         }
     }
     eprintln!(
-        "wrote {} ({w}x{h}, light {:.3},{:.3},{:.3})",
+        "wrote {} ({w}x{h}, lit from the direction ({:.3}, {:.3}, {:.3}) in the artwork's frame)",
         a.output.display(),
         light.x,
         light.y,

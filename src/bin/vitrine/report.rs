@@ -336,7 +336,7 @@ pub fn board(a: &BoardArgs) -> Result<()> {
     );
     for p in &built.panels {
         eprintln!(
-            "  {:<16} centre {:>7.1} lx  min {:>7.1}  max {:>7.1}  U0 {:.2}  {:>9} lx·h  {}",
+            "  {:<16} centre {:>7.1} lx  min {:>7.1} lx  max {:>7.1} lx  Emin/Eavg {:.2}  {:>9} lx·h a year  {}",
             p.label(),
             p.lux.center_lux,
             p.lux.min_lux,
