@@ -242,12 +242,35 @@ fn each_warning_comes_from_a_scene_with_the_mistake_and_only_there() {
         json!({}),
     );
     assert!(s.warnings.is_empty(), "{}", warnings_of(&s));
-    // A downlight for the floor is not a mistake.
+    // A downlight for the floor is not a mistake, nor one recessed just above the ceiling.
+    for y in [2.9, 3.03] {
+        let s = scene(
+            json!({}),
+            json!([spot("down", [0.0, y, 2.5], [0.0, 0.0, 2.5], 24.0, 40.0)]),
+            json!({}),
+        );
+        assert!(s.warnings.is_empty(), "{y}: {}", warnings_of(&s));
+    }
+    // A work lying face up on a table is not "off its wall".
+    let table =
+        json!({"center": [0.0, 0.9, 2.5], "normal": [0.0, 1.0, 0.0], "up": [0.0, 0.0, -1.0]});
     let s = scene(
-        json!({}),
-        json!([spot("down", [0.0, 2.9, 2.5], [0.0, 0.0, 2.5], 24.0, 40.0)]),
+        table,
+        json!([spot("over", [0.0, 2.9, 2.5], [0.0, 0.9, 2.5], 24.0, 40.0)]),
         json!({}),
     );
+    assert!(s.warnings.is_empty(), "{}", warnings_of(&s));
+    // Without a room (a glTF import), lights elsewhere in the building are not mistakes.
+    let doc = json!({"name": "bare", "artwork": {"center": [0.0, 1.5, 0.0], "normal": [0.0, 0.0, 1.0],
+        "up": [0.0, 1.0, 0.0], "width_m": 1.2, "height_m": 0.9, "conservation": "low",
+        "display_hours_per_year": 2500.0},
+        "fixtures": [spot("elsewhere", [0.0, 2.5, -4.0], [0.0, 0.0, -4.0], 24.0, 40.0),
+                     spot("away", [0.0, 2.5, 3.0], [5.0, 2.5, 3.0], 24.0, 40.0)]});
+    let s = Scene::from_document(
+        &common::scenes_dir().join("t.scene.json"),
+        serde_json::from_value(doc).unwrap(),
+    )
+    .unwrap();
     assert!(s.warnings.is_empty(), "{}", warnings_of(&s));
     // The artwork floating 1 m off its wall; on it, or 5 cm off (a frame), none.
     let s = scene(json!({"center": [0.0, 1.5, 1.0]}), json!([good]), json!({}));
@@ -288,10 +311,14 @@ fn uv_and_colour_rendering_are_checked_against_the_limits() {
             f["cri_ra"] = json!(ra);
             f["cri_r9"] = json!(50.0);
         }
-        // Irresponsive, so that only UV can fail `passes`.
-        let mut artwork = artwork;
-        artwork["conservation"] = json!("none");
-        lux_report(&scene(artwork, json!([f]), json!({})), None, 5, 3)
+        // A dim spot on a low-responsivity work: within its lux and annual limits, so
+        // that only UV can fail `passes`.
+        f["light"]["track"]["photometry"]["beam"]["peak_cd"] = json!(100.0);
+        let mut art = json!({"conservation": "low"});
+        for (k, v) in artwork.as_object().unwrap() {
+            art[k] = v.clone();
+        }
+        lux_report(&scene(art, json!([f]), json!({})), None, 5, 3)
     };
     let r = with(Some(10.0), Some(95.0), json!({}));
     assert!(r.uv_passes && r.cri_passes && r.passes && r.flags.is_empty(), "{:?}", r.flags);
@@ -303,8 +330,34 @@ fn uv_and_colour_rendering_are_checked_against_the_limits() {
         "{:?}",
         r.flags
     );
+    assert!((r.uv_mix_uw_per_lm.unwrap() - 120.0).abs() < 1e-9);
     let r = with(Some(120.0), Some(95.0), json!({"uv_limit_uw_per_lm": 150.0}));
     assert!(r.uv_passes && r.passes);
+    // An irresponsive work has no limit from light: UV is flagged but does not fail it.
+    let r = with(Some(120.0), Some(95.0), json!({"conservation": "none"}));
+    assert!(!r.uv_passes && r.passes && !r.flags.is_empty());
+    // The light on the work is the mix: a weak 120 µW/lm lamp beside a strong 1 µW/lm one
+    // is flagged, and the mix at the brightest point passes.
+    let mut weak = spot("weak", [0.5, 2.9, 1.5], [0.3, 1.5, 0.0], 24.0, 40.0);
+    weak["uv_uw_per_lm"] = json!(120.0);
+    weak["light"]["track"]["photometry"]["beam"]["peak_cd"] = json!(20.0);
+    let mut strong = spot("strong", [0.0, 2.9, 1.5], [0.0, 1.5, 0.0], 24.0, 40.0);
+    strong["uv_uw_per_lm"] = json!(1.0);
+    strong["light"]["track"]["photometry"]["beam"]["peak_cd"] = json!(100.0);
+    let r = lux_report(
+        &scene(json!({"conservation": "low"}), json!([weak, strong]), json!({})),
+        None,
+        5,
+        3,
+    );
+    let (e_weak, e_strong) = (r.per_fixture[0].max_point_lux, r.per_fixture[1].max_point_lux);
+    let mix = (120.0 * e_weak + e_strong) / (e_weak + e_strong);
+    assert!((r.uv_mix_uw_per_lm.unwrap() - mix).abs() < 1e-9 && mix < 75.0, "{mix}");
+    assert!(
+        r.uv_passes && r.passes && r.flags.iter().any(|f| f.starts_with("weak: UV 120")),
+        "{:?}",
+        r.flags
+    );
     let r = with(Some(10.0), Some(80.0), json!({}));
     assert!(
         r.uv_passes

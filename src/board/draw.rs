@@ -685,7 +685,15 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
             INK,
         ),
         ("Annual", annual, vc),
-        ("Limit", format!("{peak} · {}", verdict.words()), vc),
+        (
+            "Limit",
+            format!(
+                "{peak} · {}{}",
+                verdict.words(),
+                if l.uv_passes { "" } else { " (UV above its limit)" }
+            ),
+            vc,
+        ),
         ("UV, colour", quality, if l.uv_passes && l.cri_passes { INK } else { FAIL }),
         ("Fixtures", format!("{} of {} on · {power}", p.fixtures_on, p.fixtures), INK),
         (

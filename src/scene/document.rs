@@ -185,11 +185,12 @@ pub struct FixtureFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uv_uw_per_lm: Option<f64>,
     /// General colour rendering index Ra (CIE 13.3), 0..100, where known; else the
-    /// library type's or the IES file's `[_CRI]`.
+    /// library type's or the IES file's `[_CRI]` (or `[_RA]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cri_ra: Option<f64>,
-    /// Special colour rendering index R9 (saturated red), −100..100, where known; else the
-    /// library type's or the IES file's `[_R9]`.
+    /// Special colour rendering index R9 (saturated red), at most 100 (a poor source's can
+    /// be far below 0; −500 is the least accepted), where known; else the library type's
+    /// or the IES file's `[_R9]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cri_r9: Option<f64>,
     /// What kind of source it is, where, and how much light it gives.

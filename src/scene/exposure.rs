@@ -19,7 +19,11 @@
 //!   display hour.
 //!
 //! Without a site every daylight fixture counts at its design level for every display
-//! hour (the report says so).
+//! hour (the report says so). Every hour keeps the design sky's kind: a clear design sky
+//! is sunny all year, an overcast one never; a design sun low in the sky scales the year's
+//! levels up from it (the sun never past its level above the atmosphere). The exposure is
+//! taken at the design state's brightest point; a sun patch that crosses the work in
+//! another season may peak elsewhere.
 
 use std::f64::consts::TAU;
 use std::sync::OnceLock;
@@ -95,6 +99,10 @@ pub fn clear_sky_lux(alt: f64) -> f64 {
     }
 }
 
+/// The sun's illuminance above the atmosphere at its nearest (early January), lux: no
+/// hour's sun is brighter.
+const SOLAR_LUX: f64 = 127_500.0 * 1.034;
+
 /// The sun's direct normal illuminance at altitude `alt` on day `day`, lux.
 pub fn sun_normal_lux(alt: f64, day: usize) -> f64 {
     if alt <= 0.0 {
@@ -164,7 +172,7 @@ impl DaylightCount {
             Self::Year(s) => join(format!(
                 "daylight at the brightest point summed over the {hours} display hours ({:.1} h \
                  a day around solar noon) with the sun's positions at {:.2}° {}, {:.2}° {}",
-                hours_per_year / DAYS as f64,
+                (hours_per_year / DAYS as f64).min(24.0),
                 s.latitude_deg.abs(),
                 if s.latitude_deg >= 0.0 { "N" } else { "S" },
                 s.longitude_deg.abs(),
@@ -241,7 +249,10 @@ pub fn skylight_year_lux_hours(
                 return 0.0;
             }
             let day = ((ms - YEAR_START_MS) / 86_400_000).clamp(0, DAYS as i64 - 1) as usize;
-            let sun = s.sun.map(|(_, e)| (dir, e * sun_normal_lux(alt, day) / sun_design));
+            // Scaled from the design sun, never brighter than above the atmosphere.
+            let sun = s
+                .sun
+                .map(|(_, e)| (dir, (e * sun_normal_lux(alt, day) / sun_design).min(SOLAR_LUX)));
             let hour = Skylight { sun, ..s.clone() };
             let e = if s.diffusing {
                 glow * (sky_design * level(alt) + sun.map_or(0.0, |(d, e)| e * d.y))

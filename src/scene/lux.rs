@@ -232,9 +232,9 @@ pub struct LuxReport {
     pub min_lux: f64,
     /// Where `min_lux` lies.
     pub min_at: ArtworkPoint,
-    /// The highest illuminance anywhere on the artwork, lux: the search grid's maxima and
-    /// every fixture's beam axis and nearest point on the artwork, each refined; what the
-    /// limits are checked against.
+    /// The highest illuminance anywhere on the artwork, lux: the search grid's maxima, the
+    /// narrow beams' axes and the points nearest to lights close to the work, each refined;
+    /// what the limits are checked against.
     pub max_lux: f64,
     /// Where `max_lux` lies.
     pub max_at: ArtworkPoint,
@@ -266,7 +266,11 @@ pub struct LuxReport {
     pub uv_limit_uw_per_lm: f64,
     /// The least Ra a lit electric fixture should have (the artwork's, 90 by default).
     pub cri_floor_ra: f64,
-    /// No lit fixture's stated UV is above the limit.
+    /// The UV of the light falling on the brightest point, µW/lm: the lit fixtures that
+    /// state their UV, weighted by their lux there (CIE 157 judges the light on the
+    /// object); `None` where none states it.
+    pub uv_mix_uw_per_lm: Option<f64>,
+    /// `uv_mix_uw_per_lm` is within the limit (or unknown).
     pub uv_passes: bool,
     /// No lit electric fixture's stated Ra is below the floor.
     pub cri_passes: bool,
@@ -275,8 +279,8 @@ pub struct LuxReport {
     /// Mistakes the scene seems to hold (a fixture outside the room, an artwork off its
     /// wall), one line each; see [`crate::scene::model::Scene::warnings`].
     pub warnings: Vec<String>,
-    /// The lux limit, the annual limit and the UV limit all hold (true where there is no
-    /// limit).
+    /// The lux limit, the annual limit and (for a responsive work) the UV limit all hold
+    /// (true for an irresponsive work).
     pub passes: bool,
 }
 
@@ -310,6 +314,7 @@ impl LuxReport {
         let annual = self.annual_limit_lux_hours.map_or(0.0, |l| self.annual_lux_hours / l);
         let worst = lux.max(annual);
         if !self.passes || worst > 1.0 {
+            // Past the lux or annual limit, or (for a responsive work) UV above its limit.
             Verdict::Over
         } else if worst > 0.8 {
             Verdict::Near
@@ -466,27 +471,42 @@ fn artwork_st(a: &Artwork, q: DVec3) -> (f64, f64) {
 }
 
 /// Where a lit fixture's own peak on the artwork may be narrower than the search grid
-/// (whose nodes are `spacing_m` apart): a track light's beam axis on the artwork's plane,
-/// clamped into the artwork, where its beam (50 %) is under four nodes across there, and
-/// for every IES table (its peak may lie off the axis). Broader light, from floods,
-/// panels and skylights, varies little between nodes: the grid's own extremes find it.
+/// (whose nodes are `spacing_m` apart): a track light's beam axis on the artwork's plane
+/// where its beam (50 %) is under four nodes across there, and for every IES table (its
+/// peak may lie off the axis); and the point nearest to any track or area light closer to
+/// the artwork's plane than four nodes (its 1/d² peak is about as wide as it is near), each
+/// clamped into the artwork. Broader light, from floods, far panels and skylights, varies
+/// little between nodes: the grid's own extremes find it.
 fn fixture_seeds(a: &Artwork, f: &Fixture, spacing_m: f64) -> Vec<(f64, f64)> {
-    match &f.light {
-        Light::Track { position, aim, photometry, .. } if aim.dot(a.normal) < 0.0 => {
-            let t = (a.center - *position).dot(a.normal) / aim.dot(a.normal);
-            let narrow = match photometry {
-                Photometry::Beam(b) => t * b.beam_half_rad.tan() < 2.0 * spacing_m,
-                Photometry::Ies(_) => true,
-                Photometry::Isotropic(_) => false,
-            };
-            if narrow {
-                vec![artwork_st(a, *position + *aim * t)]
-            } else {
-                Vec::new()
-            }
+    let mut seeds = Vec::new();
+    let near = |q: DVec3, seeds: &mut Vec<(f64, f64)>| {
+        let d = (q - a.center).dot(a.normal);
+        if d > 0.0 && d < 4.0 * spacing_m {
+            seeds.push(artwork_st(a, q));
         }
-        _ => Vec::new(),
+    };
+    match &f.light {
+        Light::Track { position, aim, photometry, .. } => {
+            let along = aim.dot(a.normal);
+            if along < 0.0 {
+                let t = (a.center - *position).dot(a.normal) / along;
+                let narrow = match photometry {
+                    Photometry::Beam(b) => t * b.beam_half_rad.tan() < 2.0 * spacing_m,
+                    Photometry::Ies(_) => true,
+                    Photometry::Isotropic(_) => false,
+                };
+                if narrow {
+                    seeds.push(artwork_st(a, *position + *aim * t));
+                }
+            }
+            near(*position, &mut seeds);
+        }
+        Light::Area { polygon, .. } => {
+            near(polygon.iter().copied().sum::<DVec3>() / polygon.len().max(1) as f64, &mut seeds)
+        }
+        Light::Skylight(_) | Light::Distant { .. } => {}
     }
+    seeds
 }
 
 /// Nodes of a `cols × rows` grid of `values` that `keep` accepts and no neighbour of
@@ -717,10 +737,11 @@ pub fn lux_report_with(
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
 
     let annual = annual_exposure(scene, &per_fixture, p_max, &placement, cache);
-    let (uv_passes, cri_passes, flags) = quality_checks(scene);
+    let (uv_mix, uv_passes, cri_passes, flags) = quality_checks(scene, &per_fixture);
     let limits = conservation_limits(a.conservation);
+    // UV fails a responsive work; an irresponsive one has no limit from light.
     let passes =
-        uv_passes && limits.is_none_or(|(lux, hours)| max <= lux && annual.lux_hours <= hours);
+        limits.is_none_or(|(lux, hours)| uv_passes && max <= lux && annual.lux_hours <= hours);
     LuxReport {
         scene: scene.name.clone(),
         preset: preset.map(str::to_string),
@@ -744,6 +765,7 @@ pub fn lux_report_with(
         annual,
         uv_limit_uw_per_lm: a.uv_limit_uw_per_lm,
         cri_floor_ra: a.cri_floor_ra,
+        uv_mix_uw_per_lm: uv_mix,
         uv_passes,
         cri_passes,
         flags,
@@ -764,7 +786,7 @@ fn annual_exposure(
 ) -> AnnualExposure {
     let a = &scene.artwork;
     let hours = a.display_hours_per_year;
-    let (mut electric, mut daylight, mut any_daylight) = (0.0, 0.0, false);
+    let (mut electric, mut daylight, mut any_daylight, mut summed) = (0.0, 0.0, false, false);
     let electric_lit = scene.fixtures.iter().any(|f| f.output() > 0.0 && !f.light.is_daylight());
     for (f, fx) in scene.fixtures.iter().zip(per_fixture) {
         let out = f.output();
@@ -784,15 +806,17 @@ fn annual_exposure(
                 let year = cache.lux(&LightKey::of(f), &at, &what, || {
                     vec![exposure::skylight_year_lux_hours(sky, p_max, a.normal, site, hours)]
                 });
+                summed = true;
                 out * year[0]
             }
             _ => fx.max_point_lux * hours,
         };
     }
-    let count = match (&scene.site, any_daylight) {
-        (_, false) => DaylightCount::None,
-        (Some(site), true) => DaylightCount::Year(*site),
-        (None, true) => DaylightCount::DesignLevel,
+    let count = match (&scene.site, any_daylight, summed) {
+        (_, false, _) => DaylightCount::None,
+        (Some(site), true, true) => DaylightCount::Year(*site),
+        // No site, or only distant lights (which have no site model).
+        _ => DaylightCount::DesignLevel,
     };
     AnnualExposure {
         lux_hours: electric + daylight,
@@ -809,28 +833,42 @@ fn annual_exposure(
 }
 
 /// The UV and colour rendering checks of the lit fixtures against the artwork's limit and
-/// floor: (UV passes, CRI passes, one line per finding).
-fn quality_checks(scene: &Scene) -> (bool, bool, Vec<String>) {
+/// floor, `per_fixture` giving each one's light at the brightest point: (the UV of the
+/// mix falling there, µW/lm, over the fixtures that state theirs, weighted by their lux
+/// there; whether it is within the limit; whether every Ra is at the floor; one line per
+/// finding: each fixture above the UV limit, daylight without a stated UV, each Ra below
+/// the floor).
+fn quality_checks(
+    scene: &Scene,
+    per_fixture: &[FixtureLux],
+) -> (Option<f64>, bool, bool, Vec<String>) {
     let a = &scene.artwork;
-    let (mut uv_ok, mut cri_ok, mut flags) = (true, true, Vec::new());
-    for f in scene.fixtures.iter().filter(|f| f.output() > 0.0) {
+    let (mut cri_ok, mut flags) = (true, Vec::new());
+    let (mut uv_lux, mut lux) = (0.0, 0.0);
+    for (f, fx) in scene.fixtures.iter().zip(per_fixture) {
+        if f.output() <= 0.0 {
+            continue;
+        }
         match f.quality.uv_uw_per_lm {
-            Some(uv) if uv > a.uv_limit_uw_per_lm => {
-                uv_ok = false;
-                flags.push(format!(
-                    "{}: UV {} µW/lm, above the {} µW/lm limit: filter it or choose a source \
-                     without UV",
-                    f.id,
-                    figure(uv),
-                    figure(a.uv_limit_uw_per_lm)
-                ));
+            Some(uv) => {
+                uv_lux += uv * fx.max_point_lux;
+                lux += fx.max_point_lux;
+                if uv > a.uv_limit_uw_per_lm {
+                    flags.push(format!(
+                        "{}: UV {} µW/lm, above the {} µW/lm limit: filter it or choose a \
+                         source without UV",
+                        f.id,
+                        figure(uv),
+                        figure(a.uv_limit_uw_per_lm)
+                    ));
+                }
             }
             None if f.light.is_daylight() => flags.push(format!(
                 "{}: UV not stated; daylight through glazing without a UV filter carries \
                  hundreds of µW/lm: state the glazing's figure (uv_uw_per_lm)",
                 f.id
             )),
-            _ => {}
+            None => {}
         }
         if f.light.is_daylight() {
             continue; // daylight is the reference colour rendering
@@ -846,7 +884,23 @@ fn quality_checks(scene: &Scene) -> (bool, bool, Vec<String>) {
             ));
         }
     }
-    (uv_ok, cri_ok, flags)
+    let mix = (lux > 0.0).then(|| uv_lux / lux);
+    let uv_ok = mix.is_none_or(|m| m <= a.uv_limit_uw_per_lm);
+    let stating = scene
+        .fixtures
+        .iter()
+        .filter(|f| f.output() > 0.0 && f.quality.uv_uw_per_lm.is_some())
+        .count();
+    // (With one fixture stating its UV, its own line says it all.)
+    if let Some(m) = mix.filter(|_| !uv_ok && stating > 1) {
+        flags.push(format!(
+            "the light on the work's brightest point carries {} µW/lm of UV, above the {} \
+             µW/lm limit",
+            figure(m),
+            figure(a.uv_limit_uw_per_lm)
+        ));
+    }
+    (mix, uv_ok, cri_ok, flags)
 }
 
 /// A figure at the precision it is read at: whole above 100, one decimal below, no

@@ -40,13 +40,21 @@ pub(super) fn scene_warnings(scene: &Scene) -> Vec<String> {
     if let Some(w) = a.rti.as_deref().and_then(|p| aspect_warning(a, p)) {
         out.push(w);
     }
+    // Without a room (a glTF import of a building, a bare scene) there is no wall to be
+    // behind and nothing else an aim could be meant for: those checks need one.
+    let has_room = !scene.room.is_empty();
     for f in &scene.fixtures {
         let Some(at) = fixture_place(f) else { continue };
         let who = format!("fixture '{}'", f.id);
-        if let Some((lo, hi)) = room_box {
+        if let (Some((lo, hi)), false) = (room_box, matches!(f.light, Light::Skylight(_))) {
+            // (A skylight is an opening in the envelope: its glazing may sit in a light
+            // well above the ceiling.)
             if let Some(why) = outside_box(at, lo, hi) {
                 out.push(format!("{who} at {} is outside the room: {why}", metres(at)));
             }
+        }
+        if !has_room {
+            continue;
         }
         let behind = (at - a.center).dot(a.normal);
         if behind < -BEHIND_SLACK_M {
@@ -102,7 +110,10 @@ fn outside_box(p: DVec3, lo: DVec3, hi: DVec3) -> Option<String> {
 /// The artwork's face against the room's surfaces: `None` where it lies on one facing the
 /// same way (within [`OFF_WALL_M`]) or the scene has no room.
 fn artwork_off_wall(a: &Artwork, room: &[Surface]) -> Option<String> {
-    if room.is_empty() {
+    // Works on a table, in a case, on a lectern or on a freestanding panel face up or
+    // tilt: only a work facing across the room (within about 17° of level) is meant to
+    // hang on a wall.
+    if room.is_empty() || a.normal.y.abs() > 0.3 {
         return None;
     }
     let mut nearest: Option<(f64, &str)> = None;
@@ -196,15 +207,21 @@ fn aimed_away(f: &Fixture, a: &Artwork, room: &[Surface]) -> Option<String> {
     }
     let hit = room
         .iter()
-        .filter_map(|s| ray_rectangle(*position, *aim, s).map(|d| (d, s.name.as_str())))
+        .filter_map(|s| ray_rectangle(*position, *aim, s).map(|d| (d, s)))
         .min_by(|x, y| x.0.total_cmp(&y.0));
     let meets = match hit {
-        // A downlight for the visitors' way: the floor is a surface of interest.
-        Some((d, "floor")) if d > INTO_SURFACE_M => return None,
-        Some((d, name)) if d <= INTO_SURFACE_M => {
+        // A downlight for the visitors' way: the floor (a surface facing up) is a surface
+        // of interest.
+        Some((d, s))
+            if d > INTO_SURFACE_M && s.edge_u.cross(s.edge_v).normalize_or_zero().y > 0.9 =>
+        {
+            return None
+        }
+        Some((d, s)) if d <= INTO_SURFACE_M => {
+            let name = &s.name;
             format!("its axis runs into '{name}' {d:.2} m from the lamp")
         }
-        Some((d, name)) => format!("its axis meets '{name}' {d:.2} m away"),
+        Some((d, s)) => format!("its axis meets '{}' {d:.2} m away", s.name),
         None => "its axis leaves the room".to_string(),
     };
     Some(format!(
@@ -215,11 +232,12 @@ fn aimed_away(f: &Fixture, a: &Artwork, room: &[Surface]) -> Option<String> {
     ))
 }
 
-/// Distance along the ray `p + t·dir` to surface `s`, where it meets it.
+/// Distance along the ray `p + t·dir` to surface `s`, where it meets its front (the side
+/// facing the room: a lamp recessed just behind the ceiling shines through its back).
 fn ray_rectangle(p: DVec3, dir: DVec3, s: &Surface) -> Option<f64> {
     let n = s.edge_u.cross(s.edge_v);
     let denom = n.dot(dir);
-    if denom.abs() < 1e-12 {
+    if denom > -1e-12 {
         return None;
     }
     let t = n.dot(s.corner - p) / denom;

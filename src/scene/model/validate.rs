@@ -488,9 +488,21 @@ fn light_quality(
             })
         })
     };
-    let uv = f.uv_uw_per_lm.or(entry.and_then(|e| e.uv_uw_per_lm)).or(keyword(&["_UV"]));
-    let ra = f.cri_ra.or(entry.and_then(|e| e.cri_ra)).or(keyword(&["_CRI", "_RA"]));
-    let r9 = f.cri_r9.or(entry.and_then(|e| e.cri_r9)).or(keyword(&["_R9"]));
+    // An IES keyword's value out of its range counts as not stated (the file is the
+    // maker's, not the user's, to fix).
+    let within = |lo: f64, hi: f64| move |v: &f64| (lo..=hi).contains(v);
+    let uv = f
+        .uv_uw_per_lm
+        .or(entry.and_then(|e| e.uv_uw_per_lm))
+        .or(keyword(&["_UV"]).filter(within(0.0, 1e6)));
+    let ra = f
+        .cri_ra
+        .or(entry.and_then(|e| e.cri_ra))
+        .or(keyword(&["_CRI", "_RA"]).filter(within(0.0, 100.0)));
+    let r9 = f
+        .cri_r9
+        .or(entry.and_then(|e| e.cri_r9))
+        .or(keyword(&["_R9"]).filter(within(-500.0, 100.0)));
     Ok(LightQuality {
         uv_uw_per_lm: uv.map(|v| c.non_negative(&format!("{p}.uv_uw_per_lm"), v)).transpose()?,
         cri_ra: ra.map(|v| c.range(&format!("{p}.cri_ra"), v, 0.0, 100.0, true)).transpose()?,
