@@ -459,6 +459,10 @@ fn daylight_annual_exposure_is_the_sum_over_the_years_hours() {
             }
         }
         let got = r.annual.daylight_lux_hours;
+        eprintln!(
+            "{hours} h: {got:.0} lx·h against {sum:.0} summed here ({:+.3} %)",
+            100.0 * (got / sum - 1.0)
+        );
         assert!((got - sum).abs() < 0.01 * sum, "{hours} h: {got} against {sum}");
         assert_eq!(r.annual.electric_lux_hours, 0.0);
         assert_eq!(r.annual_lux_hours, got);
