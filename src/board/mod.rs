@@ -578,7 +578,10 @@ pub struct PanelFigures {
     pub annual_lux_hours: f64,
     /// The annual exposure's parts and method.
     pub annual: AnnualExposure,
-    /// No lit fixture's stated UV is above the artwork's limit.
+    /// The UV of the light on the brightest point, µW/lm, over the fixtures that state it;
+    /// `null` where none does.
+    pub uv_mix_uw_per_lm: Option<f64>,
+    /// `uv_mix_uw_per_lm` is within the artwork's limit (or unknown).
     pub uv_passes: bool,
     /// No lit electric fixture's stated Ra is below the artwork's floor.
     pub cri_passes: bool,
@@ -667,6 +670,7 @@ impl Sidecar {
                     uniformity_min_max: l.uniformity_min_max,
                     annual_lux_hours: l.annual_lux_hours,
                     annual: l.annual.clone(),
+                    uv_mix_uw_per_lm: l.uv_mix_uw_per_lm,
                     uv_passes: l.uv_passes,
                     cri_passes: l.cri_passes,
                     flags: l.flags.clone(),
