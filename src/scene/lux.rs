@@ -621,11 +621,11 @@ pub fn lux_report(scene: &Scene, preset: Option<&str>, cols: usize, rows: usize)
 }
 
 /// [`lux_report`] through `cache`: each fixture's illuminance at unit output on the
-/// centre, its lux grid and the search grid (and a skylight's year at the brightest
-/// point) is kept there under its light and the artwork's placement, so that dimming or
-/// switching a fixture only rescales it and a move recomputes the moved fixture alone
-/// (the app's lighting thread keeps one cache for this and the maps). The figures are the
-/// same either way, to the bit.
+/// centre, its lux grid, the search grid and the patches around the extremes (and a
+/// skylight's year at the brightest point) is kept there under its light and the
+/// artwork's placement, so that dimming or switching a fixture only rescales it and a
+/// move recomputes the moved fixture alone (the app's lighting thread keeps one cache for
+/// this and the maps). The figures are the same either way, to the bit.
 pub fn lux_report_with(
     scene: &Scene,
     preset: Option<&str>,
