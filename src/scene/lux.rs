@@ -133,19 +133,30 @@ pub(crate) fn skylight_sun(s: &Skylight, p: DVec3, n: DVec3) -> f64 {
 
 /// Whether the ray `p + t·dir`, t > 0, passes through the rectangle `r` (corners in order).
 fn ray_hits_rectangle(p: DVec3, dir: DVec3, r: &[DVec3]) -> bool {
-    let (u, v) = (r[1] - r[0], r[3] - r[0]);
+    ray_parallelogram(p, dir, r[0], r[1] - r[0], r[3] - r[0]).is_some()
+}
+
+/// Where the ray `p + t·dir`, t > 0, meets the parallelogram `corner + a·u + b·v`
+/// (a, b ∈ [0, 1]), from either side: its t.
+pub(crate) fn ray_parallelogram(
+    p: DVec3,
+    dir: DVec3,
+    corner: DVec3,
+    u: DVec3,
+    v: DVec3,
+) -> Option<f64> {
     let normal = u.cross(v);
     let denom = normal.dot(dir);
     if denom.abs() < 1e-300 {
-        return false;
+        return None;
     }
-    let t = normal.dot(r[0] - p) / denom;
+    let t = normal.dot(corner - p) / denom;
     if t <= 0.0 {
-        return false;
+        return None;
     }
-    let q = p + dir * t - r[0];
+    let q = p + dir * t - corner;
     let (a, b) = (q.dot(u) / u.length_squared(), q.dot(v) / v.length_squared());
-    (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)
+    ((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)).then_some(t)
 }
 
 /// One fixture's part of a [`LuxReport`].

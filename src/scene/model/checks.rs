@@ -8,6 +8,7 @@ use glam::DVec3;
 
 use super::{Artwork, Fixture, Light, Photometry, Scene, Surface};
 use crate::scene::document::RoomFile;
+use crate::scene::lux::ray_parallelogram;
 
 /// How far outside the room's box a fixture may sit before it is "outside", metres (a
 /// track or a recessed downlight sits on the ceiling's plane).
@@ -235,17 +236,8 @@ fn aimed_away(f: &Fixture, a: &Artwork, room: &[Surface]) -> Option<String> {
 /// Distance along the ray `p + t·dir` to surface `s`, where it meets its front (the side
 /// facing the room: a lamp recessed just behind the ceiling shines through its back).
 fn ray_rectangle(p: DVec3, dir: DVec3, s: &Surface) -> Option<f64> {
-    let n = s.edge_u.cross(s.edge_v);
-    let denom = n.dot(dir);
-    if denom > -1e-12 {
+    if s.edge_u.cross(s.edge_v).dot(dir) > -1e-12 {
         return None;
     }
-    let t = n.dot(s.corner - p) / denom;
-    if t <= 1e-6 {
-        return None;
-    }
-    let q = p + dir * t - s.corner;
-    let (u, v) =
-        (q.dot(s.edge_u) / s.edge_u.length_squared(), q.dot(s.edge_v) / s.edge_v.length_squared());
-    ((0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)).then_some(t)
+    ray_parallelogram(p, dir, s.corner, s.edge_u, s.edge_v).filter(|&t| t > 1e-6)
 }
