@@ -52,6 +52,32 @@ pub enum FileInfo {
         /// Whether `FILE.json` exists; when false, `sidecar` is an assumption.
         sidecar_present: bool,
     },
+    /// A folder in Relight's web format (`info.json` and its planes), as OpenLIME serves
+    /// it: what `info.json` says, the planes' sizes checked from their headers alone.
+    Web {
+        /// Width in texels.
+        width: usize,
+        /// Height in texels.
+        height: usize,
+        /// The basis: `ptm`, `hsh`, `sh`, `rbf` or `bilinear`.
+        #[serde(rename = "type")]
+        basis: crate::rti::web::WebType,
+        /// The colour space's name: `rgb`, `lrgb`, `mrgb` or `mycc`.
+        colorspace: &'static str,
+        /// Coefficient planes per pixel.
+        planes: usize,
+        /// The fit's lights `info.json` lists.
+        lights: usize,
+        /// Whole plane images or deep-zoom tiles.
+        #[serde(flatten)]
+        layout: crate::rti::web::WebLayout,
+        /// The files holding the planes, relative to the folder.
+        plane_files: Vec<String>,
+        /// The sidecar (`vitrine.json` in the folder) or the encoding `colorprofile` says.
+        sidecar: Sidecar,
+        /// Whether `vitrine.json` exists; when false, `sidecar` is from `info.json`.
+        sidecar_present: bool,
+    },
     /// An IES LM-63 photometric file.
     Ies(crate::scene::ies::IesSummary),
     /// A capture's light-position file (`.lp`), checked against the images it names.
@@ -70,6 +96,26 @@ pub enum FileInfo {
         /// Image names, as written in the `.lp` file, that are not on disk.
         missing_images: Vec<String>,
     },
+}
+
+/// Bytes read from the start of an RTI for its header: PTM and HSH headers (JPEG-LRGB's
+/// 70 tokens included) are far shorter.
+const HEADER_PREFIX_BYTES: u64 = 1 << 20;
+
+/// A PTM or HSH file's header and sidecar, the payload's size checked against the file's
+/// length but not read: `info` on a gigapixel capture reads a megabyte.
+fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| crate::fsutil::FileError::new(path, e))?;
+    let len = f.metadata().map_err(|e| crate::fsutil::FileError::new(path, e))?.len();
+    let mut prefix = Vec::new();
+    f.take(HEADER_PREFIX_BYTES)
+        .read_to_end(&mut prefix)
+        .map_err(|e| crate::fsutil::FileError::new(path, e))?;
+    let rti = Rti::header(&prefix, usize::try_from(len).unwrap_or(usize::MAX))
+        .map_err(|e| RtiError::parse(path, e))?;
+    let sidecar = Sidecar::load_beside(path)?.unwrap_or_default();
+    Ok(RtiFile { rti, sidecar })
 }
 
 /// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`).
@@ -104,8 +150,26 @@ pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
                 .collect(),
         });
     }
+    if crate::rti::web::is_web(path) {
+        let s = crate::rti::web::WebRti::summary(path)?;
+        let sidecar_present = crate::rti::web::sidecar_path(path).exists();
+        let sidecar = Sidecar::load_from(&crate::rti::web::sidecar_path(path))?
+            .unwrap_or(Sidecar { encoding: s.rti.encoding_hint(), fit: None });
+        return Ok(FileInfo::Web {
+            width: s.rti.width,
+            height: s.rti.height,
+            basis: s.rti.model.kind,
+            colorspace: s.rti.model.colour.name(),
+            planes: s.rti.planes(),
+            lights: s.rti.lights.len(),
+            layout: s.layout,
+            plane_files: s.files,
+            sidecar,
+            sidecar_present,
+        });
+    }
     let sidecar_present = Sidecar::path_for(path).exists();
-    let file = RtiFile::load(path)?;
+    let file = header_of(path)?;
     Ok(match file.rti {
         Rti::Ptm(p) => FileInfo::Ptm {
             version: p.version,
@@ -115,6 +179,19 @@ pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
             terms: 6,
             scale: p.scale,
             bias: p.bias,
+            sidecar: file.sidecar,
+            sidecar_present,
+        },
+        // Described above, from `info.json` and the planes' headers.
+        Rti::Web(r) => FileInfo::Web {
+            width: r.width,
+            height: r.height,
+            basis: r.model.kind,
+            colorspace: r.model.colour.name(),
+            planes: r.planes(),
+            lights: r.lights.len(),
+            layout: r.layout,
+            plane_files: Vec::new(),
             sidecar: file.sidecar,
             sidecar_present,
         },
@@ -173,6 +250,33 @@ impl std::fmt::Display for FileInfo {
                 writeln!(f, "scale     {scale:?}")?;
                 writeln!(f, "bias      {bias:?}")?;
                 write!(f, "encoding  {}", enc(sidecar, *sidecar_present))
+            }
+            FileInfo::Web {
+                width,
+                height,
+                basis,
+                colorspace,
+                planes,
+                lights,
+                layout,
+                plane_files,
+                sidecar,
+                sidecar_present,
+            } => {
+                writeln!(f, "Relight web format, {} {colorspace}", basis.name())?;
+                writeln!(f, "size      {width} x {height}")?;
+                writeln!(f, "planes    {planes} in {} files", plane_files.len())?;
+                let fit = if *lights == 0 { "not listed".to_string() } else { lights.to_string() };
+                writeln!(f, "lights    {fit}")?;
+                match layout {
+                    crate::rti::web::WebLayout::Image => writeln!(f, "layout    whole images")?,
+                    crate::rti::web::WebLayout::Deepzoom { tile_size, overlap, levels } => writeln!(
+                        f,
+                        "layout    deep zoom, {levels} levels of {tile_size} px tiles, overlap {overlap}"
+                    )?,
+                }
+                let how = if *sidecar_present { "" } else { " (from info.json's colorprofile)" };
+                write!(f, "encoding  {}{how}", crate::choice::Choice::label(sidecar.encoding))
             }
             FileInfo::Ies(s) => {
                 let angle = |a: Option<f64>| a.map_or("none".to_string(), |a| format!("{a:.1}°"));

@@ -153,8 +153,22 @@ pub fn refuse_overlap(outputs: &[&Path], inputs: &[Input]) -> Result<(), OutputE
     Ok(())
 }
 
-/// An RTI file and its sidecar (`FILE.json`, where there is one).
+/// An RTI file and its sidecar (`FILE.json`, where there is one); for a folder in
+/// Relight's web format, its `info.json`, plane files and sidecar.
 pub fn rti_inputs(path: &Path, what: &str) -> Vec<Input> {
+    if crate::rti::web::is_web(path) {
+        let folder = if path.is_dir() { path.to_path_buf() } else { fsutil::folder_of(path) };
+        let mut v = vec![Input::new(folder.join("info.json"), what)];
+        if let Ok(entries) = fs::read_dir(&folder) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with("plane_") || name == "vitrine.json" {
+                    v.push(Input::new(e.path(), format!("{name} of {what}")));
+                }
+            }
+        }
+        return v;
+    }
     let mut v = vec![Input::new(path, what)];
     let sidecar = crate::rti::Sidecar::path_for(path);
     if sidecar.exists() {

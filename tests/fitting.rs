@@ -23,10 +23,10 @@ fn projector_recovers_known_coefficients_exactly() {
         let t = basis.terms();
         let ls = lights(40);
         let truth: Vec<f64> = (0..t).map(|i| (i as f64 * 0.37).sin() * 50.0 + 3.0).collect();
-        let a = design_matrix(basis, &ls);
+        let a = design_matrix(&basis, &ls);
         let obs: Vec<f64> =
             (0..ls.len()).map(|k| (0..t).map(|j| a[(k, j)] * truth[j]).sum()).collect();
-        let proj = Projector::new(basis, &ls, None).unwrap();
+        let proj = Projector::new(basis.clone(), &ls, None).unwrap();
         let mut got = vec![0.0; t];
         proj.apply(&obs, &mut got);
         for (g, w) in got.iter().zip(&truth) {
@@ -125,6 +125,7 @@ fn all_finite(file: &vitrine::rti::RtiFile) -> bool {
     match &file.rti {
         Rti::Ptm(p) => p.scale.iter().all(|s| s.is_finite()),
         Rti::Hsh(h) => h.scale.iter().chain(&h.bias).all(|s| s.is_finite()),
+        Rti::Web(w) => w.model.scale.iter().chain(&w.model.bias).all(|s| s.is_finite()),
     }
 }
 

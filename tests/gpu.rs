@@ -240,7 +240,7 @@ fn gpu_preview_equals_the_cpu_relight() {
                 let vitrine::relight::Environment::Map(m) = env else { panic!() };
                 match rti {
                     Rti::Ptm(_) => Sums::ptm_moments(m, &frame, 40.0),
-                    Rti::Hsh(_) => Sums::from_texels(m, &frame, rti.basis(), 40.0),
+                    Rti::Hsh(_) | Rti::Web(_) => Sums::from_texels(m, &frame, rti.basis(), 40.0),
                 }
             })
             .collect();
@@ -383,7 +383,7 @@ fn per_light_models() -> Vec<(&'static str, Rti)> {
             rgb,
         }
     };
-    let written = |p: Ptm| Rti::parse(&Rti::Ptm(p).to_bytes()).unwrap();
+    let written = |p: Ptm| Rti::parse(&Rti::Ptm(p).to_bytes().unwrap()).unwrap();
     let mut models = vec![
         ("PTM RGB", written(ptm(PtmFormat::Rgb))),
         ("PTM LRGB", written(ptm(PtmFormat::Lrgb))),
@@ -398,7 +398,7 @@ fn per_light_models() -> Vec<(&'static str, Rti)> {
             scale.iter().enumerate().map(|(k, s)| if k == 0 { 0.2 } else { -0.5 * s }).collect();
         let data = (0..w * h * 3 * terms).map(|_| rng.random()).collect();
         let hsh = Hsh { width: w, height: h, terms, basis_type: 2, scale, bias, data };
-        models.push((name, Rti::parse(&Rti::Hsh(hsh).to_bytes()).unwrap()));
+        models.push((name, Rti::parse(&Rti::Hsh(hsh).to_bytes().unwrap()).unwrap()));
     }
     models
 }

@@ -130,6 +130,7 @@ fn pixel(rti: &Rti, x: usize, y: usize) -> (Vec<Vec<f64>>, [f64; 3], bool) {
                 .collect();
             (a, [1.0; 3], false)
         }
+        Rti::Web(_) => panic!("this oracle is for PTM and HSH; tests/web.rs checks web RTIs"),
     }
 }
 

@@ -136,7 +136,7 @@ fn dome_captures_fit_every_model_and_read_back() {
             let back = RtiFile::load(&path).unwrap();
             assert_eq!(back.rti, file.rti);
             assert_eq!(back.sidecar, file.sidecar);
-            assert_eq!(back.rti.to_bytes(), std::fs::read(&path).unwrap());
+            assert_eq!(back.rti.to_bytes().unwrap(), std::fs::read(&path).unwrap());
             rms_of.push(report.rms_error_levels);
         }
         // More HSH terms never fit worse.
@@ -199,7 +199,7 @@ fn relight_cli_files_decode_per_the_format() {
     eprintln!("relight-cli PTM JPEG_LRGB: RMS {jpeg_rms:.2} levels");
     assert!(jpeg_rms > 30.0 && jpeg_rms < 130.0, "{jpeg_rms}");
     // Read as JPEG, written as raw LRGB: write → read → write is byte-identical.
-    let once = jpeg.rti.to_bytes();
+    let once = jpeg.rti.to_bytes().unwrap();
     let again = Rti::parse(&once).unwrap();
-    assert_eq!(again.to_bytes(), once);
+    assert_eq!(again.to_bytes().unwrap(), once);
 }

@@ -371,6 +371,10 @@ fn edge_cases_give_finite_images() {
                     h.data.fill(bytes);
                     Rti::Hsh(h)
                 }
+                Rti::Web(mut w) => {
+                    w.data.fill(bytes);
+                    Rti::Web(w)
+                }
             };
             for min_angle in [0.0, PI] {
                 for method in [Method::Lights, Method::PerLight] {

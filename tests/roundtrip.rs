@@ -112,8 +112,8 @@ fn real_ptm_round_trips() {
     };
     let original = std::fs::read(&path).unwrap();
     let rti = Rti::parse(&original).unwrap();
-    let once = rti.to_bytes();
+    let once = rti.to_bytes().unwrap();
     // Same payload as PTMfitter's (the header's number formatting is Vitrine's own).
     assert_eq!(once[once.len() - 360..], original[original.len() - 360..]);
-    assert_eq!(Rti::parse(&once).unwrap().to_bytes(), once);
+    assert_eq!(Rti::parse(&once).unwrap().to_bytes().unwrap(), once);
 }

@@ -471,7 +471,7 @@ fn light_live(
         message = Some(format!(
             "{} does not apply to this {} artwork: showing {}",
             st.method.name(),
-            if matches!(rti, crate::rti::Rti::Hsh(_)) { "HSH" } else { "PTM" },
+            rti.family(),
             method.name()
         ));
     }

@@ -68,6 +68,8 @@ impl LightPacker {
                     add[k] = 255.0 * h.bias.get(k).copied().unwrap_or(0.0);
                 }
             }
+            // No GPU layout: `artwork_buffers` refuses it before any light is packed.
+            Rti::Web(_) => {}
         }
         let mut header = [[0f32; 4]; LIGHTS_HEADER];
         for (i, v) in sub.iter().chain(&mul).chain(&add).enumerate() {

@@ -77,7 +77,8 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The layout of `rti`; `None` for an HSH of more than [`MAX_TERMS`] terms.
+    /// The layout of `rti`; `None` for an HSH of more than [`MAX_TERMS`] terms and for
+    /// Relight's web format (relit on the CPU).
     pub fn of(rti: &Rti) -> Option<Self> {
         let (width, height) = (rti.width() as u32, rti.height() as u32);
         Some(match rti {
@@ -118,7 +119,7 @@ impl Layout {
                     has_rgb: false,
                 }
             }
-            Rti::Hsh(_) => return None,
+            Rti::Hsh(_) | Rti::Web(_) => return None,
         })
     }
 }
@@ -204,10 +205,14 @@ pub(crate) fn artwork_buffers(
     rti: &Rti,
 ) -> Result<(Layout, wgpu::Buffer, wgpu::Buffer), GpuError> {
     let max = device.limits().max_storage_buffer_binding_size;
+    if let Rti::Web(r) = rti {
+        return Err(GpuError::Layout(r.kind()));
+    }
     let art = Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))?;
     let (bytes, colours): (&[u8], &[u8]) = match rti {
         Rti::Ptm(p) => (&p.coeffs, &p.rgb),
         Rti::Hsh(h) => (&h.data, &[]),
+        Rti::Web(_) => (&[], &[]),
     };
     for (what, b) in [("the artwork's coefficients", bytes), ("the artwork's colours", colours)] {
         if b.len() as u64 > max {

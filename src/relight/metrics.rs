@@ -188,6 +188,13 @@ pub fn subsample(rti: &Rti, side: usize) -> Rti {
             q.data = pick(&hs.data, 3 * hs.terms);
             Rti::Hsh(q)
         }
+        Rti::Web(r) => {
+            let mut q = r.clone();
+            q.width = xs.len();
+            q.height = ys.len();
+            q.data = pick(&r.data, r.planes());
+            Rti::Web(q)
+        }
     }
 }
 

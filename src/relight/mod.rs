@@ -82,7 +82,8 @@ impl crate::choice::Choice for Method {
 
 impl Method {
     /// This method where `rti` can take it, else the exact one it can: `moments` is for
-    /// PTMs, `hsh-direct` and `hsh-sh` for HSH.
+    /// PTMs (and Relight's web format, whose sums it takes over every texel),
+    /// `hsh-direct` and `hsh-sh` for HSH.
     pub fn applicable(self, rti: &Rti) -> Self {
         match (self, matches!(rti, Rti::Hsh(_))) {
             (Self::Moments, true) => Self::HshDirect,
@@ -350,9 +351,13 @@ pub fn sums_of(
     let e_c = opts.capture_lux;
     let hsh_terms = match rti {
         Rti::Hsh(h) => Some(h.terms),
-        Rti::Ptm(_) => None,
+        Rti::Ptm(_) | Rti::Web(_) => None,
     };
     match opts.method {
+        // Any basis but PTM's: Eq. 3's sums over every texel, as hsh-direct takes them.
+        Method::Moments if matches!(rti, Rti::Web(_)) => {
+            Ok((Sums::from_texels(need_map(env, opts.method)?, &frame, rti.basis(), e_c), 0))
+        }
         Method::Moments => {
             if hsh_terms.is_some() {
                 return Err(RelightError::Unsupported(

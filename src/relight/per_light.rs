@@ -73,6 +73,9 @@ pub fn per_light_with(
 fn by_build(build: Build, rti: &Rti, nodes: &[&[(DVec3, DVec3)]], encoding: Encoding) -> Vec<f32> {
     let build = if Build::available().contains(&build) { build } else { Build::Portable };
     let srgb = encoding == Encoding::Srgb;
+    if let Rti::Web(r) = rti {
+        return grid_web(r, nodes, srgb);
+    }
     match rti.basis().terms() {
         4 => grid_terms::<4>(build, rti, nodes, srgb),
         9 => grid_terms::<9>(build, rti, nodes, srgb),
@@ -162,7 +165,7 @@ impl RowPixels {
         // The constant basis term (PTM's last, HSH's first) and its value.
         let k0 = match rti {
             Rti::Ptm(_) => 5,
-            Rti::Hsh(_) => 0,
+            Rti::Hsh(_) | Rti::Web(_) => 0,
         };
         let phi0 = {
             let mut phi = [0f64; T];
@@ -176,6 +179,8 @@ impl RowPixels {
                 .map(|j| (p.scale[j] / 255.0, -(p.bias[j] as f32) * p.scale[j] / 255.0))
                 .unzip(),
             Rti::Hsh(h) => (0..T).map(|j| (h.scale[j] / 255.0, h.bias[j])).unzip(),
+            // Web RTIs take `grid_web`.
+            Rti::Web(_) => (vec![0.0; T], vec![0.0; T]),
         };
         let (bytes, per, rgb): (&[u8], usize, &[u8]) = match rti {
             Rti::Ptm(p) => {
@@ -188,6 +193,7 @@ impl RowPixels {
                 let per = 3 * h.terms;
                 (&h.data[y * w * per..(y + 1) * w * per], per, &[][..])
             }
+            Rti::Web(_) => return Self { wp, coef, colour, reach },
         };
         for x in 0..w {
             let px = &bytes[x * per..(x + 1) * per];
@@ -223,13 +229,6 @@ fn grid_terms<const T: usize>(
     nodes: &[&[(DVec3, DVec3)]],
     srgb: bool,
 ) -> Vec<f32> {
-    let (w, h) = (rti.width(), rti.height());
-    let mut out = vec![0f32; w * h * 3];
-    if w == 0 || h == 0 || nodes.is_empty() {
-        return out;
-    }
-    let k = (nodes.len() as f64).sqrt().round() as usize;
-    let (k, nodes) = if k * k == nodes.len() { (k, nodes) } else { (1, &nodes[..1]) };
     let mode = Mode { shared: matches!(rti, Rti::Ptm(p) if p.format.polynomials() == 1), srgb };
     let sets: Vec<LightSet> = nodes.iter().map(|l| LightSet::new::<T>(rti, l, mode)).collect();
     let mut phi_max = vec![0f32; T];
@@ -239,6 +238,39 @@ fn grid_terms<const T: usize>(
         }
     }
     let pieces = Pieces::get();
+    let live: Vec<bool> = sets.iter().map(|s| !s.is_empty()).collect();
+    let wp = rti.width().div_ceil(LANES) * LANES;
+    blend_nodes(
+        rti.width(),
+        rti.height(),
+        wp,
+        &live,
+        |y| (RowPixels::new::<T>(rti, y, mode, &phi_max), vec![0f32; 3 * wp]),
+        |(px, part), node, lo, hi, sums| {
+            span_sums::<T>(build, px, lo, hi, &sets[node], mode, pieces, sums, part)
+        },
+    )
+}
+
+/// The K × K blend every per-light kernel shares: each row prepared once (`prepare(y)`),
+/// then per span of columns between nodes and per corner node `span(row, node, lo, hi,
+/// sums)` fills pixels `lo..hi` of `sums` (three planes of `wp`, f64) with that node's
+/// per-light sums, blended bilinearly; nodes not `live` (no light) are skipped. A node
+/// count that is not a square lights every pixel by the first node.
+fn blend_nodes<R>(
+    w: usize,
+    h: usize,
+    wp: usize,
+    live: &[bool],
+    prepare: impl Fn(usize) -> R + Sync,
+    span: impl Fn(&mut R, usize, usize, usize, &mut [f64]) + Sync,
+) -> Vec<f32> {
+    let mut out = vec![0f32; w * h * 3];
+    if w == 0 || h == 0 || live.is_empty() {
+        return out;
+    }
+    let k = (live.len() as f64).sqrt().round() as usize;
+    let k = if k * k == live.len() { k } else { 1 };
     // Columns' cells, and the spans of columns between neighbouring nodes (the whole row
     // for K = 1), the same for every row.
     let cells: Vec<(usize, f32)> = (0..w).map(|x| grid_cell(x, w, k)).collect();
@@ -252,13 +284,11 @@ fn grid_terms<const T: usize>(
     let corners: &[(usize, usize)] =
         if k == 1 { &[(0, 0)] } else { &[(0, 0), (0, 1), (1, 0), (1, 1)] };
     out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
-        let px = RowPixels::new::<T>(rti, y, mode, &phi_max);
-        let wp = px.wp;
+        let mut row = prepare(y);
         let mut sums = vec![0f64; 3 * wp];
-        let mut part = vec![0f32; 3 * wp];
         if k == 1 {
-            if !sets[0].is_empty() {
-                span_sums::<T>(build, &px, 0, w, &sets[0], mode, pieces, &mut sums, &mut part);
+            if live[0] {
+                span(&mut row, 0, 0, w, &mut sums);
                 for (x, d) in dst.chunks_exact_mut(3).enumerate() {
                     for (c, v) in d.iter_mut().enumerate() {
                         *v = sums[c * wp + x] as f32;
@@ -271,12 +301,12 @@ fn grid_terms<const T: usize>(
         let mut acc = vec![0f64; 3 * wp];
         for &(c0, lo, hi) in &spans {
             for &(dr, dc) in corners {
-                let set = &sets[(r0 + dr) * k + c0 + dc];
+                let node = (r0 + dr) * k + c0 + dc;
                 let wy = if dr == 0 { 1.0 - fy } else { fy };
-                if set.is_empty() || wy == 0.0 {
+                if !live[node] || wy == 0.0 {
                     continue;
                 }
-                span_sums::<T>(build, &px, lo, hi, set, mode, pieces, &mut sums, &mut part);
+                span(&mut row, node, lo, hi, &mut sums);
                 for (x, &(_, fx)) in cells.iter().enumerate().take(hi).skip(lo) {
                     let wgt = ((if dc == 0 { 1.0 - fx } else { fx }) * wy) as f64;
                     for c in 0..3 {
@@ -292,6 +322,101 @@ fn grid_terms<const T: usize>(
         }
     });
     out
+}
+
+/// Per-light for Relight's web format ([`crate::rti::web`]): no shared basis, so each
+/// light carries its weights per channel and plane ([`crate::rti::web::WebModel::weights`])
+/// and each pixel's value per channel is their dot product with its plane bytes, then the
+/// same clamp, decode (the kernel's cubic pieces where they hold, else the formula) and
+/// weighting as the SIMD kernel's; pixels in a row's span run in the inner loop.
+fn grid_web(rti: &crate::rti::WebRti, nodes: &[&[(DVec3, DVec3)]], srgb: bool) -> Vec<f32> {
+    let p = rti.planes();
+    let lrgb = rti.model.has_rgb();
+    // Per light: c0 (3), weights (3 × p, channel-major), colour (3).
+    let sets: Vec<Vec<f32>> = nodes
+        .iter()
+        .map(|lights| {
+            let mut data = Vec::new();
+            for (d, rgb) in lights.iter().filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO) {
+                let (c0, w) =
+                    crate::rti::web::dot_weights(&rti.model.weights(d.as_vec3()), DVec3::ONE);
+                data.extend(c0);
+                for wc in &w {
+                    data.extend(wc);
+                }
+                data.extend(rgb.as_vec3().to_array());
+            }
+            data
+        })
+        .collect();
+    let stride = 3 * p + 6;
+    let live: Vec<bool> = sets.iter().map(|s| !s.is_empty()).collect();
+    let w = rti.width;
+    let pieces = Pieces::get();
+    blend_nodes(
+        w,
+        rti.height,
+        w,
+        &live,
+        |y| {
+            // Planar bytes as floats, `planes[i·w + x]`, and the colour planes for lrgb.
+            let mut planes = vec![0f32; p * w];
+            for x in 0..w {
+                for (i, b) in rti.pixel(x, y).iter().enumerate() {
+                    planes[i * w + x] = *b as f32;
+                }
+            }
+            (planes, vec![0f32; w], vec![0f32; 3 * w])
+        },
+        |(planes, z, part), node, lo, hi, sums| {
+            for c in 0..3 {
+                sums[c * w + lo..c * w + hi].fill(0.0);
+            }
+            for chunk in sets[node].chunks(CHUNK * stride) {
+                for c in 0..3 {
+                    part[c * w + lo..c * w + hi].fill(0.0);
+                }
+                for light in chunk.chunks_exact(stride) {
+                    let (c0, rest) = light.split_at(3);
+                    let (wts, colour) = rest.split_at(3 * p);
+                    for c in 0..3 {
+                        let z = &mut z[lo..hi];
+                        z.fill(c0[c]);
+                        for (i, wi) in wts[c * p..(c + 1) * p].iter().enumerate() {
+                            for (v, b) in z.iter_mut().zip(&planes[i * w + lo..i * w + hi]) {
+                                *v += wi * b;
+                            }
+                        }
+                        if lrgb {
+                            for (v, b) in z.iter_mut().zip(&planes[c * w + lo..c * w + hi]) {
+                                *v *= b * (1.0 / 255.0);
+                            }
+                        }
+                        let out = &mut part[c * w + lo..c * w + hi];
+                        for (o, t) in out.iter_mut().zip(z.iter()) {
+                            let x = t.max(0.0) / 255.0;
+                            let v = if !srgb {
+                                x
+                            } else {
+                                let zz = ALPHA * x + 0.5;
+                                if zz < Pieces::Z_LIMIT_16 {
+                                    pieces.eval(zz)
+                                } else {
+                                    color::srgb_to_linear(x)
+                                }
+                            };
+                            *o += v * colour[c];
+                        }
+                    }
+                }
+                for c in 0..3 {
+                    for i in lo..hi {
+                        sums[c * w + i] += part[c * w + i] as f64;
+                    }
+                }
+            }
+        },
+    )
 }
 
 /// The per-light sums of pixels `lo..hi` of a row under one light set into `sums` (three

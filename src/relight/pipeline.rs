@@ -193,8 +193,11 @@ impl Settings {
             |why: String| PipelineError::Setting { scene: scene.path.display().to_string(), why };
         let method = ov.method.unwrap_or_else(|| default_method(rti));
         if method.applicable(rti) != method {
-            let (is, for_) =
-                if matches!(rti, Rti::Hsh(_)) { ("HSH", "PTMs") } else { ("PTM", "HSH files") };
+            let (is, for_) = if matches!(rti, Rti::Hsh(_)) {
+                ("HSH", "PTMs and web-format RTIs")
+            } else {
+                (rti.family(), "HSH files")
+            };
             return Err(setting(format!(
                 "method {} is for {for_}, and this artwork is {is} (try {})",
                 method.name(),

@@ -39,6 +39,18 @@ pub struct Sums {
     pub illuminance: DVec3,
 }
 
+/// Scratch for one light's basis values, per channel and shared.
+struct Phi {
+    rgb: Vec<DVec3>,
+    scalar: Vec<f64>,
+}
+
+impl Phi {
+    fn of(basis: &Basis) -> Self {
+        Self { rgb: vec![DVec3::ZERO; basis.terms()], scalar: vec![0.0; basis.terms()] }
+    }
+}
+
 /// Split of a texel against the artwork's plane.
 enum Side {
     Front,
@@ -176,20 +188,20 @@ fn straddling_parts(map: &LatLong, i: usize, j: usize, n: DVec3, mut f: impl FnM
 impl Sums {
     fn zero(basis: Basis) -> Self {
         Self {
-            basis,
             terms: vec![DVec3::ZERO; basis.terms()],
+            basis,
             weight: DVec3::ZERO,
             illuminance: DVec3::ZERO,
         }
     }
 
     /// Add a light of `rgb / E_c` toward `dir_in_artwork` (unit).
-    fn add(&mut self, dir_in_artwork: DVec3, rgb: DVec3, phi: &mut [f64]) {
+    fn add(&mut self, dir_in_artwork: DVec3, rgb: DVec3, phi: &mut Phi) {
         if dir_in_artwork.z <= 0.0 {
             return;
         }
-        self.basis.eval(dir_in_artwork.as_vec3(), phi);
-        for (t, p) in self.terms.iter_mut().zip(phi.iter()) {
+        self.basis.eval_rgb(dir_in_artwork.as_vec3(), &mut phi.rgb, &mut phi.scalar);
+        for (t, p) in self.terms.iter_mut().zip(phi.rgb.iter()) {
             *t += rgb * *p;
         }
         self.weight += rgb;
@@ -199,8 +211,8 @@ impl Sums {
     /// The sums of sampled lights (world directions, `rgb` = illuminance at normal
     /// incidence), for capture illuminance `e_c`.
     pub fn from_lights(lights: &[DirLight], frame: &ArtworkFrame, basis: Basis, e_c: f64) -> Self {
+        let mut phi = Phi::of(&basis);
         let mut s = Self::zero(basis);
-        let mut phi = vec![0.0; basis.terms()];
         for l in lights {
             s.add(frame.to_artwork(l.direction), l.rgb / e_c, &mut phi);
         }
@@ -211,8 +223,8 @@ impl Sums {
     /// horizon at their own centres), any basis: `∫_{Ω+} L φ_i dω / E_c` by the midpoint
     /// rule on texels.
     pub fn from_texels(map: &LatLong, frame: &ArtworkFrame, basis: Basis, e_c: f64) -> Self {
+        let mut phi = Phi::of(&basis);
         let mut s = Self::zero(basis);
-        let mut phi = vec![0.0; basis.terms()];
         let g = map.geometry();
         let n = frame.normal;
         let sides = Sides::new(map, n);
@@ -317,7 +329,7 @@ impl Sums {
     /// The sums with every term scaled (dimming, exposure studies).
     pub fn scaled(&self, k: f64) -> Self {
         Self {
-            basis: self.basis,
+            basis: self.basis.clone(),
             terms: self.terms.iter().map(|t| *t * k).collect(),
             weight: self.weight * k,
             illuminance: self.illuminance * k,
@@ -335,7 +347,7 @@ impl Sums {
         let w = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
         let mix = |f: &dyn Fn(&Sums) -> DVec3| -> DVec3 { (0..4).map(|k| f(c[k]) * w[k]).sum() };
         Sums {
-            basis: c[0].basis,
+            basis: c[0].basis.clone(),
             terms: (0..c[0].terms.len()).map(|t| mix(&|s: &Sums| s.terms[t])).collect(),
             weight: mix(&|s: &Sums| s.weight),
             illuminance: mix(&|s: &Sums| s.illuminance),

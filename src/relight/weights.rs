@@ -11,6 +11,8 @@
 //! agree, where decoding a plain sum would brighten every mix of lights. The per-light
 //! path ([`super::per_light`]) decodes each light before adding (the reference for both).
 
+use glam::DVec3;
+
 use super::sums::Sums;
 use super::tone::{filmic_white, DisplayLut};
 use crate::color;
@@ -52,7 +54,11 @@ impl Weights {
                     c0[c] = (255.0 * (0..h.terms).map(|k| h.bias[k] as f64 * s(k, c)).sum::<f64>())
                         as f32;
                 }
+                Rti::Web(_) => {}
             }
+        }
+        if let Rti::Web(_) = rti {
+            (c0, w) = crate::rti::web::dot_weights(&sums.terms, DVec3::from_array(norm));
         }
         Self { w, c0, norm: norm.map(|v| v as f32), encoding }
     }
@@ -149,6 +155,7 @@ pub(super) fn for_each_sum(
                 }
             }
         }
+        Rti::Web(r) => r.for_each_dot(&wt.c0, &wt.w, y, xs, sink),
         Rti::Hsh(h) => {
             let t = h.terms;
             let data = &h.data[(y * w + xs.start) * 3 * t..(y * w + xs.end) * 3 * t];

@@ -402,7 +402,7 @@ pub struct Recommendation {
 pub struct Report {
     /// The artwork's name as given (its file name).
     pub artwork: String,
-    /// The artwork's rows' `model`: `ptm` or `hsh` (the twin's: `hsh-twin`, `ptm-twin`).
+    /// The artwork's rows' `model`: `ptm`, `hsh` or `web` (the twin's: `hsh-twin`, `ptm-twin`).
     pub artwork_model: &'static str,
     /// The artwork's width and height, pixels.
     pub artwork_size: [usize; 2],
@@ -495,8 +495,13 @@ pub fn run(
     let timing_rti = subsample(rti, TIMING_SIDE.max(opts.side));
     let full_px = rti.width() * rti.height();
     let (twin_rti, twin_info) = twin::twin(&sub, capture_lights)?;
-    let is_ptm = matches!(rti, Rti::Ptm(_));
-    let art_name = if is_ptm { "ptm" } else { "hsh" };
+    // Web-format RTIs take the PTM family's methods (moments, lights, per-light).
+    let is_ptm = !matches!(rti, Rti::Hsh(_));
+    let art_name = match rti {
+        Rti::Ptm(_) => "ptm",
+        Rti::Hsh(_) => "hsh",
+        Rti::Web(_) => "web",
+    };
     let synthetic = if opts.synthetic { Some(twin::Synthetic::new()?) } else { None };
     let mut envs = Vec::new();
     let mut kept = Vec::new();

@@ -447,7 +447,11 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
         "Ludwig & Meyer report that HSH performs poorly under environment maps (too bright, wrong colour). \
          The artwork is {}; its twin in the other family ({}) is fitted to the artwork's renderings at {} light directions ({}), \
          condition number {:.1}, RMS {:.2} levels. Each row is against its own model's reference.\n",
-        if report.artwork_model == "ptm" { "a PTM" } else { "an HSH" },
+        match report.artwork_model {
+            "ptm" => "a PTM",
+            "hsh" => "an HSH",
+            _ => "a Relight web-format RTI",
+        },
         report.twin.model,
         report.twin.lights,
         report.twin.lights_from,

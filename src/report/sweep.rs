@@ -419,7 +419,7 @@ fn sampler_name(s: sampling::Method) -> &'static str {
 /// The exact sum method of a model's family: `moments` for PTMs, `hsh-direct` for HSH.
 fn exact_method(rti: &Rti) -> Method {
     match rti {
-        Rti::Ptm(_) => Method::Moments,
+        Rti::Ptm(_) | Rti::Web(_) => Method::Moments,
         Rti::Hsh(_) => Method::HshDirect,
     }
 }

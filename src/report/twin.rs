@@ -87,7 +87,7 @@ pub fn twin(rti: &Rti, capture_lights: &[Vec3]) -> Result<(Rti, TwinInfo), Relig
         (dome_lights(72, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)), "dome")
     };
     let model = match rti {
-        Rti::Ptm(_) => Model::Hsh9,
+        Rti::Ptm(_) | Rti::Web(_) => Model::Hsh9,
         Rti::Hsh(_) => Model::PtmLrgb,
     };
     let cap = rendered_capture(rti, &lights);

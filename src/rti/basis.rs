@@ -37,14 +37,18 @@
 
 use std::f64::consts::PI;
 
-use glam::Vec3;
+use std::sync::Arc;
+
+use glam::{DVec3, Vec3};
+
+use super::web::WebModel;
 
 /// RTIViewer's clamp on the polar angle of HSH lights, in radians below the horizon.
 pub const HSH_HORIZON_GUARD_RAD: f64 = 0.04;
 
 /// The reflectance model of an RTI file: which functions of the light direction its
 /// per-pixel coefficients weight.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Basis {
     /// The six PTM monomials (u², v², uv, u, v, 1).
@@ -54,23 +58,52 @@ pub enum Basis {
         /// Number of coefficients per colour channel: 4, 9 or 16 (`order²`).
         terms: usize,
     },
+    /// A Relight web-format model ([`super::web`]): per channel, a constant and one weight
+    /// per plane byte (dequantisation folded in), [`WebModel::weights`].
+    Web(#[serde(skip)] Arc<WebModel>),
 }
 
 impl Basis {
-    /// Coefficients per colour channel: 6 for PTM, the term count for HSH.
-    pub fn terms(self) -> usize {
+    /// Coefficients per colour channel: 6 for PTM, the term count for HSH, the constant
+    /// and one per plane for a web model.
+    pub fn terms(&self) -> usize {
         match self {
             Self::Ptm => 6,
-            Self::Hsh { terms } => terms,
+            Self::Hsh { terms } => *terms,
+            Self::Web(m) => m.terms(),
         }
     }
 
     /// Evaluate every basis function for the unit light vector `dir` into `out`
-    /// (`out.len() == self.terms()`).
-    pub fn eval(self, dir: Vec3, out: &mut [f64]) {
+    /// (`out.len() == self.terms()`). A web model's functions differ per channel; this
+    /// gives their Rec. 709 luminance ([`Basis::eval_rgb`] gives each channel's).
+    pub fn eval(&self, dir: Vec3, out: &mut [f64]) {
         match self {
             Self::Ptm => out.copy_from_slice(&ptm_basis(dir)),
-            Self::Hsh { terms } => hsh_basis(dir, &mut out[..terms]),
+            Self::Hsh { terms } => hsh_basis(dir, &mut out[..*terms]),
+            Self::Web(m) => {
+                for (o, w) in out.iter_mut().zip(m.weights(dir)) {
+                    *o = crate::color::luminance(w);
+                }
+            }
+        }
+    }
+
+    /// Every basis function per channel for the unit light vector `dir` into `out`
+    /// (`out.len() == self.terms()`): the same in every channel but for web models.
+    pub fn eval_rgb(&self, dir: Vec3, out: &mut [DVec3], scratch: &mut [f64]) {
+        match self {
+            Self::Web(m) => {
+                for (o, w) in out.iter_mut().zip(m.weights(dir)) {
+                    *o = w;
+                }
+            }
+            _ => {
+                self.eval(dir, scratch);
+                for (o, v) in out.iter_mut().zip(scratch.iter()) {
+                    *o = DVec3::splat(*v);
+                }
+            }
         }
     }
 }

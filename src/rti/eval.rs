@@ -8,7 +8,8 @@
 //! Two decodes:
 //! - [`Decode::Exact`]: the format's arithmetic in floats, rounded to the nearest level;
 //!   the input of every environment-lighting path.
-//! - [`Decode::Viewer`]: RTIViewer's (`ptm.cpp`, `defaultrendering.h`): PTM coefficients
+//! - [`Decode::Viewer`]: for Relight's web format, Relight's `Rti::render` (floats, the
+//!   output truncated); otherwise RTIViewer's (`ptm.cpp`, `defaultrendering.h`): PTM coefficients
 //!   truncated to integers, `int((byte − bias) · scale)` with the product in single
 //!   precision (the scale is a C `float`), and outputs truncated, not rounded. The PNG of `vitrine relight` uses it, so it shows what RTIViewer shows.
 
@@ -53,6 +54,8 @@ pub struct PointLight<'a> {
     /// (For the exact decode this is `byte · w_i + c0/n`; a table keeps both decodes on one
     /// fast path.)
     lut: Vec<[f32; 256]>,
+    /// A web-format RTI's weights (`c0`, per channel per plane), dequantisation folded in.
+    web: ([f32; 3], [Vec<f32>; 3]),
     decode: Decode,
 }
 
@@ -61,7 +64,12 @@ impl<'a> PointLight<'a> {
     pub fn new(rti: &'a Rti, dir: Vec3, decode: Decode) -> Self {
         let basis = rti.basis();
         let mut phi = vec![0.0f64; basis.terms()];
-        basis.eval(dir, &mut phi);
+        let mut web = Default::default();
+        if let Rti::Web(r) = rti {
+            web = super::web::dot_weights(&r.model.weights(dir), glam::DVec3::ONE);
+        } else {
+            basis.eval(dir, &mut phi);
+        }
         let lut = match rti {
             Rti::Ptm(p) => (0..6)
                 .map(|i| {
@@ -86,8 +94,9 @@ impl<'a> PointLight<'a> {
                     })
                 })
                 .collect(),
+            Rti::Web(_) => Vec::new(),
         };
-        Self { rti, lut, decode }
+        Self { rti, lut, web, decode }
     }
 
     #[inline]
@@ -137,6 +146,7 @@ impl<'a> PointLight<'a> {
                     }
                 }
             }
+            Rti::Web(r) => r.for_each_dot(&self.web.0, &self.web.1, y, 0..w, sink),
             Rti::Hsh(h) => {
                 let t = h.terms;
                 let data = &h.data[y * w * 3 * t..(y + 1) * w * 3 * t];
@@ -228,6 +238,8 @@ impl PlanarRow {
         let (groups, terms) = match rti {
             Rti::Ptm(p) => (p.format.polynomials(), 6),
             Rti::Hsh(h) => (3, h.terms),
+            // No shared basis: web RTIs are shaded through `PointLight`.
+            Rti::Web(_) => (3, 0),
         };
         let width = rti.width();
         let has_rgb = matches!(rti, Rti::Ptm(p) if p.format.has_rgb());
@@ -274,6 +286,7 @@ impl PlanarRow {
                     }
                 }
             }
+            Rti::Web(_) => {}
         }
     }
 

@@ -116,9 +116,9 @@ impl Model {
 
     /// The file extension this model is written with.
     pub fn extension(self) -> &'static str {
-        match self.basis() {
-            Basis::Ptm => "ptm",
-            Basis::Hsh { .. } => "rti",
+        match self {
+            Self::PtmLrgb | Self::PtmRgb | Self::PtmLum => "ptm",
+            Self::Hsh4 | Self::Hsh9 | Self::Hsh16 => "rti",
         }
     }
 }
@@ -163,7 +163,7 @@ impl std::ops::IndexMut<(usize, usize)> for Matrix {
 }
 
 /// The design matrix: row k is the basis evaluated at light k.
-pub fn design_matrix(basis: Basis, lights: &[Vec3]) -> Matrix {
+pub fn design_matrix(basis: &Basis, lights: &[Vec3]) -> Matrix {
     let t = basis.terms();
     let mut a = Matrix { rows: lights.len(), cols: t, data: vec![0.0; lights.len() * t] };
     for (k, l) in lights.iter().enumerate() {
@@ -235,7 +235,7 @@ impl Projector {
                 )));
             }
         }
-        let a = design_matrix(basis, lights);
+        let a = design_matrix(&basis, lights);
         let (sigma, v, w) = jacobi_svd(&a);
         let s_max = sigma.iter().copied().fold(0.0, f64::max);
         let s_min = if n < t { 0.0 } else { sigma.iter().copied().fold(f64::INFINITY, f64::min) };
@@ -569,6 +569,32 @@ impl FitData<'_> {
 pub fn rms_error(rti: &Rti, cap: &Capture, linear: bool) -> f64 {
     let obs = Observations::new(linear);
     let (w, h) = (cap.width, cap.height);
+    if let Rti::Web(_) = rti {
+        // No shared basis: each light's weights through the point-light path.
+        let sum: f64 = cap
+            .lights
+            .par_iter()
+            .enumerate()
+            .map(|(k, l)| {
+                let light = super::eval::PointLight::new(rti, *l, super::eval::Decode::Exact);
+                let (mut model, mut planes, mut interleaved) =
+                    (vec![0f32; 3 * w], vec![0f32; 3 * w], vec![0f32; 3 * w]);
+                let mut s = 0.0f64;
+                for y in 0..h {
+                    light.row(y, &mut interleaved);
+                    for x in 0..w {
+                        for c in 0..3 {
+                            model[c * w + x] = interleaved[x * 3 + c];
+                        }
+                    }
+                    obs.planes(&cap.images[k][y * w * 3..(y + 1) * w * 3], &mut planes);
+                    s += clamped_squared_error(&model, &planes) as f64;
+                }
+                s
+            })
+            .sum();
+        return (sum / (w * h * 3 * cap.lights.len()) as f64).sqrt();
+    }
     let basis = rti.basis();
     let phis: Vec<Vec<f32>> = cap
         .lights
@@ -706,7 +732,7 @@ mod tests {
                 Vec3::new(r * a.cos(), r * a.sin(), z)
             })
             .collect();
-        let a = design_matrix(Basis::Hsh { terms: 16 }, &lights);
+        let a = design_matrix(&Basis::Hsh { terms: 16 }, &lights);
         let (sigma, v, w) = jacobi_svd(&a);
         let t = a.cols;
         for p in 0..t {

@@ -139,12 +139,12 @@ impl<'a> HeaderReader<'a> {
 
 /// Check that `bytes` from `offset` hold at least `needed` bytes.
 pub fn require_payload(
-    bytes: &[u8],
+    file_len: usize,
     offset: usize,
     needed: usize,
     what: &str,
 ) -> Result<(), ParseError> {
-    let have = bytes.len().saturating_sub(offset);
+    let have = file_len.saturating_sub(offset);
     if have < needed {
         return Err(ParseError::new(
             "payload",

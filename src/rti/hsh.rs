@@ -48,6 +48,16 @@ impl Hsh {
 
     /// Parse an HSH `.rti` file's bytes, checking the header's sizes against the payload.
     pub fn parse(bytes: &[u8]) -> Result<Self, ParseError> {
+        Self::parse_with(bytes, None)
+    }
+
+    /// The header, scales and biases from the file's first bytes `prefix`, its size
+    /// checked against the file's length `file_len`, no payload read (`data` empty).
+    pub fn header(prefix: &[u8], file_len: usize) -> Result<Self, ParseError> {
+        Self::parse_with(prefix, Some(file_len))
+    }
+
+    fn parse_with(bytes: &[u8], header_only: Option<usize>) -> Result<Self, ParseError> {
         let mut r = HeaderReader::new(bytes);
         let mut saw_magic = false;
         while r.peek_nonspace() == Some(b'#') {
@@ -111,7 +121,9 @@ impl Hsh {
         }
         let offset = r.end_of_header_line();
         let data_len = checked_size(width, height, 3 * terms)?;
-        require_payload(bytes, offset, 8 * terms + data_len, &format!("a {width}x{height} HSH"))?;
+        let what = format!("a {width}x{height} HSH");
+        require_payload(header_only.unwrap_or(bytes.len()), offset, 8 * terms + data_len, &what)?;
+        require_payload(bytes.len(), offset, 8 * terms, "its scales and biases")?;
         let floats = |start: usize, what: &str| -> Result<Vec<f32>, ParseError> {
             (0..terms)
                 .map(|k| {
@@ -135,7 +147,8 @@ impl Hsh {
         let scale = floats(offset, "scale")?;
         let bias = floats(offset + 4 * terms, "bias")?;
         let start = offset + 8 * terms;
-        let data = bytes[start..start + data_len].to_vec();
+        let data =
+            if header_only.is_some() { Vec::new() } else { bytes[start..start + data_len].to_vec() };
         Ok(Self { width, height, terms, basis_type, scale, bias, data })
     }
 

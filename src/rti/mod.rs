@@ -12,6 +12,7 @@ pub mod ptm;
 mod ptm_jpeg;
 pub mod sidecar;
 pub mod synth;
+pub mod web;
 
 use std::path::Path;
 
@@ -20,8 +21,18 @@ pub use error::{ParseError, RtiError};
 pub use hsh::Hsh;
 pub use ptm::{Ptm, PtmFormat};
 pub use sidecar::{Encoding, Sidecar};
+pub use web::WebRti;
 
 use crate::fsutil;
+
+/// What a file that is no RTI gets told.
+fn not_an_rti() -> ParseError {
+    ParseError::new(
+        "byte 0",
+        "not an RTI file: a PTM starts with 'PTM_1.x', an HSH .rti with '#HSH1.2' (Relight's \
+         web format is a folder with an info.json)",
+    )
+}
 
 /// An RTI of either family, held as its quantised bytes.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +41,8 @@ pub enum Rti {
     Ptm(Ptm),
     /// An RTIViewer hemispherical-harmonics file (`.rti`, `#HSH1.2`).
     Hsh(Hsh),
+    /// A Relight web-format folder (`info.json` and its planes), as OpenLIME serves them.
+    Web(WebRti),
 }
 
 impl Rti {
@@ -42,18 +55,32 @@ impl Rti {
         } else if head.starts_with(b"#") {
             Hsh::parse(bytes).map(Rti::Hsh)
         } else {
-            Err(ParseError::new(
-                "byte 0",
-                "not an RTI file: a PTM starts with 'PTM_1.x', an HSH .rti with '#HSH1.2'",
-            ))
+            Err(not_an_rti())
         }
     }
 
-    /// The file's bytes, in the format it was parsed from (what [`Rti::parse`] reads back).
-    pub fn to_bytes(&self) -> Vec<u8> {
+    /// The header of a PTM or HSH file from its first bytes `prefix` (enough to hold the
+    /// header, scales and biases), the payload's size checked against the file's length
+    /// `file_len` and not read: the RTI with no coefficients, for `vitrine info`.
+    pub fn header(prefix: &[u8], file_len: usize) -> Result<Self, ParseError> {
+        let start = prefix.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
+        let head = &prefix[start..];
+        if head.starts_with(b"PTM_") {
+            Ptm::header(prefix, file_len).map(Rti::Ptm)
+        } else if head.starts_with(b"#") {
+            Hsh::header(prefix, file_len).map(Rti::Hsh)
+        } else {
+            Err(not_an_rti())
+        }
+    }
+
+    /// The file's bytes, in the format it was parsed from (what [`Rti::parse`] reads back);
+    /// `None` for a web-format RTI, which is a folder ([`web::WebRti::save`]).
+    pub fn to_bytes(&self) -> Option<Vec<u8>> {
         match self {
-            Rti::Ptm(p) => p.to_bytes(),
-            Rti::Hsh(h) => h.to_bytes(),
+            Rti::Ptm(p) => Some(p.to_bytes()),
+            Rti::Hsh(h) => Some(h.to_bytes()),
+            Rti::Web(_) => None,
         }
     }
 
@@ -62,6 +89,7 @@ impl Rti {
         match self {
             Rti::Ptm(p) => p.width,
             Rti::Hsh(h) => h.width,
+            Rti::Web(r) => r.width,
         }
     }
 
@@ -70,14 +98,26 @@ impl Rti {
         match self {
             Rti::Ptm(p) => p.height,
             Rti::Hsh(h) => h.height,
+            Rti::Web(r) => r.height,
         }
     }
 
-    /// The reflectance basis its coefficients weight: PTM, or HSH with the file's term count.
+    /// The reflectance basis its coefficients weight: PTM, HSH with the file's term count,
+    /// or a web model.
     pub fn basis(&self) -> Basis {
         match self {
             Rti::Ptm(_) => Basis::Ptm,
             Rti::Hsh(h) => Basis::Hsh { terms: h.terms },
+            Rti::Web(r) => Basis::Web(r.model.clone()),
+        }
+    }
+
+    /// The family's name in messages: "PTM", "HSH" or "Relight web-format".
+    pub fn family(&self) -> &'static str {
+        match self {
+            Rti::Ptm(_) => "PTM",
+            Rti::Hsh(_) => "HSH",
+            Rti::Web(_) => "Relight web-format",
         }
     }
 
@@ -86,15 +126,21 @@ impl Rti {
         match self {
             Rti::Ptm(p) => p.format.name().to_string(),
             Rti::Hsh(h) => format!("HSH {} terms", h.terms),
+            Rti::Web(r) => r.kind(),
         }
     }
 }
 
 /// The width and height in texels of the RTI at `path`, from its header alone (the
-/// first 16 KiB are read, not the coefficients): what the scene's checks compare with the
+/// first 16 KiB are read, not the coefficients; for Relight's web format `info.json` and
+/// the planes' image headers): what the scene's checks compare with the
 /// artwork's size.
 pub fn dimensions(path: &Path) -> Result<(usize, usize), RtiError> {
     use std::io::Read;
+    if web::is_web(path) {
+        let s = WebRti::summary(path)?;
+        return Ok((s.rti.width, s.rti.height));
+    }
     let mut head = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(16 * 1024).read_to_end(&mut head))
@@ -115,10 +161,7 @@ fn header_dimensions(bytes: &[u8]) -> Result<(usize, usize), ParseError> {
         }
         r.usize("RTI type", 1000)?;
     } else {
-        return Err(ParseError::new(
-            "byte 0",
-            "not an RTI file: a PTM starts with 'PTM_1.x', an HSH .rti with '#HSH1.2'",
-        ));
+        return Err(not_an_rti());
     }
     let width = r.usize("width", ptm::MAX_SIDE)?;
     let height = r.usize("height", ptm::MAX_SIDE)?;
@@ -137,8 +180,16 @@ pub struct RtiFile {
 
 impl RtiFile {
     /// Read an RTI file and its sidecar (`FILE.json`); without a sidecar the values are
-    /// taken as sRGB-encoded, as photographs are.
+    /// taken as sRGB-encoded, as photographs are. A folder in Relight's web format (or its
+    /// `info.json`) is read whole, its sidecar `vitrine.json` inside it; without one the
+    /// encoding is what `info.json`'s `colorprofile` says.
     pub fn load(path: &Path) -> Result<Self, RtiError> {
+        if web::is_web(path) {
+            let rti = WebRti::load(path)?;
+            let sidecar = Sidecar::load_from(&web::sidecar_path(path))?
+                .unwrap_or_else(|| Sidecar { encoding: rti.encoding_hint(), fit: None });
+            return Ok(Self { rti: Rti::Web(rti), sidecar });
+        }
         let bytes = fsutil::read(path)?;
         let rti = Rti::parse(&bytes).map_err(|e| RtiError::parse(path, e))?;
         let sidecar = Sidecar::load_beside(path)?.unwrap_or_default();
@@ -147,12 +198,21 @@ impl RtiFile {
 
     /// Write the file and its sidecar, together or not at all
     /// ([`crate::output::Staged`]): a failure leaves neither, and any old pair as it was.
+    /// A web-format RTI is written as its folder, the sidecar inside.
     pub fn save(&self, path: &Path) -> Result<(), RtiError> {
         let json = self.sidecar.to_json()?;
-        let mut staged = crate::output::Staged::files();
-        staged.add(path, &self.rti.to_bytes())?;
-        staged.add(&Sidecar::path_for(path), &json)?;
-        staged.commit()?;
+        match self.rti.to_bytes() {
+            Some(bytes) => {
+                let mut staged = crate::output::Staged::files();
+                staged.add(path, &bytes)?;
+                staged.add(&Sidecar::path_for(path), &json)?;
+                staged.commit()?;
+            }
+            None => {
+                let Rti::Web(w) = &self.rti else { return Ok(()) };
+                w.save(path, &json)?;
+            }
+        }
         Ok(())
     }
 }

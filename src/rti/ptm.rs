@@ -121,6 +121,16 @@ impl Ptm {
 
     /// Parse a PTM file's bytes.
     pub fn parse(bytes: &[u8]) -> Result<Self, ParseError> {
+        Self::parse_with(bytes, None)
+    }
+
+    /// The header from the file's first bytes `prefix`, the payload's size checked
+    /// against the file's length `file_len` but not read (`coeffs` and `rgb` empty).
+    pub fn header(prefix: &[u8], file_len: usize) -> Result<Self, ParseError> {
+        Self::parse_with(prefix, Some(file_len))
+    }
+
+    fn parse_with(bytes: &[u8], header_only: Option<usize>) -> Result<Self, ParseError> {
         let mut r = HeaderReader::new(bytes);
         let version = match r.token("version")? {
             "PTM_1.1" => PtmVersion::V1_1,
@@ -178,10 +188,10 @@ impl Ptm {
             }
         }
         let (coeffs, rgb) = if format == PtmFormat::JpegLrgb {
-            let planes = ptm_jpeg::decode(&mut r, bytes, width, height)?;
+            let planes = ptm_jpeg::decode(&mut r, bytes, width, height, header_only)?;
             (planes.coeffs, planes.rgb)
         } else {
-            read_raw(&mut r, bytes, version, format, width, height)?
+            read_raw(&mut r, bytes, version, format, width, height, header_only)?
         };
         Ok(Self { version, format, width, height, scale, bias, coeffs, rgb })
     }
@@ -233,6 +243,7 @@ fn read_raw(
     format: PtmFormat,
     width: usize,
     height: usize,
+    header_only: Option<usize>,
 ) -> Result<(Vec<u8>, Vec<u8>), ParseError> {
     let pixels = checked_size(width, height, 1)?;
     let offset = r.end_of_header_line();
@@ -240,11 +251,14 @@ fn read_raw(
     let coeff_bytes = checked_size(width, height, polys * 6)?;
     let rgb_bytes = if format.has_rgb() { pixels * 3 } else { 0 };
     require_payload(
-        bytes,
+        header_only.unwrap_or(bytes.len()),
         offset,
         coeff_bytes + rgb_bytes,
         &format!("a {width}x{height} {}", format.name()),
     )?;
+    if header_only.is_some() {
+        return Ok((Vec::new(), Vec::new()));
+    }
     let payload = &bytes[offset..offset + coeff_bytes + rgb_bytes];
     let mut coeffs = vec![0u8; coeff_bytes];
     let mut rgb = vec![0u8; rgb_bytes];

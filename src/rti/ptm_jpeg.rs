@@ -53,6 +53,7 @@ pub fn decode(
     bytes: &[u8],
     width: usize,
     height: usize,
+    header_only: Option<usize>,
 ) -> Result<Planes, ParseError> {
     let _quality = r.i32("JPEG quality")?;
     let transforms = nine(r, "transform")?;
@@ -90,7 +91,10 @@ pub fn decode(
         }
     }
     let total: usize = sizes.iter().chain(&side_sizes).map(|&s| s as usize).sum();
-    require_payload(bytes, offset, total, "the JPEG planes")?;
+    require_payload(header_only.unwrap_or(bytes.len()), offset, total, "the JPEG planes")?;
+    if header_only.is_some() {
+        return Ok(Planes { coeffs: Vec::new(), rgb: Vec::new() });
+    }
     let pixels = width * height;
 
     // Decode every plane in file order.

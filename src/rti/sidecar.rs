@@ -81,11 +81,15 @@ impl Sidecar {
 
     /// The sidecar of `rti_path`, if there is one.
     pub fn load_beside(rti_path: &Path) -> Result<Option<Self>, RtiError> {
-        let path = Self::path_for(rti_path);
+        Self::load_from(&Self::path_for(rti_path))
+    }
+
+    /// The sidecar at `path` itself, if there is one.
+    pub fn load_from(path: &Path) -> Result<Option<Self>, RtiError> {
         if !path.exists() {
             return Ok(None);
         }
-        let bytes = fsutil::read(&path)?;
+        let bytes = fsutil::read(path)?;
         serde_json::from_slice(&bytes).map(Some).map_err(|e| {
             RtiError::Invalid(format!(
                 "{}: line {} column {}: {e} (fix or delete the sidecar; without it the RTI \

@@ -100,7 +100,8 @@ pub struct ArtworkFile {
     pub width_m: f64,
     /// Height along `up`, metres.
     pub height_m: f64,
-    /// The RTI (.ptm or .rti), relative to the scene file.
+    /// The RTI, relative to the scene file: a `.ptm`, an HSH `.rti`, or a folder in
+    /// Relight's web format (`info.json` and its planes, or that `info.json`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rti: Option<String>,
     /// What is known about the light the RTI was captured under; nothing by default.

@@ -19,9 +19,13 @@ pub struct FitArgs {
     /// The model to fit.
     #[arg(long, value_parser = args::choice::<Model>())]
     model: Model,
-    /// Output file: .ptm for PTM models, .rti for HSH.
+    /// Output file: .ptm for PTM models, .rti for HSH; with --web, a folder.
     #[arg(short, long)]
     output: PathBuf,
+    /// Write Relight's web format (info.json and plane_N.jpg, JPEG quality 95) into the
+    /// folder OUTPUT, as relight-cli does, for OpenLIME to show (ptm-* and hsh4/hsh9).
+    #[arg(long)]
+    web: bool,
     /// Tikhonov regularisation, added to the squared singular values (e.g. 1e-3).
     #[arg(long, value_parser = args::positive)]
     ridge: Option<f64>,
@@ -50,15 +54,37 @@ pub struct SynthArgs {
 /// Fit a capture and save the RTI with its sidecar.
 pub fn fit(a: &FitArgs) -> Result<()> {
     let want = a.model.extension();
-    if !a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case(want)) {
+    if a.web && a.output.extension().is_some_and(|e| e == "ptm" || e == "rti") {
+        bail!(
+            "{}: --web writes a folder (info.json and its planes); name a folder, not a .{} file",
+            a.output.display(),
+            a.output.extension().map(|e| e.to_string_lossy()).unwrap_or_default()
+        );
+    }
+    if !a.web && !a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case(want)) {
         bail!(
             "{}: model {} is written as .{want}; name the output accordingly",
             a.output.display(),
             a.model.name()
         );
     }
-    let sidecar = vitrine::rti::Sidecar::path_for(&a.output);
-    crate::guard::outputs(&[&a.output, &sidecar], &vitrine::output::capture_inputs(&a.capture))?;
+    let sidecar = if a.web {
+        vitrine::rti::web::sidecar_path(&a.output)
+    } else {
+        vitrine::rti::Sidecar::path_for(&a.output)
+    };
+    if a.web {
+        vitrine::output::check_folder_target(&a.output)?;
+        vitrine::output::refuse_overlap(
+            &[&a.output, &sidecar],
+            &vitrine::output::capture_inputs(&a.capture),
+        )?;
+    } else {
+        crate::guard::outputs(
+            &[&a.output, &sidecar],
+            &vitrine::output::capture_inputs(&a.capture),
+        )?;
+    }
     let entries = Capture::read_lp(&a.capture)?;
     let bar = bar(entries.len(), "{msg:>10} [{bar:40}] {pos}/{len} {eta}");
     bar.set_message("images");
@@ -73,6 +99,24 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     eprintln!("condition number {}", fmt_condition(report.condition_number));
     for w in &report.warnings {
         eprintln!("warning: {w}");
+    }
+    if a.web {
+        let mut web = vitrine::rti::WebRti::from_rti(&file.rti)
+            .map_err(|e| anyhow!("{}: {e}", a.output.display()))?;
+        web.lights = cap.lights.clone();
+        let out = vitrine::rti::RtiFile { rti: vitrine::rti::Rti::Web(web), sidecar: file.sidecar };
+        out.save(&a.output)?;
+        // The planes are JPEGs, as Relight writes them: the error of what was written.
+        let written = vitrine::rti::RtiFile::load(&a.output)?;
+        let rms = vitrine::rti::fit::rms_error(&written.rti, &cap, a.linear);
+        eprintln!(
+            "RMS fit error {:.2} levels (8-bit) over {} lights, {rms:.2} as written in JPEG \
+             planes; wrote {} (info.json, planes, vitrine.json)",
+            report.rms_error_levels,
+            cap.lights.len(),
+            a.output.display()
+        );
+        return Ok(());
     }
     file.save(&a.output)?;
     eprintln!(

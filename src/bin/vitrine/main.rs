@@ -30,7 +30,7 @@ enum Command {
     App {
         /// The scene file (*.scene.json) to open.
         scene: Option<PathBuf>,
-        /// Show this RTI (.ptm, .rti) instead of the one the scene names.
+        /// Show this RTI (.ptm, .rti, or a Relight web folder) instead of the one the scene names.
         #[arg(long)]
         artwork: Option<PathBuf>,
     },
@@ -42,7 +42,7 @@ enum Command {
     /// Relight an RTI by one point light (--light), an environment map (--env), a light
     /// list (--lights) or a scene (--scene).
     Relight(Box<relight::RelightArgs>),
-    /// Describe a file Vitrine reads (.ptm, .rti, .lp).
+    /// Describe a file Vitrine reads (.ptm, .rti, a Relight web folder, .lp, .ies).
     Info {
         /// The file to describe.
         file: PathBuf,

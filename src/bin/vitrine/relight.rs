@@ -18,7 +18,7 @@ use crate::args::{self, LightingArgs};
 /// `vitrine relight`.
 #[derive(clap::Args)]
 pub struct RelightArgs {
-    /// The artwork: a .ptm or .rti file.
+    /// The artwork: a .ptm or .rti file, or a folder in Relight's web format (or its info.json).
     artwork: PathBuf,
     /// One distant point light: the direction toward it, image frame (x right, y up, z
     /// toward the viewer).

@@ -14,7 +14,7 @@ use crate::args::{self, LightingArgs};
 /// `vitrine report`.
 #[derive(clap::Args)]
 pub struct ReportArgs {
-    /// The artwork: a .ptm or .rti file.
+    /// The artwork: a .ptm or .rti file, or a folder in Relight's web format (or its info.json).
     artwork: PathBuf,
     /// Environment maps (.exr, .hdr); repeat --env, or give several.
     #[arg(long, num_args = 1..)]
@@ -62,7 +62,7 @@ pub struct BoardArgs {
     /// Every preset of the scene.
     #[arg(long)]
     all: bool,
-    /// The RTI (.ptm, .rti) to relight, instead of the one the scene names.
+    /// The RTI (.ptm, .rti, a Relight web folder) to relight, instead of the one the scene names.
     #[arg(long)]
     artwork: Option<PathBuf>,
     /// The illuminance (lux) that shows as the capture's level on every panel; default the

@@ -146,6 +146,23 @@ impl Check<'_> {
         Ok((n, u))
     }
 
+    /// An RTI beside the scene: a file, or a folder in Relight's web format.
+    fn rti_beside(&self, path: &str, rel: &str) -> Result<PathBuf, SceneError> {
+        let p = self.file.parent().unwrap_or(Path::new("")).join(rel);
+        if p.is_dir() {
+            if crate::rti::web::is_web(&p) {
+                return Ok(p);
+            }
+            let problem = format!(
+                "is a folder ({}) without an info.json: name the .ptm or .rti file, or a folder \
+                 in Relight's web format",
+                p.display()
+            );
+            return Err(self.err(path, format!("\"{rel}\""), &problem));
+        }
+        self.file_beside(path, rel)
+    }
+
     fn file_beside(&self, path: &str, rel: &str) -> Result<PathBuf, SceneError> {
         let p = self.file.parent().unwrap_or(Path::new("")).join(rel);
         let problem = if p.is_file() {
@@ -206,7 +223,7 @@ impl Scene {
             right: up.cross(normal),
             width_m: c.length("artwork.width_m", a.width_m)?,
             height_m: c.length("artwork.height_m", a.height_m)?,
-            rti: a.rti.as_deref().map(|r| c.file_beside("artwork.rti", r)).transpose()?,
+            rti: a.rti.as_deref().map(|r| c.rti_beside("artwork.rti", r)).transpose()?,
             capture_angular_width_rad: a
                 .capture
                 .light_angular_width_deg
