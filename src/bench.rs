@@ -761,6 +761,151 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
     })
 }
 
+/// `vitrine bench app --artwork FILE`: one artwork in the app as it opens and as its
+/// lighting changes, on the path the app takes for it (the GPU preview relighting per
+/// fragment, or the lighting thread's CPU image where the adapter cannot draw the layout,
+/// or draws `per-light` in software).
+#[cfg(feature = "app")]
+#[derive(Debug, Clone, Serialize)]
+pub struct AppArtworkBench {
+    /// The artwork as given.
+    pub artwork: String,
+    /// Its kind ("PTM_FORMAT_LRGB", "Relight web rbf mrgb, 9 planes").
+    pub kind: String,
+    /// Width and height, pixels.
+    pub size_px: (usize, usize),
+    /// `"gpu"`: the preview relights on the GPU; `"cpu"`: the lighting thread's image is
+    /// what the preview shows.
+    pub preview_path: &'static str,
+    /// Why the CPU path, where it is taken.
+    pub cpu_because: Option<String>,
+    /// The adapter wgpu found ("name (backend)"), and whether it is a software one.
+    pub adapter: Option<String>,
+    /// Whether the adapter is a CPU implementation (lavapipe): its figures are not a GPU's.
+    pub software_adapter: bool,
+    /// The live method and light count (the app's defaults).
+    pub method: String,
+    /// The preview's size, pixels.
+    pub view_px: (u32, u32),
+    /// Opening: the file read, the default scene lit by the lighting thread (a cold
+    /// cache) and, on the GPU path, the preview built and a 1280 × 800 frame drawn and
+    /// read back; on the CPU path the lighting thread's frame carries the image.
+    pub first_frame_ms: f64,
+    /// A lighting change (one fixture's dimming, as a slider step): the lighting thread's
+    /// answer through its cache and the finished 1280 × 800 preview frame, median.
+    pub lighting_frame_ms: f64,
+    /// Of which the lighting thread (median).
+    pub lighting_thread_ms: f64,
+    /// Of which the preview's upload, draw and read-back (median; 0 on the CPU path).
+    pub draw_ms: f64,
+    /// Lighting changes timed.
+    pub repeats: usize,
+}
+
+/// [`AppArtworkBench`] for the artwork at `path` in the default scene.
+#[cfg(feature = "app")]
+pub fn bench_app_artwork(
+    path: &std::path::Path,
+    repeats: usize,
+) -> Result<AppArtworkBench, String> {
+    use crate::app::worker::{light_reweighting, light_with, Job, Settings};
+    use crate::gpu::preview::{Layout, PreviewRenderer, ViewGpu};
+    let ed = crate::scene::edit::Editor::open(std::path::Path::new(crate::DEFAULT_SCENE))
+        .map_err(|e| e.to_string())?;
+    let ctx = crate::gpu::GpuContext::new().ok();
+    let settings = Settings::default();
+    let (vw, vh) = (1280u32, 800u32);
+    let t0 = Instant::now();
+    let art = crate::rti::RtiFile::load(path).map_err(|e| e.to_string())?;
+    let enc = art.sidecar.encoding;
+    // The app's choice (`VitrineApp::cpu_image`): a preview where the adapter draws the
+    // layout, per-light's image on the CPU where the adapter is software.
+    let mut cpu_because = None;
+    let mut renderer = None;
+    match &ctx {
+        None => cpu_because = Some("no GPU adapter".to_string()),
+        Some(c) => {
+            match PreviewRenderer::new(&c.device, wgpu::TextureFormat::Rgba8Unorm, &art.rti, enc) {
+                Ok(r) if Layout::of(&art.rti).is_some() => renderer = Some(r),
+                Ok(_) => {
+                    cpu_because =
+                        Some(format!("the GPU preview has no layout for {}", art.rti.kind()))
+                }
+                Err(e) => cpu_because = Some(e.to_string()),
+            }
+        }
+    }
+    let software = ctx.as_ref().is_some_and(|c| c.software);
+    if renderer.is_some() && software && settings.method.is_per_light() {
+        cpu_because = Some(format!(
+            "{} on a software adapter is drawn by the CPU kernel",
+            settings.method.name()
+        ));
+        renderer = None;
+    }
+    let mut ed = ed;
+    let cpu_image = renderer.is_none();
+    let job = |ed: &crate::scene::edit::Editor, generation: u64| Job {
+        generation,
+        doc: ed.doc.clone(),
+        path: ed.path.clone(),
+        sides: vec![None],
+        settings: settings.clone(),
+        exposure: crate::relight::Exposure::Auto { ev: 0.0 },
+        cpu_image,
+        export: None,
+    };
+    let view = ViewGpu { exposure: [1.0, 1.0], ..ViewGpu::default() };
+    let draw = |r: &mut PreviewRenderer, f: &crate::app::worker::Frame| -> Result<(), String> {
+        let (Some(c), Some(l)) = (&ctx, &f.lighting) else { return Ok(()) };
+        r.set(&c.device, &c.queue, l).map_err(|e| e.to_string())?;
+        let px =
+            r.render_offscreen(&c.device, &c.queue, &view, vw, vh).map_err(|e| e.to_string())?;
+        std::hint::black_box(px);
+        Ok(())
+    };
+    let mut cache = crate::envmap::RasterCache::default();
+    let (first, _) = light_with(&job(&ed, 0), &art, &mut cache)?;
+    if let Some(r) = renderer.as_mut() {
+        draw(r, &first)?;
+    }
+    let first_frame_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (mut total, mut thread, mut drawn) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..repeats.max(3) + 1 {
+        let d = ed.dimming(0);
+        ed.set_dimming(0, if d > 0.5 { d - 0.05 } else { d + 0.05 });
+        let t = Instant::now();
+        let (f, _) = light_reweighting(&job(&ed, i as u64 + 1), &art, &mut cache)?;
+        let lit = t.elapsed().as_secs_f64() * 1e3;
+        if let Some(r) = renderer.as_mut() {
+            draw(r, &f)?;
+        }
+        let all = t.elapsed().as_secs_f64() * 1e3;
+        // The first step fills the kept partitions.
+        if i > 0 {
+            total.push(all);
+            thread.push(lit);
+            drawn.push(all - lit);
+        }
+    }
+    Ok(AppArtworkBench {
+        artwork: path.display().to_string(),
+        kind: art.rti.kind(),
+        size_px: (art.rti.width(), art.rti.height()),
+        preview_path: if renderer.is_some() { "gpu" } else { "cpu" },
+        cpu_because,
+        adapter: ctx.as_ref().map(|c| c.adapter.clone()),
+        software_adapter: software,
+        method: format!("{} {}", settings.method.name(), settings.count),
+        view_px: (vw, vh),
+        first_frame_ms,
+        lighting_frame_ms: median(&mut total),
+        lighting_thread_ms: median(&mut thread),
+        draw_ms: median(&mut drawn),
+        repeats: total.len(),
+    })
+}
+
 #[cfg(feature = "app")]
 type PreviewFigures = (Option<String>, Option<f64>, Option<f64>, Option<f64>);
 

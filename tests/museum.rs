@@ -7,7 +7,13 @@ use common::vitrine_bin;
 
 /// A sparse PTM: the header of a `w × h` LRGB file and `missing` bytes short of its
 /// payload (no disk used for the zeros).
-fn sparse_ptm(dir: &std::path::Path, name: &str, w: usize, h: usize, missing: u64) -> std::path::PathBuf {
+fn sparse_ptm(
+    dir: &std::path::Path,
+    name: &str,
+    w: usize,
+    h: usize,
+    missing: u64,
+) -> std::path::PathBuf {
     let header = format!("PTM_1.2\nPTM_FORMAT_LRGB\n{w}\n{h}\n0.5 1 1 1 1 1\n0 0 0 0 0 3\n");
     let path = dir.join(name);
     std::fs::write(&path, &header).unwrap();

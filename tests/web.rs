@@ -416,3 +416,63 @@ fn bad_web_folders_fail_with_one_line() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// `per-light` across a 2 × 2 grid of nodes on a web RTI is each pixel's bilinear blend of
+/// its nodes' single-node images (the blend written here from `grid_cell`).
+#[test]
+fn per_light_grid_blends_web_nodes_as_written() {
+    let Some(dir) = web_dir() else { return };
+    use vitrine::relight::per_light::{grid_cell, per_light_grid};
+    let rti = subsample(&load(&dir, "bilinear_mycc"), 37);
+    let node = |i: usize| -> Vec<(DVec3, DVec3)> {
+        (0..5)
+            .map(|k| {
+                let a = 0.7 * k as f64 + i as f64;
+                let d = DVec3::new(0.5 * a.cos(), 0.5 * a.sin(), 0.7).normalize();
+                (d, DVec3::new(0.2 + 0.1 * i as f64, 0.3, 0.25 + 0.05 * k as f64))
+            })
+            .collect()
+    };
+    let nodes: Vec<_> = (0..4).map(node).collect();
+    let grid = per_light_grid(&rti, &nodes, Encoding::Srgb);
+    let singles: Vec<Vec<f32>> =
+        nodes.iter().map(|n| per_light_image(&rti, n, Encoding::Srgb)).collect();
+    let (w, h) = (rti.width(), rti.height());
+    let mut worst = 0f64;
+    for y in 0..h {
+        let (r0, fy) = grid_cell(y, h, 2);
+        assert_eq!(r0, 0);
+        for x in 0..w {
+            let (_, fx) = grid_cell(x, w, 2);
+            let (fx, fy) = (fx as f64, fy as f64);
+            let wts = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+            for c in 0..3 {
+                let i = (y * w + x) * 3 + c;
+                let want: f64 = (0..4).map(|n| wts[n] * singles[n][i] as f64).sum();
+                worst = worst.max((grid[i] as f64 - want).abs() / want.max(1e-3));
+            }
+        }
+    }
+    assert!(worst < 1e-5, "grid against blended nodes: {worst}");
+    // Every build of the kernel agrees (the portable loop and the AVX2 lanes).
+    use vitrine::relight::fast::Build;
+    for build in Build::available() {
+        let other =
+            vitrine::relight::per_light::per_light_with(build, &rti, &nodes, Encoding::Srgb);
+        let d = other
+            .iter()
+            .zip(&grid)
+            .map(|(a, b)| ((a - b) / b.max(1e-3)).abs())
+            .fold(0f32, f32::max);
+        assert!(d < 1e-4, "{build:?}: {d}");
+    }
+    let portable = vitrine::relight::per_light::per_light_with(
+        Build::Portable,
+        &rti,
+        &nodes,
+        Encoding::Linear,
+    );
+    let best = per_light_grid(&rti, &nodes, Encoding::Linear);
+    let d = portable.iter().zip(&best).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+    assert!(d < 1e-5, "linear, portable against best: {d}");
+}

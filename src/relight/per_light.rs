@@ -74,7 +74,7 @@ fn by_build(build: Build, rti: &Rti, nodes: &[&[(DVec3, DVec3)]], encoding: Enco
     let build = if Build::available().contains(&build) { build } else { Build::Portable };
     let srgb = encoding == Encoding::Srgb;
     if let Rti::Web(r) = rti {
-        return grid_web(r, nodes, srgb);
+        return grid_web(build, r, nodes, srgb);
     }
     match rti.basis().terms() {
         4 => grid_terms::<4>(build, rti, nodes, srgb),
@@ -329,10 +329,18 @@ fn blend_nodes<R>(
 /// and each pixel's value per channel is their dot product with its plane bytes, then the
 /// same clamp, decode (the kernel's cubic pieces where they hold, else the formula) and
 /// weighting as the SIMD kernel's; pixels in a row's span run in the inner loop.
-fn grid_web(rti: &crate::rti::WebRti, nodes: &[&[(DVec3, DVec3)]], srgb: bool) -> Vec<f32> {
+fn grid_web(
+    build: Build,
+    rti: &crate::rti::WebRti,
+    nodes: &[&[(DVec3, DVec3)]],
+    srgb: bool,
+) -> Vec<f32> {
     let p = rti.planes();
     let lrgb = rti.model.has_rgb();
-    // Per light: c0 (3), weights (3 × p, channel-major), colour (3).
+    // Each channel's planes (those its weights can reach: a third for rgb).
+    let idx: [Vec<usize>; 3] = std::array::from_fn(|c| rti.model.channel_planes(c));
+    let idx_ref: [&[usize]; 3] = std::array::from_fn(|c| idx[c].as_slice());
+    // Per light: c0 (3), each channel's weights over its planes, colour (3).
     let sets: Vec<Vec<f32>> = nodes
         .iter()
         .map(|lights| {
@@ -341,82 +349,212 @@ fn grid_web(rti: &crate::rti::WebRti, nodes: &[&[(DVec3, DVec3)]], srgb: bool) -
                 let (c0, w) =
                     crate::rti::web::dot_weights(&rti.model.weights(d.as_vec3()), DVec3::ONE);
                 data.extend(c0);
-                for wc in &w {
-                    data.extend(wc);
+                for (wc, ic) in w.iter().zip(&idx) {
+                    data.extend(ic.iter().map(|&i| wc[i]));
                 }
                 data.extend(rgb.as_vec3().to_array());
             }
             data
         })
         .collect();
-    let stride = 3 * p + 6;
+    let stride = 6 + idx.iter().map(Vec::len).sum::<usize>();
     let live: Vec<bool> = sets.iter().map(|s| !s.is_empty()).collect();
     let w = rti.width;
+    let wp = w.div_ceil(WEB_LANES) * WEB_LANES;
     let pieces = Pieces::get();
+    // The AVX2 lanes for the AVX2 and AVX-512 builds (`by_build` checked the CPU runs it).
+    let avx2 = build != Build::Portable && Build::available().contains(&Build::Avx2);
     blend_nodes(
         w,
         rti.height,
-        w,
+        wp,
         &live,
         |y| {
-            // Planar bytes as floats, `planes[i·w + x]`, and the colour planes for lrgb.
-            let mut planes = vec![0f32; p * w];
+            // Per block of WEB_LANES pixels, each plane's bytes as floats:
+            // `blocks[b·p + i][lane]`.
+            let mut blocks = vec![[0f32; WEB_LANES]; wp / WEB_LANES * p];
             for x in 0..w {
-                for (i, b) in rti.pixel(x, y).iter().enumerate() {
-                    planes[i * w + x] = *b as f32;
+                let (b, lane) = (x / WEB_LANES, x % WEB_LANES);
+                for (i, v) in rti.pixel(x, y).iter().enumerate() {
+                    blocks[b * p + i][lane] = *v as f32;
                 }
             }
-            (planes, vec![0f32; w], vec![0f32; 3 * w])
+            blocks
         },
-        |(planes, z, part), node, lo, hi, sums| {
+        |blocks, node, lo, hi, sums| {
             for c in 0..3 {
-                sums[c * w + lo..c * w + hi].fill(0.0);
+                sums[c * wp + lo..c * wp + hi].fill(0.0);
             }
-            for chunk in sets[node].chunks(CHUNK * stride) {
-                for c in 0..3 {
-                    part[c * w + lo..c * w + hi].fill(0.0);
-                }
-                for light in chunk.chunks_exact(stride) {
-                    let (c0, rest) = light.split_at(3);
-                    let (wts, colour) = rest.split_at(3 * p);
-                    for c in 0..3 {
-                        let z = &mut z[lo..hi];
-                        z.fill(c0[c]);
-                        for (i, wi) in wts[c * p..(c + 1) * p].iter().enumerate() {
-                            for (v, b) in z.iter_mut().zip(&planes[i * w + lo..i * w + hi]) {
-                                *v += wi * b;
-                            }
-                        }
-                        if lrgb {
-                            for (v, b) in z.iter_mut().zip(&planes[c * w + lo..c * w + hi]) {
-                                *v *= b * (1.0 / 255.0);
-                            }
-                        }
-                        let out = &mut part[c * w + lo..c * w + hi];
-                        for (o, t) in out.iter_mut().zip(z.iter()) {
-                            let x = t.max(0.0) / 255.0;
-                            let v = if !srgb {
-                                x
-                            } else {
-                                let zz = ALPHA * x + 0.5;
-                                if zz < Pieces::Z_LIMIT_16 {
-                                    pieces.eval(zz)
-                                } else {
-                                    color::srgb_to_linear(x)
-                                }
-                            };
-                            *o += v * colour[c];
-                        }
+            for b in lo / WEB_LANES..hi.div_ceil(WEB_LANES) {
+                let planes = &blocks[b * p..(b + 1) * p];
+                for chunk in sets[node].chunks(CHUNK * stride) {
+                    let mut acc = [[0f32; WEB_LANES]; 3];
+                    #[cfg(target_arch = "x86_64")]
+                    if avx2 {
+                        // SAFETY: the CPU runs AVX2 and FMA (`Build::available`).
+                        unsafe {
+                            web_lanes_avx2(planes, chunk, idx_ref, lrgb, srgb, pieces, &mut acc)
+                        };
+                    } else {
+                        web_lanes(planes, chunk, idx_ref, lrgb, srgb, pieces, &mut acc);
                     }
-                }
-                for c in 0..3 {
-                    for i in lo..hi {
-                        sums[c * w + i] += part[c * w + i] as f64;
+                    #[cfg(not(target_arch = "x86_64"))]
+                    {
+                        let _ = avx2;
+                        web_lanes(planes, chunk, idx_ref, lrgb, srgb, pieces, &mut acc);
+                    }
+                    for (c, a) in acc.iter().enumerate() {
+                        for (lane, v) in a.iter().enumerate() {
+                            sums[c * wp + b * WEB_LANES + lane] += *v as f64;
+                        }
                     }
                 }
             }
         },
     )
+}
+
+/// Pixels a step of the web-format per-light kernel.
+const WEB_LANES: usize = 8;
+
+/// [`web_lanes`] in AVX2 and FMA: the planes held in registers (up to 32; more take the
+/// portable loop), the decode's cubic picked per lane by a permute of the eight-slot
+/// table, as the PTM kernel's AVX2 build does; a block with a lane past the table's
+/// octaves decodes those lanes by the formula.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+fn web_lanes_avx2(
+    planes: &[[f32; WEB_LANES]],
+    lights: &[f32],
+    idx: [&[usize]; 3],
+    lrgb: bool,
+    srgb: bool,
+    pieces: &Pieces,
+    acc: &mut [[f32; WEB_LANES]; 3],
+) {
+    use std::arch::x86_64::*;
+    const MOST: usize = 32;
+    let p = planes.len();
+    if p > MOST || idx.iter().any(|ic| ic.iter().any(|&i| i >= p)) {
+        return web_lanes(planes, lights, idx, lrgb, srgb, pieces, acc);
+    }
+    // SAFETY (every load and store below): each pointer is to eight f32 of an array of
+    // eight ([f32; WEB_LANES]) or of the table's eight slots.
+    let load = |v: &[f32; WEB_LANES]| unsafe { _mm256_loadu_ps(v.as_ptr()) };
+    let zero = _mm256_setzero_ps();
+    let mut pl = [zero; MOST];
+    for (r, v) in pl.iter_mut().zip(&planes[..p]) {
+        *r = load(v);
+    }
+    let table: [__m256; 4] = std::array::from_fn(|j| load(&pieces.p8[j]));
+    let decode = |z: __m256| {
+        let idx = _mm256_srli_epi32::<23>(_mm256_castps_si256(z));
+        let mut d = _mm256_permutevar8x32_ps(table[3], idx);
+        d = _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(table[2], idx));
+        d = _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(table[1], idx));
+        _mm256_fmadd_ps(d, z, _mm256_permutevar8x32_ps(table[0], idx))
+    };
+    let (half, limit) = (_mm256_set1_ps(0.5), _mm256_set1_ps(Pieces::Z_LIMIT_8));
+    let (shift, inv) = (_mm256_set1_ps(ALPHA / 255.0), _mm256_set1_ps(1.0 / 255.0));
+    let mut a: [__m256; 3] = std::array::from_fn(|c| load(&acc[c]));
+    let n = idx[0].len() + idx[1].len() + idx[2].len();
+    let stride = n + 6;
+    for light in lights.chunks_exact(stride) {
+        let mut at = 3;
+        for c in 0..3 {
+            let mut z = _mm256_set1_ps(light[c]);
+            for (&i, wi) in idx[c].iter().zip(&light[at..at + idx[c].len()]) {
+                z = _mm256_fmadd_ps(_mm256_set1_ps(*wi), pl[i], z);
+            }
+            at += idx[c].len();
+            if lrgb {
+                z = _mm256_mul_ps(z, _mm256_mul_ps(pl[c], inv));
+            }
+            let z = _mm256_max_ps(z, zero);
+            let v = if srgb {
+                let zz = _mm256_fmadd_ps(z, shift, half);
+                if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(zz, limit)) == 0xff {
+                    decode(zz)
+                } else {
+                    let mut lanes = [0f32; WEB_LANES];
+                    // SAFETY: eight f32.
+                    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), z) };
+                    for x in lanes.iter_mut() {
+                        *x = color::srgb_to_linear(*x / 255.0);
+                    }
+                    load(&lanes)
+                }
+            } else {
+                _mm256_mul_ps(z, inv)
+            };
+            a[c] = _mm256_fmadd_ps(v, _mm256_set1_ps(light[3 + n + c]), a[c]);
+        }
+    }
+    for (c, out) in acc.iter_mut().enumerate() {
+        // SAFETY: eight f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), a[c]) };
+    }
+}
+
+/// One block of [`WEB_LANES`] pixels (`planes[i]`: plane `i`'s values) under `lights`
+/// (per light `c0` (3), each channel's weights over its planes `idx[c]`, colour (3)), added into
+/// `acc` per channel: each light's dot product, the colour for `lrgb`, the clamp at 0,
+/// the decode (the cubic pieces where every lane is within them, else the formula) and
+/// the light's colour.
+#[inline(always)]
+fn web_lanes(
+    planes: &[[f32; WEB_LANES]],
+    lights: &[f32],
+    idx: [&[usize]; 3],
+    lrgb: bool,
+    srgb: bool,
+    pieces: &Pieces,
+    acc: &mut [[f32; WEB_LANES]; 3],
+) {
+    let n = idx[0].len() + idx[1].len() + idx[2].len();
+    for light in lights.chunks_exact(n + 6) {
+        let (c0, rest) = light.split_at(3);
+        let (wts, colour) = rest.split_at(n);
+        let mut at = 0;
+        for c in 0..3 {
+            let mut z = [c0[c]; WEB_LANES];
+            for (&i, wi) in idx[c].iter().zip(&wts[at..at + idx[c].len()]) {
+                let Some(pl) = planes.get(i) else { continue };
+                for l in 0..WEB_LANES {
+                    z[l] = wi.mul_add(pl[l], z[l]);
+                }
+            }
+            at += idx[c].len();
+            if lrgb {
+                for l in 0..WEB_LANES {
+                    z[l] *= planes[c][l] * (1.0 / 255.0);
+                }
+            }
+            let mut v = [0f32; WEB_LANES];
+            if srgb {
+                let mut fits = true;
+                for l in 0..WEB_LANES {
+                    v[l] = ALPHA * (z[l].max(0.0) * (1.0 / 255.0)) + 0.5;
+                    fits &= v[l] < Pieces::Z_LIMIT_16;
+                }
+                for x in v.iter_mut() {
+                    *x = if fits {
+                        pieces.eval(*x)
+                    } else {
+                        color::srgb_to_linear((*x - 0.5) / ALPHA)
+                    };
+                }
+            } else {
+                for l in 0..WEB_LANES {
+                    v[l] = z[l].max(0.0) * (1.0 / 255.0);
+                }
+            }
+            for l in 0..WEB_LANES {
+                acc[c][l] = v[l].mul_add(colour[c], acc[c][l]);
+            }
+        }
+    }
 }
 
 /// The per-light sums of pixels `lo..hi` of a row under one light set into `sums` (three

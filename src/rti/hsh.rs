@@ -147,8 +147,11 @@ impl Hsh {
         let scale = floats(offset, "scale")?;
         let bias = floats(offset + 4 * terms, "bias")?;
         let start = offset + 8 * terms;
-        let data =
-            if header_only.is_some() { Vec::new() } else { bytes[start..start + data_len].to_vec() };
+        let data = if header_only.is_some() {
+            Vec::new()
+        } else {
+            bytes[start..start + data_len].to_vec()
+        };
         Ok(Self { width, height, terms, basis_type, scale, bias, data })
     }
 

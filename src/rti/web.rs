@@ -194,6 +194,16 @@ impl WebModel {
         self.planes + 1
     }
 
+    /// The planes whose weights may be non-zero in channel `c` under some light: for
+    /// `rgb` the channel's own (`3j + c`), for `lrgb` the luminance planes, otherwise all.
+    pub fn channel_planes(&self, c: usize) -> Vec<usize> {
+        match self.colour {
+            WebColour::Rgb => (c..self.planes).step_by(3).collect(),
+            WebColour::Lrgb => (3..self.planes).collect(),
+            _ => (0..self.planes).collect(),
+        }
+    }
+
     /// Whether the pixel is a colour (planes 0–2) times the light-dependent sum.
     pub fn has_rgb(&self) -> bool {
         self.colour == WebColour::Lrgb

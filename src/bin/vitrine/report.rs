@@ -97,6 +97,11 @@ pub struct BenchArgs {
     /// Repeats; the median is reported.
     #[arg(long, default_value_t = 5, value_parser = args::repeats)]
     repeats: usize,
+    /// `app` only: open this artwork (any RTI Vitrine reads) in the default scene and time
+    /// its first frame and lighting frames (`first_frame_ms`, `lighting_frame_ms`,
+    /// `preview_path`) instead of the drag benchmark.
+    #[arg(long)]
+    artwork: Option<PathBuf>,
 }
 
 /// What `vitrine bench` measures.
@@ -352,6 +357,13 @@ pub fn board(a: &BoardArgs) -> Result<()> {
 /// `vitrine bench`.
 pub fn bench(a: &BenchArgs) -> Result<()> {
     let repeats = a.repeats;
+    #[cfg(feature = "app")]
+    let is_app = matches!(a.what, BenchKind::App);
+    #[cfg(not(feature = "app"))]
+    let is_app = false;
+    if a.artwork.is_some() && !is_app {
+        bail!("--artwork applies to `vitrine bench app`");
+    }
     let results: Vec<serde_json::Value> = match a.what {
         BenchKind::Fit => vec![serde_json::to_value(bench::bench_fit(repeats))?],
         BenchKind::Relight => vec![serde_json::to_value(bench::bench_relight(repeats))?],
@@ -370,9 +382,14 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
             .map(serde_json::to_value)
             .collect::<Result<_, _>>()?,
         #[cfg(feature = "app")]
-        BenchKind::App => {
-            vec![serde_json::to_value(bench::bench_app(repeats).map_err(anyhow::Error::msg)?)?]
-        }
+        BenchKind::App => match &a.artwork {
+            Some(path) => vec![serde_json::to_value(
+                bench::bench_app_artwork(path, repeats).map_err(anyhow::Error::msg)?,
+            )?],
+            None => {
+                vec![serde_json::to_value(bench::bench_app(repeats).map_err(anyhow::Error::msg)?)?]
+            }
+        },
     };
     for result in results {
         if a.json {
