@@ -53,6 +53,44 @@ pub fn write_png(
     Ok(())
 }
 
+/// Write a PNG of `height` rows of RGB8 handed over in bands: `band(y0)` gives the rows
+/// from `y0` (at least one; the last band what is left), each encoded as it comes, so
+/// that neither the image nor its encoding is held whole; atomic as [`write_png`].
+pub fn write_png_bands(
+    path: &Path,
+    width: usize,
+    height: usize,
+    mut band: impl FnMut(usize) -> Result<Vec<u8>, String>,
+) -> Result<(), ImageWriteError> {
+    let mut failed = None;
+    let written = fsutil::write_atomic_with(path, |f| {
+        let other = |e: String| std::io::Error::other(e);
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut header = enc.write_header().map_err(|e| other(e.to_string()))?;
+        let mut rows = header.stream_writer().map_err(|e| other(e.to_string()))?;
+        let mut y = 0;
+        while y < height {
+            let rgb = band(y).inspect_err(|e| failed = Some(e.clone())).map_err(other)?;
+            let n = rgb.len() / (3 * width).max(1);
+            if n == 0 || rgb.len() % (3 * width).max(1) != 0 {
+                let e = format!("a band from row {y} of {} bytes", rgb.len());
+                failed = Some(e.clone());
+                return Err(other(e));
+            }
+            std::io::Write::write_all(&mut rows, &rgb)?;
+            y += n;
+        }
+        rows.finish().map_err(|e| other(e.to_string()))
+    });
+    match (written, failed) {
+        (Err(_), Some(e)) => Err(encode_err(path, e)),
+        (Err(e), None) => Err(e.into()),
+        (Ok(()), _) => Ok(()),
+    }
+}
+
 /// Encode linear RGB f32 pixels (rows top-down) as 32-bit float OpenEXR bytes.
 pub fn exr_bytes(width: usize, height: usize, rgb: &[f32]) -> Result<Vec<u8>, String> {
     use exr::prelude::*;

@@ -98,10 +98,6 @@ pub enum FileInfo {
     },
 }
 
-/// Bytes read from the start of an RTI for its header: PTM and HSH headers (JPEG-LRGB's
-/// 70 tokens included) are far shorter.
-const HEADER_PREFIX_BYTES: u64 = 1 << 20;
-
 /// A PTM or HSH file's header and sidecar, the payload's size checked against the file's
 /// length but not read: `info` on a gigapixel capture reads a megabyte.
 fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
@@ -109,7 +105,7 @@ fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
     let f = std::fs::File::open(path).map_err(|e| crate::fsutil::FileError::new(path, e))?;
     let len = f.metadata().map_err(|e| crate::fsutil::FileError::new(path, e))?.len();
     let mut prefix = Vec::new();
-    f.take(HEADER_PREFIX_BYTES)
+    f.take(crate::rti::HEADER_PREFIX_BYTES)
         .read_to_end(&mut prefix)
         .map_err(|e| crate::fsutil::FileError::new(path, e))?;
     let rti = Rti::header(&prefix, usize::try_from(len).unwrap_or(usize::MAX))

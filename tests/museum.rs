@@ -83,3 +83,110 @@ fn info_reads_the_header_of_a_huge_hsh_alone() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("huge.rti") && err.contains("truncated"), "{err}");
 }
+
+/// Under one environment every pixel is lit alike: relit band by band (the lights or sums
+/// made once, `relight::prepare`), the rows equal the whole image's to the bit, for a PTM,
+/// an HSH and a web-format RTI, per-light and sums.
+#[test]
+fn bands_of_rows_relight_as_the_whole_image() {
+    use glam::DVec3;
+    use vitrine::relight::frame::ArtworkFrame;
+    use vitrine::relight::{prepare, Environment, Method, Options};
+    use vitrine::rti::{Encoding, RtiFile};
+    let icon = RtiFile::load(&common::scenes_dir().join("artworks/gilded-icon.ptm")).unwrap().rti;
+    let mut arts = vec![("icon", vitrine::relight::metrics::subsample(&icon, 150))];
+    if let Some(d) = common::shared_data("rti/relight_cli_fits") {
+        let hsh = RtiFile::load(&d.join("full72_hsh9.rti")).unwrap().rti;
+        arts.push(("hsh9", vitrine::relight::metrics::subsample(&hsh, 120)));
+        let web = RtiFile::load(&d.join("web/bilinear_mycc")).unwrap().rti;
+        arts.push(("web", vitrine::relight::metrics::subsample(&web, 120)));
+    }
+    let Some(probes) = common::shared_data("lighting/hdr/probulator") else { return };
+    let map = vitrine::envmap::read_map(&probes.join("grace.hdr")).unwrap();
+    let frame = ArtworkFrame::facing(DVec3::new(0.1, 0.2, -1.0), DVec3::Y).unwrap();
+    for (name, rti) in &arts {
+        for method in [Method::PerLight, Method::Lights] {
+            let opts = Options { count: 32, ..Options::new(method, Encoding::Srgb, 1.0) };
+            let p = prepare(rti, &[Environment::Map(map.clone())], &frame, &opts).unwrap();
+            let whole = p.relit(rti, &opts);
+            let w3 = rti.width() * 3;
+            let mut stitched = Vec::new();
+            for y0 in (0..rti.height()).step_by(17) {
+                let band = p.relit(&rti.rows(y0, y0 + 17), &opts);
+                assert_eq!(band.centre_ratio, whole.centre_ratio);
+                stitched.extend(band.linear);
+            }
+            assert_eq!(stitched.len(), rti.height() * w3);
+            assert!(stitched == whole.linear, "{name} {}: bands differ", method.name());
+        }
+    }
+}
+
+/// `vitrine relight --env -o X.png`, written band by band, is the display of the image the
+/// library relights whole (the same PNG pixels as the EXR's linear light displayed).
+#[test]
+fn relight_png_in_bands_is_the_whole_image_displayed() {
+    let Some(probes) = common::shared_data("lighting/hdr/probulator") else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let art = common::scenes_dir().join("artworks/gilded-icon.ptm");
+    let env = probes.join("uffizi.hdr");
+    let png = tmp.path().join("lit.png");
+    let exr = tmp.path().join("lit.exr");
+    for out in [&png, &exr] {
+        let (code, _, err) = common::run_vitrine(&[
+            "relight",
+            art.to_str().unwrap(),
+            "--env",
+            env.to_str().unwrap(),
+            "--method",
+            "per-light",
+            "--count",
+            "64",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let shown = image::open(&png).unwrap().to_rgb8();
+    let (w, h, linear) = vitrine::imageio::read_exr(&exr).unwrap();
+    assert_eq!((shown.width() as usize, shown.height() as usize), (w, h));
+    let relit = vitrine::relight::Relit {
+        width: w,
+        height: h,
+        linear,
+        centre_ratio: 0.0,
+        lights_per_node: 64,
+        method: vitrine::relight::Method::PerLight,
+    };
+    // Auto exposure maps the centre to the capture's level: the ratio from the library's
+    // own relight of the same settings.
+    let map = vitrine::envmap::read_map(&env).unwrap();
+    let frame =
+        vitrine::relight::frame::ArtworkFrame::facing(glam::DVec3::NEG_Z, glam::DVec3::Y).unwrap();
+    let opts = vitrine::relight::Options {
+        count: 64,
+        ..vitrine::relight::Options::new(
+            vitrine::relight::Method::PerLight,
+            vitrine::rti::Encoding::Srgb,
+            1.0,
+        )
+    };
+    let file = vitrine::rti::RtiFile::load(&art).unwrap();
+    let whole = vitrine::relight::relight(
+        &file.rti,
+        &[vitrine::relight::Environment::Map(map)],
+        &frame,
+        &opts,
+    )
+    .unwrap();
+    let relit = vitrine::relight::Relit { centre_ratio: whole.centre_ratio, ..relit };
+    let want = relit.display(vitrine::relight::Exposure::Auto { ev: 0.0 }, 1.0);
+    let mut worst = 0i32;
+    for (a, b) in shown.as_raw().chunks_exact(3).zip(want.chunks_exact(4)) {
+        for c in 0..3 {
+            worst = worst.max((a[c] as i32 - b[c] as i32).abs());
+        }
+    }
+    // The EXR holds f32 exactly; the PNG is the same bytes.
+    assert_eq!(worst, 0, "PNG against the EXR displayed: {worst} levels");
+}

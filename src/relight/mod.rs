@@ -406,12 +406,32 @@ pub fn relight(
     frame: &ArtworkFrame,
     opts: &Options,
 ) -> Result<Relit, RelightError> {
+    Ok(prepare(rti, envs, frame, opts)?.relit(rti, opts))
+}
+
+/// What a method makes of its environments before any pixel: the grid of sums, or each
+/// node's lights for the per-light methods ([`prepare`]); then [`Prepared::relit`] lights
+/// any pixels, the whole artwork or a band of its rows.
+#[derive(Debug, Clone)]
+pub enum Prepared {
+    /// Eq. 3's sums per node, and the lights each sampled (0 for exact sums).
+    Sums(SumGrid, usize),
+    /// Each node's lights.
+    PerLight(NodeLights),
+}
+
+/// The sums or lights of [`relight`] (sampling, the adaptive count, merging), made once.
+pub fn prepare(
+    rti: &Rti,
+    envs: &[Environment],
+    frame: &ArtworkFrame,
+    opts: &Options,
+) -> Result<Prepared, RelightError> {
     let k = (envs.len() as f64).sqrt().round() as usize;
     debug_assert_eq!(k * k, envs.len());
     match opts.method {
         Method::PerLight | Method::Reference => {
-            let nl = per_light_nodes(rti, envs, frame, opts)?;
-            Ok(nl.relit(rti, per_light::per_light_grid(rti, &nl.nodes, opts.encoding), opts.method))
+            Ok(Prepared::PerLight(per_light_nodes(rti, envs, frame, opts)?))
         }
         _ => {
             let mut nodes = Vec::with_capacity(envs.len());
@@ -421,7 +441,29 @@ pub fn relight(
                 nodes.push(s);
                 count = n;
             }
-            Ok(relit_from_grid(rti, &SumGrid { k, nodes }, count, opts))
+            Ok(Prepared::Sums(SumGrid { k, nodes }, count))
+        }
+    }
+}
+
+impl Prepared {
+    /// K of the K × K grid.
+    pub fn k(&self) -> usize {
+        match self {
+            Self::Sums(g, _) => g.k,
+            Self::PerLight(nl) => (nl.nodes.len() as f64).sqrt().round() as usize,
+        }
+    }
+
+    /// The relit image of `rti`. With one environment (K = 1) every pixel is lit alike,
+    /// so `rti` may be a band of the artwork's rows ([`Rti::rows`]) and the band's image
+    /// is those rows of the whole one; a grid blends across the image it is given.
+    pub fn relit(&self, rti: &Rti, opts: &Options) -> Relit {
+        match self {
+            Self::PerLight(nl) => {
+                nl.relit(rti, per_light::per_light_grid(rti, &nl.nodes, opts.encoding), opts.method)
+            }
+            Self::Sums(grid, count) => relit_from_grid(rti, grid, *count, opts),
         }
     }
 }

@@ -48,16 +48,31 @@ impl Hsh {
 
     /// Parse an HSH `.rti` file's bytes, checking the header's sizes against the payload.
     pub fn parse(bytes: &[u8]) -> Result<Self, ParseError> {
-        Self::parse_with(bytes, None)
+        Self::parse_with(bytes, None).map(|(h, _)| h)
     }
 
     /// The header, scales and biases from the file's first bytes `prefix`, its size
     /// checked against the file's length `file_len`, no payload read (`data` empty).
     pub fn header(prefix: &[u8], file_len: usize) -> Result<Self, ParseError> {
+        Self::parse_with(prefix, Some(file_len)).map(|(h, _)| h)
+    }
+
+    /// [`Hsh::header`] and where the coefficients start: what [`Hsh::read_payload`]
+    /// continues from.
+    pub fn header_at(prefix: &[u8], file_len: usize) -> Result<(Self, usize), ParseError> {
         Self::parse_with(prefix, Some(file_len))
     }
 
-    fn parse_with(bytes: &[u8], header_only: Option<usize>) -> Result<Self, ParseError> {
+    /// The coefficients of the HSH whose header this is, from `src` positioned at their
+    /// start, read straight into place.
+    pub fn read_payload(mut self, src: &mut impl std::io::Read) -> std::io::Result<Self> {
+        self.data = vec![0u8; self.width * self.height * 3 * self.terms];
+        src.read_exact(&mut self.data)?;
+        Ok(self)
+    }
+
+    /// The HSH and where its coefficients start.
+    fn parse_with(bytes: &[u8], header_only: Option<usize>) -> Result<(Self, usize), ParseError> {
         let mut r = HeaderReader::new(bytes);
         let mut saw_magic = false;
         while r.peek_nonspace() == Some(b'#') {
@@ -152,7 +167,7 @@ impl Hsh {
         } else {
             bytes[start..start + data_len].to_vec()
         };
-        Ok(Self { width, height, terms, basis_type, scale, bias, data })
+        Ok((Self { width, height, terms, basis_type, scale, bias, data }, start))
     }
 
     /// The file bytes: a `#HSH1.2` header, element size 1, then scale, bias and payload.

@@ -25,6 +25,10 @@ pub use web::WebRti;
 
 use crate::fsutil;
 
+/// Bytes read from the start of an RTI for its header: PTM and HSH headers (JPEG-LRGB's
+/// 70 tokens, HSH's scales and biases included) are far shorter.
+pub const HEADER_PREFIX_BYTES: u64 = 1 << 20;
+
 /// What a file that is no RTI gets told.
 fn not_an_rti() -> ParseError {
     ParseError::new(
@@ -81,6 +85,38 @@ impl Rti {
             Rti::Ptm(p) => Some(p.to_bytes()),
             Rti::Hsh(h) => Some(h.to_bytes()),
             Rti::Web(_) => None,
+        }
+    }
+
+    /// Rows `y0..y1` (from the top, clamped to the image) as an RTI of their own: a band
+    /// of a large capture relit by itself (a single environment lights every pixel alike).
+    pub fn rows(&self, y0: usize, y1: usize) -> Rti {
+        let (w, h) = (self.width(), self.height());
+        let (y0, y1) = (y0.min(h), y1.clamp(y0.min(h), h));
+        let band = |bytes: &[u8], per: usize| bytes[y0 * w * per..y1 * w * per].to_vec();
+        match self {
+            Rti::Ptm(p) => Rti::Ptm(Ptm {
+                height: y1 - y0,
+                coeffs: band(&p.coeffs, p.coeffs_per_pixel()),
+                rgb: if p.rgb.is_empty() { Vec::new() } else { band(&p.rgb, 3) },
+                ..p.clone_header()
+            }),
+            Rti::Hsh(hs) => Rti::Hsh(Hsh {
+                height: y1 - y0,
+                data: band(&hs.data, 3 * hs.terms),
+                scale: hs.scale.clone(),
+                bias: hs.bias.clone(),
+                ..*hs
+            }),
+            Rti::Web(r) => Rti::Web(WebRti {
+                height: y1 - y0,
+                data: band(&r.data, r.planes()),
+                model: r.model.clone(),
+                lights: r.lights.clone(),
+                color_profile: r.color_profile.clone(),
+                layout: r.layout.clone(),
+                width: r.width,
+            }),
         }
     }
 
@@ -190,10 +226,45 @@ impl RtiFile {
                 .unwrap_or_else(|| Sidecar { encoding: rti.encoding_hint(), fit: None });
             return Ok(Self { rti: Rti::Web(rti), sidecar });
         }
-        let bytes = fsutil::read(path)?;
-        let rti = Rti::parse(&bytes).map_err(|e| RtiError::parse(path, e))?;
+        let rti = match Self::stream(path)? {
+            Some(rti) => rti,
+            None => {
+                let bytes = fsutil::read(path)?;
+                Rti::parse(&bytes).map_err(|e| RtiError::parse(path, e))?
+            }
+        };
         let sidecar = Sidecar::load_beside(path)?.unwrap_or_default();
         Ok(Self { rti, sidecar })
+    }
+
+    /// A raw PTM or an HSH read header first and then its payload straight into place, so
+    /// that loading holds the coefficients once, not the file beside them as well; `None`
+    /// for what is read whole (JPEG-LRGB, whose compressed planes are small), and for what
+    /// is no RTI, whose error [`Rti::parse`] gives.
+    fn stream(path: &Path) -> Result<Option<Rti>, RtiError> {
+        use std::io::{Read, Seek, SeekFrom};
+        let io = |e| RtiError::from(fsutil::FileError::new(path, e));
+        let mut f = std::fs::File::open(path).map_err(io)?;
+        let len = usize::try_from(f.metadata().map_err(io)?.len()).unwrap_or(usize::MAX);
+        let mut prefix = Vec::new();
+        (&mut f).take(HEADER_PREFIX_BYTES).read_to_end(&mut prefix).map_err(io)?;
+        let start = prefix.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
+        let head = &prefix[start..];
+        let parse = |e| RtiError::parse(path, e);
+        if head.starts_with(b"PTM_") {
+            let (ptm, offset) = Ptm::header_at(&prefix, len).map_err(parse)?;
+            let Some(offset) = offset else { return Ok(None) };
+            f.seek(SeekFrom::Start(offset as u64)).map_err(io)?;
+            let mut src = std::io::BufReader::with_capacity(1 << 20, f);
+            return Ok(Some(Rti::Ptm(ptm.read_payload(&mut src).map_err(io)?)));
+        }
+        if head.starts_with(b"#") {
+            let (hsh, offset) = Hsh::header_at(&prefix, len).map_err(parse)?;
+            f.seek(SeekFrom::Start(offset as u64)).map_err(io)?;
+            let mut src = std::io::BufReader::with_capacity(1 << 20, f);
+            return Ok(Some(Rti::Hsh(hsh.read_payload(&mut src).map_err(io)?)));
+        }
+        Ok(None)
     }
 
     /// Write the file and its sidecar, together or not at all

@@ -121,16 +121,78 @@ impl Ptm {
 
     /// Parse a PTM file's bytes.
     pub fn parse(bytes: &[u8]) -> Result<Self, ParseError> {
-        Self::parse_with(bytes, None)
+        Self::parse_with(bytes, None).map(|(p, _)| p)
     }
 
     /// The header from the file's first bytes `prefix`, the payload's size checked
     /// against the file's length `file_len` but not read (`coeffs` and `rgb` empty).
     pub fn header(prefix: &[u8], file_len: usize) -> Result<Self, ParseError> {
-        Self::parse_with(prefix, Some(file_len))
+        Self::parse_with(prefix, Some(file_len)).map(|(p, _)| p)
     }
 
-    fn parse_with(bytes: &[u8], header_only: Option<usize>) -> Result<Self, ParseError> {
+    /// The header alone (no coefficients): what a band of rows is built on.
+    pub fn clone_header(&self) -> Self {
+        Self { coeffs: Vec::new(), rgb: Vec::new(), ..*self }
+    }
+
+    /// [`Ptm::header`] and where the payload starts, for a raw (not JPEG) format: what
+    /// [`Ptm::read_payload`] continues from. `None` for JPEG-LRGB.
+    pub fn header_at(prefix: &[u8], file_len: usize) -> Result<(Self, Option<usize>), ParseError> {
+        let (p, offset) = Self::parse_with(prefix, Some(file_len))?;
+        let raw = p.format != PtmFormat::JpegLrgb;
+        Ok((p, offset.filter(|_| raw)))
+    }
+
+    /// The raw payload of the PTM whose header this is (read by [`Ptm::header_at`]), from
+    /// `src` positioned at its start, row by row into place (rows flipped to top-down as
+    /// [`Ptm::parse`] places them), no copy of the file held.
+    pub fn read_payload(mut self, src: &mut impl std::io::Read) -> std::io::Result<Self> {
+        let (w, h) = (self.width, self.height);
+        let polys = self.format.polynomials();
+        self.coeffs = vec![0u8; w * h * polys * 6];
+        self.rgb = if self.format.has_rgb() { vec![0u8; w * h * 3] } else { Vec::new() };
+        if (self.format, self.version) == (PtmFormat::Lrgb, PtmVersion::V1_1) {
+            let mut row = vec![0u8; w * 9];
+            for fy in 0..h {
+                src.read_exact(&mut row)?;
+                let my = h - 1 - fy;
+                for (x, px) in row.chunks_exact(9).enumerate() {
+                    let p = my * w + x;
+                    self.coeffs[p * 6..p * 6 + 6].copy_from_slice(&px[..6]);
+                    self.rgb[p * 3..p * 3 + 3].copy_from_slice(&px[6..9]);
+                }
+            }
+            return Ok(self);
+        }
+        let mut row = vec![0u8; w * 6];
+        for poly in 0..polys {
+            for fy in 0..h {
+                let my = h - 1 - fy;
+                if polys == 1 {
+                    src.read_exact(&mut self.coeffs[my * w * 6..(my + 1) * w * 6])?;
+                    continue;
+                }
+                src.read_exact(&mut row)?;
+                for (x, px) in row.chunks_exact(6).enumerate() {
+                    let dst = (my * w + x) * polys * 6 + poly * 6;
+                    self.coeffs[dst..dst + 6].copy_from_slice(px);
+                }
+            }
+        }
+        if self.format.has_rgb() {
+            for fy in 0..h {
+                let my = h - 1 - fy;
+                src.read_exact(&mut self.rgb[my * w * 3..(my + 1) * w * 3])?;
+            }
+        }
+        Ok(self)
+    }
+
+    /// The PTM and, for raw formats, the offset of its payload.
+    fn parse_with(
+        bytes: &[u8],
+        header_only: Option<usize>,
+    ) -> Result<(Self, Option<usize>), ParseError> {
         let mut r = HeaderReader::new(bytes);
         let version = match r.token("version")? {
             "PTM_1.1" => PtmVersion::V1_1,
@@ -187,13 +249,14 @@ impl Ptm {
                 ));
             }
         }
-        let (coeffs, rgb) = if format == PtmFormat::JpegLrgb {
+        let (coeffs, rgb, offset) = if format == PtmFormat::JpegLrgb {
             let planes = ptm_jpeg::decode(&mut r, bytes, width, height, header_only)?;
-            (planes.coeffs, planes.rgb)
+            (planes.coeffs, planes.rgb, None)
         } else {
-            read_raw(&mut r, bytes, version, format, width, height, header_only)?
+            let (c, g, o) = read_raw(&mut r, bytes, version, format, width, height, header_only)?;
+            (c, g, Some(o))
         };
-        Ok(Self { version, format, width, height, scale, bias, coeffs, rgb })
+        Ok((Self { version, format, width, height, scale, bias, coeffs, rgb }, offset))
     }
 
     /// The file bytes of this PTM as PTM_1.2 (JPEG_LRGB is written as LRGB).
@@ -244,7 +307,7 @@ fn read_raw(
     width: usize,
     height: usize,
     header_only: Option<usize>,
-) -> Result<(Vec<u8>, Vec<u8>), ParseError> {
+) -> Result<(Vec<u8>, Vec<u8>, usize), ParseError> {
     let pixels = checked_size(width, height, 1)?;
     let offset = r.end_of_header_line();
     let polys = format.polynomials();
@@ -257,7 +320,7 @@ fn read_raw(
         &format!("a {width}x{height} {}", format.name()),
     )?;
     if header_only.is_some() {
-        return Ok((Vec::new(), Vec::new()));
+        return Ok((Vec::new(), Vec::new(), offset));
     }
     let payload = &bytes[offset..offset + coeff_bytes + rgb_bytes];
     let mut coeffs = vec![0u8; coeff_bytes];
@@ -297,7 +360,7 @@ fn read_raw(
             }
         }
     }
-    Ok((coeffs, rgb))
+    Ok((coeffs, rgb, offset))
 }
 
 #[cfg(test)]

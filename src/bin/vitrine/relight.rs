@@ -257,6 +257,11 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             };
             (relit, k, settings.capture_lux, settings.capture_lux_known)
         }
+        None if out == Out::Png && !a.gpu => {
+            // Written band by band: the image is never held whole.
+            let (relit, e_c) = environment_png(a, &file, exposure)?;
+            (relit, 1, e_c, a.capture_lux.is_some())
+        }
         None => {
             let (relit, e_c, name) = environment(a, &file)?;
             adapter = name;
@@ -264,7 +269,9 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         }
     };
     let (w, h) = (relit.width, relit.height);
-    write(&relit, out, a, exposure, capture_lux)?;
+    if !relit.linear.is_empty() || w * h == 0 {
+        write(&relit, out, a, exposure, capture_lux)?;
+    }
     eprintln!(
         "wrote {} ({w}x{h}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display",
         a.output.display(),
@@ -311,9 +318,52 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     Ok(())
 }
 
+/// Rows per band of [`environment_png`]: 256 rows of a 12 000-pixel-wide capture are
+/// 37 MB of linear light.
+const BAND_PIXELS: usize = 1 << 22;
+
+/// [`environment`] to a PNG without `--gpu`: the lights or sums made once, then the
+/// artwork relit, displayed and encoded a band of rows at a time, so that the peak memory
+/// is the artwork's coefficients and one band. The `Relit` returned has the figures and
+/// no pixels.
+fn environment_png(a: &RelightArgs, file: &RtiFile, exposure: Exposure) -> Result<(Relit, f64)> {
+    let (env, frame, opts) = environment_of(a, file)?;
+    let prepared = relight::prepare(&file.rti, &[env], &frame, &opts)?;
+    let (w, h) = (file.rti.width(), file.rti.height());
+    let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+    let mut summary = None;
+    imageio::write_png_bands(&a.output, w, h, |y0| {
+        let band = prepared.relit(&file.rti.rows(y0, y0 + rows), &opts);
+        let rgba = band.display(exposure, opts.capture_lux);
+        let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        summary.get_or_insert(Relit { linear: Vec::new(), height: h, ..band });
+        Ok(rgb)
+    })?;
+    let relit = match summary {
+        Some(r) => r,
+        None => prepared.relit(&file.rti.rows(0, 0), &opts),
+    };
+    Ok((relit, opts.capture_lux))
+}
+
 /// A map or a light list: one environment at the artwork, options from the flags; with
 /// `--gpu` the image made on the GPU, whose adapter is named.
 fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64, Option<String>)> {
+    let (env, frame, opts) = environment_of(a, file)?;
+    let e_c = opts.capture_lux;
+    if a.gpu {
+        let job = GpuJob::Environment { env, frame, opts: &opts };
+        let (relit, _, name) = relight_on_gpu(file, &a.artwork, job)?;
+        return Ok((relit, e_c, Some(name)));
+    }
+    Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c, None))
+}
+
+/// The environment, the artwork's frame and the method's options the flags give.
+fn environment_of(
+    a: &RelightArgs,
+    file: &RtiFile,
+) -> Result<(Environment, ArtworkFrame, relight::Options)> {
     let normal = a.normal.unwrap_or(DVec3::NEG_Z);
     let frame = ArtworkFrame::facing(normal, DVec3::Y)
         .or_else(|| ArtworkFrame::facing(normal, DVec3::NEG_Z))
@@ -345,12 +395,7 @@ fn environment(a: &RelightArgs, file: &RtiFile) -> Result<(Relit, f64, Option<St
         sh_order: a.sh_order as usize,
         auto_de95: l.auto_de95(method),
     };
-    if a.gpu {
-        let job = GpuJob::Environment { env, frame, opts: &opts };
-        let (relit, _, name) = relight_on_gpu(file, &a.artwork, job)?;
-        return Ok((relit, e_c, Some(name)));
-    }
-    Ok((relight::relight(&file.rti, &[env], &frame, &opts)?, e_c, None))
+    Ok((env, frame, opts))
 }
 
 /// `--light`: one distant point light, as RTIViewer shows it.
