@@ -404,8 +404,12 @@ fn point_light(a: &RelightArgs, file: &RtiFile, light: Vec3, out: Out) -> Result
     let (w, h) = (file.rti.width(), file.rti.height());
     match out {
         Out::Png => {
-            let pl = PointLight::new(&file.rti, light, a.decode);
-            imageio::write_png(&a.output, w, h, &pl.image_display(encoding))?;
+            // Band by band, as `environment_png`: each pixel depends on its own bytes.
+            let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+            imageio::write_png_bands(&a.output, w, h, |y0| {
+                let band = file.rti.rows(y0, y0 + rows);
+                Ok(PointLight::new(&band, light, a.decode).image_display(encoding))
+            })?;
         }
         Out::Exr => {
             let pl = PointLight::new(&file.rti, light, Decode::Exact);
