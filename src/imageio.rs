@@ -82,7 +82,10 @@ pub fn write_png_bands(
             std::io::Write::write_all(&mut rows, &rgb)?;
             y += n;
         }
-        rows.finish().map_err(|e| other(e.to_string()))
+        // The stream's last data, then IEND and the flush: errors in either fail the
+        // write (dropping the writers would ignore them).
+        rows.finish().map_err(|e| other(e.to_string()))?;
+        header.finish().map_err(|e| other(e.to_string()))
     });
     match (written, failed) {
         (Err(_), Some(e)) => Err(encode_err(path, e)),

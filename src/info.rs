@@ -103,7 +103,12 @@ pub enum FileInfo {
 fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
     use std::io::Read;
     let f = std::fs::File::open(path).map_err(|e| crate::fsutil::FileError::new(path, e))?;
-    let len = f.metadata().map_err(|e| crate::fsutil::FileError::new(path, e))?.len();
+    let meta = f.metadata().map_err(|e| crate::fsutil::FileError::new(path, e))?;
+    if !meta.is_file() {
+        // A pipe or device: read whole, as there is no length to check the header against.
+        return RtiFile::load(path);
+    }
+    let len = meta.len();
     let mut prefix = Vec::new();
     f.take(crate::rti::HEADER_PREFIX_BYTES)
         .read_to_end(&mut prefix)

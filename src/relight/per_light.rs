@@ -420,7 +420,7 @@ const WEB_LANES: usize = 8;
 /// [`web_lanes`] in AVX2 and FMA: the planes held in registers (up to 32; more take the
 /// portable loop), the decode's cubic picked per lane by a permute of the eight-slot
 /// table, as the PTM kernel's AVX2 build does; a block with a lane past the table's
-/// octaves decodes those lanes by the formula.
+/// octaves decodes all its lanes by the formula.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]

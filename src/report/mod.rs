@@ -495,7 +495,9 @@ pub fn run(
     let timing_rti = subsample(rti, TIMING_SIDE.max(opts.side));
     let full_px = rti.width() * rti.height();
     let (twin_rti, twin_info) = twin::twin(&sub, capture_lights)?;
-    // Web-format RTIs take the PTM family's methods (moments, lights, per-light).
+    // Web-format RTIs, whatever their basis, stand on the PTM side of the claim: they take
+    // `moments` (summed over every texel), and the HSH methods are for HSH files; their
+    // twin is an HSH of 9 terms.
     let is_ptm = !matches!(rti, Rti::Hsh(_));
     let art_name = match rti {
         Rti::Ptm(_) => "ptm",

@@ -245,7 +245,12 @@ impl RtiFile {
         use std::io::{Read, Seek, SeekFrom};
         let io = |e| RtiError::from(fsutil::FileError::new(path, e));
         let mut f = std::fs::File::open(path).map_err(io)?;
-        let len = usize::try_from(f.metadata().map_err(io)?.len()).unwrap_or(usize::MAX);
+        let meta = f.metadata().map_err(io)?;
+        if !meta.is_file() {
+            // A pipe or device has no length to check against nor a place to seek to.
+            return Ok(None);
+        }
+        let len = usize::try_from(meta.len()).unwrap_or(usize::MAX);
         let mut prefix = Vec::new();
         (&mut f).take(HEADER_PREFIX_BYTES).read_to_end(&mut prefix).map_err(io)?;
         let start = prefix.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);

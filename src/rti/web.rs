@@ -37,12 +37,16 @@ use super::error::{ParseError, RtiError};
 use super::sidecar::Encoding;
 use crate::fsutil;
 
-/// Largest width or height accepted from `info.json` (as for PTM headers).
+/// Largest width or height accepted from `info.json` (twice PTM's: stitched captures
+/// served as web RTIs are the largest there are).
 pub const MAX_SIDE: usize = 1 << 17;
 /// Largest number of coefficient planes accepted (Relight writes at most a few dozen).
 pub const MAX_PLANES: usize = 96;
 /// Largest `info.json` read (the RBF basis of a big fit is some hundred kilobytes).
 const MAX_INFO_BYTES: u64 = 64 << 20;
+/// Largest scale or bias magnitude accepted (real files: scales of a few units, biases
+/// within 0..1 and a few units beyond).
+const MAX_DEQUANT: f32 = 1e6;
 /// Largest RBF light count or bilinear grid side accepted.
 const MAX_BASIS_NODES: usize = 4096;
 
@@ -509,11 +513,12 @@ impl WebRti {
                 let [luma, c1, c2] = y else {
                     return Err(bad("key yccplanes", "mycc needs [luma, chroma, chroma]"));
                 };
-                if c1 != c2 || c1 > luma {
+                if c1 != c2 || c1 > luma || *luma > MAX_PLANES {
                     return Err(bad(
                         "key yccplanes",
                         format!(
-                            "{y:?}: the two chroma counts must agree and not exceed the luma count"
+                            "{y:?}: the two chroma counts must agree and not exceed the luma \
+                             count, at most {MAX_PLANES} planes"
                         ),
                     ));
                 }
@@ -527,7 +532,8 @@ impl WebRti {
             }
         };
         if planes == 0 || planes > MAX_PLANES {
-            return Err(bad("key nplanes", format!("{planes} planes (1 to {MAX_PLANES})")));
+            let key = if j.colorspace == "mycc" { "key yccplanes" } else { "key nplanes" };
+            return Err(bad(key, format!("{planes} planes (1 to {MAX_PLANES})")));
         }
         match (kind, colour) {
             (WebType::Ptm | WebType::Hsh | WebType::Sh, WebColour::Rgb) if planes % 3 == 0 => {}
@@ -567,8 +573,11 @@ impl WebRti {
                 format!("{} scales and {} biases for {planes} planes", m.scale.len(), m.bias.len()),
             ));
         }
-        if m.scale.iter().chain(&m.bias).any(|v| !v.is_finite() || v.abs() > 1e6) {
-            return Err(bad("key materials[0]", "a scale or bias is not a finite number"));
+        if m.scale.iter().chain(&m.bias).any(|v| !v.is_finite() || v.abs() > MAX_DEQUANT) {
+            return Err(bad(
+                "key materials[0]",
+                format!("a scale or bias is not a finite number within ±{MAX_DEQUANT:e}"),
+            ));
         }
         let mut lights = Vec::new();
         if let Some(l) = &j.lights {
@@ -771,7 +780,10 @@ impl WebRti {
                     let mut constant = vec![None; t];
                     for (k, fixed) in constant.iter_mut().enumerate() {
                         let (s, b) = (hs.scale[k], hs.bias[k]);
-                        let (s2, b2) = if s != 0.0 {
+                        // A scale so small that the bias would leave the readable range is
+                        // a constant term, as a zero scale is (it moves the value by less
+                        // than 1e-6 of the bias).
+                        let (s2, b2) = if s != 0.0 && (b / s).abs() <= MAX_DEQUANT / 2.0 {
                             (s, -b / s)
                         } else {
                             *fixed = Some(255u8);
@@ -1004,9 +1016,13 @@ fn read_planes(
     h: usize,
     planes: usize,
 ) -> Result<(Vec<u8>, WebLayout), RtiError> {
+    // The planes, and one decoded plane image (or tiles' assembly) beside them.
     let total = w
         .checked_mul(h)
         .and_then(|n| n.checked_mul(planes))
+        .filter(|n| {
+            n.checked_add(w * h * 3).is_some_and(|t| t as u64 <= crate::limits::MEMORY_BUDGET_BYTES)
+        })
         .filter(|n| (*n as u64) <= crate::limits::MEMORY_BUDGET_BYTES)
         .ok_or_else(|| {
             RtiError::parse(
@@ -1170,6 +1186,13 @@ mod tests {
         let bad_type = String::from_utf8(info("")).unwrap().replace("\"ptm\"", "\"neural\"");
         let e = WebRti::from_info(bad_type.as_bytes()).unwrap_err();
         assert!(e.to_string().contains("neural"), "{e}");
+        // Plane counts that would overflow are refused, not wrapped.
+        let huge = String::from_utf8(info("")).unwrap().replace(
+            r#""colorspace": "lrgb", "nplanes": 9"#,
+            r#""colorspace": "mycc", "yccplanes": [9223372036854775812, 4611686018427387904, 4611686018427387904]"#,
+        );
+        let e = WebRti::from_info(huge.as_bytes()).unwrap_err();
+        assert!(e.place.contains("yccplanes"), "{e}");
     }
 
     #[test]

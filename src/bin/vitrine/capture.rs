@@ -54,11 +54,12 @@ pub struct SynthArgs {
 /// Fit a capture and save the RTI with its sidecar.
 pub fn fit(a: &FitArgs) -> Result<()> {
     let want = a.model.extension();
-    if a.web && a.output.extension().is_some_and(|e| e == "ptm" || e == "rti") {
+    let ext = a.output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if a.web && matches!(ext.as_deref(), Some("ptm" | "rti" | "json")) {
         bail!(
             "{}: --web writes a folder (info.json and its planes); name a folder, not a .{} file",
             a.output.display(),
-            a.output.extension().map(|e| e.to_string_lossy()).unwrap_or_default()
+            ext.unwrap_or_default()
         );
     }
     if !a.web && !a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case(want)) {

@@ -318,8 +318,8 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     Ok(())
 }
 
-/// Rows per band of [`environment_png`]: 256 rows of a 12 000-pixel-wide capture are
-/// 37 MB of linear light.
+/// Pixels per band of [`environment_png`]: 349 rows of a 12 000-pixel-wide capture, 50 MB
+/// of linear light.
 const BAND_PIXELS: usize = 1 << 22;
 
 /// [`environment`] to a PNG without `--gpu`: the lights or sums made once, then the
