@@ -409,6 +409,33 @@ fn import_a_gltf_room_and_open_another_rti() {
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
 
+/// A folder in Relight's web format opens as the artwork (File ▸ Open RTI takes the
+/// folder's path): the preview shows it at its aspect, lit on the CPU path, no error.
+#[test]
+fn a_relight_web_folder_opens_as_the_artwork() {
+    let Some(folder) = common::shared_data("rti/relight_cli_fits/web/bilinear_mycc") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(common::default_scene_copy(dir.path()));
+    settle(&mut h);
+    let before = preview_pixels(&mut h);
+    h.state_mut().open_rti(&folder);
+    assert!(h.state().status.starts_with("opened"), "{}", h.state().status);
+    let named = h.state().editor.doc.artwork.rti.clone();
+    assert!(named.is_some_and(|r| r.ends_with("bilinear_mycc")), "the scene names the folder");
+    h.step();
+    settle(&mut h);
+    let art = h.state().artwork_rect.unwrap();
+    assert!((art.width() / art.height() - 402.0 / 395.0).abs() < 0.02, "402 × 395: {art:?}");
+    let after = preview_pixels(&mut h);
+    assert!(lit_pixels(&after) > after.len() / 4 / 10, "the preview shows the artwork");
+    assert!(mean_diff(&before, &after) > 2.0, "another artwork is drawn");
+    let f = h.state().frame.as_ref().unwrap();
+    assert!(f.sides[0].lux.center_lux > 0.0);
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}
+
 /// The readouts carry the conservation figures of `vitrine lux`: the true maximum, UV and
 /// colour rendering, and the scene's warnings (here a spot hung above the ceiling).
 #[test]

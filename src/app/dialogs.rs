@@ -30,7 +30,7 @@ impl Ask {
             Self::OpenScene => "Open scene (.scene.json)",
             Self::SaveSceneAs => "Save scene as",
             Self::ImportGltf => "Import a glTF room (.gltf, .glb)",
-            Self::OpenRti => "Open an RTI (.ptm, .rti)",
+            Self::OpenRti => "Open an RTI (.ptm, .rti, or a Relight web folder)",
             Self::AddIes => "Add a fixture from an IES file",
             Self::ExportPng => "Export the preview (PNG)",
             Self::ExportBoard => "Export a board of every preset (.png or .pdf)",

@@ -113,7 +113,8 @@ pub struct Job {
 
 /// What the UI asks of the lighting thread; of each kind only the newest queued is done.
 pub enum Request {
-    /// Load this RTI file (PTM or HSH) as the artwork; lighting jobs wait for it.
+    /// Load this RTI (a PTM, an HSH or a Relight web folder) as the artwork; lighting jobs
+    /// wait for it.
     Artwork(PathBuf),
     /// Light the loaded artwork for this job.
     Light(Box<Job>),
