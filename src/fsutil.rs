@@ -415,6 +415,19 @@ pub fn read(path: &Path) -> Result<Vec<u8>, FileError> {
     fs::read(path).map_err(|e| FileError::new(path, e))
 }
 
+/// A file opened with at most its first `most` bytes read: the file (positioned after
+/// them), its metadata (a pipe or device is not `is_file`, and has no length to check a
+/// header against) and the bytes. The one way headers are read without the payload.
+pub fn read_prefix(path: &Path, most: u64) -> Result<(fs::File, fs::Metadata, Vec<u8>), FileError> {
+    use std::io::Read;
+    let err = |e| FileError::new(path, e);
+    let mut f = fs::File::open(path).map_err(err)?;
+    let meta = f.metadata().map_err(err)?;
+    let mut prefix = Vec::new();
+    (&mut f).take(most).read_to_end(&mut prefix).map_err(err)?;
+    Ok((f, meta, prefix))
+}
+
 /// `path` with `suffix` appended to its full file name (`a.ptm` -> `a.ptm.json`).
 pub fn with_appended_extension(path: &Path, suffix: &str) -> PathBuf {
     let mut name = path.as_os_str().to_os_string();

@@ -101,19 +101,12 @@ pub enum FileInfo {
 /// A PTM or HSH file's header and sidecar, the payload's size checked against the file's
 /// length but not read: `info` on a gigapixel capture reads a megabyte.
 fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
-    use std::io::Read;
-    let f = std::fs::File::open(path).map_err(|e| crate::fsutil::FileError::new(path, e))?;
-    let meta = f.metadata().map_err(|e| crate::fsutil::FileError::new(path, e))?;
+    let (_, meta, prefix) = crate::fsutil::read_prefix(path, crate::rti::HEADER_PREFIX_BYTES)?;
     if !meta.is_file() {
         // A pipe or device: read whole, as there is no length to check the header against.
         return RtiFile::load(path);
     }
-    let len = meta.len();
-    let mut prefix = Vec::new();
-    f.take(crate::rti::HEADER_PREFIX_BYTES)
-        .read_to_end(&mut prefix)
-        .map_err(|e| crate::fsutil::FileError::new(path, e))?;
-    let rti = Rti::header(&prefix, usize::try_from(len).unwrap_or(usize::MAX))
+    let rti = Rti::header(&prefix, usize::try_from(meta.len()).unwrap_or(usize::MAX))
         .map_err(|e| RtiError::parse(path, e))?;
     let sidecar = Sidecar::load_beside(path)?.unwrap_or_default();
     Ok(RtiFile { rti, sidecar })
@@ -154,8 +147,7 @@ pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
     if crate::rti::web::is_web(path) {
         let s = crate::rti::web::WebRti::summary(path)?;
         let sidecar_present = crate::rti::web::sidecar_path(path).exists();
-        let sidecar = Sidecar::load_from(&crate::rti::web::sidecar_path(path))?
-            .unwrap_or(Sidecar { encoding: s.rti.encoding_hint(), fit: None });
+        let sidecar = s.rti.sidecar(path)?;
         return Ok(FileInfo::Web {
             width: s.rti.width,
             height: s.rti.height,

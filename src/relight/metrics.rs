@@ -172,33 +172,7 @@ pub fn subsample(rti: &Rti, side: usize) -> Rti {
         }
         out
     };
-    match rti {
-        // The picked bytes alone: cloning the RTI first would copy all its coefficients.
-        Rti::Ptm(p) => Rti::Ptm(crate::rti::Ptm {
-            width: xs.len(),
-            height: ys.len(),
-            coeffs: pick(&p.coeffs, p.coeffs_per_pixel()),
-            rgb: if p.rgb.is_empty() { Vec::new() } else { pick(&p.rgb, 3) },
-            ..p.clone_header()
-        }),
-        Rti::Hsh(hs) => Rti::Hsh(crate::rti::Hsh {
-            width: xs.len(),
-            height: ys.len(),
-            data: pick(&hs.data, 3 * hs.terms),
-            scale: hs.scale.clone(),
-            bias: hs.bias.clone(),
-            ..*hs
-        }),
-        Rti::Web(r) => Rti::Web(crate::rti::WebRti {
-            width: xs.len(),
-            height: ys.len(),
-            data: pick(&r.data, r.planes()),
-            model: r.model.clone(),
-            lights: r.lights.clone(),
-            color_profile: r.color_profile.clone(),
-            layout: r.layout.clone(),
-        }),
-    }
+    rti.with_pixels(xs.len(), ys.len(), pick)
 }
 
 #[cfg(test)]

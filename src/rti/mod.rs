@@ -93,29 +93,42 @@ impl Rti {
     pub fn rows(&self, y0: usize, y1: usize) -> Rti {
         let (w, h) = (self.width(), self.height());
         let (y0, y1) = (y0.min(h), y1.clamp(y0.min(h), h));
-        let band = |bytes: &[u8], per: usize| bytes[y0 * w * per..y1 * w * per].to_vec();
+        self.with_pixels(w, y1 - y0, |bytes, per| bytes[y0 * w * per..y1 * w * per].to_vec())
+    }
+
+    /// This RTI's header on `width × height` pixels whose bytes `pick(bytes, per_pixel)`
+    /// takes from each of its byte arrays (coefficients, colours): a band of rows, a
+    /// subsampled grid. Only the picked bytes are copied.
+    pub fn with_pixels(
+        &self,
+        width: usize,
+        height: usize,
+        pick: impl Fn(&[u8], usize) -> Vec<u8>,
+    ) -> Rti {
         match self {
             Rti::Ptm(p) => Rti::Ptm(Ptm {
-                height: y1 - y0,
-                coeffs: band(&p.coeffs, p.coeffs_per_pixel()),
-                rgb: if p.rgb.is_empty() { Vec::new() } else { band(&p.rgb, 3) },
+                width,
+                height,
+                coeffs: pick(&p.coeffs, p.coeffs_per_pixel()),
+                rgb: if p.rgb.is_empty() { Vec::new() } else { pick(&p.rgb, 3) },
                 ..p.clone_header()
             }),
             Rti::Hsh(hs) => Rti::Hsh(Hsh {
-                height: y1 - y0,
-                data: band(&hs.data, 3 * hs.terms),
+                width,
+                height,
+                data: pick(&hs.data, 3 * hs.terms),
                 scale: hs.scale.clone(),
                 bias: hs.bias.clone(),
                 ..*hs
             }),
             Rti::Web(r) => Rti::Web(WebRti {
-                height: y1 - y0,
-                data: band(&r.data, r.planes()),
+                width,
+                height,
+                data: pick(&r.data, r.planes()),
                 model: r.model.clone(),
                 lights: r.lights.clone(),
                 color_profile: r.color_profile.clone(),
                 layout: r.layout.clone(),
-                width: r.width,
             }),
         }
     }
@@ -172,15 +185,11 @@ impl Rti {
 /// the planes' image headers): what the scene's checks compare with the
 /// artwork's size.
 pub fn dimensions(path: &Path) -> Result<(usize, usize), RtiError> {
-    use std::io::Read;
     if web::is_web(path) {
         let s = WebRti::summary(path)?;
         return Ok((s.rti.width, s.rti.height));
     }
-    let mut head = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(16 * 1024).read_to_end(&mut head))
-        .map_err(|e| fsutil::FileError::new(path, e))?;
+    let (_, _, head) = fsutil::read_prefix(path, 16 * 1024)?;
     header_dimensions(&head).map_err(|e| RtiError::parse(path, e))
 }
 
@@ -222,8 +231,7 @@ impl RtiFile {
     pub fn load(path: &Path) -> Result<Self, RtiError> {
         if web::is_web(path) {
             let rti = WebRti::load(path)?;
-            let sidecar = Sidecar::load_from(&web::sidecar_path(path))?
-                .unwrap_or_else(|| Sidecar { encoding: rti.encoding_hint(), fit: None });
+            let sidecar = rti.sidecar(path)?;
             return Ok(Self { rti: Rti::Web(rti), sidecar });
         }
         let rti = match Self::stream(path)? {
@@ -242,17 +250,14 @@ impl RtiFile {
     /// for what is read whole (JPEG-LRGB, whose compressed planes are small), and for what
     /// is no RTI, whose error [`Rti::parse`] gives.
     fn stream(path: &Path) -> Result<Option<Rti>, RtiError> {
-        use std::io::{Read, Seek, SeekFrom};
+        use std::io::{Seek, SeekFrom};
         let io = |e| RtiError::from(fsutil::FileError::new(path, e));
-        let mut f = std::fs::File::open(path).map_err(io)?;
-        let meta = f.metadata().map_err(io)?;
+        let (mut f, meta, prefix) = fsutil::read_prefix(path, HEADER_PREFIX_BYTES)?;
         if !meta.is_file() {
             // A pipe or device has no length to check against nor a place to seek to.
             return Ok(None);
         }
         let len = usize::try_from(meta.len()).unwrap_or(usize::MAX);
-        let mut prefix = Vec::new();
-        (&mut f).take(HEADER_PREFIX_BYTES).read_to_end(&mut prefix).map_err(io)?;
         let start = prefix.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(0);
         let head = &prefix[start..];
         let parse = |e| RtiError::parse(path, e);

@@ -685,6 +685,13 @@ impl WebRti {
         }
     }
 
+    /// The sidecar of the folder at `path` (`vitrine.json`), else what `colorprofile` says
+    /// of the encoding.
+    pub fn sidecar(&self, path: &Path) -> Result<super::Sidecar, RtiError> {
+        Ok(super::Sidecar::load_from(&sidecar_path(path))?
+            .unwrap_or(super::Sidecar { encoding: self.encoding_hint(), fit: None }))
+    }
+
     /// Plane bytes per pixel.
     pub fn planes(&self) -> usize {
         self.model.planes
@@ -967,10 +974,7 @@ pub fn dot_weights(terms: &[DVec3], norm: DVec3) -> ([f32; 3], [Vec<f32>; 3]) {
 }
 
 fn read_bounded(path: &Path, most: u64) -> Result<Vec<u8>, RtiError> {
-    use std::io::Read;
-    let f = std::fs::File::open(path).map_err(|e| fsutil::FileError::new(path, e))?;
-    let mut out = Vec::new();
-    f.take(most + 1).read_to_end(&mut out).map_err(|e| fsutil::FileError::new(path, e))?;
+    let (_, _, out) = fsutil::read_prefix(path, most + 1)?;
     if out.len() as u64 > most {
         return Err(RtiError::parse(path, bad("file", format!("larger than {most} bytes"))));
     }

@@ -222,6 +222,8 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         return point_light(a, &file, light, out);
     }
     let mut adapter = None;
+    // Whether the output was written on the way (band by band), not from a whole image.
+    let mut written = false;
     let (relit, k, capture_lux, capture_known) = match &a.scene {
         Some(path) => {
             let scene = crate::scene::load_scene(path, None)?;
@@ -260,6 +262,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         None if out == Out::Png && !a.gpu => {
             // Written band by band: the image is never held whole.
             let (relit, e_c) = environment_png(a, &file, exposure)?;
+            written = true;
             (relit, 1, e_c, a.capture_lux.is_some())
         }
         None => {
@@ -269,7 +272,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         }
     };
     let (w, h) = (relit.width, relit.height);
-    if !relit.linear.is_empty() || w * h == 0 {
+    if !written {
         write(&relit, out, a, exposure, capture_lux)?;
     }
     eprintln!(
