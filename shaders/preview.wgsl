@@ -47,6 +47,23 @@ struct View {
     pad0: u32,
     pad1: u32,
     pad2: u32,
+    // Where the bytes of the pyramid levels drawn lie (twin: `gpu::preview::RegionGpu`):
+    // [0] a level whole, [1] a window of a finer level over the view (w = 0: none), in
+    // the same buffers after region 0's bytes. A fragment takes the finer where it falls.
+    regions: array<Region, 2>,
+}
+
+struct Region {
+    // Byte offsets of its first pixel's coefficients and colour in `coeffs`, `colours`.
+    coeff_start: u32,
+    colour_start: u32,
+    // Its first column and row in its level, its width and height, the level's size.
+    x0: u32,
+    y0: u32,
+    w: u32,
+    h: u32,
+    lw: u32,
+    lh: u32,
 }
 
 struct Node {
@@ -151,10 +168,11 @@ fn pixel_bytes(start: u32, n: u32) -> array<f32, 16> {
 // Linear RGB of pixel (x, y) under side s: per channel c0 + Σ_i byte_i · u_i with the
 // nodes' weights blended bilinearly (the sums are linear in them). Channels that share
 // their bytes (LRGB, LUM) read them once.
-fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
+fn relit(r: Region, x: u32, y: u32, s: u32) -> vec3<f32> {
     let k = view.k;
     let base = s * k * k;
-    let px = (y * view.width + x) * view.stride;
+    let at = (y - r.y0) * r.w + (x - r.x0);
+    let px = r.coeff_start + at * view.stride;
     let o = view.channel_offset;
     let ar = pixel_bytes(px + o.x, view.terms);
     var ag = ar;
@@ -172,8 +190,8 @@ fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
         }
         w = nodes[base].weight.xyz;
     } else {
-        let gx = grid_at(f32(x), view.width);
-        let gy = grid_at(f32(y), view.height);
+        let gx = grid_at(f32(x), r.lw);
+        let gy = grid_at(f32(y), r.lh);
         let i00 = base + u32(gy.x) * k + u32(gx.x);
         let i01 = i00 + 1u;
         let i10 = i00 + k;
@@ -192,7 +210,7 @@ fn relit(x: u32, y: u32, s: u32) -> vec3<f32> {
         t = t / norm;
     }
     if (view.has_rgb == 1u) {
-        let q = (y * view.width + x) * 3u;
+        let q = r.colour_start + at * 3u;
         t = t * vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
     }
     let e = max(t, vec3<f32>(0.0, 0.0, 0.0)) / 255.0;
@@ -310,10 +328,11 @@ fn node_per_light(
 // Linear RGB of pixel (x, y) under side s, per light: the per-light sums of the up to four
 // nodes of the pixel's grid cell blended bilinearly (twin of
 // `relight::per_light::per_light_grid`, whose `grid_cell` is `grid_at`).
-fn relit_per_light(x: u32, y: u32, s: u32) -> vec3<f32> {
+fn relit_per_light(r: Region, x: u32, y: u32, s: u32) -> vec3<f32> {
     let k = view.k;
     let base = s * k * k;
-    let px = (y * view.width + x) * view.stride;
+    let at = (y - r.y0) * r.w + (x - r.x0);
+    let px = r.coeff_start + at * view.stride;
     let o = view.channel_offset;
     let ar = coefficients(px + o.x);
     var ag = ar;
@@ -325,14 +344,14 @@ fn relit_per_light(x: u32, y: u32, s: u32) -> vec3<f32> {
     }
     var colour = vec3<f32>(1.0, 1.0, 1.0);
     if (view.has_rgb == 1u) {
-        let q = (y * view.width + x) * 3u;
+        let q = r.colour_start + at * 3u;
         colour = vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
     }
     if (k <= 1u) {
         return node_per_light(base, ar, ag, ab, shared_poly, colour);
     }
-    let gx = grid_at(f32(x), view.width);
-    let gy = grid_at(f32(y), view.height);
+    let gx = grid_at(f32(x), r.lw);
+    let gy = grid_at(f32(y), r.lh);
     let i00 = base + u32(gy.x) * k + u32(gx.x);
     // In `per_light_grid`'s order; a node of no weight adds nothing (the CPU adds 0 times
     // its finite sum).
@@ -393,13 +412,26 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     var out = vec3<f32>(0.08, 0.08, 0.09);
     if (all(uv >= vec2<f32>(0.0, 0.0)) && all(uv < vec2<f32>(1.0, 1.0))) {
         let s = select(0u, 1u, in.uv.x >= view.split && view.sides > 1u);
-        let x = min(u32(uv.x * f32(view.width)), view.width - 1u);
-        let y = min(u32(uv.y * f32(view.height)), view.height - 1u);
+        // The window of the finer level where the fragment falls in it, else the level
+        // held whole.
+        var r = view.regions[0];
+        var x = min(u32(uv.x * f32(r.lw)), r.lw - 1u);
+        var y = min(u32(uv.y * f32(r.lh)), r.lh - 1u);
+        let f = view.regions[1];
+        if (f.w > 0u) {
+            let fx = min(u32(uv.x * f32(f.lw)), f.lw - 1u);
+            let fy = min(u32(uv.y * f32(f.lh)), f.lh - 1u);
+            if (fx >= f.x0 && fx < f.x0 + f.w && fy >= f.y0 && fy < f.y0 + f.h) {
+                r = f;
+                x = fx;
+                y = fy;
+            }
+        }
         var lin: vec3<f32>;
         if (view.per_light == 1u) {
-            lin = relit_per_light(x, y, s);
+            lin = relit_per_light(r, x, y, s);
         } else {
-            lin = relit(x, y, s);
+            lin = relit(r, x, y, s);
         }
         lin = lin * view.exposure[s];
         out = vec3<f32>(linear_to_srgb(filmic(lin.x)), linear_to_srgb(filmic(lin.y)), linear_to_srgb(filmic(lin.z)));
@@ -437,7 +469,7 @@ fn cs_per_light(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= view.width || y >= view.height) {
         return;
     }
-    let v = relit_per_light(id.x, y, 0u);
+    let v = relit_per_light(view.regions[0], id.x, y, 0u);
     let o = (id.y * view.width + id.x) * 3u;
     linear_out[o] = v.x;
     linear_out[o + 1u] = v.y;

@@ -708,6 +708,7 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
                     exposure: crate::relight::Exposure::Auto { ev: 0.0 },
                     cpu_image: false,
                     export: None,
+                    view: None,
                 };
                 let t = Instant::now();
                 // As the lighting thread answers a step during a gesture (the frame it
@@ -794,6 +795,19 @@ pub struct AppArtworkBench {
     /// A lighting change (one fixture's dimming, as a slider step): the lighting thread's
     /// answer through its cache and the finished 1280 × 800 preview frame, median.
     pub lighting_frame_ms: f64,
+    /// The frame at rest that follows a step whose lights were re-weighted (sampled afresh
+    /// and, on the CPU path, the view's window at its full level where the step drew it a
+    /// level coarser), median; `None` where no step was re-weighted.
+    pub rest_frame_ms: Option<f64>,
+    /// Levels of the artwork's pyramid ([`crate::rti::pyramid`]), its own included.
+    pub pyramid_levels: usize,
+    /// Building the averaged levels, ms: part of the first frame for artworks up to
+    /// [`crate::app::worker::PYRAMID_AT_ONCE_PIXELS`], after it (from point-sampled levels)
+    /// for larger ones.
+    pub pyramid_ms: f64,
+    /// Pixels the CPU path relights a frame at rest: its base level whole and the view's
+    /// window (0 on the GPU path).
+    pub cpu_pixels_relit: usize,
     /// Of which the lighting thread (median).
     pub lighting_thread_ms: f64,
     /// Of which the preview's upload, draw and read-back (median; 0 on the CPU path).
@@ -808,7 +822,7 @@ pub fn bench_app_artwork(
     path: &std::path::Path,
     repeats: usize,
 ) -> Result<AppArtworkBench, String> {
-    use crate::app::worker::{light_reweighting, light_with, Job, Settings};
+    use crate::app::worker::{light_levels, Job, Settings};
     use crate::gpu::preview::{Layout, PreviewRenderer, ViewGpu};
     let ed = crate::scene::edit::Editor::open(std::path::Path::new(crate::DEFAULT_SCENE))
         .map_err(|e| e.to_string())?;
@@ -817,6 +831,16 @@ pub fn bench_app_artwork(
     let (vw, vh) = (1280u32, 800u32);
     let t0 = Instant::now();
     let art = crate::rti::RtiFile::load(path).map_err(|e| e.to_string())?;
+    // The lighting thread builds the pyramid as it loads the artwork.
+    // As the lighting thread: the averaged pyramid at once for small artworks, else the
+    // first frame from a point-sampled one and the averaged one built after it (timed
+    // apart, not in the first frame).
+    use crate::rti::pyramid::Pyramid;
+    let at_once = art.rti.width() * art.rti.height() <= crate::app::worker::PYRAMID_AT_ONCE_PIXELS;
+    let t = Instant::now();
+    let mut levels =
+        if at_once { Pyramid::build(&art.rti, |_, _| {}) } else { Pyramid::sampled(&art.rti) };
+    let mut pyramid_ms = t.elapsed().as_secs_f64() * 1e3;
     let enc = art.sidecar.encoding;
     // The app's choice (`VitrineApp::cpu_image`): a preview where the adapter draws the
     // layout, per-light's image on the CPU where the adapter is software.
@@ -825,7 +849,8 @@ pub fn bench_app_artwork(
     match &ctx {
         None => cpu_because = Some("no GPU adapter".to_string()),
         Some(c) => {
-            match PreviewRenderer::new(&c.device, wgpu::TextureFormat::Rgba8Unorm, &art.rti, enc) {
+            let fmt = wgpu::TextureFormat::Rgba8Unorm;
+            match PreviewRenderer::with_levels(&c.device, fmt, &art.rti, &levels, enc, None) {
                 Ok(r) if Layout::of(&art.rti).is_some() => renderer = Some(r),
                 Ok(_) => {
                     cpu_because =
@@ -845,6 +870,21 @@ pub fn bench_app_artwork(
     }
     let mut ed = ed;
     let cpu_image = renderer.is_none();
+    // The app's windows of the artwork's pyramid for the view fitted in 1280 × 800.
+    use eframe::egui;
+    let panel = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(vw as f32, vh as f32));
+    let (aw, ah) = (art.rti.width() as f32, art.rti.height() as f32);
+    let fit = (vw as f32 / aw).min(vh as f32 / ah);
+    let art_rect = egui::Rect::from_center_size(panel.center(), egui::vec2(aw, ah) * fit);
+    let window = crate::app::preview::cpu_view_window(&art.rti, panel, art_rect, 1.0).1;
+    if let (Some(r), Some(c)) = (renderer.as_mut(), &ctx) {
+        let base = r.residency().base_level;
+        if let Some((_, w)) = crate::app::preview::view_window(&art.rti, base, panel, art_rect, 1.0)
+        {
+            r.set_window(&c.queue, levels.level(&art.rti, w.level), Some(&w))
+                .map_err(|e| e.to_string())?;
+        }
+    }
     let job = |ed: &crate::scene::edit::Editor, generation: u64| Job {
         generation,
         doc: ed.doc.clone(),
@@ -854,6 +894,7 @@ pub fn bench_app_artwork(
         exposure: crate::relight::Exposure::Auto { ev: 0.0 },
         cpu_image,
         export: None,
+        view: Some(window),
     };
     let view = ViewGpu { exposure: [1.0, 1.0], ..ViewGpu::default() };
     let draw = |r: &mut PreviewRenderer, f: &crate::app::worker::Frame| -> Result<(), String> {
@@ -865,29 +906,52 @@ pub fn bench_app_artwork(
         Ok(())
     };
     let mut cache = crate::envmap::RasterCache::default();
-    let (first, _) = light_with(&job(&ed, 0), &art, &mut cache)?;
+    let (first, _) = light_levels(&job(&ed, 0), &art, &levels, &mut cache, false)?;
     if let Some(r) = renderer.as_mut() {
         draw(r, &first)?;
     }
     let first_frame_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let (mut total, mut thread, mut drawn) = (Vec::new(), Vec::new(), Vec::new());
+    if !at_once {
+        let t = Instant::now();
+        levels = Pyramid::build(&art.rti, |_, _| {});
+        pyramid_ms = t.elapsed().as_secs_f64() * 1e3;
+        if let (Some(r), Some(c)) = (renderer.as_mut(), &ctx) {
+            r.set_levels(&c.queue, &art.rti, &levels);
+        }
+    }
+    let (mut total, mut thread, mut drawn, mut rest) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut pixels = 0;
     for i in 0..repeats.max(3) + 1 {
         let d = ed.dimming(0);
         ed.set_dimming(0, if d > 0.5 { d - 0.05 } else { d + 0.05 });
         let t = Instant::now();
-        let (f, _) = light_reweighting(&job(&ed, i as u64 + 1), &art, &mut cache)?;
+        let (f, _) = light_levels(&job(&ed, i as u64 + 1), &art, &levels, &mut cache, true)?;
         let lit = t.elapsed().as_secs_f64() * 1e3;
         if let Some(r) = renderer.as_mut() {
             draw(r, &f)?;
         }
         let all = t.elapsed().as_secs_f64() * 1e3;
+        // The frame at rest that follows a re-weighted one, as the lighting thread sends it.
+        let t = Instant::now();
+        if f.lights_reweighted {
+            let (g, _) = light_levels(&job(&ed, i as u64 + 1), &art, &levels, &mut cache, false)?;
+            if let Some(r) = renderer.as_mut() {
+                draw(r, &g)?;
+            }
+            pixels = relit_pixels(&g);
+        }
         // The first step fills the kept partitions.
         if i > 0 {
             total.push(all);
             thread.push(lit);
             drawn.push(all - lit);
+            if f.lights_reweighted {
+                rest.push(t.elapsed().as_secs_f64() * 1e3);
+            }
         }
     }
+    let first_pixels = relit_pixels(&first);
     Ok(AppArtworkBench {
         artwork: path.display().to_string(),
         kind: art.rti.kind(),
@@ -900,10 +964,25 @@ pub fn bench_app_artwork(
         view_px: (vw, vh),
         first_frame_ms,
         lighting_frame_ms: median(&mut total),
+        rest_frame_ms: (!rest.is_empty()).then(|| median(&mut rest)),
+        pyramid_levels: levels.levels(),
+        pyramid_ms,
+        cpu_pixels_relit: pixels.max(first_pixels),
         lighting_thread_ms: median(&mut thread),
         draw_ms: median(&mut drawn),
         repeats: total.len(),
     })
+}
+
+/// Pixels a frame's CPU images hold (every side's base level and window).
+#[cfg(feature = "app")]
+fn relit_pixels(f: &crate::app::worker::Frame) -> usize {
+    f.sides
+        .iter()
+        .map(|s| {
+            s.image_window.map_or(0, |w| w.pixels()) + s.detail.as_ref().map_or(0, |d| d.0.pixels())
+        })
+        .sum()
 }
 
 #[cfg(feature = "app")]

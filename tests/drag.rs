@@ -477,6 +477,7 @@ fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_
             exposure: vitrine::relight::Exposure::Auto { ev: 0.0 },
             cpu_image: false,
             export: None,
+            view: None,
         })
     };
     // Every reply up to the readout of `generation`: (generation, re-weighted) per frame.
@@ -493,7 +494,7 @@ fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_
                     assert!(de95.is_some_and(|d| d < 1.0), "{de95:?}");
                     return frames;
                 }
-                Reply::Artwork(_) => panic!("no artwork was asked"),
+                Reply::Artwork(_) | Reply::Levels(_) => panic!("no artwork was asked"),
             }
         }
     };

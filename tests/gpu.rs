@@ -204,6 +204,7 @@ fn preview_layouts_match_naga() {
         ("pad0", 100),
         ("pad1", 104),
         ("pad2", 108),
+        ("regions", 112),
     ];
     assert_eq!(members, expect.map(|(n, o)| (n.to_string(), o)));
     let (stride, members) = span_of("nodes");
@@ -714,6 +715,7 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
         exposure: Exposure::Lux(150.0),
         cpu_image,
         export,
+        view: None,
     };
     let gpu = light(&job(false, Some(export.clone())), &art).unwrap();
     let cpu = light(&job(true, None), &art).unwrap();
@@ -753,4 +755,90 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
         eprintln!("lighting thread, side {side}: worst {worst} levels, {lit:.2} lit");
         assert!(lit > 0.2 && worst <= 1, "side {side}: {worst} levels, {lit:.2} lit");
     }
+}
+
+/// A capture larger than the preview's budget (forced low here: the adapter's limits are
+/// far above the icon) is held as a coarser level whole and a window of a finer one over
+/// the view: within the window the preview equals the one holding level 0 whole, to the
+/// bit; outside it, the renderer of the coarser level alone; a window past the room is
+/// refused and the last one kept.
+#[test]
+fn the_preview_splits_a_capture_past_its_budget_into_a_level_and_a_window() {
+    use vitrine::gpu::preview::PreviewLighting;
+    use vitrine::rti::pyramid::{Pyramid, Window};
+    let Some(ctx) = context() else { return };
+    let art = vitrine::rti::RtiFile::load(&common::scenes_dir().join("artworks/gilded-icon.ptm"))
+        .unwrap();
+    let rti = &art.rti;
+    let (w, h) = (rti.width(), rti.height());
+    let levels = Pyramid::build(rti, |_, _| {});
+    let fmt = wgpu::TextureFormat::Rgba8Unorm;
+    let enc = Encoding::Srgb;
+    let nodes = per_light_nodes(3, 5);
+    let lighting = PreviewLighting::PerLight(PerLightLighting {
+        lights: PackedLights::new(rti, 3, &nodes),
+        lux_grid: 1,
+        lux: vec![0.0],
+    });
+    let e = exposure_for(&per_light_grid(rti, &nodes, enc)) as f32;
+    let mut whole =
+        PreviewRenderer::with_levels(&ctx.device, fmt, rti, &levels, enc, None).unwrap();
+    assert_eq!(whole.residency().base_level, 0);
+    assert_eq!(whole.residency().window_bytes, (0, 0), "held whole: no room for a window");
+    // A budget 10 % below the coefficients (w·h·6 bytes).
+    let budget = (w * h * 6) as u64 * 9 / 10;
+    let mut low =
+        PreviewRenderer::with_levels(&ctx.device, fmt, rti, &levels, enc, Some(budget)).unwrap();
+    let res = low.residency();
+    assert_eq!(res.base_level, 1, "{res:?}");
+    assert!(res.base_bytes.0 + res.window_bytes.0 <= budget, "{res:?}");
+    assert!(res.base_bytes.1 + res.window_bytes.1 <= budget, "{res:?}");
+    // Level 0 whole is more than the room: refused, nothing uploaded.
+    assert!(low.set_window(&ctx.queue, rti, Some(&Window::whole(rti, 0))).is_err());
+    assert!(low.window().is_none());
+    for r in [&mut whole, &mut low] {
+        r.set(&ctx.device, &ctx.queue, &lighting).unwrap();
+    }
+    // Zoomed in on uv [0.25, 0.3] – [0.65, 0.7], about a texel a pixel.
+    let (vw, vh) = ((0.4 * w as f64) as u32, (0.4 * h as f64) as u32);
+    let zoom =
+        ViewGpu { offset: [0.25, 0.3], scale: [0.4, 0.4], exposure: [e; 2], ..ViewGpu::default() };
+    let win = Window::covering((w, h), 0, [0.25, 0.3, 0.65, 0.7], 0.05);
+    low.set_window(&ctx.queue, rti, Some(&win)).unwrap();
+    assert_eq!(low.window(), Some(win));
+    let a = whole.render_offscreen(&ctx.device, &ctx.queue, &zoom, vw, vh).unwrap();
+    let b = low.render_offscreen(&ctx.device, &ctx.queue, &zoom, vw, vh).unwrap();
+    let (worst, lit) = compare(&b, &a);
+    assert!(lit > 0.3, "only {lit:.2} lit");
+    assert_eq!(worst, 0, "within the window the split preview must equal level 0 whole");
+    // A window past the room now: refused, the last one kept.
+    assert!(low.set_window(&ctx.queue, rti, Some(&Window::whole(rti, 0))).is_err());
+    assert_eq!(low.window(), Some(win));
+    // The whole view: level 1 outside the window, as a renderer of level 1 alone draws it.
+    let l1 = levels.level(rti, 1);
+    let mut coarse = PreviewRenderer::new(&ctx.device, fmt, l1, enc).unwrap();
+    coarse.set(&ctx.device, &ctx.queue, &lighting).unwrap();
+    let full = ViewGpu { exposure: [e; 2], ..ViewGpu::default() };
+    let (fw, fh) = (l1.width() as u32, l1.height() as u32);
+    let c = coarse.render_offscreen(&ctx.device, &ctx.queue, &full, fw, fh).unwrap();
+    let d = low.render_offscreen(&ctx.device, &ctx.queue, &full, fw, fh).unwrap();
+    let [u0, v0, u1, v1] = win.uv();
+    let (mut inside_differ, mut outside_differ) = (0, 0);
+    for y in 0..fh as usize {
+        for x in 0..fw as usize {
+            let (u, v) = ((x as f64 + 0.5) / fw as f64, (y as f64 + 0.5) / fh as f64);
+            let k = (y * fw as usize + x) * 4;
+            let same = c[k..k + 3] == d[k..k + 3];
+            let inside = u > u0 + 0.01 && u < u1 - 0.01 && v > v0 + 0.01 && v < v1 - 0.01;
+            let outside = u < u0 - 0.01 || u > u1 + 0.01 || v < v0 - 0.01 || v > v1 + 0.01;
+            inside_differ += usize::from(inside && !same);
+            outside_differ += usize::from(outside && !same);
+        }
+    }
+    assert_eq!(outside_differ, 0, "outside the window: level 1");
+    assert!(inside_differ > 100, "inside the window: level 0's pixels ({inside_differ} differ)");
+    // No window: level 1 everywhere.
+    low.set_window(&ctx.queue, rti, None).unwrap();
+    let d = low.render_offscreen(&ctx.device, &ctx.queue, &full, fw, fh).unwrap();
+    assert_eq!(c, d);
 }

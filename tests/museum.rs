@@ -190,3 +190,275 @@ fn relight_png_in_bands_is_the_whole_image_displayed() {
     // The EXR holds f32 exactly; the PNG is the same bytes.
     assert_eq!(worst, 0, "PNG against the EXR displayed: {worst} levels");
 }
+
+/// Lights over the front hemisphere, some grazing (`grazing`: every fifth at 1° above the
+/// artwork), of varied colour: `(direction in the artwork frame, rgb / E_c)`, as the
+/// per-light kernel takes them.
+fn front_lights(n: usize, seed: u64, grazing: bool) -> Vec<(glam::DVec3, glam::DVec3)> {
+    let mut s = seed;
+    let mut unit = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|i| {
+            let z = if grazing && i % 5 == 0 { 0.02 } else { 0.3 + 0.7 * unit() };
+            let a = std::f64::consts::TAU * unit();
+            let r = (1.0 - z * z).sqrt();
+            let d = glam::DVec3::new(r * a.cos(), r * a.sin(), z);
+            (d, glam::DVec3::new(unit(), unit(), unit()) * 0.6 / n as f64)
+        })
+        .collect()
+}
+
+/// The captures the pyramid and window tests read: relight-cli's fits of one real capture
+/// (PTM RGB, PTM LRGB, HSH 9) and the bundled icon (LRGB).
+fn real_rtis() -> Vec<(String, vitrine::rti::Rti)> {
+    let mut out = Vec::new();
+    let icon = common::scenes_dir().join("artworks/gilded-icon.ptm");
+    out.push(("gilded-icon.ptm".into(), vitrine::rti::RtiFile::load(&icon).unwrap().rti));
+    if let Some(d) = common::shared_data("rti/relight_cli_fits") {
+        for f in ["full72_ptm_rgb.ptm", "full72_ptm_lrgb.ptm", "full72_hsh9.rti"] {
+            out.push((f.into(), vitrine::rti::RtiFile::load(&d.join(f)).unwrap().rti));
+        }
+        let web = d.join("web/rbf_mrgb");
+        out.push(("web/rbf_mrgb".into(), vitrine::rti::RtiFile::load(&web).unwrap().rti));
+    }
+    out
+}
+
+#[test]
+fn a_window_of_a_level_relights_exactly_as_that_part_of_the_whole_level() {
+    use vitrine::relight::fast::Build;
+    use vitrine::relight::grid::{linear_image, linear_image_at, SumGrid};
+    use vitrine::relight::per_light::{per_light_at, per_light_grid};
+    use vitrine::rti::pyramid::{Pyramid, Window};
+    use vitrine::rti::Encoding;
+    // A 3 × 3 grid of nodes, each lit differently: a window placed wrongly on the grid
+    // blends other nodes and differs.
+    let nodes: Vec<_> = (0..9).map(|i| front_lights(12, 7 + i, true)).collect();
+    let frame =
+        vitrine::relight::frame::ArtworkFrame::facing(glam::DVec3::Z, glam::DVec3::Y).unwrap();
+    for (name, rti) in real_rtis() {
+        let levels = Pyramid::build(&rti, |_, _| {});
+        for level in [0, 1] {
+            let lr = levels.level(&rti, level);
+            let (w, h) = (lr.width(), lr.height());
+            let win = Window::covering((w, h), level, [0.31, 0.17, 0.74, 0.6], 0.0);
+            let cut = win.cut(lr);
+            for enc in [Encoding::Srgb, Encoding::Linear] {
+                let whole = per_light_grid(lr, &nodes, enc);
+                let part = per_light_at(Build::best(), &cut, &win, &nodes, enc);
+                let mut differ = 0;
+                for y in 0..win.height {
+                    for x in 0..win.width {
+                        for c in 0..3 {
+                            let a = whole[((win.y0 + y) * w + win.x0 + x) * 3 + c];
+                            let b = part[(y * win.width + x) * 3 + c];
+                            differ += usize::from(a.to_bits() != b.to_bits());
+                        }
+                    }
+                }
+                assert_eq!(differ, 0, "{name} level {level} {enc:?}: per-light window differs");
+                // The sums of the same nodes' lights (as world lights facing +Z).
+                let sums: Vec<_> = nodes
+                    .iter()
+                    .map(|l| {
+                        let dl: Vec<_> = l
+                            .iter()
+                            .map(|(d, rgb)| vitrine::sampling::DirLight {
+                                direction: *d,
+                                rgb: *rgb,
+                                solid_angle_sr: 0.01,
+                                angular_width_deg: 6.0,
+                            })
+                            .collect();
+                        vitrine::relight::sums::Sums::from_lights(&dl, &frame, lr.basis(), 1.0)
+                    })
+                    .collect();
+                let grid = SumGrid { k: 3, nodes: sums };
+                let whole = linear_image(lr, &grid, enc);
+                let part = linear_image_at(&cut, &win, &grid, enc);
+                let mut differ = 0;
+                for y in 0..win.height {
+                    for x in 0..win.width {
+                        for c in 0..3 {
+                            let a = whole[((win.y0 + y) * w + win.x0 + x) * 3 + c];
+                            let b = part[(y * win.width + x) * 3 + c];
+                            differ += usize::from(a.to_bits() != b.to_bits());
+                        }
+                    }
+                }
+                assert_eq!(differ, 0, "{name} level {level} {enc:?}: sums window differs");
+            }
+            // The same window placed at the level's origin is another part of the grid.
+            if level == 0 {
+                let wrong = Window { x0: 0, y0: 0, ..win };
+                let a = per_light_at(Build::best(), &cut, &win, &nodes, Encoding::Srgb);
+                let b = per_light_at(Build::best(), &cut, &wrong, &nodes, Encoding::Srgb);
+                assert_ne!(a, b, "{name}: the window's place must matter");
+            }
+        }
+    }
+}
+
+#[test]
+fn coarser_levels_relit_are_the_average_of_the_finer_relit() {
+    use vitrine::relight::grid::{linear_image, SumGrid};
+    use vitrine::relight::per_light::per_light_grid;
+    use vitrine::rti::pyramid::halve;
+    use vitrine::rti::Encoding;
+    let frame =
+        vitrine::relight::frame::ArtworkFrame::facing(glam::DVec3::Z, glam::DVec3::Y).unwrap();
+    // Lights where captures have theirs (30° and more above the artwork): grazing light
+    // extrapolates the fits far below zero, and the clamp at zero is not linear.
+    let lights = front_lights(40, 3, false);
+    for (name, rti) in real_rtis() {
+        let coarse = halve(&rti);
+        let (w, h, w2) = (rti.width(), rti.height(), coarse.width());
+        // The mean of each 2 × 2 block of the finer image (the even part of the image).
+        let average = |img: &[f32]| -> Vec<f64> {
+            let mut out = vec![0f64; (w / 2) * (h / 2) * 3];
+            for y in 0..h / 2 {
+                for x in 0..w / 2 {
+                    for c in 0..3 {
+                        let v = |dx: usize, dy: usize| img[((2 * y + dy) * w + 2 * x + dx) * 3 + c];
+                        out[(y * (w / 2) + x) * 3 + c] =
+                            (v(0, 0) + v(1, 0) + v(0, 1) + v(1, 1)) as f64 / 4.0;
+                    }
+                }
+            }
+            out
+        };
+        // Relative RMS and worst difference of the coarse image against the mean, over
+        // the pixels of whole blocks, relative to the mean's RMS.
+        let against = |img: &[f32], mean: &[f64]| -> (f64, f64) {
+            let (mut se, mut ss, mut worst) = (0.0, 0.0, 0f64);
+            for y in 0..h / 2 {
+                for x in 0..w / 2 {
+                    for c in 0..3 {
+                        let m = mean[(y * (w / 2) + x) * 3 + c];
+                        let d = img[(y * w2 + x) * 3 + c] as f64 - m;
+                        se += d * d;
+                        ss += m * m;
+                        worst = worst.max(d.abs());
+                    }
+                }
+            }
+            ((se / ss).sqrt(), worst / (ss / mean.len() as f64).sqrt())
+        };
+        // The sums, in linear light: a coarse pixel is the mean of its block, to the
+        // rounding of the mean to a byte (and for LRGB, the product of means).
+        let dl: Vec<_> = lights
+            .iter()
+            .map(|(d, rgb)| vitrine::sampling::DirLight {
+                direction: *d,
+                rgb: *rgb,
+                solid_angle_sr: 0.01,
+                angular_width_deg: 6.0,
+            })
+            .collect();
+        let grid = SumGrid::single(vitrine::relight::sums::Sums::from_lights(
+            &dl,
+            &frame,
+            rti.basis(),
+            1.0,
+        ));
+        let fine = linear_image(&rti, &grid, Encoding::Linear);
+        let mean = average(&fine);
+        let (rms, worst) = against(&linear_image(&coarse, &grid, Encoding::Linear), &mean);
+        // Measured: icon 2.9e-3, PTM RGB 4.4e-3, LRGB (relight-cli's noisy JPEG-LRGB fit,
+        // whose pixels often clamp at zero within a block) 3.6e-2, HSH 9 and web below
+        // those. Averaging colour and polynomial apart gave 3.5e-3 and 3.8e-2.
+        let lrgb = name.contains("lrgb");
+        eprintln!(
+            "{name}: sums, coarse against the mean: relative RMS {rms:.2e}, worst {worst:.2e}"
+        );
+        let bound = if lrgb { 0.05 } else { 0.01 };
+        assert!(rms < bound, "{name}: sums relative RMS {rms:.2e} (bound {bound})");
+        // A pyramid of the wrong blocks (shifted by a pixel) is far off: the test sees it.
+        let shifted = halve(&rti.rows(1, h));
+        let (rms_shifted, _) = {
+            let img = linear_image(&shifted, &grid, Encoding::Linear);
+            against(&img, &mean)
+        };
+        assert!(rms_shifted > 3.0 * rms, "{name}: shifted blocks {rms_shifted:.2e} vs {rms:.2e}");
+        // Per-light of sRGB files decodes each light's value before the sum: not linear in
+        // the bytes, so within a stated tolerance.
+        let nodes = vec![lights.clone()];
+        let fine = per_light_grid(&rti, &nodes, Encoding::Srgb);
+        let mean = average(&fine);
+        let (rms, _) = against(&per_light_grid(&coarse, &nodes, Encoding::Srgb), &mean);
+        eprintln!("{name}: per-light sRGB, coarse against the mean: relative RMS {rms:.2e}");
+        assert!(rms < 0.05, "{name}: per-light relative RMS {rms:.2e}");
+    }
+}
+
+/// The app's CPU preview of a capture larger than its base level: the lighting thread's
+/// window of the view is, to the byte, that part of the whole artwork lit as the CLI and
+/// boards light it, and its base level is the pyramid's level relit whole.
+#[cfg(feature = "app")]
+#[test]
+fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
+    use vitrine::app::worker::{light_levels, Job, Settings as AppSettings, BASE_PIXELS};
+    use vitrine::relight::{Exposure, Method};
+    use vitrine::rti::pyramid::{self, Pyramid, Window};
+    let root = common::scenes_dir();
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
+    // The icon tiled 3 × 3: 1206 × 1185, past the base level's 2¹⁸ pixels.
+    let (w, h) = (icon.rti.width(), icon.rti.height());
+    let big = icon.rti.with_pixels(3 * w, 3 * h, |bytes, per| {
+        let mut out = Vec::with_capacity(9 * w * h * per);
+        for y in 0..3 * h {
+            for _ in 0..3 {
+                out.extend_from_slice(&bytes[(y % h) * w * per..(y % h + 1) * w * per]);
+            }
+        }
+        out
+    });
+    let art = vitrine::rti::RtiFile { rti: big, sidecar: icon.sidecar.clone() };
+    let levels = Pyramid::build(&art.rti, |_, _| {});
+    let sizes = pyramid::level_sizes(art.rti.width(), art.rti.height());
+    let base = pyramid::base_level(&sizes, BASE_PIXELS);
+    assert!(base >= 1, "{sizes:?}");
+    let view = Window::covering(sizes[0], 0, [0.4, 0.35, 0.7, 0.6], 0.0);
+    for method in [Method::PerLight, Method::Moments] {
+        let job = |view: Option<Window>| Job {
+            generation: 1,
+            doc: scene.document.clone(),
+            path: scene.path.clone(),
+            sides: vec![Some("left only".into())],
+            settings: AppSettings {
+                method,
+                count: 24,
+                map_height: 16,
+                grid: Some(3),
+                ..AppSettings::default()
+            },
+            exposure: Exposure::Lux(150.0),
+            cpu_image: true,
+            export: None,
+            view,
+        };
+        let mut cache = vitrine::envmap::RasterCache::default();
+        let (whole, _) = light_levels(&job(None), &art, &levels, &mut cache, false).unwrap();
+        let (seen, _) = light_levels(&job(Some(view)), &art, &levels, &mut cache, false).unwrap();
+        let full = whole.sides[0].image.as_ref().unwrap();
+        let side = &seen.sides[0];
+        let (win, detail) = side.detail.as_ref().expect("a window finer than the base");
+        assert_eq!(*win, view);
+        let mut differ = 0;
+        for y in 0..win.height {
+            for x in 0..win.width {
+                let a = &full[((win.y0 + y) * art.rti.width() + win.x0 + x) * 4..][..4];
+                let b = &detail[(y * win.width + x) * 4..][..4];
+                differ += usize::from(a != b);
+            }
+        }
+        assert_eq!(differ, 0, "{method:?}: the window differs from the whole image");
+        assert_eq!(side.image_window, Some(Window::whole(levels.level(&art.rti, base), base)));
+        let b = side.image.as_ref().unwrap();
+        assert_eq!(b.len(), sizes[base].0 * sizes[base].1 * 4);
+    }
+}

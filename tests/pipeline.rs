@@ -97,6 +97,7 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
             exposure: Exposure::Lux(EXPOSURE_LUX),
             cpu_image: true,
             export: None,
+            view: None,
         };
         let frame = light(&job, &art).unwrap();
         let rgba = frame.sides[0].image.as_ref().expect("a CPU image was asked for");

@@ -23,7 +23,7 @@ mod export;
 mod hooks;
 mod inspector;
 mod panels;
-mod preview;
+pub mod preview;
 mod state;
 pub mod views;
 pub mod worker;

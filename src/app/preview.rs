@@ -8,6 +8,7 @@ use eframe::egui_wgpu;
 
 use super::VitrineApp;
 use crate::gpu::preview::{PreviewRenderer, ViewGpu};
+use crate::rti::pyramid::{self, Window};
 
 /// The paint callback: the renderer lives in egui-wgpu's callback resources; each frame
 /// only the view uniform is written.
@@ -129,6 +130,9 @@ impl VitrineApp {
         let size = Vec2::new(aw, ah) * fit * self.zoom;
         let art_rect = egui::Rect::from_center_size(rect.center() + self.pan, size);
         self.artwork_rect = Some(art_rect);
+        if self.gpu_preview {
+            self.gpu_window(&art.rti, rect, art_rect, ui.ctx().pixels_per_point());
+        }
         let frame = self.frame.as_ref();
         let factor = |n: usize| -> f32 {
             let Some(f) = frame else { return 1.0 };
@@ -173,19 +177,38 @@ impl VitrineApp {
             ui.painter()
                 .add(egui_wgpu::Callback::new_paint_callback(rect, PreviewCallback { view, size }));
         } else {
+            // The lighting thread relights the view's window of the level nearest the
+            // screen's resolution (and the base level whole beneath it): ask for a new
+            // window when the view leaves the one asked for, or wants another level.
+            let ppp = ui.ctx().pixels_per_point();
+            let (need, ask) = cpu_view_window(&art.rti, rect, art_rect, ppp);
+            if !self.view_window.is_some_and(|w| w.contains(&need)) {
+                self.view_window = Some(ask);
+            }
             let painter = ui.painter_at(rect);
             painter.rect_filled(rect, 0.0, Color32::from_gray(20));
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            if let Some(t) = self.textures.first() {
-                painter.image(t.id(), art_rect, uv, Color32::WHITE);
-            }
-            if split_on {
-                if let Some(t) = self.textures.get(1) {
-                    let x = rect.left() + rect.width() * self.split;
-                    let clip = egui::Rect::from_min_max(egui::pos2(x, rect.top()), rect.max);
-                    ui.painter_at(clip).image(t.id(), art_rect, uv, Color32::WHITE);
-                    painter.vline(x, rect.y_range(), egui::Stroke::new(1.0, Color32::WHITE));
+            let draw = |p: &egui::Painter, n: usize| {
+                if let Some(t) = self.textures.get(n) {
+                    p.image(t.id(), art_rect, uv, Color32::WHITE);
                 }
+                if let Some((w, t)) = self.detail_textures.get(n) {
+                    let [u0, v0, u1, v1] = w.uv().map(|v| v as f32);
+                    let at = |u: f32, v: f32| art_rect.min + art_rect.size() * Vec2::new(u, v);
+                    p.image(
+                        t.id(),
+                        egui::Rect::from_min_max(at(u0, v0), at(u1, v1)),
+                        uv,
+                        Color32::WHITE,
+                    );
+                }
+            };
+            draw(&painter, 0);
+            if split_on && self.textures.len() > 1 {
+                let x = rect.left() + rect.width() * self.split;
+                let clip = egui::Rect::from_min_max(egui::pos2(x, rect.top()), rect.max);
+                draw(&ui.painter_at(clip), 1);
+                painter.vline(x, rect.y_range(), egui::Stroke::new(1.0, Color32::WHITE));
             }
             if self.overlay {
                 // The lux grid's cells in the shader's false colour, over each side's half.
@@ -248,6 +271,103 @@ impl VitrineApp {
         }
         response.on_hover_text("scroll to zoom, drag to pan; shift-drag moves the A/B split");
     }
+}
+
+/// The pyramid window the preview needs for the artwork `rti` drawn at `art` within the
+/// panel `panel` (points; `ppp` pixels a point), where the level nearest the screen's
+/// resolution ([`pyramid::level_for`]) is finer than `base`, the level held whole: the
+/// visible part at that level, and that grown by a quarter on every side to pan in.
+pub fn view_window(
+    rti: &crate::rti::Rti,
+    base: usize,
+    panel: egui::Rect,
+    art: egui::Rect,
+    ppp: f32,
+) -> Option<(Window, Window)> {
+    let sizes = pyramid::level_sizes(rti.width(), rti.height());
+    let seen = panel.intersect(art);
+    if !seen.is_positive() {
+        return None;
+    }
+    let uv = [
+        ((seen.left() - art.left()) / art.width()) as f64,
+        ((seen.top() - art.top()) / art.height()) as f64,
+        ((seen.right() - art.left()) / art.width()) as f64,
+        ((seen.bottom() - art.top()) / art.height()) as f64,
+    ];
+    let texels_per_pixel = rti.width() as f64 / (art.width() * ppp).max(1e-3) as f64;
+    let level = pyramid::level_for(texels_per_pixel, sizes.len());
+    (level < base).then(|| {
+        (
+            Window::covering(sizes[level], level, uv, 0.0),
+            Window::covering(sizes[level], level, uv, 0.25),
+        )
+    })
+}
+
+/// The window the CPU preview asks the lighting thread for ([`Job::view`]): the view's
+/// ([`view_window`]) where it is finer than the level relit whole
+/// ([`super::worker::BASE_PIXELS`]), else that level whole.
+///
+/// [`Job::view`]: super::worker::Job::view
+pub fn cpu_view_window(
+    rti: &crate::rti::Rti,
+    panel: egui::Rect,
+    art: egui::Rect,
+    ppp: f32,
+) -> (Window, Window) {
+    let sizes = pyramid::level_sizes(rti.width(), rti.height());
+    let base = pyramid::base_level(&sizes, super::worker::BASE_PIXELS);
+    view_window(rti, base, panel, art, ppp).unwrap_or_else(|| {
+        let whole = Window::covering(sizes[base], base, [0.0, 0.0, 1.0, 1.0], 0.0);
+        (whole, whole)
+    })
+}
+
+impl VitrineApp {
+    /// For an artwork larger than the GPU holds whole: the view's window of the finer level
+    /// uploaded to the preview when the view leaves the one uploaded (cut from the pyramid
+    /// here, a copy of rows: no relighting), the margin dropped, then a coarser level taken,
+    /// where the room is short.
+    fn gpu_window(&mut self, rti: &crate::rti::Rti, panel: egui::Rect, art: egui::Rect, ppp: f32) {
+        let (Some(rs), Some(levels)) = (&self.render_state, &self.levels) else { return };
+        let mut renderer = rs.renderer.write();
+        let Some(r) = renderer.callback_resources.get_mut::<PreviewRenderer>() else { return };
+        let base = r.residency().base_level;
+        let Some((need, ask)) = view_window(rti, base, panel, art, ppp) else {
+            if r.window().is_some() {
+                let _ = r.set_window(&rs.queue, rti, None);
+            }
+            return;
+        };
+        // The window uploaded serves while it covers the view at the level asked for or,
+        // where the room was short, at the coarser level it fell back to.
+        if r.window().is_some_and(|w| {
+            w.contains(&need) || (w.level > need.level && covers(&w.uv(), &need.uv()))
+        }) {
+            return;
+        }
+        let mut tries = vec![ask, need];
+        // Coarser levels of the same view, where even the view is more than the room.
+        for l in need.level + 1..base {
+            let size = pyramid::level_sizes(rti.width(), rti.height())[l];
+            tries.push(Window::covering(size, l, need.uv(), 0.0));
+        }
+        for w in tries {
+            if r.set_window(&rs.queue, levels.level(rti, w.level), Some(&w)).is_ok() {
+                return;
+            }
+        }
+    }
+}
+
+/// Whether uv rectangle `outer` holds `inner` (to a rounding).
+fn covers(outer: &[f64; 4], inner: &[f64; 4]) -> bool {
+    const E: f64 = 1e-9;
+    outer[0] <= inner[0] + E
+        && outer[1] <= inner[1] + E
+        && outer[2] >= inner[2] - E
+        && outer[3] >= inner[3] - E
 }
 
 /// The lux grid's cells over the artwork's rectangle in the GPU overlay's false colour

@@ -17,6 +17,7 @@ use super::worker::{self, Frame, Job, Reply, Request, Settings};
 use super::AppOptions;
 use crate::gpu::preview::PreviewRenderer;
 use crate::relight::{Exposure, Method};
+use crate::rti::pyramid::Window;
 use crate::rti::RtiFile;
 use crate::scene::edit::Editor;
 use crate::{DEFAULT_SCENE, SAMPLE_ARTWORK};
@@ -46,6 +47,8 @@ pub(super) struct JobKey {
     /// The exposure as (locked, lux bits, EV bits), only where the image is made on the
     /// CPU (the GPU preview applies the exposure itself, without a job).
     exposure: Option<(bool, u64, u64)>,
+    /// The pyramid window the CPU images are relit for, only where they are.
+    view: Option<Window>,
 }
 
 /// The UI's ends of the lighting thread ([`worker`]), or why it is not running.
@@ -109,8 +112,18 @@ pub struct VitrineApp {
     pub(super) last_key: Option<JobKey>,
     /// Generation of the last job sent, and of the frame shown.
     pub(super) sent: u64,
-    /// The CPU images of the sides (A, B), where the lighting thread made them.
+    /// The CPU images of the sides (A, B), where the lighting thread made them: each
+    /// side's base level whole.
     pub(super) textures: Vec<egui::TextureHandle>,
+    /// Each side's view window at its finer level, where the frame has one.
+    pub(super) detail_textures: Vec<(Window, egui::TextureHandle)>,
+    /// The pyramid window the CPU preview asks the lighting thread for: the view at the
+    /// level nearest the screen's resolution, with a margin to pan in (set by the preview
+    /// panel each frame; a job is sent when the view leaves it).
+    pub(super) view_window: Option<Window>,
+    /// The artwork's pyramid, as the lighting thread built it (the GPU preview's windows
+    /// are cut from it).
+    pub(super) levels: Option<Arc<crate::rti::pyramid::Pyramid>>,
     /// Side A's environment map with its sampled lights, for the environment panel.
     pub(super) map_texture: Option<egui::TextureHandle>,
     /// The last light preparation time of each method tried (ms), shown beside it.
@@ -192,6 +205,9 @@ impl VitrineApp {
             last_key: None,
             sent: 0,
             textures: Vec::new(),
+            detail_textures: Vec::new(),
+            view_window: None,
+            levels: None,
             map_texture: None,
             method_ms: Vec::new(),
             status: String::new(),
@@ -299,6 +315,11 @@ impl VitrineApp {
                 let e = self.exposure;
                 (e.locked, e.lux.to_bits(), e.ev.to_bits())
             }),
+            // Where the frame is drawn from CPU images (asked for, or per-light lights past
+            // what the GPU preview binds), the view's window is part of the job.
+            view: self.view_window.filter(|_| {
+                self.cpu_image() || self.frame.as_ref().is_some_and(|f| f.lighting.is_none())
+            }),
         }
     }
 
@@ -341,6 +362,7 @@ impl VitrineApp {
             exposure,
             cpu_image: self.cpu_image(),
             export: self.export_next.take(),
+            view: self.view_window,
         };
         self.request(Request::Light(Box::new(job)));
         self.last_key = Some(key);
@@ -357,7 +379,7 @@ impl VitrineApp {
                 Err(TryRecvError::Disconnected) => return self.lighting_stopped(),
             };
             match reply {
-                Reply::Artwork(Ok(art)) => {
+                Reply::Artwork(Ok((art, levels))) => {
                     self.gpu_preview = false;
                     self.per_light_on_cpu = false;
                     if let Some(rs) = &self.render_state {
@@ -365,7 +387,10 @@ impl VitrineApp {
                             self.editor.doc.artwork.capture.encoding,
                             art.sidecar.encoding,
                         );
-                        match PreviewRenderer::new(&rs.device, rs.target_format, &art.rti, enc) {
+                        let fmt = rs.target_format;
+                        match PreviewRenderer::with_levels(
+                            &rs.device, fmt, &art.rti, &levels, enc, None,
+                        ) {
                             Ok(r) => {
                                 rs.renderer.write().callback_resources.insert(r);
                                 self.gpu_preview = true;
@@ -375,19 +400,42 @@ impl VitrineApp {
                             }
                         }
                     }
+                    let averaging =
+                        art.rti.width() * art.rti.height() > worker::PYRAMID_AT_ONCE_PIXELS;
                     self.status = format!(
-                        "{}: {} {}×{}",
+                        "{}: {} {}×{}{}",
                         self.artwork_path.display(),
                         art.rti.kind(),
                         art.rti.width(),
-                        art.rti.height()
+                        art.rti.height(),
+                        if averaging {
+                            " — drawn from sampled preview levels while they are averaged"
+                        } else {
+                            ""
+                        }
                     );
                     self.artwork = Some(art);
+                    self.view_window = None;
+                    self.levels = Some(levels);
                     self.last_key = None;
                     self.zoom = 1.0;
                     self.pan = Vec2::ZERO;
                 }
                 Reply::Artwork(Err(e)) => self.status = e,
+                Reply::Levels(levels) => {
+                    // The GPU preview's level and window are copied again from the averaged
+                    // levels.
+                    if let Some(rs) = &self.render_state {
+                        let mut renderer = rs.renderer.write();
+                        let r = renderer.callback_resources.get_mut::<PreviewRenderer>();
+                        if let (Some(r), Some(art)) = (r, &self.artwork) {
+                            r.set_levels(&rs.queue, &art.rti, &levels);
+                        }
+                    }
+                    self.levels = Some(levels);
+                    self.status =
+                        format!("{}: preview levels averaged", self.artwork_path.display());
+                }
                 Reply::MethodError { generation, de95 } => {
                     if let Some(f) = self.frame.as_mut().filter(|f| f.generation == generation) {
                         f.method_de95 = de95;
@@ -433,16 +481,27 @@ impl VitrineApp {
             self.last_key = None;
         }
         self.textures.clear();
+        self.detail_textures.clear();
         if let Some(art) = &self.artwork {
-            let size = [art.rti.width(), art.rti.height()];
+            let whole = [art.rti.width(), art.rti.height()];
             for (n, s) in f.sides.iter().enumerate() {
                 if let Some(img) = &s.image {
+                    let size = s.image_window.map_or(whole, |w| [w.width, w.height]);
                     let image = egui::ColorImage::from_rgba_unmultiplied(size, img);
                     self.textures.push(ctx.load_texture(
                         format!("preview-{n}"),
                         image,
                         egui::TextureOptions::LINEAR,
                     ));
+                }
+                if let Some((w, img)) = &s.detail {
+                    let image = egui::ColorImage::from_rgba_unmultiplied([w.width, w.height], img);
+                    let t = ctx.load_texture(
+                        format!("preview-detail-{n}"),
+                        image,
+                        egui::TextureOptions::LINEAR,
+                    );
+                    self.detail_textures.push((*w, t));
                 }
             }
         }

@@ -12,8 +12,9 @@ use std::time::Instant;
 
 use crate::gpu::per_light::{PackedLights, PREVIEW_LIGHTS_MAX_BYTES};
 use crate::gpu::preview::{Layout, Lighting, NodeGpu, PerLightLighting, PreviewLighting};
-use crate::relight::{per_light::per_light_grid, pipeline, Exposure, Method};
-use crate::rti::RtiFile;
+use crate::relight::{pipeline, Exposure, Method, NodeLights, Prepared};
+use crate::rti::pyramid::{self, Pyramid, Window};
+use crate::rti::{Rti, RtiFile};
 use crate::sampling::DirLight;
 use crate::scene::document::SceneFile;
 use crate::scene::lux::LuxReport;
@@ -109,7 +110,16 @@ pub struct Job {
     pub cpu_image: bool,
     /// Also write the first side's full-resolution image here (PNG).
     pub export: Option<PathBuf>,
+    /// For CPU images: the window of the artwork's pyramid the preview shows
+    /// ([`crate::rti::pyramid`]), relit besides the whole base level where it is finer;
+    /// `None`: the whole artwork at its own resolution.
+    pub view: Option<Window>,
 }
+
+/// Pixels of the level the CPU preview relights whole beneath the view's window
+/// ([`pyramid::base_level`]): a 402 × 395 capture is its own base; a 12 000 × 8 000 one is
+/// drawn from its 375 × 250 level where the window does not reach.
+pub const BASE_PIXELS: usize = 1 << 18;
 
 /// What the UI asks of the lighting thread; of each kind only the newest queued is done.
 pub enum Request {
@@ -140,8 +150,13 @@ pub struct Side {
     /// Electrical power of the fixtures on, dimmed, in watts (a 12 W LED spot at half
     /// dimming counts 6 W); fixtures that state no power count nothing.
     pub power_w: f64,
-    /// RGBA8 at the artwork's resolution, when the job asked for CPU images.
+    /// RGBA8 of the whole artwork, when the job asked for CPU images: at the artwork's
+    /// resolution, or (a job with a view) at its pyramid's base level, [`Side::image_window`].
     pub image: Option<Arc<Vec<u8>>>,
+    /// Which level [`Side::image`] is, whole.
+    pub image_window: Option<Window>,
+    /// The view's window relit at its finer level (a job with a view finer than the base).
+    pub detail: Option<(Window, Arc<Vec<u8>>)>,
 }
 
 /// Where a frame's time went on the lighting thread, in milliseconds.
@@ -188,8 +203,12 @@ pub struct Frame {
 
 /// What the lighting thread answers; each reply is followed by a call of `notify`.
 pub enum Reply {
-    /// The artwork of a [`Request::Artwork`], or why it could not be loaded.
-    Artwork(Result<Arc<RtiFile>, String>),
+    /// The artwork of a [`Request::Artwork`] with its pyramid, or why it could not be
+    /// loaded.
+    Artwork(Result<(Arc<RtiFile>, Arc<Pyramid>), String>),
+    /// The averaged pyramid of the artwork loaded last, built after its first frames
+    /// ([`PYRAMID_AT_ONCE_PIXELS`]); the last job's frame follows, drawn from it.
+    Levels(Arc<Pyramid>),
     /// The frame of a [`Request::Light`], or why the scene could not be lit.
     Frame(Box<Result<Frame, String>>),
     /// The method's error readout of the frame of `generation` ([`Frame::method_de95`]),
@@ -221,13 +240,40 @@ pub fn spawn(
     std::thread::Builder::new()
         .name("vitrine-lighting".into())
         .spawn(move || {
-            let mut artwork: Option<Arc<RtiFile>> = None;
+            let mut artwork: Option<(Arc<RtiFile>, Arc<Pyramid>)> = None;
             // Every fixture's share of every node's map, kept for the thread's life: a
             // drag step re-draws the dragged fixture alone, dimming re-draws nothing.
             let mut cache = crate::envmap::RasterCache::default();
             // A request that arrived while a readout was due: it goes first.
             let mut waiting: Option<Request> = None;
-            while let Some(first) = waiting.take().or_else(|| rx.recv().ok()) {
+            // The averaged pyramid of a large artwork, built on a thread of its own while
+            // the first frames are drawn from a point-sampled one; the last job, to draw
+            // again when it arrives.
+            let mut building: Option<Receiver<Pyramid>> = None;
+            let mut last_job: Option<Box<Job>> = None;
+            loop {
+                let next = match waiting.take() {
+                    Some(r) => Some(Incoming::Request(r)),
+                    None => next_request(&rx, &mut building),
+                };
+                let first = match next {
+                    Some(Incoming::Request(r)) => r,
+                    Some(Incoming::Levels(levels)) => {
+                        // The averaged levels replace the sampled ones; the view is drawn
+                        // again from them.
+                        let Some((art, _)) = &artwork else { continue };
+                        let levels = Arc::new(levels);
+                        artwork = Some((art.clone(), levels.clone()));
+                        if reply_tx.send(Reply::Levels(levels)).is_err() {
+                            return;
+                        }
+                        match last_job.take() {
+                            Some(j) => Request::Light(j),
+                            None => continue,
+                        }
+                    }
+                    None => return,
+                };
                 // Take the newest of each kind that queued meanwhile.
                 let mut load = None;
                 let mut job = None;
@@ -244,19 +290,29 @@ pub fn spawn(
                     }
                 }
                 if let Some(path) = load {
-                    let r = RtiFile::load(&path).map(Arc::new).map_err(|e| e.to_string());
+                    let r = RtiFile::load(&path).map_err(|e| e.to_string()).map(|f| {
+                        let f = Arc::new(f);
+                        let (levels, build) = start_pyramid(&f);
+                        building = build;
+                        (f, Arc::new(levels))
+                    });
                     artwork = r.as_ref().ok().cloned();
                     if reply_tx.send(Reply::Artwork(r)).is_err() {
                         return;
                     }
                     notify();
                 }
-                if let (Some(job), Some(art)) = (job, &artwork) {
+                if let Some(j) = &job {
+                    // Drawn again when the averaged pyramid arrives: without its export.
+                    last_job = Some(Box::new(Job { export: None, ..(**j).clone() }));
+                }
+                if let (Some(job), Some((art, levels))) = (job, &artwork) {
                     // During a gesture the node lights may be re-weighted; at rest (no newer
                     // request) they are sampled afresh and the frame sent again.
                     let mut reweight = true;
                     loop {
-                        let (r, check, again) = match light_live(&job, art, &mut cache, reweight) {
+                        let lit = light_levels(&job, art, levels, &mut cache, reweight);
+                        let (r, check, again) = match lit {
                             Ok((f, check)) => {
                                 let again = f.lights_reweighted;
                                 (Ok(f), check, again)
@@ -298,6 +354,61 @@ pub fn spawn(
     Ok((tx, reply_rx))
 }
 
+/// Artworks of at most this many pixels get their averaged pyramid before the first frame
+/// (a 402 × 395 capture in a millisecond); larger ones first draw from a point-sampled one
+/// ([`Pyramid::sampled`]) while it is built ([`Reply::Levels`]): 6 s for 12 000 × 8 000
+/// LRGB on two cores.
+pub const PYRAMID_AT_ONCE_PIXELS: usize = 1 << 22;
+
+/// What the lighting thread takes next: a request of the UI's, or its pyramid built.
+enum Incoming {
+    Request(Request),
+    Levels(Pyramid),
+}
+
+/// The next request, or the pyramid under construction where it is done first (polled
+/// while one is built: the thread holds no sender of its own requests, so that the UI
+/// dropping its sender still ends it); `None` when the UI has gone.
+fn next_request(
+    rx: &Receiver<Request>,
+    building: &mut Option<Receiver<Pyramid>>,
+) -> Option<Incoming> {
+    loop {
+        let Some(b) = building else { return rx.recv().ok().map(Incoming::Request) };
+        match b.try_recv() {
+            Ok(p) => {
+                *building = None;
+                return Some(Incoming::Levels(p));
+            }
+            Err(TryRecvError::Disconnected) => *building = None,
+            Err(TryRecvError::Empty) => {}
+        }
+        match rx.recv_timeout(std::time::Duration::from_millis(50)) {
+            Ok(r) => return Some(Incoming::Request(r)),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return None,
+        }
+    }
+}
+
+/// The pyramid an artwork is first drawn from, and where a better one is being built:
+/// the averaged pyramid at once for artworks up to [`PYRAMID_AT_ONCE_PIXELS`], else a
+/// point-sampled one now and the averaged one from a thread of its own.
+fn start_pyramid(f: &Arc<RtiFile>) -> (Pyramid, Option<Receiver<Pyramid>>) {
+    if f.rti.width() * f.rti.height() <= PYRAMID_AT_ONCE_PIXELS {
+        return (Pyramid::build(&f.rti, |_, _| {}), None);
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    let art = f.clone();
+    let started = std::thread::Builder::new()
+        .name("vitrine-pyramid".into())
+        .spawn(move || {
+            let _ = tx.send(Pyramid::build(&art.rti, |_, _| {}));
+        })
+        .is_ok();
+    (Pyramid::sampled(&f.rti), started.then_some(rx))
+}
+
 /// Light the artwork for every side of a job, through the one lighting pipeline, with the
 /// method's error readout ([`Frame::method_de95`]).
 pub fn light(job: &Job, art: &RtiFile) -> Result<Frame, String> {
@@ -314,7 +425,7 @@ pub fn light_with(
     art: &RtiFile,
     cache: &mut crate::envmap::RasterCache,
 ) -> Result<(Frame, Option<ErrorCheck>), String> {
-    light_live(job, art, cache, false)
+    light_levels(job, art, &Pyramid::default(), cache, false)
 }
 
 /// [`light_with`] as the lighting thread answers a job first: per-light's node lights
@@ -326,12 +437,16 @@ pub fn light_reweighting(
     art: &RtiFile,
     cache: &mut crate::envmap::RasterCache,
 ) -> Result<(Frame, Option<ErrorCheck>), String> {
-    light_live(job, art, cache, true)
+    light_levels(job, art, &Pyramid::default(), cache, true)
 }
 
-fn light_live(
+/// [`light_with`] (`reweight`: [`light_reweighting`]) with the artwork's pyramid, as the
+/// lighting thread lights: CPU images of a job with a view are its pyramid's base level
+/// whole and the view's window at its level ([`Side::detail`]), not the whole artwork.
+pub fn light_levels(
     job: &Job,
     art: &RtiFile,
+    levels: &Pyramid,
     cache: &mut crate::envmap::RasterCache,
     reweight: bool,
 ) -> Result<(Frame, Option<ErrorCheck>), String> {
@@ -364,9 +479,12 @@ fn light_live(
     let mut error_check = None;
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
+        // CPU images are relit here from the nodes' sums or lights, of the levels the view
+        // needs; the pipeline makes the full-resolution image for an export alone.
+        let cpu = !gpu_lights && (per_light || job.cpu_image || !gpu_ok);
         let want = pipeline::Want {
-            image: export.is_some() || (!gpu_lights && (per_light || job.cpu_image || !gpu_ok)),
-            nodes: gpu_ok && (gpu_lights || !per_light),
+            image: export.is_some(),
+            nodes: cpu || (gpu_ok && (gpu_lights || !per_light)),
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
             reweight_lights: reweight,
@@ -387,12 +505,28 @@ fn light_live(
             });
         }
         let relit = lit.relit.take();
+        let images = if cpu {
+            let t = Instant::now();
+            let prepared = lit.take_prepared(method);
+            // A frame re-weighted during a gesture is followed at rest by one sampled
+            // afresh: it draws the view's window a level coarser (a quarter of the pixels).
+            let draft = usize::from(lit.lights_reweighted);
+            let im = view_images(rti, levels, job.view.as_ref(), draft, &prepared, &settings);
+            match prepared {
+                Prepared::PerLight(nl) => lit.node_lights = nl.nodes,
+                Prepared::Sums(g, _) => lit.nodes = g.nodes,
+            }
+            timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
+            Some(im)
+        } else {
+            None
+        };
         if gpu_lights {
             centre_ratios.push(lit.centre_ratio);
             node_lights.extend(std::mem::take(&mut lit.node_lights));
         }
-        let image = match &relit {
-            Some(relit) => {
+        if let Some(relit) = &relit {
+            {
                 let rgba = relit.display(settings.exposure, settings.capture_lux);
                 // The export is side A at the artwork's resolution, from these same maps.
                 if let Some(path) = export {
@@ -407,11 +541,17 @@ fn light_live(
                         relit.height
                     ));
                 }
-                Some(Arc::new(rgba))
             }
-            None => None,
+        }
+        let (image, image_window, detail) = match images {
+            Some(ViewImages { base, base_window, detail }) => {
+                (Some(Arc::new(base)), Some(base_window), detail.map(|(w, d)| (w, Arc::new(d))))
+            }
+            None => (None, None, None),
         };
-        nodes.extend(lit.nodes.iter().map(|s| NodeGpu::new(rti, s)));
+        if gpu_ok && (gpu_lights || !per_light) {
+            nodes.extend(lit.nodes.iter().map(|s| NodeGpu::new(rti, s)));
+        }
         lux.extend(lit.lux.grid_lux.iter().map(|v| *v as f32));
         let map_plot = match lit.centre_map() {
             Some(m) => {
@@ -428,6 +568,8 @@ fn light_live(
             fixtures_on: lit.fixtures_on,
             power_w: lit.power_w,
             image,
+            image_window,
+            detail,
         });
     }
     let mut lighting = None;
@@ -449,15 +591,16 @@ fn light_live(
             for ((s, nodes), ratio) in
                 sides.iter_mut().zip(node_lights.chunks(per_side)).zip(&centre_ratios)
             {
-                let grid = crate::relight::NodeLights {
+                let prepared = Prepared::PerLight(NodeLights {
                     nodes: nodes.to_vec(),
                     centre_ratio: *ratio,
-                    lights_per_node: 0,
-                    centre_lights: Vec::new(),
-                };
-                let linear = per_light_grid(rti, &grid.nodes, settings.encoding);
-                let relit = grid.relit(rti, linear, method);
-                s.image = Some(Arc::new(relit.display(settings.exposure, settings.capture_lux)));
+                    ..NodeLights::default()
+                });
+                let draft = usize::from(lights_reweighted);
+                let im = view_images(rti, levels, job.view.as_ref(), draft, &prepared, &settings);
+                s.image = Some(Arc::new(im.base));
+                s.image_window = Some(im.base_window);
+                s.detail = im.detail.map(|(w, d)| (w, Arc::new(d)));
             }
             timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
             message = Some(format!(
@@ -490,6 +633,50 @@ fn light_live(
         lights_reweighted,
     };
     Ok((frame, error_check))
+}
+
+/// A side's CPU images: its pyramid's base level whole, and the view's window where it
+/// is finer.
+struct ViewImages {
+    base: Vec<u8>,
+    base_window: Window,
+    detail: Option<(Window, Vec<u8>)>,
+}
+
+/// The CPU images of one side for `view` (`None`: the whole artwork at level 0), each
+/// relit from `prepared` (the nodes' sums or lights) by [`Prepared::relit_at`] and
+/// displayed at the settings' exposure: the base level ([`BASE_PIXELS`]) whole, and the
+/// view's window cut from its level (`coarser` levels up, for a draft) where that level is
+/// finer. Their cost follows the view, not the capture.
+fn view_images(
+    rti: &Rti,
+    levels: &Pyramid,
+    view: Option<&Window>,
+    coarser: usize,
+    prepared: &Prepared,
+    settings: &pipeline::Settings,
+) -> ViewImages {
+    let opts = settings.relight_options();
+    let relit = |r: &Rti, at: &Window| -> Vec<u8> {
+        prepared.relit_at(r, at, &opts).display(settings.exposure, settings.capture_lux)
+    };
+    let Some(view) = view else {
+        let whole = Window::whole(rti, 0);
+        return ViewImages { base: relit(rti, &whole), base_window: whole, detail: None };
+    };
+    let sizes = pyramid::level_sizes(rti.width(), rti.height());
+    let b = pyramid::base_level(&sizes, BASE_PIXELS).min(levels.levels() - 1);
+    let base_rti = levels.level(rti, b);
+    let base_window = Window::whole(base_rti, b);
+    let base = relit(base_rti, &base_window);
+    // The view's window as the UI asked it, clipped to its level as built here.
+    let l = view.level + coarser;
+    let detail = (l < b).then(|| {
+        let level = levels.level(rti, l);
+        let w = Window::covering((level.width(), level.height()), l, view.uv(), 0.0);
+        (w, relit(&w.cut(level), &w))
+    });
+    ViewImages { base, base_window, detail }
 }
 
 /// The method's error readout of a frame, measured after the frame is shown (the

@@ -321,6 +321,10 @@ impl PerLightRelighter {
             target_srgb: false,
             per_light: true,
             row0: 0,
+            regions: [
+                super::preview::RegionGpu::whole(self.art.width, self.art.height),
+                super::preview::RegionGpu::default(),
+            ],
         };
         let mut image = Vec::with_capacity(w * h * 3);
         let q = &self.ctx.queue;

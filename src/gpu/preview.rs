@@ -15,6 +15,7 @@ use super::relight::words;
 use super::GpuError;
 use crate::relight::sums::Sums;
 use crate::relight::weights::Weights;
+use crate::rti::pyramid::{Pyramid, Window};
 use crate::rti::{Encoding, PtmFormat, Rti};
 
 /// Terms per channel the shader holds (HSH of order 4).
@@ -146,7 +147,56 @@ impl Default for ViewGpu {
 }
 
 /// Size of the WGSL `View` uniform, bytes, as [`PreviewRenderer`] writes it.
-pub const VIEW_SIZE: usize = 112;
+pub const VIEW_SIZE: usize = 176;
+
+/// The preview's residency budget: at most this many bytes of one byte array of the
+/// artwork's pyramid (coefficients, colours) are held on the GPU at once, in one buffer,
+/// besides the adapter's own limits (`max_storage_buffer_binding_size`, `max_buffer_size`).
+pub const RESIDENT_BYTES: u64 = 256 << 20;
+
+/// Where one pyramid level's bytes lie in the preview's buffers: the shader's `Region`
+/// (32 bytes). Region 0 is a level whole; region 1 a window of a finer level (none where
+/// its width is 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RegionGpu {
+    /// Byte offset of its first pixel's coefficients in the coefficient buffer.
+    pub coeff_start: u32,
+    /// Byte offset of its first pixel's colour in the colour buffer.
+    pub colour_start: u32,
+    /// The window's first column and row in its level, its size, and the level's size.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// Width (0: no region).
+    pub w: u32,
+    /// Height.
+    pub h: u32,
+    /// Level width.
+    pub lw: u32,
+    /// Level height.
+    pub lh: u32,
+}
+
+impl RegionGpu {
+    /// A whole level of `width × height` pixels from the buffers' start.
+    pub fn whole(width: u32, height: u32) -> Self {
+        Self { w: width, h: height, lw: width, lh: height, ..Self::default() }
+    }
+
+    /// The window `w`, its bytes from `coeff_start` and `colour_start`.
+    fn window(w: &Window, coeff_start: u32, colour_start: u32) -> Self {
+        Self {
+            coeff_start,
+            colour_start,
+            x0: w.x0 as u32,
+            y0: w.y0 as u32,
+            w: w.width as u32,
+            h: w.height as u32,
+            lw: w.level_width as u32,
+            lh: w.level_height as u32,
+        }
+    }
+}
 
 /// What the `View` uniform says besides the per-frame [`ViewGpu`]: the lighting's shape
 /// and mode and the target, as [`view_block`] writes them.
@@ -166,6 +216,8 @@ pub(crate) struct ViewState {
     pub per_light: bool,
     /// `cs_per_light`: the first image row of the dispatch.
     pub row0: u32,
+    /// The level held whole and the finer window ([`RegionGpu`]).
+    pub regions: [RegionGpu; 2],
 }
 
 /// The `View` uniform's bytes (layout checked against naga in tests/gpu.rs).
@@ -194,6 +246,11 @@ pub(crate) fn view_block(a: &Layout, st: &ViewState, v: &ViewGpu) -> Vec<u8> {
     for x in [st.target_srgb as u32, st.per_light as u32, st.row0, 0, 0, 0] {
         u(&mut out, x);
     }
+    for r in &st.regions {
+        for x in [r.coeff_start, r.colour_start, r.x0, r.y0, r.w, r.h, r.lw, r.lh] {
+            u(&mut out, x);
+        }
+    }
     debug_assert_eq!(out.len(), VIEW_SIZE);
     out
 }
@@ -205,15 +262,8 @@ pub(crate) fn artwork_buffers(
     rti: &Rti,
 ) -> Result<(Layout, wgpu::Buffer, wgpu::Buffer), GpuError> {
     let max = device.limits().max_storage_buffer_binding_size;
-    if let Rti::Web(r) = rti {
-        return Err(GpuError::Layout(r.kind()));
-    }
-    let art = Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))?;
-    let (bytes, colours): (&[u8], &[u8]) = match rti {
-        Rti::Ptm(p) => (&p.coeffs, &p.rgb),
-        Rti::Hsh(h) => (&h.data, &[]),
-        Rti::Web(_) => (&[], &[]),
-    };
+    let art = layout_of(rti, max)?;
+    let (bytes, colours) = byte_arrays(rti);
     for (what, b) in [("the artwork's coefficients", bytes), ("the artwork's colours", colours)] {
         if b.len() as u64 > max {
             return Err(GpuError::Binding {
@@ -231,6 +281,88 @@ pub(crate) fn artwork_buffers(
         })
     };
     Ok((art, storage("artwork coeffs", bytes), storage("artwork colours", colours)))
+}
+
+/// The shader's layout of `rti`, or why it has none (`max`: the binding limit, for the
+/// message).
+fn layout_of(rti: &Rti, max: u64) -> Result<Layout, GpuError> {
+    if let Rti::Web(r) = rti {
+        return Err(GpuError::Layout(r.kind()));
+    }
+    Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))
+}
+
+/// The byte arrays the shader reads: coefficients, and colours (empty but for LRGB).
+fn byte_arrays(rti: &Rti) -> (&[u8], &[u8]) {
+    match rti {
+        Rti::Ptm(p) => (&p.coeffs, &p.rgb),
+        Rti::Hsh(h) => (&h.data, &[]),
+        Rti::Web(_) => (&[], &[]),
+    }
+}
+
+/// How the preview holds an artwork's pyramid in its two buffers: the finest level that
+/// fits whole in the binding limit, and where it does not (a capture larger than the
+/// adapter binds), room after it for a window of a finer level over the view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Residency {
+    /// Bytes one buffer may hold: the least of the adapter's `max_storage_buffer_binding_size`
+    /// and `max_buffer_size` and the budget ([`RESIDENT_BYTES`], or a test's).
+    pub limit: u64,
+    /// The level held whole (region 0).
+    pub base_level: usize,
+    /// Bytes of the base level's coefficients and colours, each padded to a word.
+    pub base_bytes: (u64, u64),
+    /// Room after them for the finer window's coefficients and colours (0: the artwork is
+    /// held whole at level 0 and needs no window).
+    pub window_bytes: (u64, u64),
+}
+
+impl Residency {
+    /// The residency of `rti` with its `levels` under `limit` bytes a buffer: level 0
+    /// whole where it fits; else the finest level taking at most half the limit, the rest
+    /// left to the window.
+    pub fn plan(rti: &Rti, levels: &Pyramid, limit: u64) -> Result<Self, GpuError> {
+        // Buffers are sized in words.
+        let limit = limit / 4 * 4;
+        let padded = |n: usize| (n.div_ceil(4) * 4) as u64;
+        let sizes = |r: &Rti| {
+            let (c, o) = byte_arrays(r);
+            (padded(c.len()), padded(o.len()))
+        };
+        let (c0, o0) = sizes(rti);
+        if c0.max(o0) <= limit {
+            return Ok(Self { limit, base_level: 0, base_bytes: (c0, o0), window_bytes: (0, 0) });
+        }
+        for l in 1..levels.levels() {
+            let (c, o) = sizes(levels.level(rti, l));
+            if c.max(o) <= limit / 2 {
+                return Ok(Self {
+                    limit,
+                    base_level: l,
+                    base_bytes: (c, o),
+                    window_bytes: (limit - c, if o0 == 0 { 0 } else { limit - o }),
+                });
+            }
+        }
+        let (c, o) = byte_arrays(rti);
+        let what = if c.len() >= o.len() { "coefficients" } else { "colours" };
+        Err(GpuError::Binding {
+            what: format!("the artwork's {what}"),
+            need_mib: (c.len().max(o.len()) as u64).div_ceil(1 << 20),
+            max_mib: limit / (1 << 20),
+        })
+    }
+
+    /// Pixels of a window of `rti`'s layout that fit in the room left for one.
+    pub fn window_pixels(&self, rti: &Rti) -> usize {
+        let (c, o) = byte_arrays(rti);
+        let n = (rti.width() * rti.height()).max(1);
+        let per_c = c.len() / n;
+        let per_o = o.len() / n;
+        let by = |room: u64, per: usize| (room as usize).checked_div(per).unwrap_or(usize::MAX);
+        by(self.window_bytes.0, per_c).min(by(self.window_bytes.1, per_o))
+    }
 }
 
 /// What the lighting uploads: `sides` × K² nodes and `sides` × G² lux values.
@@ -305,7 +437,14 @@ pub struct PreviewRenderer {
     lux: wgpu::Buffer,
     lights: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    /// The layout of the level held whole.
     art: Layout,
+    /// Which level is held whole, and the room for a window of a finer one.
+    residency: Residency,
+    /// Region 0 (the level held whole) and 1 (the window; width 0 where none).
+    regions: [RegionGpu; 2],
+    /// The window uploaded, where one is.
+    window: Option<Window>,
     srgb: bool,
     target_srgb: bool,
     k: u32,
@@ -319,14 +458,35 @@ impl PreviewRenderer {
     pub const STORAGE_BUFFERS: u32 = 5;
 
     /// Upload an artwork's bytes and build the pipeline for `target` (the colour format of
-    /// the pass it will draw into).
+    /// the pass it will draw into); refused where the artwork is more than the adapter
+    /// binds ([`Self::with_levels`] draws any size from its pyramid).
     pub fn new(
         device: &wgpu::Device,
         target: wgpu::TextureFormat,
         rti: &Rti,
         encoding: Encoding,
     ) -> Result<Self, GpuError> {
+        let max = device.limits().max_storage_buffer_binding_size;
+        Self::with_levels(device, target, rti, &Pyramid::default(), encoding, Some(max))
+    }
+
+    /// [`Self::new`] for an artwork of any size: its pyramid `levels` held as
+    /// [`Residency::plan`] says under the adapter's limits and `budget` bytes a buffer
+    /// (`None`: [`RESIDENT_BYTES`]) — level 0 whole where it fits, else a coarser level
+    /// whole and room for a window of a finer one over the view ([`Self::set_window`]).
+    pub fn with_levels(
+        device: &wgpu::Device,
+        target: wgpu::TextureFormat,
+        rti: &Rti,
+        levels: &Pyramid,
+        encoding: Encoding,
+        budget: Option<u64>,
+    ) -> Result<Self, GpuError> {
         let limits = device.limits();
+        let limit = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            .min(budget.unwrap_or(RESIDENT_BYTES));
         if limits.max_storage_buffers_per_shader_stage < Self::STORAGE_BUFFERS {
             return Err(GpuError::Device(format!(
                 "the preview needs {} storage buffers in a fragment shader; this adapter \
@@ -335,7 +495,30 @@ impl PreviewRenderer {
                 limits.max_storage_buffers_per_shader_stage
             )));
         }
-        let (art, coeffs, colours) = artwork_buffers(device, rti)?;
+        let residency = Residency::plan(rti, levels, limit)?;
+        let base = levels.level(rti, residency.base_level);
+        let art = layout_of(base, limit)?;
+        // Each buffer: the base level's bytes, then the room for the window.
+        let buffer = |label: &str, bytes: &[u8], room: u64| {
+            let padded = words(bytes);
+            let b = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: padded.len() as u64 + room,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: true,
+            });
+            b.slice(..padded.len() as u64)
+                .get_mapped_range_mut()
+                .map_err(|e| {
+                    GpuError::Device(format!("the {label} buffer could not be written: {e}"))
+                })?
+                .copy_from_slice(&padded);
+            b.unmap();
+            Ok::<_, GpuError>(b)
+        };
+        let (c, o) = byte_arrays(base);
+        let coeffs = buffer("artwork coeffs", c, residency.window_bytes.0)?;
+        let colours = buffer("artwork colours", o, residency.window_bytes.1)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("preview.wgsl"),
             source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(super::shaders::PREVIEW)),
@@ -452,6 +635,9 @@ impl PreviewRenderer {
             lights,
             bind_group,
             art,
+            residency,
+            regions: [RegionGpu::whole(art.width, art.height), RegionGpu::default()],
+            window: None,
             srgb: encoding == Encoding::Srgb,
             target_srgb: target.is_srgb(),
             k: 1,
@@ -600,8 +786,79 @@ impl PreviewRenderer {
             target_srgb: self.target_srgb,
             per_light: self.per_light,
             row0: 0,
+            regions: self.regions,
         };
         view_block(&self.art, &st, v)
+    }
+
+    /// How the artwork is held ([`Residency`]).
+    pub fn residency(&self) -> Residency {
+        self.residency
+    }
+
+    /// The window of a finer level uploaded last, where one is.
+    pub fn window(&self) -> Option<Window> {
+        self.window
+    }
+
+    /// Replace the level held whole by `levels`' same level (the averaged pyramid after
+    /// the point-sampled one an artwork was first drawn from: the same sizes), and the
+    /// window, where one is, by its pixels of `levels`.
+    pub fn set_levels(&mut self, queue: &wgpu::Queue, rti: &Rti, levels: &Pyramid) {
+        // Level 0 is the artwork itself, the same in every pyramid (and no window then).
+        if self.residency.base_level == 0 {
+            return;
+        }
+        let base = levels.level(rti, self.residency.base_level);
+        let (c, o) = byte_arrays(base);
+        if (base.width() as u32, base.height() as u32) != (self.art.width, self.art.height) {
+            return;
+        }
+        queue.write_buffer(&self.coeffs, 0, &words(c));
+        if !o.is_empty() {
+            queue.write_buffer(&self.colours, 0, &words(o));
+        }
+        if let Some(w) = self.window {
+            let _ = self.set_window(queue, levels.level(rti, w.level), Some(&w));
+        }
+        // The cached view shows the old bytes.
+        self.lighting_generation += 1;
+    }
+
+    /// Upload window `w` of its level `level_rti` (of the artwork's pyramid; `None`: no
+    /// window) into the room after the level held whole: fragments within it are relit
+    /// from its finer pixels from the next draw on. Refused, the last window kept, where
+    /// its bytes are more than the room ([`Residency::window_pixels`]) or its level is not
+    /// finer than the one held whole.
+    pub fn set_window(
+        &mut self,
+        queue: &wgpu::Queue,
+        level_rti: &Rti,
+        w: Option<&Window>,
+    ) -> Result<(), GpuError> {
+        let Some(w) = w else {
+            self.window = None;
+            self.regions[1] = RegionGpu::default();
+            return Ok(());
+        };
+        let room = self.residency.window_pixels(level_rti);
+        if w.level >= self.residency.base_level || w.pixels() > room {
+            return Err(GpuError::Binding {
+                what: format!("a {}×{} window of preview level {}", w.width, w.height, w.level),
+                need_mib: (w.pixels() as u64 * self.art.stride as u64).div_ceil(1 << 20),
+                max_mib: self.residency.limit / (1 << 20),
+            });
+        }
+        let cut = w.cut(level_rti);
+        let (c, o) = byte_arrays(&cut);
+        let (c_at, o_at) = self.residency.base_bytes;
+        queue.write_buffer(&self.coeffs, c_at, &words(c));
+        if !o.is_empty() {
+            queue.write_buffer(&self.colours, o_at, &words(o));
+        }
+        self.regions[1] = RegionGpu::window(w, c_at as u32, o_at as u32);
+        self.window = Some(*w);
+        Ok(())
     }
 
     /// Upload `v` as the `View` uniform for the next draw (no redraw of the cache).
@@ -619,7 +876,10 @@ impl PreviewRenderer {
         v: &ViewGpu,
         size: [u32; 2],
     ) {
-        let size = [size[0].max(1), size[1].max(1)];
+        // The cache is a texture: at most the adapter's `max_texture_dimension_2d` a side
+        // (the copy into the viewport scales it up past that).
+        let max = device.limits().max_texture_dimension_2d.max(1);
+        let size = [size[0].clamp(1, max), size[1].clamp(1, max)];
         let key = (self.view_bytes(v), self.lighting_generation, size);
         if self.cache_key.as_ref() == Some(&key) {
             return;

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 
 use super::sums::Sums;
 use super::weights::{for_each_sum, Weights};
+use crate::rti::pyramid::Window;
 use crate::rti::{Encoding, Rti};
 
 /// Sums at a K × K grid of points over the artwork, rows from the top: node `(r, k)` sits at
@@ -57,11 +58,19 @@ impl SumGrid {
 /// (the pixel value is linear in the sums, so this is the bilinear blend of the sums
 /// exactly for linear files).
 pub fn linear_image(rti: &Rti, grid: &SumGrid, encoding: Encoding) -> Vec<f32> {
+    linear_image_at(rti, &Window::whole(rti, 0), grid, encoding)
+}
+
+/// [`linear_image`] for `rti` holding the pixels of `at`, a window of a pyramid level
+/// ([`crate::rti::pyramid`]): the nodes blend by where those pixels lie on the level, so a
+/// window relights exactly as those pixels of its whole level do.
+pub fn linear_image_at(rti: &Rti, at: &Window, grid: &SumGrid, encoding: Encoding) -> Vec<f32> {
     let (w, h) = (rti.width(), rti.height());
+    let (full_w, full_h) = (at.level_width.max(w), at.level_height.max(h));
     let mut out = vec![0f32; w * h * 3];
     out.par_chunks_mut(w * 3).enumerate().for_each(|(y, dst)| {
         let (dst, _) = dst.as_chunks_mut::<3>();
-        let row = grid.row_sums(y, h);
+        let row = grid.row_sums(at.y0 + y, full_h);
         let weights: Vec<Weights> = row.iter().map(|s| Weights::new(rti, s, encoding)).collect();
         if weights.len() == 1 {
             let wt = &weights[0];
@@ -71,7 +80,8 @@ pub fn linear_image(rti: &Rti, grid: &SumGrid, encoding: Encoding) -> Vec<f32> {
             return;
         }
         let k = weights.len();
-        let node_x = |c: usize| c as f64 / (k - 1) as f64 * w as f64 - 0.5;
+        // Node columns in this window's pixels (the level's, shifted by its first column).
+        let node_x = |c: usize| c as f64 / (k - 1) as f64 * full_w as f64 - 0.5 - at.x0 as f64;
         for c in 0..k - 1 {
             let (a, b) = (node_x(c), node_x(c + 1));
             let lo = if c == 0 { 0 } else { (a.ceil().max(0.0)) as usize };

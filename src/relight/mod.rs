@@ -28,6 +28,7 @@ use serde::Serialize;
 
 use crate::color::luminance;
 use crate::envmap::{sh, LatLong};
+use crate::rti::pyramid::Window;
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
 use frame::ArtworkFrame;
@@ -464,6 +465,28 @@ impl Prepared {
                 nl.relit(rti, per_light::per_light_grid(rti, &nl.nodes, opts.encoding), opts.method)
             }
             Self::Sums(grid, count) => relit_from_grid(rti, grid, *count, opts),
+        }
+    }
+
+    /// The relit image of `rti` holding the pixels of `at`, a window of a level of the
+    /// artwork's pyramid ([`crate::rti::pyramid`]; a band of rows of level 0 is one): the
+    /// grid's nodes blend by where those pixels lie on the level, so the window's image is
+    /// that part of the whole level's, for every K.
+    pub fn relit_at(&self, rti: &Rti, at: &Window, opts: &Options) -> Relit {
+        match self {
+            Self::PerLight(nl) => nl.relit(
+                rti,
+                per_light::per_light_at(fast::Build::best(), rti, at, &nl.nodes, opts.encoding),
+                opts.method,
+            ),
+            Self::Sums(grid, count) => Relit {
+                width: rti.width(),
+                height: rti.height(),
+                linear: grid::linear_image_at(rti, at, grid, opts.encoding),
+                centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
+                lights_per_node: *count,
+                method: opts.method,
+            },
         }
     }
 }

@@ -27,6 +27,7 @@ use rayon::prelude::*;
 
 use super::fast::Build;
 use crate::color;
+use crate::rti::pyramid::Window;
 use crate::rti::{Encoding, Rti};
 
 /// Lights summed in f32 before the sum moves to f64.
@@ -43,7 +44,7 @@ const ALPHA: f32 = 0.5 / 0.040_45;
 /// `(direction in the artwork frame, rgb / E_c)`; lights behind the artwork (z ≤ 0) or of
 /// no colour are left out.
 pub fn per_light_image(rti: &Rti, lights: &[(DVec3, DVec3)], encoding: Encoding) -> Vec<f32> {
-    by_build(Build::best(), rti, &[lights], encoding)
+    by_build(Build::best(), rti, &Window::whole(rti, 0), &[lights], encoding)
 }
 
 /// `per-light` across the artwork: each node of a K × K grid (`nodes.len()` = K², rows
@@ -65,22 +66,41 @@ pub fn per_light_with(
     nodes: &[Vec<(DVec3, DVec3)>],
     encoding: Encoding,
 ) -> Vec<f32> {
-    let nodes: Vec<&[(DVec3, DVec3)]> = nodes.iter().map(Vec::as_slice).collect();
-    by_build(build, rti, &nodes, encoding)
+    per_light_at(build, rti, &Window::whole(rti, 0), nodes, encoding)
 }
 
-/// [`per_light_with`] over borrowed light lists (no copy of a node's lights).
-fn by_build(build: Build, rti: &Rti, nodes: &[&[(DVec3, DVec3)]], encoding: Encoding) -> Vec<f32> {
+/// [`per_light_with`] for `rti` holding the pixels of `at`, a window of a pyramid level
+/// ([`crate::rti::pyramid`]): the grid's nodes blend by where those pixels lie on the
+/// level, so a window relights exactly as those pixels of its whole level do.
+pub fn per_light_at(
+    build: Build,
+    rti: &Rti,
+    at: &Window,
+    nodes: &[Vec<(DVec3, DVec3)>],
+    encoding: Encoding,
+) -> Vec<f32> {
+    let nodes: Vec<&[(DVec3, DVec3)]> = nodes.iter().map(Vec::as_slice).collect();
+    by_build(build, rti, at, &nodes, encoding)
+}
+
+/// [`per_light_at`] over borrowed light lists (no copy of a node's lights).
+fn by_build(
+    build: Build,
+    rti: &Rti,
+    at: &Window,
+    nodes: &[&[(DVec3, DVec3)]],
+    encoding: Encoding,
+) -> Vec<f32> {
     let build = if Build::available().contains(&build) { build } else { Build::Portable };
     let srgb = encoding == Encoding::Srgb;
     if let Rti::Web(r) = rti {
-        return grid_web(build, r, nodes, srgb);
+        return grid_web(build, r, at, nodes, srgb);
     }
     match rti.basis().terms() {
-        4 => grid_terms::<4>(build, rti, nodes, srgb),
-        9 => grid_terms::<9>(build, rti, nodes, srgb),
-        16 => grid_terms::<16>(build, rti, nodes, srgb),
-        _ => grid_terms::<6>(build, rti, nodes, srgb),
+        4 => grid_terms::<4>(build, rti, at, nodes, srgb),
+        9 => grid_terms::<9>(build, rti, at, nodes, srgb),
+        16 => grid_terms::<16>(build, rti, at, nodes, srgb),
+        _ => grid_terms::<6>(build, rti, at, nodes, srgb),
     }
 }
 
@@ -226,6 +246,7 @@ impl RowPixels {
 fn grid_terms<const T: usize>(
     build: Build,
     rti: &Rti,
+    at: &Window,
     nodes: &[&[(DVec3, DVec3)]],
     srgb: bool,
 ) -> Vec<f32> {
@@ -241,6 +262,7 @@ fn grid_terms<const T: usize>(
     let live: Vec<bool> = sets.iter().map(|s| !s.is_empty()).collect();
     let wp = rti.width().div_ceil(LANES) * LANES;
     blend_nodes(
+        at,
         rti.width(),
         rti.height(),
         wp,
@@ -252,12 +274,14 @@ fn grid_terms<const T: usize>(
     )
 }
 
-/// The K × K blend every per-light kernel shares: each row prepared once (`prepare(y)`),
+/// The K × K blend every per-light kernel shares, over the `w × h` pixels of window `at`
+/// (nodes placed across its whole level): each row prepared once (`prepare(y)`),
 /// then per span of columns between nodes and per corner node `span(row, node, lo, hi,
 /// sums)` fills pixels `lo..hi` of `sums` (three planes of `wp`, f64) with that node's
 /// per-light sums, blended bilinearly; nodes not `live` (no light) are skipped. A node
 /// count that is not a square lights every pixel by the first node.
 fn blend_nodes<R>(
+    at: &Window,
     w: usize,
     h: usize,
     wp: usize,
@@ -273,7 +297,8 @@ fn blend_nodes<R>(
     let k = if k * k == live.len() { k } else { 1 };
     // Columns' cells, and the spans of columns between neighbouring nodes (the whole row
     // for K = 1), the same for every row.
-    let cells: Vec<(usize, f32)> = (0..w).map(|x| grid_cell(x, w, k)).collect();
+    let cells: Vec<(usize, f32)> =
+        (0..w).map(|x| grid_cell(at.x0 + x, at.level_width.max(w), k)).collect();
     let mut spans: Vec<(usize, usize, usize)> = Vec::new();
     for (x, &(c, _)) in cells.iter().enumerate() {
         match spans.last_mut() {
@@ -297,7 +322,7 @@ fn blend_nodes<R>(
             }
             return;
         }
-        let (r0, fy) = grid_cell(y, h, k);
+        let (r0, fy) = grid_cell(at.y0 + y, at.level_height.max(h), k);
         let mut acc = vec![0f64; 3 * wp];
         for &(c0, lo, hi) in &spans {
             for &(dr, dc) in corners {
@@ -332,6 +357,7 @@ fn blend_nodes<R>(
 fn grid_web(
     build: Build,
     rti: &crate::rti::WebRti,
+    at: &Window,
     nodes: &[&[(DVec3, DVec3)]],
     srgb: bool,
 ) -> Vec<f32> {
@@ -365,6 +391,7 @@ fn grid_web(
     // The AVX2 lanes for the AVX2 and AVX-512 builds (`by_build` checked the CPU runs it).
     let avx2 = build != Build::Portable && Build::available().contains(&Build::Avx2);
     blend_nodes(
+        at,
         w,
         rti.height,
         wp,

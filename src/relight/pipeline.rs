@@ -400,6 +400,8 @@ pub struct Lit {
     pub node_lights: Vec<Vec<(DVec3, DVec3)>>,
     /// The artwork centre's illuminance by its environment over `E_c` (luminance).
     pub centre_ratio: f64,
+    /// Lights sampled per node (the last node's; 0 for the methods that sample none).
+    pub lights_per_node: usize,
     /// Lights sampled at the centre node ([`Want::centre_lights`]).
     pub centre_lights: Vec<DirLight>,
     /// The centre's illuminance by its environment map (bounce included), lux.
@@ -422,6 +424,23 @@ pub struct Lit {
 }
 
 impl Lit {
+    /// The nodes' sums or lights ([`Want::nodes`]) taken out as what
+    /// [`super::Prepared::relit_at`] relights any window or band of rows from: for the
+    /// pixels of an image not made whole.
+    pub fn take_prepared(&mut self, method: Method) -> super::Prepared {
+        if method.is_per_light() {
+            super::Prepared::PerLight(super::NodeLights {
+                nodes: std::mem::take(&mut self.node_lights),
+                centre_ratio: self.centre_ratio,
+                lights_per_node: self.lights_per_node,
+                centre_lights: Vec::new(),
+            })
+        } else {
+            let grid = SumGrid { k: self.k, nodes: std::mem::take(&mut self.nodes) };
+            super::Prepared::Sums(grid, self.lights_per_node)
+        }
+    }
+
     /// The centre node's environment.
     pub fn centre(&self) -> &Environment {
         &self.environments[centre_index(self.k)]
@@ -546,7 +565,7 @@ pub fn light_preset_with(
     };
     let mut node_lights = Vec::new();
     let mut lights_reweighted = false;
-    let (relit, centre_ratio, nodes) = if settings.method.is_per_light() {
+    let (relit, centre_ratio, nodes, lights_per_node) = if settings.method.is_per_light() {
         // The fixtures' weights and the grid's key, for partitions kept between calls.
         let weights: Vec<(u64, f64)> = scene
             .fixtures
@@ -594,10 +613,11 @@ pub fn light_preset_with(
             )
         });
         let ratio = nl.centre_ratio;
+        let count = nl.lights_per_node;
         if want.nodes {
             node_lights = nl.nodes;
         }
-        (relit, ratio, Vec::new())
+        (relit, ratio, Vec::new(), count)
     } else {
         let mut nodes = Vec::with_capacity(environments.len());
         let mut lights_per_node = 0;
@@ -609,7 +629,7 @@ pub fn light_preset_with(
         let grid = SumGrid { k, nodes };
         let relit = want.image.then(|| super::relit_from_grid(rti, &grid, lights_per_node, &opts));
         let ratio = super::centre_ratio_of(&grid.nodes, k);
-        (relit, ratio, if want.nodes { grid.nodes } else { Vec::new() })
+        (relit, ratio, if want.nodes { grid.nodes } else { Vec::new() }, lights_per_node)
     };
     let relight_ms = t.elapsed().as_secs_f64() * 1e3;
 
@@ -633,6 +653,7 @@ pub fn light_preset_with(
         nodes,
         node_lights,
         centre_ratio,
+        lights_per_node,
         centre_lights,
         centre_map_lux,
         lux,

@@ -10,6 +10,7 @@ mod header;
 pub mod hsh;
 pub mod ptm;
 mod ptm_jpeg;
+pub mod pyramid;
 pub mod sidecar;
 pub mod synth;
 pub mod web;
@@ -130,6 +131,15 @@ impl Rti {
                 color_profile: r.color_profile.clone(),
                 layout: r.layout.clone(),
             }),
+        }
+    }
+
+    /// Bytes of its pixels (coefficients, and colours where it has them).
+    pub fn bytes(&self) -> usize {
+        match self {
+            Rti::Ptm(p) => p.coeffs.len() + p.rgb.len(),
+            Rti::Hsh(h) => h.data.len(),
+            Rti::Web(r) => r.data.len(),
         }
     }
 

@@ -246,6 +246,20 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                 let (relit, k, name) = relight_on_gpu(&file, &a.artwork, job)?;
                 adapter = Some(name);
                 (relit, k)
+            } else if out == Out::Png {
+                // The nodes' sums or lights, then the image written band by band.
+                let want = Want { image: false, nodes: true, ..Want::default() };
+                let mut lit = pipeline::light_preset(
+                    &scene,
+                    a.preset.as_deref(),
+                    &file.rti,
+                    &settings,
+                    &want,
+                )?;
+                let prepared = lit.take_prepared(settings.method);
+                let opts = settings.relight_options();
+                written = true;
+                (png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, lit.k)
             } else {
                 let want = Want { image: true, ..Want::default() };
                 let lit = pipeline::light_preset(
@@ -332,21 +346,36 @@ const BAND_PIXELS: usize = 1 << 22;
 fn environment_png(a: &RelightArgs, file: &RtiFile, exposure: Exposure) -> Result<(Relit, f64)> {
     let (env, frame, opts) = environment_of(a, file)?;
     let prepared = relight::prepare(&file.rti, &[env], &frame, &opts)?;
-    let (w, h) = (file.rti.width(), file.rti.height());
+    Ok((png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, opts.capture_lux))
+}
+
+/// `rti` relit from `prepared` (any K × K grid: each band is placed on the artwork,
+/// [`relight::Prepared::relit_at`]), displayed and encoded into the PNG at `output` a band
+/// of [`BAND_PIXELS`] at a time. The `Relit` returned has the figures and no pixels.
+fn png_bands(
+    output: &std::path::Path,
+    rti: &vitrine::rti::Rti,
+    prepared: &relight::Prepared,
+    opts: &relight::Options,
+    exposure: Exposure,
+) -> Result<Relit> {
+    let (w, h) = (rti.width(), rti.height());
     let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+    let whole = vitrine::rti::pyramid::Window::whole(rti, 0);
     let mut summary = None;
-    imageio::write_png_bands(&a.output, w, h, |y0| {
-        let band = prepared.relit(&file.rti.rows(y0, y0 + rows), &opts);
+    imageio::write_png_bands(output, w, h, |y0| {
+        let band_rti = rti.rows(y0, y0 + rows);
+        let at = vitrine::rti::pyramid::Window { y0, height: band_rti.height(), ..whole };
+        let band = prepared.relit_at(&band_rti, &at, opts);
         let rgba = band.display(exposure, opts.capture_lux);
         let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         summary.get_or_insert(Relit { linear: Vec::new(), height: h, ..band });
         Ok(rgb)
     })?;
-    let relit = match summary {
+    Ok(match summary {
         Some(r) => r,
-        None => prepared.relit(&file.rti.rows(0, 0), &opts),
-    };
-    Ok((relit, opts.capture_lux))
+        None => prepared.relit(&rti.rows(0, 0), opts),
+    })
 }
 
 /// A map or a light list: one environment at the artwork, options from the flags; with
