@@ -211,6 +211,20 @@ fn front_lights(n: usize, seed: u64, grazing: bool) -> Vec<(glam::DVec3, glam::D
         .collect()
 }
 
+/// [`front_lights`] as world lights of an artwork facing +Z (its frame's directions are
+/// the world's), for the sums.
+fn dir_lights(lights: &[(glam::DVec3, glam::DVec3)]) -> Vec<vitrine::sampling::DirLight> {
+    lights
+        .iter()
+        .map(|(d, rgb)| vitrine::sampling::DirLight {
+            direction: *d,
+            rgb: *rgb,
+            solid_angle_sr: 0.01,
+            angular_width_deg: 6.0,
+        })
+        .collect()
+}
+
 /// The captures the pyramid and window tests read: relight-cli's fits of one real capture
 /// (PTM RGB, PTM LRGB, HSH 9) and the bundled icon (LRGB).
 fn real_rtis() -> Vec<(String, vitrine::rti::Rti)> {
@@ -246,49 +260,37 @@ fn a_window_of_a_level_relights_exactly_as_that_part_of_the_whole_level() {
             let (w, h) = (lr.width(), lr.height());
             let win = Window::covering((w, h), level, [0.31, 0.17, 0.74, 0.6], 0.0);
             let cut = win.cut(lr);
+            // Channels of the window's image not bit-equal to its part of the whole level's.
+            let differing = |whole: &[f32], part: &[f32]| -> usize {
+                (0..win.height * win.width * 3)
+                    .filter(|i| {
+                        let (y, x, c) = (i / 3 / win.width, i / 3 % win.width, i % 3);
+                        let a = whole[((win.y0 + y) * w + win.x0 + x) * 3 + c];
+                        a.to_bits() != part[*i].to_bits()
+                    })
+                    .count()
+            };
             for enc in [Encoding::Srgb, Encoding::Linear] {
                 let whole = per_light_grid(lr, &nodes, enc);
                 let part = per_light_at(Build::best(), &cut, &win, &nodes, enc);
-                let mut differ = 0;
-                for y in 0..win.height {
-                    for x in 0..win.width {
-                        for c in 0..3 {
-                            let a = whole[((win.y0 + y) * w + win.x0 + x) * 3 + c];
-                            let b = part[(y * win.width + x) * 3 + c];
-                            differ += usize::from(a.to_bits() != b.to_bits());
-                        }
-                    }
-                }
+                let differ = differing(&whole, &part);
                 assert_eq!(differ, 0, "{name} level {level} {enc:?}: per-light window differs");
                 // The sums of the same nodes' lights (as world lights facing +Z).
                 let sums: Vec<_> = nodes
                     .iter()
                     .map(|l| {
-                        let dl: Vec<_> = l
-                            .iter()
-                            .map(|(d, rgb)| vitrine::sampling::DirLight {
-                                direction: *d,
-                                rgb: *rgb,
-                                solid_angle_sr: 0.01,
-                                angular_width_deg: 6.0,
-                            })
-                            .collect();
-                        vitrine::relight::sums::Sums::from_lights(&dl, &frame, lr.basis(), 1.0)
+                        vitrine::relight::sums::Sums::from_lights(
+                            &dir_lights(l),
+                            &frame,
+                            lr.basis(),
+                            1.0,
+                        )
                     })
                     .collect();
                 let grid = SumGrid { k: 3, nodes: sums };
                 let whole = linear_image(lr, &grid, enc);
                 let part = linear_image_at(&cut, &win, &grid, enc);
-                let mut differ = 0;
-                for y in 0..win.height {
-                    for x in 0..win.width {
-                        for c in 0..3 {
-                            let a = whole[((win.y0 + y) * w + win.x0 + x) * 3 + c];
-                            let b = part[(y * win.width + x) * 3 + c];
-                            differ += usize::from(a.to_bits() != b.to_bits());
-                        }
-                    }
-                }
+                let differ = differing(&whole, &part);
                 assert_eq!(differ, 0, "{name} level {level} {enc:?}: sums window differs");
             }
             // The same window placed at the level's origin is another part of the grid.
@@ -349,17 +351,8 @@ fn coarser_levels_relit_are_the_average_of_the_finer_relit() {
         };
         // The sums, in linear light: a coarse pixel is the mean of its block, to the
         // rounding of the mean to a byte (and for LRGB, the product of means).
-        let dl: Vec<_> = lights
-            .iter()
-            .map(|(d, rgb)| vitrine::sampling::DirLight {
-                direction: *d,
-                rgb: *rgb,
-                solid_angle_sr: 0.01,
-                angular_width_deg: 6.0,
-            })
-            .collect();
         let grid = SumGrid::single(vitrine::relight::sums::Sums::from_lights(
-            &dl,
+            &dir_lights(&lights),
             &frame,
             rti.basis(),
             1.0,

@@ -127,24 +127,10 @@ pub fn halve(rti: &Rti) -> Rti {
             return out;
         }
         out.par_chunks_mut(w2 * per).enumerate().for_each(|(y, dst)| {
-            let rows = [2 * y, (2 * y + 1).min(h - 1)];
             for x in 0..w2 {
-                let cols = [2 * x, (2 * x + 1).min(w - 1)];
-                let n =
-                    (1 + usize::from(rows[1] != rows[0])) * (1 + usize::from(cols[1] != cols[0]));
+                let (idx, n) = block(x, y, w, h);
                 for b in 0..per {
-                    let mut sum = 0u32;
-                    for (i, r) in rows.iter().enumerate() {
-                        if i == 1 && rows[1] == rows[0] {
-                            break;
-                        }
-                        for (j, c) in cols.iter().enumerate() {
-                            if j == 1 && cols[1] == cols[0] {
-                                break;
-                            }
-                            sum += u32::from(bytes[(r * w + c) * per + b]);
-                        }
-                    }
+                    let sum: u32 = idx[..n].iter().map(|i| u32::from(bytes[i * per + b])).sum();
                     dst[x * per + b] = ((sum + n as u32 / 2) / n as u32) as u8;
                 }
             }

@@ -246,9 +246,10 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                 let (relit, k, name) = relight_on_gpu(&file, &a.artwork, job)?;
                 adapter = Some(name);
                 (relit, k)
-            } else if out == Out::Png {
-                // The nodes' sums or lights, then the image written band by band.
-                let want = Want { image: false, nodes: true, ..Want::default() };
+            } else {
+                // To a PNG: the nodes' sums or lights, then the image written band by band.
+                let png = out == Out::Png;
+                let want = Want { image: !png, nodes: png, ..Want::default() };
                 let mut lit = pipeline::light_preset(
                     &scene,
                     a.preset.as_deref(),
@@ -256,20 +257,14 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                     &settings,
                     &want,
                 )?;
-                let prepared = lit.take_prepared(settings.method);
-                let opts = settings.relight_options();
-                written = true;
-                (png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, lit.k)
-            } else {
-                let want = Want { image: true, ..Want::default() };
-                let lit = pipeline::light_preset(
-                    &scene,
-                    a.preset.as_deref(),
-                    &file.rti,
-                    &settings,
-                    &want,
-                )?;
-                (lit.relit.context("the pipeline returned no image")?, lit.k)
+                if png {
+                    let prepared = lit.take_prepared(settings.method);
+                    let opts = settings.relight_options();
+                    written = true;
+                    (png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, lit.k)
+                } else {
+                    (lit.relit.context("the pipeline returned no image")?, lit.k)
+                }
             };
             (relit, k, settings.capture_lux, settings.capture_lux_known)
         }
