@@ -44,8 +44,10 @@ struct View {
     per_light: u32,
     // cs_per_light: the image row of the dispatch's first row (stills go in bands).
     row0: u32,
-    pad0: u32,
-    pad1: u32,
+    // 1: per-light records carry each channel's weights and a constant (web format).
+    channel_phi: u32,
+    // 1: the LRGB colour is the pixel's first three coefficient bytes (web lrgb).
+    colour_inline: u32,
     pad2: u32,
     // Where the bytes of the pyramid levels drawn lie (twin: `gpu::preview::RegionGpu`):
     // [0] a level whole, [1] a window of a finer level over the view (w = 0: none), in
@@ -86,6 +88,9 @@ struct Node {
 //                        as u32 bits;
 //   then the records     per light ⌈terms / 4⌉ vec4s of basis values φ (zero-padded), then
 //                        (r, g, b, 0) = rgb / E_c. Only lights in front, of some colour.
+//                        With `channel_phi` (web format) a record is each channel's
+//                        ⌈terms / 4⌉ vec4s of weights, then (c0_r, c0_g, c0_b, 0), then
+//                        the colour: a channel's value is c0_c + Σ byte_i · w_ci.
 @group(0) @binding(5) var<storage, read> lights: array<vec4<f32>>;
 // cs_per_light's output: linear RGB of the band's rows, three floats a pixel.
 @group(0) @binding(6) var<storage, read_write> linear_out: array<f32>;
@@ -110,6 +115,19 @@ fn vs_main(@builtin(vertex_index) i: u32) -> VertexOut {
 
 fn colour_byte(i: u32) -> f32 {
     return f32((colours[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
+}
+
+fn coeff_byte(i: u32) -> f32 {
+    return f32((coeffs[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu);
+}
+
+// The LRGB colour (0..1) of the pixel `at` of region r, whose coefficients start at `px`.
+fn pixel_colour(r: Region, at: u32, px: u32) -> vec3<f32> {
+    if (view.colour_inline == 1u) {
+        return vec3<f32>(coeff_byte(px), coeff_byte(px + 1u), coeff_byte(px + 2u)) / 255.0;
+    }
+    let q = r.colour_start + at * 3u;
+    return vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
 }
 
 fn srgb_to_linear(e: f32) -> f32 {
@@ -210,8 +228,7 @@ fn relit(r: Region, x: u32, y: u32, s: u32) -> vec3<f32> {
         t = t / norm;
     }
     if (view.has_rgb == 1u) {
-        let q = r.colour_start + at * 3u;
-        t = t * vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
+        t = t * pixel_colour(r, at, px);
     }
     let e = max(t, vec3<f32>(0.0, 0.0, 0.0)) / 255.0;
     if (view.srgb == 1u) {
@@ -300,14 +317,23 @@ fn node_per_light(
 ) -> vec3<f32> {
     let range = bitcast<vec4<u32>>(lights[LIGHTS_HEADER + n]);
     let nq = (view.terms + 3u) / 4u;
-    let rec = nq + 1u;
+    let per_channel = view.channel_phi == 1u;
+    let rec = select(nq + 1u, 3u * nq + 2u, per_channel);
     let srgb = view.srgb == 1u;
     var total = vec3<f32>(0.0, 0.0, 0.0);
     var block = vec3<f32>(0.0, 0.0, 0.0);
     for (var j = 0u; j < range.y; j = j + 1u) {
         let base = range.x + j * rec;
         var v: vec3<f32>;
-        if (shared_poly) {
+        if (per_channel) {
+            // Twin of `relight::per_light::web_lanes`: the colour before the clamp.
+            let t = vec3<f32>(
+                dot_phi(ar, base, nq),
+                dot_phi(ag, base + nq, nq),
+                dot_phi(ab, base + 2u * nq, nq),
+            ) + lights[base + 3u * nq].xyz;
+            v = max(t * colour, vec3<f32>(0.0, 0.0, 0.0)) * (1.0 / 255.0);
+        } else if (shared_poly) {
             v = colour * (max(dot_phi(ar, base, nq), 0.0) * (1.0 / 255.0));
         } else {
             let t = vec3<f32>(dot_phi(ar, base, nq), dot_phi(ag, base, nq), dot_phi(ab, base, nq));
@@ -316,7 +342,7 @@ fn node_per_light(
         if (srgb) {
             v = srgb_to_linear3(v);
         }
-        block = block + lights[base + nq].xyz * v;
+        block = block + lights[base + rec - 1u].xyz * v;
         if ((j & 63u) == 63u) {
             total = total + block;
             block = vec3<f32>(0.0, 0.0, 0.0);
@@ -344,8 +370,7 @@ fn relit_per_light(r: Region, x: u32, y: u32, s: u32) -> vec3<f32> {
     }
     var colour = vec3<f32>(1.0, 1.0, 1.0);
     if (view.has_rgb == 1u) {
-        let q = r.colour_start + at * 3u;
-        colour = vec3<f32>(colour_byte(q), colour_byte(q + 1u), colour_byte(q + 2u)) / 255.0;
+        colour = pixel_colour(r, at, px);
     }
     if (k <= 1u) {
         return node_per_light(base, ar, ag, ab, shared_poly, colour);

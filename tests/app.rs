@@ -410,7 +410,7 @@ fn import_a_gltf_room_and_open_another_rti() {
 }
 
 /// A folder in Relight's web format opens as the artwork (File ▸ Open RTI takes the
-/// folder's path): the preview shows it at its aspect, lit on the CPU path, no error.
+/// folder's path): the preview shows it at its aspect, lit, no error.
 #[test]
 fn a_relight_web_folder_opens_as_the_artwork() {
     let Some(folder) = common::shared_data("rti/relight_cli_fits/web/bilinear_mycc") else {

@@ -201,8 +201,8 @@ fn preview_layouts_match_naga() {
         ("target_srgb", 88),
         ("per_light", 92),
         ("row0", 96),
-        ("pad0", 100),
-        ("pad1", 104),
+        ("channel_phi", 100),
+        ("colour_inline", 104),
         ("pad2", 108),
         ("regions", 112),
     ];
@@ -262,7 +262,7 @@ fn gpu_preview_equals_the_cpu_relight() {
             rgb,
         })
     };
-    let cases = vec![
+    let mut cases = vec![
         ("icon LRGB sRGB", icon, Encoding::Srgb),
         ("PTM RGB linear", ptm(PtmFormat::Rgb, bytes(w * h * 18), Vec::new()), Encoding::Linear),
         ("PTM LUM sRGB", ptm(PtmFormat::Lum, bytes(w * h * 6), Vec::new()), Encoding::Srgb),
@@ -280,6 +280,10 @@ fn gpu_preview_equals_the_cpu_relight() {
             Encoding::Srgb,
         ),
     ];
+    // Relight's web format, every basis and colour space relight-cli writes (sRGB).
+    for (name, rti) in web_folders() {
+        cases.push((name, rti, Encoding::Srgb));
+    }
     for (name, rti, encoding) in cases {
         let grid = grid_for(&rti);
         let mut r =
@@ -582,6 +586,34 @@ fn gpu_per_light_equals_the_cpu_on_real_files() {
         assert!(lit > 0.3, "{file}: only {lit:.2} of the image is lit");
         assert!(preview <= 1 && compute <= 1, "{file}: preview {preview}, compute {compute}");
     }
+    // Relight's web format: each light's weights per channel (`channel_phi`); a
+    // 200 × 160 part of each, as an RTI of its own, keeps the test short.
+    for (name, whole) in web_folders() {
+        let part = vitrine::rti::pyramid::Window {
+            level: 0,
+            x0: 100,
+            y0: 120,
+            width: 200,
+            height: 160,
+            level_width: whole.width(),
+            level_height: whole.height(),
+        };
+        let rti = part.cut(&whole);
+        let grid = per_light_nodes(&rti, &envs, &frame, &opts).unwrap();
+        let (preview, compute, lit) = per_light_case(&ctx, &rti, &grid.nodes, Encoding::Srgb);
+        eprintln!("web {name}: worst {preview} levels (preview), {compute} (compute)");
+        assert!(lit > 0.3, "web {name}: only {lit:.2} of the image is lit");
+        assert!(preview <= 1 && compute <= 1, "web {name}: preview {preview}, compute {compute}");
+    }
+}
+
+/// Every folder of relight-cli's web fits (`rti/relight_cli_fits/web/`), by name; none
+/// where the data is absent (the helper says so, or fails under VITRINE_REQUIRE_DATA).
+fn web_folders() -> Vec<(&'static str, Rti)> {
+    use vitrine::rti::RtiFile;
+    let Some(dir) = common::shared_data("rti/relight_cli_fits/web") else { return Vec::new() };
+    let names = ["bilinear_mrgb", "bilinear_mycc", "hsh_rgb", "ptm_lrgb", "ptm_rgb", "rbf_mrgb"];
+    names.iter().map(|n| (*n, RtiFile::load(&dir.join(n)).unwrap().rti)).collect()
 }
 
 /// `relight --gpu`: the image the CPU writes, within one level, for a map (per-light,
@@ -764,12 +796,24 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
 /// refused and the last one kept.
 #[test]
 fn the_preview_splits_a_capture_past_its_budget_into_a_level_and_a_window() {
-    use vitrine::gpu::preview::PreviewLighting;
-    use vitrine::rti::pyramid::{Pyramid, Window};
     let Some(ctx) = context() else { return };
     let art = vitrine::rti::RtiFile::load(&common::scenes_dir().join("artworks/gilded-icon.ptm"))
         .unwrap();
-    let rti = &art.rti;
+    split_case(&ctx, "icon", &art.rti);
+    // Web planes uploaded as they are (colour inline) and reordered by channel (rgb).
+    for (name, rti) in web_folders() {
+        if matches!(name, "ptm_lrgb" | "hsh_rgb") {
+            split_case(&ctx, name, &rti);
+        }
+    }
+}
+
+/// The split preview of `rti` under a budget below its coefficients against the renderer
+/// holding it whole (`the_preview_splits_a_capture_past_its_budget_into_a_level_and_a_window`).
+fn split_case(ctx: &GpuContext, name: &str, rti: &Rti) {
+    use vitrine::gpu::preview::{Layout, PreviewLighting};
+    use vitrine::rti::pyramid::{Pyramid, Window};
+    eprintln!("split: {name}");
     let (w, h) = (rti.width(), rti.height());
     let levels = Pyramid::build(rti, |_, _| {});
     let fmt = wgpu::TextureFormat::Rgba8Unorm;
@@ -785,8 +829,9 @@ fn the_preview_splits_a_capture_past_its_budget_into_a_level_and_a_window() {
         PreviewRenderer::with_levels(&ctx.device, fmt, rti, &levels, enc, None).unwrap();
     assert_eq!(whole.residency().base_level, 0);
     assert_eq!(whole.residency().window_bytes, (0, 0), "held whole: no room for a window");
-    // A budget 10 % below the coefficients (w·h·6 bytes).
-    let budget = (w * h * 6) as u64 * 9 / 10;
+    // A budget 10 % below the coefficients (w·h·stride bytes).
+    let stride = Layout::of(rti).unwrap().stride as usize;
+    let budget = (w * h * stride) as u64 * 9 / 10;
     let mut low =
         PreviewRenderer::with_levels(&ctx.device, fmt, rti, &levels, enc, Some(budget)).unwrap();
     let res = low.residency();

@@ -14,15 +14,19 @@
 //! `relight::pipeline::light_preset` for everything else at no cost.
 
 use std::borrow::Cow;
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::DVec3;
 
-use super::preview::{artwork_buffers, view_block, Layout, ViewGpu, ViewState, MAX_TERMS};
+use super::preview::{
+    artwork_buffers, view_block, web_plane, Layout, ViewGpu, ViewState, MAX_TERMS,
+};
 use super::relight::{read_back, GpuContext};
 use super::GpuError;
 use crate::relight::frame::ArtworkFrame;
 use crate::rti::basis::Basis;
+use crate::rti::web::{dot_weights, WebModel};
 use crate::rti::{Encoding, Rti};
 
 /// One light as per-light takes it: (direction toward the light in the artwork frame,
@@ -43,10 +47,17 @@ pub const LIGHTS_HEADER: usize = 12;
 /// bytes' dequantisation `a_k = (byte_k − sub_k) · mul_k + add_k` on the file's 0..255
 /// scale (PTM: `(byte − bias) · scale`, exactly `Ptm::coefficients`; HSH:
 /// `byte · scale + 255 · bias`, `255 · Hsh::coefficient`).
+///
+/// Relight's web format has no basis shared by its channels: each light carries each
+/// channel's weights of the pixel's bytes as uploaded and a constant
+/// ([`crate::rti::web::WebModel::weights`], the dequantisation folded in; the header
+/// passes the bytes through).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightPacker {
     basis: Basis,
     header: [[f32; 4]; LIGHTS_HEADER],
+    /// The web model and its terms a channel as the shader reads them.
+    web: Option<(Arc<WebModel>, usize)>,
 }
 
 impl LightPacker {
@@ -68,19 +79,29 @@ impl LightPacker {
                     add[k] = 255.0 * h.bias.get(k).copied().unwrap_or(0.0);
                 }
             }
-            // No GPU layout: `artwork_buffers` refuses it before any light is packed.
-            Rti::Web(_) => {}
+            Rti::Web(_) => {
+                let terms = Layout::of(rti).map_or(0, |l| l.terms as usize);
+                mul[..terms.min(MAX_TERMS)].fill(1.0);
+            }
         }
         let mut header = [[0f32; 4]; LIGHTS_HEADER];
         for (i, v) in sub.iter().chain(&mul).chain(&add).enumerate() {
             header[i / 4][i % 4] = *v;
         }
-        Self { basis: rti.basis(), header }
+        let web = match rti {
+            Rti::Web(r) => Some((r.model.clone(), Layout::of(rti).map_or(0, |l| l.terms as usize))),
+            _ => None,
+        };
+        Self { basis: rti.basis(), header, web }
     }
 
-    /// vec4s per light record: ⌈terms / 4⌉ of basis values, one of colour.
+    /// vec4s per light record: ⌈terms / 4⌉ of basis values, one of colour; for the web
+    /// format three sets of weights, one of constants, one of colour.
     pub fn record_len(&self) -> usize {
-        self.basis.terms().div_ceil(4) + 1
+        match &self.web {
+            Some((_, t)) => 3 * t.div_ceil(4) + 2,
+            None => self.basis.terms().div_ceil(4) + 1,
+        }
     }
 
     /// Pack the lights of `nodes` (side A's K² nodes, then side B's if any; rows from the
@@ -99,12 +120,25 @@ impl LightPacker {
             let first = data.len();
             let mut count = 0u32;
             for (d, rgb) in node.iter().filter(|(d, rgb)| d.z > 0.0 && *rgb != DVec3::ZERO) {
-                self.basis.eval(d.as_vec3(), &mut phi);
                 let at = data.len();
                 data.resize(at + rec, [0.0; 4]);
                 let r = &mut data[at..];
-                for (i, v) in phi.iter().enumerate() {
-                    r[i / 4][i % 4] = *v as f32;
+                if let Some((model, t)) = &self.web {
+                    // As `relight::per_light::grid_web` weighs them, by channel.
+                    let (c0, w) = dot_weights(&model.weights(d.as_vec3()), DVec3::ONE);
+                    let nq = t.div_ceil(4);
+                    for c in 0..3 {
+                        for i in 0..*t {
+                            let v = w[c].get(web_plane(model, c, i)).copied().unwrap_or(0.0);
+                            r[c * nq + i / 4][i % 4] = v;
+                        }
+                    }
+                    r[3 * nq] = [c0[0], c0[1], c0[2], 0.0];
+                } else {
+                    self.basis.eval(d.as_vec3(), &mut phi);
+                    for (i, v) in phi.iter().enumerate() {
+                        r[i / 4][i % 4] = *v as f32;
+                    }
                 }
                 let c = rgb.as_vec3();
                 r[rec - 1] = [c.x, c.y, c.z, 0.0];

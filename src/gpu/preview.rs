@@ -16,6 +16,7 @@ use super::GpuError;
 use crate::relight::sums::Sums;
 use crate::relight::weights::Weights;
 use crate::rti::pyramid::{Pyramid, Window};
+use crate::rti::web::{WebColour, WebModel};
 use crate::rti::{Encoding, PtmFormat, Rti};
 
 /// Terms per channel the shader holds (HSH of order 4).
@@ -44,6 +45,13 @@ impl NodeGpu {
         let wt = Weights::new(rti, sums, Encoding::Linear);
         let mut u = [[0f32; 4]; MAX_TERMS];
         for (c, w) in wt.w.iter().enumerate() {
+            if let Rti::Web(r) = rti {
+                // Weights by plane; the shader's terms by channel (`web_plane`).
+                for (i, ui) in u.iter_mut().enumerate().take(web_terms(&r.model)) {
+                    ui[c] = w.get(web_plane(&r.model, c, i)).copied().unwrap_or(0.0);
+                }
+                continue;
+            }
             for (i, v) in w.iter().take(MAX_TERMS).enumerate() {
                 u[i][c] = *v;
             }
@@ -66,20 +74,28 @@ pub struct Layout {
     pub width: u32,
     /// Artwork height in texels (rows top-down, as uploaded).
     pub height: u32,
-    /// Coefficient bytes per pixel: 6 (PTM LRGB, LUM), 18 (PTM RGB), 3 × terms (HSH).
+    /// Coefficient bytes per pixel: 6 (PTM LRGB, LUM), 18 (PTM RGB), 3 × terms (HSH), the
+    /// planes (web).
     pub stride: u32,
     /// Terms per channel: 6 for PTM, 4, 9 or 16 for HSH.
     pub terms: u32,
     /// Byte offset of each channel's terms within a pixel (all 0 when one polynomial
     /// serves every channel).
     pub channel_offset: [u32; 3],
-    /// Whether a per-pixel RGB colour plane multiplies the sums (PTM LRGB).
+    /// Whether a per-pixel RGB colour plane multiplies the sums (PTM LRGB, web `lrgb`).
     pub has_rgb: bool,
+    /// Whether that colour is the pixel's first three coefficient bytes (web `lrgb`)
+    /// rather than the colour buffer's (PTM LRGB).
+    pub colour_inline: bool,
+    /// Whether per-light records carry weights per channel and a constant (the web
+    /// format: its dequantisation and colour space folded into each light's weights)
+    /// rather than one set of basis values `φ` for every channel (PTM, HSH).
+    pub channel_phi: bool,
 }
 
 impl Layout {
-    /// The layout of `rti`; `None` for an HSH of more than [`MAX_TERMS`] terms and for
-    /// Relight's web format (relit on the CPU).
+    /// The layout of `rti`; `None` for an HSH, or a web model, of more than [`MAX_TERMS`]
+    /// terms a channel (relit on the CPU).
     pub fn of(rti: &Rti) -> Option<Self> {
         let (width, height) = (rti.width() as u32, rti.height() as u32);
         Some(match rti {
@@ -91,6 +107,8 @@ impl Layout {
                     terms: 6,
                     channel_offset: [0; 3],
                     has_rgb: true,
+                    colour_inline: false,
+                    channel_phi: false,
                 },
                 PtmFormat::Lum => Self {
                     width,
@@ -99,6 +117,8 @@ impl Layout {
                     terms: 6,
                     channel_offset: [0; 3],
                     has_rgb: false,
+                    colour_inline: false,
+                    channel_phi: false,
                 },
                 PtmFormat::Rgb => Self {
                     width,
@@ -107,6 +127,8 @@ impl Layout {
                     terms: 6,
                     channel_offset: [0, 6, 12],
                     has_rgb: false,
+                    colour_inline: false,
+                    channel_phi: false,
                 },
             },
             Rti::Hsh(h) if h.terms <= MAX_TERMS => {
@@ -118,10 +140,55 @@ impl Layout {
                     terms: t,
                     channel_offset: [0, t, 2 * t],
                     has_rgb: false,
+                    colour_inline: false,
+                    channel_phi: false,
                 }
             }
-            Rti::Hsh(_) | Rti::Web(_) => return None,
+            Rti::Web(r) => {
+                let m = &r.model;
+                let t = web_terms(m);
+                if t == 0 || t > MAX_TERMS || (m.colour == WebColour::Rgb && m.planes % 3 != 0) {
+                    return None;
+                }
+                let t32 = t as u32;
+                Self {
+                    width,
+                    height,
+                    stride: m.planes as u32,
+                    terms: t32,
+                    channel_offset: match m.colour {
+                        WebColour::Rgb => [0, t32, 2 * t32],
+                        WebColour::Lrgb => [3; 3],
+                        _ => [0; 3],
+                    },
+                    has_rgb: m.has_rgb(),
+                    colour_inline: m.has_rgb(),
+                    channel_phi: true,
+                }
+            }
+            Rti::Hsh(_) => return None,
         })
+    }
+}
+
+/// Terms per channel of a web model as the shader reads its bytes: a third of the planes
+/// for `rgb` (each channel its own), the planes after the colour for `lrgb`, else every
+/// plane (one set of coefficients every channel weighs its own way).
+fn web_terms(m: &WebModel) -> usize {
+    match m.colour {
+        WebColour::Rgb => m.planes / 3,
+        WebColour::Lrgb => m.planes.saturating_sub(3),
+        _ => m.planes,
+    }
+}
+
+/// The plane of a web model that channel `c`'s term `i` reads on the GPU (its byte at
+/// `channel_offset[c] + i` of the pixel as uploaded, [`byte_arrays`]).
+pub(crate) fn web_plane(m: &WebModel, c: usize, i: usize) -> usize {
+    match m.colour {
+        WebColour::Rgb => 3 * i + c,
+        WebColour::Lrgb => 3 + i,
+        _ => i,
     }
 }
 
@@ -243,7 +310,14 @@ pub(crate) fn view_block(a: &Layout, st: &ViewState, v: &ViewGpu) -> Vec<u8> {
     u(&mut out, v.overlay.is_some() as u32);
     u(&mut out, st.lux_grid);
     f(&mut out, v.overlay.unwrap_or(1.0).max(1e-6));
-    for x in [st.target_srgb as u32, st.per_light as u32, st.row0, 0, 0, 0] {
+    for x in [
+        st.target_srgb as u32,
+        st.per_light as u32,
+        st.row0,
+        a.channel_phi as u32,
+        a.colour_inline as u32,
+        0,
+    ] {
         u(&mut out, x);
     }
     for r in &st.regions {
@@ -264,7 +338,7 @@ pub(crate) fn artwork_buffers(
     let max = device.limits().max_storage_buffer_binding_size;
     let art = layout_of(rti, max)?;
     let (bytes, colours) = byte_arrays(rti);
-    for (what, b) in [("the artwork's coefficients", bytes), ("the artwork's colours", colours)] {
+    for (what, b) in [("the artwork's coefficients", &*bytes), ("the artwork's colours", colours)] {
         if b.len() as u64 > max {
             return Err(GpuError::Binding {
                 what: what.into(),
@@ -280,24 +354,44 @@ pub(crate) fn artwork_buffers(
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         })
     };
-    Ok((art, storage("artwork coeffs", bytes), storage("artwork colours", colours)))
+    Ok((art, storage("artwork coeffs", &bytes), storage("artwork colours", colours)))
 }
 
 /// The shader's layout of `rti`, or why it has none (`max`: the binding limit, for the
 /// message).
 fn layout_of(rti: &Rti, max: u64) -> Result<Layout, GpuError> {
-    if let Rti::Web(r) = rti {
-        return Err(GpuError::Layout(r.kind()));
+    match rti {
+        Rti::Web(r) => Layout::of(rti).ok_or_else(|| GpuError::Layout(r.kind())),
+        _ => Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20))),
     }
-    Layout::of(rti).ok_or(GpuError::TooLarge(max / (1 << 20)))
 }
 
-/// The byte arrays the shader reads: coefficients, and colours (empty but for LRGB).
-fn byte_arrays(rti: &Rti) -> (&[u8], &[u8]) {
+/// The byte arrays the shader reads: coefficients, and colours (empty but for PTM LRGB).
+/// A web `rgb` model's planes are interleaved by channel (`3j + c`); they are uploaded
+/// channel by channel, each channel's terms together as PTM RGB's are ([`web_plane`]).
+fn byte_arrays(rti: &Rti) -> (Cow<'_, [u8]>, &[u8]) {
     match rti {
-        Rti::Ptm(p) => (&p.coeffs, &p.rgb),
-        Rti::Hsh(h) => (&h.data, &[]),
-        Rti::Web(_) => (&[], &[]),
+        Rti::Ptm(p) => (Cow::Borrowed(&p.coeffs), &p.rgb),
+        Rti::Hsh(h) => (Cow::Borrowed(&h.data), &[]),
+        Rti::Web(r) if r.model.colour == WebColour::Rgb => {
+            let (p, t) = (r.model.planes, web_terms(&r.model));
+            let order: Vec<usize> = (0..3).flat_map(|c| (0..t).map(move |i| 3 * i + c)).collect();
+            let mut out = Vec::with_capacity(r.data.len());
+            for px in r.data.chunks_exact(p.max(1)) {
+                out.extend(order.iter().map(|&j| px[j]));
+            }
+            (Cow::Owned(out), &[])
+        }
+        Rti::Web(r) => (Cow::Borrowed(&r.data), &[]),
+    }
+}
+
+/// The lengths of [`byte_arrays`] without making them.
+fn byte_lens(rti: &Rti) -> (usize, usize) {
+    match rti {
+        Rti::Ptm(p) => (p.coeffs.len(), p.rgb.len()),
+        Rti::Hsh(h) => (h.data.len(), 0),
+        Rti::Web(r) => (r.data.len(), 0),
     }
 }
 
@@ -327,8 +421,8 @@ impl Residency {
         let limit = limit / 4 * 4;
         let padded = |n: usize| (n.div_ceil(4) * 4) as u64;
         let sizes = |r: &Rti| {
-            let (c, o) = byte_arrays(r);
-            (padded(c.len()), padded(o.len()))
+            let (c, o) = byte_lens(r);
+            (padded(c), padded(o))
         };
         let (c0, o0) = sizes(rti);
         if c0.max(o0) <= limit {
@@ -345,21 +439,21 @@ impl Residency {
                 });
             }
         }
-        let (c, o) = byte_arrays(rti);
-        let what = if c.len() >= o.len() { "coefficients" } else { "colours" };
+        let (c, o) = byte_lens(rti);
+        let what = if c >= o { "coefficients" } else { "colours" };
         Err(GpuError::Binding {
             what: format!("the artwork's {what}"),
-            need_mib: (c.len().max(o.len()) as u64).div_ceil(1 << 20),
+            need_mib: (c.max(o) as u64).div_ceil(1 << 20),
             max_mib: limit / (1 << 20),
         })
     }
 
     /// Pixels of a window of `rti`'s layout that fit in the room left for one.
     pub fn window_pixels(&self, rti: &Rti) -> usize {
-        let (c, o) = byte_arrays(rti);
+        let (c, o) = byte_lens(rti);
         let n = (rti.width() * rti.height()).max(1);
-        let per_c = c.len() / n;
-        let per_o = o.len() / n;
+        let per_c = c / n;
+        let per_o = o / n;
         let by = |room: u64, per: usize| (room as usize).checked_div(per).unwrap_or(usize::MAX);
         by(self.window_bytes.0, per_c).min(by(self.window_bytes.1, per_o))
     }
@@ -517,7 +611,7 @@ impl PreviewRenderer {
             Ok::<_, GpuError>(b)
         };
         let (c, o) = byte_arrays(base);
-        let coeffs = buffer("artwork coeffs", c, residency.window_bytes.0)?;
+        let coeffs = buffer("artwork coeffs", &c, residency.window_bytes.0)?;
         let colours = buffer("artwork colours", o, residency.window_bytes.1)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("preview.wgsl"),
@@ -814,7 +908,7 @@ impl PreviewRenderer {
         if (base.width() as u32, base.height() as u32) != (self.art.width, self.art.height) {
             return;
         }
-        queue.write_buffer(&self.coeffs, 0, &words(c));
+        queue.write_buffer(&self.coeffs, 0, &words(&c));
         if !o.is_empty() {
             queue.write_buffer(&self.colours, 0, &words(o));
         }
@@ -852,7 +946,7 @@ impl PreviewRenderer {
         let cut = w.cut(level_rti);
         let (c, o) = byte_arrays(&cut);
         let (c_at, o_at) = self.residency.base_bytes;
-        queue.write_buffer(&self.coeffs, c_at, &words(c));
+        queue.write_buffer(&self.coeffs, c_at, &words(&c));
         if !o.is_empty() {
             queue.write_buffer(&self.colours, o_at, &words(o));
         }

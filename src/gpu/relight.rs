@@ -39,8 +39,9 @@ pub enum GpuError {
         /// The adapter's `max_storage_buffer_binding_size`, MiB.
         max_mib: u64,
     },
-    /// The artwork's layout has no GPU path (Relight's web format): it is relit on the CPU.
-    #[error("the GPU paths draw PTM and HSH layouts; {0} is relit on the CPU")]
+    /// The artwork's layout has no GPU path (a web model of more than 16 terms a
+    /// channel): it is relit on the CPU.
+    #[error("{0} has more terms a channel than the GPU paths hold (16); it is relit on the CPU")]
     Layout(String),
     /// Mapping the result buffer back to the CPU failed (device lost, map error).
     #[error("GPU read-back: {0}")]
