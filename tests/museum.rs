@@ -5,6 +5,20 @@ mod common;
 
 use common::vitrine_bin;
 
+/// `rti` tiled `n × n`: a larger capture of real coefficients.
+fn tiled(rti: &vitrine::rti::Rti, n: usize) -> vitrine::rti::Rti {
+    let (w, h) = (rti.width(), rti.height());
+    rti.with_pixels(n * w, n * h, |bytes, per| {
+        let mut out = Vec::with_capacity(n * n * w * h * per);
+        for y in 0..n * h {
+            for _ in 0..n {
+                out.extend_from_slice(&bytes[(y % h) * w * per..(y % h + 1) * w * per]);
+            }
+        }
+        out
+    })
+}
+
 /// A sparse PTM: the header of a `w × h` LRGB file and `missing` bytes short of its
 /// payload (no disk used for the zeros).
 fn sparse_ptm(
@@ -400,17 +414,7 @@ fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
     let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
     let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
     // The icon tiled 3 × 3: 1206 × 1185, past the base level's 2¹⁸ pixels.
-    let (w, h) = (icon.rti.width(), icon.rti.height());
-    let big = icon.rti.with_pixels(3 * w, 3 * h, |bytes, per| {
-        let mut out = Vec::with_capacity(9 * w * h * per);
-        for y in 0..3 * h {
-            for _ in 0..3 {
-                out.extend_from_slice(&bytes[(y % h) * w * per..(y % h + 1) * w * per]);
-            }
-        }
-        out
-    });
-    let art = vitrine::rti::RtiFile { rti: big, sidecar: icon.sidecar.clone() };
+    let art = vitrine::rti::RtiFile { rti: tiled(&icon.rti, 3), sidecar: icon.sidecar.clone() };
     let levels = Pyramid::build(&art.rti, |_, _| {});
     let sizes = pyramid::level_sizes(art.rti.width(), art.rti.height());
     let base = pyramid::base_level(&sizes, BASE_PIXELS);
@@ -453,5 +457,137 @@ fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
         assert_eq!(side.image_window, Some(Window::whole(levels.level(&art.rti, base), base)));
         let b = side.image.as_ref().unwrap();
         assert_eq!(b.len(), sizes[base].0 * sizes[base].1 * 4);
+    }
+}
+
+/// Linear RGB halved as the pyramid halves bytes: each pixel the mean of the 2 × 2 (or
+/// fewer, along an odd edge) above it.
+fn halve_linear(linear: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
+    let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
+    let mut out = vec![0f32; w2 * h2 * 3];
+    for y in 0..h2 {
+        for x in 0..w2 {
+            for c in 0..3 {
+                let (mut sum, mut n) = (0.0, 0.0);
+                for (xx, yy) in [(2 * x, 2 * y), (2 * x + 1, 2 * y), (2 * x, 2 * y + 1)]
+                    .into_iter()
+                    .chain([(2 * x + 1, 2 * y + 1)])
+                {
+                    if xx < w && yy < h {
+                        sum += linear[(yy * w + xx) * 3 + c];
+                        n += 1.0;
+                    }
+                }
+                out[(y * w2 + x) * 3 + c] = sum / n;
+            }
+        }
+    }
+    (out, w2, h2)
+}
+
+/// ΔE2000's 95th percentile between the same rectangle of two RGB8 sheets, and the share
+/// of the first's pixels neither black nor white.
+fn sheet_de95(
+    a: &vitrine::board::draw::Sheet,
+    b: &vitrine::board::draw::Sheet,
+    rect: [usize; 4],
+) -> (f32, f64) {
+    use palette::color_difference::Ciede2000;
+    use vitrine::relight::metrics::lab_of_display;
+    let [x0, y0, w, h] = rect;
+    let rgba = |s: &vitrine::board::draw::Sheet| -> Vec<u8> {
+        let mut out = Vec::with_capacity(w * h * 4);
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                let i = (y * s.width + x) * 3;
+                out.extend_from_slice(&s.rgb[i..i + 3]);
+                out.push(255);
+            }
+        }
+        out
+    };
+    let (pa, pb) = (rgba(a), rgba(b));
+    let lit = pa.chunks_exact(4).filter(|p| p[..3].iter().any(|v| *v > 10 && *v < 245)).count();
+    let mut de: Vec<f32> = lab_of_display(&pa)
+        .iter()
+        .zip(&lab_of_display(&pb))
+        .map(|(x, y)| x.difference(*y))
+        .collect();
+    de.sort_by(f32::total_cmp);
+    (de[de.len() * 95 / 100], lit as f64 / (w * h) as f64)
+}
+
+/// A board of a capture larger than its panels lights them at the pyramid level the sheet
+/// draws them at — at least as fine as the drawn image, not twice as fine — and that
+/// lighting, drawn, is invisible (ΔE95 < 1) against the capture lit at full resolution
+/// and averaged to the level, drawn alike.
+#[test]
+fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
+    use vitrine::board::{self, BoardOptions};
+    use vitrine::relight::{pipeline, Method};
+    let root = common::scenes_dir();
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
+    let art = vitrine::rti::RtiFile { rti: tiled(&icon.rti, 3), sidecar: icon.sidecar.clone() };
+    let presets: Vec<Option<String>> =
+        board::resolve_presets(&scene, &[], true).unwrap().into_iter().take(2).collect();
+    let opts = BoardOptions {
+        presets: presets.clone(),
+        page: (1600, 1131),
+        exposure: board::BoardExposure::PerPanel,
+        lighting: pipeline::Overrides {
+            method: Some(Method::PerLight),
+            count: Some(32),
+            auto_de95: Some(None),
+            map_height: Some(16),
+            ..Default::default()
+        },
+        date: "test".into(),
+        ..BoardOptions::default()
+    };
+    let b = board::build(&scene, &art, "tiled", &opts, &|_, _, _| {}).unwrap();
+    assert!(b.artwork_level >= 1, "a 1206 × 1185 capture in a panel of a 1600 px sheet");
+    let sheet = board::draw::render(&b).unwrap();
+    for (p, r) in b.panels.iter().zip(&sheet.panels) {
+        let [_, _, dw, dh] = r.image;
+        let (lw, lh) = (p.relit.width, p.relit.height);
+        eprintln!("level {}: lit {lw} × {lh}, drawn {dw} × {dh}", b.artwork_level);
+        assert!(lw >= dw && lh >= dh, "lit {lw} × {lh} is coarser than drawn {dw} × {dh}");
+        assert!(lw < 2 * dw, "lit {lw} × {lh}: the next level would do for {dw} × {dh}");
+    }
+    // The same panels lit at full resolution, then averaged to the level as the pyramid
+    // averages (so that both are drawn by the same resampling).
+    let settings =
+        pipeline::Settings::resolve(&scene, &art.rti, art.sidecar.encoding, &opts.lighting)
+            .unwrap();
+    let want = pipeline::Want {
+        image: true,
+        nodes: false,
+        centre_lights: None,
+        lux_grid: (1, 1),
+        reweight_lights: false,
+    };
+    let mut full = b.clone();
+    for (p, preset) in full.panels.iter_mut().zip(&presets) {
+        let lit =
+            pipeline::light_preset(&scene, preset.as_deref(), &art.rti, &settings, &want).unwrap();
+        let mut relit = lit.relit.unwrap();
+        assert_eq!((relit.width, relit.height), (1206, 1185));
+        for _ in 0..b.artwork_level {
+            (relit.linear, relit.width, relit.height) =
+                halve_linear(&relit.linear, relit.width, relit.height);
+        }
+        assert_eq!((relit.width, relit.height), (p.relit.width, p.relit.height));
+        p.relit = relit;
+    }
+    let averaged = board::draw::render(&full).unwrap();
+    for r in &sheet.panels {
+        let (de95, lit) = sheet_de95(&sheet, &averaged, r.image);
+        eprintln!(
+            "level {}: ΔE95 {de95:.3} against full resolution averaged, {lit:.2} lit",
+            b.artwork_level
+        );
+        assert!(lit > 0.5, "only {lit:.2} of the panel is neither black nor white");
+        assert!(de95 < 1.0, "ΔE95 {de95:.3}: visible");
     }
 }

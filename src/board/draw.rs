@@ -768,6 +768,45 @@ fn header(pen: &mut Pen, p: &Panel, x: i32, y: i32, w: i32) -> Result<(), String
     pen.text_fit(x, y, HEAD, &p.label(), INK, w - bw - 24)
 }
 
+/// The sheet's grid of panel cells.
+struct Cells {
+    cols: i32,
+    width: i32,
+    height: i32,
+    cell_w: i32,
+    cell_h: i32,
+}
+
+/// The cells of `n` panels in `columns` (asked, or [`columns_for`]'s) on a `page` whose
+/// title block is `title` pixels high: the page, widened or lengthened where the cells'
+/// least size asks it.
+fn cells(page: (usize, usize), n: usize, columns: Option<usize>, title: i32) -> Cells {
+    let cols = columns_for(n, columns) as i32;
+    let rows = (n.max(1) as i32 + cols - 1) / cols;
+    let width = (page.0 as i32).max(2 * MARGIN + cols * MIN_CELL.0 + (cols - 1) * GAP);
+    let avail = page.1 as i32 - 2 * MARGIN - title - (rows - 1) * GAP;
+    let cell_h = (avail / rows).max(MIN_CELL.1);
+    let height = (2 * MARGIN + title + rows * cell_h + (rows - 1) * GAP).max(page.1 as i32);
+    let cell_w = (width - 2 * MARGIN - (cols - 1) * GAP) / cols;
+    Cells { cols, width, height, cell_w, cell_h }
+}
+
+/// The most pixels (across, down) a panel's artwork of `aspect` (height over width) is
+/// drawn into on a board of `n` panels: [`layout_panel`]'s in [`render`]'s cell with no
+/// title block (the cells are no taller with one) — what the board's lighting need not
+/// exceed.
+pub(super) fn artwork_room(
+    page: (usize, usize),
+    n: usize,
+    columns: Option<usize>,
+    aspect: f64,
+) -> (usize, usize) {
+    let c = cells(page, n, columns, 0);
+    let cell = R { x: 0, y: 0, w: c.cell_w, h: c.cell_h };
+    let a = layout_panel(cell, aspect).artwork;
+    (a.w.max(1) as usize, a.h.max(1) as usize)
+}
+
 /// Lay out and draw the board.
 pub fn render(b: &Board) -> Result<Sheet, String> {
     let font = Type::new()?;
@@ -775,14 +814,8 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
     if n == 0 {
         return Err("no panels".into());
     }
-    let cols = columns_for(n, b.columns) as i32;
-    let rows = (n as i32 + cols - 1) / cols;
-    let width = (b.page.0 as i32).max(2 * MARGIN + cols * MIN_CELL.0 + (cols - 1) * GAP);
     let title = title_height(b);
-    let avail = b.page.1 as i32 - 2 * MARGIN - title - (rows - 1) * GAP;
-    let cell_h = (avail / rows).max(MIN_CELL.1);
-    let height = (2 * MARGIN + title + rows * cell_h + (rows - 1) * GAP).max(b.page.1 as i32);
-    let cell_w = (width - 2 * MARGIN - (cols - 1) * GAP) / cols;
+    let Cells { cols, width, height, cell_w, cell_h } = cells(b.page, n, b.columns, title);
     let (wu, hu) = (width as usize, height as usize);
     let mut rgb = vec![255u8; wu * hu * 3];
     let layouts: Vec<PanelLayout> = b
@@ -801,8 +834,9 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         })
         .collect();
     for (p, l) in b.panels.iter().zip(&layouts) {
-        let img = p.image_rgb(b.capture_lux);
-        blit(&mut rgb, wu, hu, l.artwork, (p.relit.width, p.relit.height, &img));
+        let (aw, ah) = (l.artwork.w.max(0) as usize, l.artwork.h.max(0) as usize);
+        let img = p.image_rgb_sized(b.capture_lux, aw, ah);
+        blit(&mut rgb, wu, hu, l.artwork, (aw, ah, &img));
         let (mw, mh, map) = &p.map_plot;
         blit(&mut rgb, wu, hu, l.env, (*mw, *mh, map));
     }

@@ -30,7 +30,7 @@ use crate::fsutil::FileError;
 use crate::relight::pipeline::{self, PipelineError};
 use crate::relight::{self, frame::ArtworkFrame, Exposure, Method, RelightError};
 use crate::report::metrics::Errors;
-use crate::rti::{Encoding, Rti, RtiFile};
+use crate::rti::{pyramid, Encoding, Rti, RtiFile};
 use crate::sampling::DirLight;
 use crate::scene::lux::{AnnualExposure, ArtworkPoint, LuxReport, Verdict};
 use crate::scene::model::{Light, SceneError};
@@ -282,7 +282,7 @@ pub struct Panel {
     pub grid: usize,
     /// The centre's illuminance by its environment map (bounce included), lux.
     pub centre_map_lux: f64,
-    /// The relit artwork (linear, before exposure).
+    /// The relit artwork (linear, before exposure), at the board's `artwork_level`.
     pub relit: relight::Relit,
     /// The centre map tone-mapped, turned about the vertical so that the artwork's normal
     /// is in the middle, and cut to the hemisphere in front of it (RGB8, square).
@@ -305,9 +305,37 @@ impl Panel {
         self.preset.clone().unwrap_or_else(|| "as saved".into())
     }
 
-    /// The relit artwork as RGB8 at the artwork's resolution, at the panel's exposure.
+    /// The relit artwork as RGB8 at the level it was lit at, at the panel's exposure.
     pub fn image_rgb(&self, capture_lux: f64) -> Vec<u8> {
         let rgba = self.relit.display(Exposure::Lux(self.exposure_lux), capture_lux);
+        rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+    }
+
+    /// The relit artwork drawn `width × height`: resampled in linear light, before the
+    /// display curve (light averages as light, not as encoded bytes: a gilded edge keeps
+    /// its brightness drawn small), by a tent filter the footprint's width (Catmull–Rom
+    /// where the panel is larger than the image), then as RGB8 at the panel's exposure.
+    pub fn image_rgb_sized(&self, capture_lux: f64, width: usize, height: usize) -> Vec<u8> {
+        use image::imageops::{resize, FilterType};
+        let r = &self.relit;
+        // `resize` clamps float pixels to 0..1: the image goes through scaled by its peak.
+        let peak = r.linear.iter().fold(0f32, |m, v| m.max(*v));
+        let same = (width, height) == (r.width, r.height);
+        if same || width == 0 || height == 0 || !peak.is_normal() {
+            return self.image_rgb(capture_lux);
+        }
+        let img = image::ImageBuffer::<image::Rgb<f32>, Vec<f32>>::from_raw(
+            r.width as u32,
+            r.height as u32,
+            r.linear.iter().map(|v| v / peak).collect(),
+        );
+        let Some(img) = img else { return self.image_rgb(capture_lux) };
+        let filter = if width > r.width { FilterType::CatmullRom } else { FilterType::Triangle };
+        let scaled = resize(&img, width as u32, height as u32, filter);
+        // Catmull–Rom rings below zero at edges; light does not.
+        let linear: Vec<f32> = scaled.into_raw().into_iter().map(|v| (v * peak).max(0.0)).collect();
+        let f = r.exposure_factor(Exposure::Lux(self.exposure_lux), capture_lux);
+        let rgba = relight::display::display_from_linear(&linear, f);
         rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
     }
 }
@@ -325,6 +353,9 @@ pub struct Board {
     pub artwork_desc: String,
     /// The artwork's width and height in the scene, metres.
     pub artwork_size_m: (f64, f64),
+    /// The level of the artwork's pyramid the panels were lit at (0: its own resolution;
+    /// each level halves it), the coarsest still as fine as the panels draw it.
+    pub artwork_level: usize,
     /// Printed in the title block (see [`date_now`]).
     pub date: String,
     /// The relighting method every panel used.
@@ -450,6 +481,12 @@ pub fn build(
         lux_grid: LUX_GRID,
         reweight_lights: false,
     };
+    // Panels are lit at the level of the artwork's pyramid their drawing needs, not at a
+    // large capture's full resolution (the blit only averages down from it).
+    let aspect = rti.height() as f64 / rti.width().max(1) as f64;
+    let room = draw::artwork_room(opts.page, opts.presets.len(), opts.columns, aspect);
+    let artwork_level = pyramid::level_to_draw(rti.width(), rti.height(), room);
+    let drawn = pyramid::level_alone(rti, artwork_level);
     let total = opts.presets.len() * 3 + 1;
     let mut done = 0;
     let mut step = |what: &str| {
@@ -460,7 +497,7 @@ pub fn build(
     for preset in &opts.presets {
         let label = preset.clone().unwrap_or_else(|| "as saved".into());
         step(&format!("{label}: lighting"));
-        let lit = pipeline::light_preset(scene, preset.as_deref(), rti, &settings, &want)?;
+        let lit = pipeline::light_preset(scene, preset.as_deref(), &drawn, &settings, &want)?;
         step(&format!("{label}: lit on a {0}×{0} grid", lit.k));
         let Some(map) = lit.centre_map() else {
             return Err(RelightError::Unsupported("a scene's environment is a map".into()).into());
@@ -518,6 +555,7 @@ pub fn build(
         artwork_name: artwork_name.to_string(),
         artwork_desc: describe(rti, settings.encoding),
         artwork_size_m: (scene.artwork.width_m, scene.artwork.height_m),
+        artwork_level,
         date: opts.date.clone(),
         method: settings.method,
         count: settings.count,
@@ -637,6 +675,11 @@ pub struct Sidecar {
     pub exposure_lux: Option<f64>,
     /// The sheet's size in pixels, width then height (A3 at 300 dpi: 4961 × 3508).
     pub page_px: (usize, usize),
+    /// The pyramid level the panels were lit at (0: the artwork's own resolution).
+    pub artwork_level: usize,
+    /// The size the panels were lit at, pixels (the artwork's, halved `artwork_level`
+    /// times).
+    pub artwork_relit_px: (usize, usize),
     /// Print resolution the page is laid out for, pixels per inch ([`DPI`]).
     pub dpi: f64,
     /// Seconds lighting the panels took.
@@ -708,6 +751,11 @@ impl Sidecar {
                 BoardExposure::PerPanel => None,
             },
             page_px: (sheet.width, sheet.height),
+            artwork_level: board.artwork_level,
+            artwork_relit_px: board
+                .panels
+                .first()
+                .map_or((0, 0), |p| (p.relit.width, p.relit.height)),
             dpi: DPI,
             build_s: board.build_s,
             panels,

@@ -109,6 +109,29 @@ pub fn level_for(texels_per_pixel: f64, levels: usize) -> usize {
     (texels_per_pixel.log2().floor() as usize).min(levels.saturating_sub(1))
 }
 
+/// The level of a `width × height` artwork that draws it into at most `room` pixels
+/// (across, down) at its aspect: the coarsest whose texels are no larger than the drawn
+/// pixels ([`level_for`]), so that resampling to the drawing only ever averages.
+pub fn level_to_draw(width: usize, height: usize, room: (usize, usize)) -> usize {
+    if width == 0 || height == 0 {
+        return 0;
+    }
+    let across = (room.0 as f64).min(room.1 as f64 * width as f64 / height as f64).max(1.0);
+    level_for(width as f64 / across, level_sizes(width, height).len())
+}
+
+/// Level `l` of `rti` alone (clamped to the coarsest): halved level by level as
+/// [`Pyramid::build`] does, each finer level dropped once the next is made, so that at most
+/// a quarter of the artwork's bytes are made besides it.
+pub fn level_alone(rti: &Rti, l: usize) -> std::borrow::Cow<'_, Rti> {
+    let l = l.min(level_sizes(rti.width(), rti.height()).len() - 1);
+    let mut out = std::borrow::Cow::Borrowed(rti);
+    for _ in 0..l {
+        out = std::borrow::Cow::Owned(halve(&out));
+    }
+    out
+}
+
 /// `rti` at half the resolution (rounded up): each pixel's bytes the rounded mean of the
 /// 2 × 2 pixels above it (of the 2 or 1 there are along an odd edge); for LRGB PTMs, whose
 /// value is a colour times a luminance polynomial, the colour and polynomial nearest the
