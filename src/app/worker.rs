@@ -480,11 +480,11 @@ pub fn light_levels(
     for (side, preset) in job.sides.iter().enumerate() {
         let export = job.export.as_deref().filter(|_| side == 0);
         // CPU images are relit here from the nodes' sums or lights, of the levels the view
-        // needs; the pipeline makes the full-resolution image for an export alone.
+        // needs; an export from the same, at full resolution, in bands of rows.
         let cpu = !gpu_lights && (per_light || job.cpu_image || !gpu_ok);
         let want = pipeline::Want {
-            image: export.is_some(),
-            nodes: cpu || (gpu_ok && (gpu_lights || !per_light)),
+            image: false,
+            nodes: cpu || export.is_some() || (gpu_ok && (gpu_lights || !per_light)),
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
             reweight_lights: reweight,
@@ -504,44 +504,35 @@ pub fn light_levels(
                 opts: settings.relight_options(),
             });
         }
-        let relit = lit.relit.take();
-        let images = if cpu {
+        let images = if cpu || export.is_some() {
             let t = Instant::now();
             let prepared = lit.take_prepared(method);
+            // Side A at the artwork's resolution, from these same maps, in bands of rows
+            // (`Prepared::write_png`, as `vitrine relight` writes it).
+            if let Some(path) = export {
+                prepared
+                    .write_png(path, rti, &settings.relight_options(), settings.exposure)
+                    .map_err(|e| e.to_string())?;
+                let (w, h) = (rti.width(), rti.height());
+                message = Some(format!("exported {} ({w}×{h})", path.display()));
+            }
             // A frame re-weighted during a gesture is followed at rest by one sampled
             // afresh: it draws the view's window a level coarser (a quarter of the pixels).
             let draft = usize::from(lit.lights_reweighted);
-            let im = view_images(rti, levels, job.view.as_ref(), draft, &prepared, &settings);
+            let im = cpu
+                .then(|| view_images(rti, levels, job.view.as_ref(), draft, &prepared, &settings));
             match prepared {
                 Prepared::PerLight(nl) => lit.node_lights = nl.nodes,
                 Prepared::Sums(g, _) => lit.nodes = g.nodes,
             }
             timings.lighting.relight_ms += t.elapsed().as_secs_f64() * 1e3;
-            Some(im)
+            im
         } else {
             None
         };
         if gpu_lights {
             centre_ratios.push(lit.centre_ratio);
             node_lights.extend(std::mem::take(&mut lit.node_lights));
-        }
-        if let Some(relit) = &relit {
-            {
-                let rgba = relit.display(settings.exposure, settings.capture_lux);
-                // The export is side A at the artwork's resolution, from these same maps.
-                if let Some(path) = export {
-                    let rgb: Vec<u8> =
-                        rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-                    crate::imageio::write_png(path, relit.width, relit.height, &rgb)
-                        .map_err(|e| e.to_string())?;
-                    message = Some(format!(
-                        "exported {} ({}×{})",
-                        path.display(),
-                        relit.width,
-                        relit.height
-                    ));
-                }
-            }
         }
         let (image, image_window, detail) = match images {
             Some(ViewImages { base, base_window, detail }) => {

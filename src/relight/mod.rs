@@ -491,6 +491,43 @@ impl Prepared {
     }
 }
 
+/// Pixels per band of [`Prepared::write_png`]: 349 rows of a 12 000-pixel-wide capture,
+/// 50 MB of linear light.
+pub const BAND_PIXELS: usize = 1 << 22;
+
+impl Prepared {
+    /// `rti` relit from these sums or lights (any K × K grid: each band is placed on the
+    /// artwork, [`Prepared::relit_at`]), displayed at `exposure` and encoded into the PNG
+    /// at `output` a band of [`BAND_PIXELS`] at a time, so that the peak memory is the
+    /// artwork's coefficients and one band, whatever the artwork's size (atomic, as
+    /// [`crate::imageio::write_png`]). The `Relit` returned has the figures and no pixels.
+    pub fn write_png(
+        &self,
+        output: &std::path::Path,
+        rti: &Rti,
+        opts: &Options,
+        exposure: Exposure,
+    ) -> Result<Relit, crate::imageio::ImageWriteError> {
+        let (w, h) = (rti.width(), rti.height());
+        let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+        let whole = Window::whole(rti, 0);
+        let mut summary = None;
+        crate::imageio::write_png_bands(output, w, h, |y0| {
+            let band_rti = rti.rows(y0, y0 + rows);
+            let at = Window { y0, height: band_rti.height(), ..whole };
+            let band = self.relit_at(&band_rti, &at, opts);
+            let rgba = band.display(exposure, opts.capture_lux);
+            let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+            summary.get_or_insert(Relit { linear: Vec::new(), height: h, ..band });
+            Ok(rgb)
+        })?;
+        Ok(match summary {
+            Some(r) => r,
+            None => self.relit(&rti.rows(0, 0), opts),
+        })
+    }
+}
+
 /// Each grid node's lights for the per-light methods, as they are evaluated per pixel.
 #[derive(Debug, Clone, Default)]
 pub struct NodeLights {

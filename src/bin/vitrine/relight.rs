@@ -261,7 +261,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                     let prepared = lit.take_prepared(settings.method);
                     let opts = settings.relight_options();
                     written = true;
-                    (png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, lit.k)
+                    (prepared.write_png(&a.output, &file.rti, &opts, exposure)?, lit.k)
                 } else {
                     (lit.relit.context("the pipeline returned no image")?, lit.k)
                 }
@@ -330,10 +330,6 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     Ok(())
 }
 
-/// Pixels per band of [`environment_png`]: 349 rows of a 12 000-pixel-wide capture, 50 MB
-/// of linear light.
-const BAND_PIXELS: usize = 1 << 22;
-
 /// [`environment`] to a PNG without `--gpu`: the lights or sums made once, then the
 /// artwork relit, displayed and encoded a band of rows at a time, so that the peak memory
 /// is the artwork's coefficients and one band. The `Relit` returned has the figures and
@@ -341,36 +337,7 @@ const BAND_PIXELS: usize = 1 << 22;
 fn environment_png(a: &RelightArgs, file: &RtiFile, exposure: Exposure) -> Result<(Relit, f64)> {
     let (env, frame, opts) = environment_of(a, file)?;
     let prepared = relight::prepare(&file.rti, &[env], &frame, &opts)?;
-    Ok((png_bands(&a.output, &file.rti, &prepared, &opts, exposure)?, opts.capture_lux))
-}
-
-/// `rti` relit from `prepared` (any K × K grid: each band is placed on the artwork,
-/// [`relight::Prepared::relit_at`]), displayed and encoded into the PNG at `output` a band
-/// of [`BAND_PIXELS`] at a time. The `Relit` returned has the figures and no pixels.
-fn png_bands(
-    output: &std::path::Path,
-    rti: &vitrine::rti::Rti,
-    prepared: &relight::Prepared,
-    opts: &relight::Options,
-    exposure: Exposure,
-) -> Result<Relit> {
-    let (w, h) = (rti.width(), rti.height());
-    let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
-    let whole = vitrine::rti::pyramid::Window::whole(rti, 0);
-    let mut summary = None;
-    imageio::write_png_bands(output, w, h, |y0| {
-        let band_rti = rti.rows(y0, y0 + rows);
-        let at = vitrine::rti::pyramid::Window { y0, height: band_rti.height(), ..whole };
-        let band = prepared.relit_at(&band_rti, &at, opts);
-        let rgba = band.display(exposure, opts.capture_lux);
-        let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-        summary.get_or_insert(Relit { linear: Vec::new(), height: h, ..band });
-        Ok(rgb)
-    })?;
-    Ok(match summary {
-        Some(r) => r,
-        None => prepared.relit(&rti.rows(0, 0), opts),
-    })
+    Ok((prepared.write_png(&a.output, &file.rti, &opts, exposure)?, opts.capture_lux))
 }
 
 /// A map or a light list: one environment at the artwork, options from the flags; with
@@ -432,7 +399,7 @@ fn point_light(a: &RelightArgs, file: &RtiFile, light: Vec3, out: Out) -> Result
     match out {
         Out::Png => {
             // Band by band, as `environment_png`: each pixel depends on its own bytes.
-            let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+            let rows = (relight::BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
             imageio::write_png_bands(&a.output, w, h, |y0| {
                 let band = file.rti.rows(y0, y0 + rows);
                 Ok(PointLight::new(&band, light, a.decode).image_display(encoding))
