@@ -123,6 +123,79 @@ pub fn write_exr(
     Ok(())
 }
 
+/// Write a 32-bit float OpenEXR of `height` rows of linear RGB handed over in bands:
+/// `band(y0)` gives the rows from `y0` (at least one; the last band what is left), asked
+/// for as the encoder reaches them, so that the image is never held whole — one band and
+/// one block of the file at a time; atomic as [`write_exr`].
+pub fn write_exr_bands(
+    path: &Path,
+    width: usize,
+    height: usize,
+    band: impl FnMut(usize) -> Result<Vec<f32>, String> + Send,
+) -> Result<(), ImageWriteError> {
+    use exr::prelude::*;
+    use std::sync::{Mutex, PoisonError};
+    /// The band held: its first row, its rows, and the first error met.
+    struct Held<F> {
+        band: F,
+        y0: usize,
+        rows: usize,
+        rgb: Vec<f32>,
+        failed: Option<String>,
+    }
+    let row = (3 * width).max(1);
+    let held = Mutex::new(Held { band, y0: 0, rows: 0, rgb: Vec::new(), failed: None });
+    // The encoder asks pixel by pixel, rows in increasing order (scan-line blocks, one
+    // thread): a band is made when the first of its pixels is asked for.
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let mut g = held.lock().unwrap_or_else(PoisonError::into_inner);
+        let h = &mut *g;
+        if h.failed.is_some() {
+            return (0f32, 0f32, 0f32);
+        }
+        if y < h.y0 || y >= h.y0 + h.rows {
+            match (h.band)(y) {
+                Ok(rgb) if !rgb.is_empty() && rgb.len() % row == 0 => {
+                    (h.y0, h.rows, h.rgb) = (y, rgb.len() / row, rgb);
+                }
+                Ok(rgb) => {
+                    h.failed = Some(format!("a band from row {y} of {} values", rgb.len()));
+                    return (0.0, 0.0, 0.0);
+                }
+                Err(e) => {
+                    h.failed = Some(e);
+                    return (0.0, 0.0, 0.0);
+                }
+            }
+        }
+        let i = ((y - h.y0) * width + x) * 3;
+        (h.rgb[i], h.rgb[i + 1], h.rgb[i + 2])
+    });
+    let image = Image::from_channels((width, height), channels);
+    let mut encode = None;
+    let written = fsutil::write_atomic_with(path, |f| {
+        let r = image.write().non_parallel().to_buffered(std::io::BufWriter::new(f));
+        let failed = held.lock().unwrap_or_else(PoisonError::into_inner).failed.take();
+        match (r, failed) {
+            (_, Some(e)) => {
+                encode = Some(e.clone());
+                Err(std::io::Error::other(e))
+            }
+            (Err(exr::error::Error::Io(e)), None) => Err(e),
+            (Err(e), None) => {
+                encode = Some(e.to_string());
+                Err(std::io::Error::other(e.to_string()))
+            }
+            (Ok(()), None) => Ok(()),
+        }
+    });
+    match (written, encode) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(e)) => Err(encode_err(path, e)),
+        (Err(e), None) => Err(e.into()),
+    }
+}
+
 /// Read an RGB float OpenEXR (for tests and tools): (width, height, rows top-down RGB).
 pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>), String> {
     use exr::prelude::*;
@@ -145,4 +218,44 @@ pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>), String> {
     .map_err(|e| format!("{}: {e}", path.display()))?;
     let (w, h, px) = image.layer_data.channel_data.pixels;
     Ok((w, h, px))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+    use super::*;
+
+    /// An EXR written in bands of 7 rows reads back as the whole image, each band made
+    /// once, in order; a band that fails fails the write with its message and leaves no
+    /// file.
+    #[test]
+    fn an_exr_in_bands_is_the_whole_image() {
+        let (w, h) = (13, 50);
+        let whole: Vec<f32> = (0..w * h * 3).map(|i| (i as f32 * 0.37).sin().abs() * 4.0).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bands.exr");
+        let mut asked = Vec::new();
+        write_exr_bands(&path, w, h, |y0| {
+            asked.push(y0);
+            let y1 = (y0 + 7).min(h);
+            Ok(whole[y0 * w * 3..y1 * w * 3].to_vec())
+        })
+        .unwrap();
+        assert_eq!(asked, (0..h).step_by(7).collect::<Vec<_>>(), "each band once, in order");
+        assert_eq!(read_exr(&path).unwrap(), (w, h, whole.clone()));
+        let bad = dir.path().join("bad.exr");
+        let e = write_exr_bands(&bad, w, h, |y0| {
+            if y0 >= 14 {
+                return Err("the lights ran out".into());
+            }
+            Ok(whole[y0 * w * 3..(y0 + 7) * w * 3].to_vec())
+        })
+        .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("bad.exr") && msg.contains("the lights ran out"), "{msg}");
+        assert!(!bad.exists(), "nothing written");
+        let e = write_exr_bands(&bad, w, h, |_| Ok(vec![0.0; 5])).unwrap_err();
+        assert!(e.to_string().contains("5 values"), "{e}");
+        assert!(!bad.exists());
+    }
 }

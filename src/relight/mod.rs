@@ -526,6 +526,29 @@ impl Prepared {
             None => self.relit(&rti.rows(0, 0), opts),
         })
     }
+
+    /// [`Prepared::write_png`] to a 32-bit float OpenEXR of linear light (no exposure),
+    /// a band of [`BAND_PIXELS`] at a time ([`crate::imageio::write_exr_bands`]).
+    pub fn write_exr(
+        &self,
+        output: &std::path::Path,
+        rti: &Rti,
+        opts: &Options,
+    ) -> Result<Relit, crate::imageio::ImageWriteError> {
+        let (w, h) = (rti.width(), rti.height());
+        let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
+        let whole = Window::whole(rti, 0);
+        let mut summary = None;
+        crate::imageio::write_exr_bands(output, w, h, |y0| {
+            let band_rti = rti.rows(y0, y0 + rows);
+            let at = Window { y0, height: band_rti.height(), ..whole };
+            let mut band = self.relit_at(&band_rti, &at, opts);
+            let linear = std::mem::take(&mut band.linear);
+            summary.get_or_insert(Relit { height: h, ..band });
+            Ok(linear)
+        })?;
+        Ok(summary.unwrap_or_else(|| self.relit(&rti.rows(0, 0), opts)))
+    }
 }
 
 /// Each grid node's lights for the per-light methods, as they are evaluated per pixel.

@@ -247,9 +247,8 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                 adapter = Some(name);
                 (relit, k)
             } else {
-                // To a PNG: the nodes' sums or lights, then the image written band by band.
-                let png = out == Out::Png;
-                let want = Want { image: !png, nodes: png, ..Want::default() };
+                // The nodes' sums or lights, then the image written band by band.
+                let want = Want { image: false, nodes: true, ..Want::default() };
                 let mut lit = pipeline::light_preset(
                     &scene,
                     a.preset.as_deref(),
@@ -257,20 +256,16 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                     &settings,
                     &want,
                 )?;
-                if png {
-                    let prepared = lit.take_prepared(settings.method);
-                    let opts = settings.relight_options();
-                    written = true;
-                    (prepared.write_png(&a.output, &file.rti, &opts, exposure)?, lit.k)
-                } else {
-                    (lit.relit.context("the pipeline returned no image")?, lit.k)
-                }
+                let prepared = lit.take_prepared(settings.method);
+                let opts = settings.relight_options();
+                written = true;
+                (write_bands(a, out, &file.rti, &prepared, &opts, exposure)?, lit.k)
             };
             (relit, k, settings.capture_lux, settings.capture_lux_known)
         }
-        None if out == Out::Png && !a.gpu => {
+        None if !a.gpu => {
             // Written band by band: the image is never held whole.
-            let (relit, e_c) = environment_png(a, &file, exposure)?;
+            let (relit, e_c) = environment_bands(a, &file, out, exposure)?;
             written = true;
             (relit, 1, e_c, a.capture_lux.is_some())
         }
@@ -330,14 +325,35 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     Ok(())
 }
 
-/// [`environment`] to a PNG without `--gpu`: the lights or sums made once, then the
-/// artwork relit, displayed and encoded a band of rows at a time, so that the peak memory
-/// is the artwork's coefficients and one band. The `Relit` returned has the figures and
-/// no pixels.
-fn environment_png(a: &RelightArgs, file: &RtiFile, exposure: Exposure) -> Result<(Relit, f64)> {
+/// [`environment`] without `--gpu`: the lights or sums made once, then the artwork relit
+/// and encoded a band of rows at a time ([`write_bands`]), so that the peak memory is the
+/// artwork's coefficients and one band. The `Relit` returned has the figures and no
+/// pixels.
+fn environment_bands(
+    a: &RelightArgs,
+    file: &RtiFile,
+    out: Out,
+    exposure: Exposure,
+) -> Result<(Relit, f64)> {
     let (env, frame, opts) = environment_of(a, file)?;
     let prepared = relight::prepare(&file.rti, &[env], &frame, &opts)?;
-    Ok((prepared.write_png(&a.output, &file.rti, &opts, exposure)?, opts.capture_lux))
+    Ok((write_bands(a, out, &file.rti, &prepared, &opts, exposure)?, opts.capture_lux))
+}
+
+/// `rti` relit from `prepared` into `a.output` band by band: a display PNG, or linear
+/// EXR.
+fn write_bands(
+    a: &RelightArgs,
+    out: Out,
+    rti: &vitrine::rti::Rti,
+    prepared: &relight::Prepared,
+    opts: &relight::Options,
+    exposure: Exposure,
+) -> Result<Relit> {
+    Ok(match out {
+        Out::Png => prepared.write_png(&a.output, rti, opts, exposure)?,
+        Out::Exr => prepared.write_exr(&a.output, rti, opts)?,
+    })
 }
 
 /// A map or a light list: one environment at the artwork, options from the flags; with
@@ -396,19 +412,17 @@ fn environment_of(
 fn point_light(a: &RelightArgs, file: &RtiFile, light: Vec3, out: Out) -> Result<()> {
     let encoding = a.lighting.encoding.unwrap_or(file.sidecar.encoding);
     let (w, h) = (file.rti.width(), file.rti.height());
+    // Band by band, as `environment_bands`: each pixel depends on its own bytes.
+    let rows = (relight::BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
     match out {
-        Out::Png => {
-            // Band by band, as `environment_png`: each pixel depends on its own bytes.
-            let rows = (relight::BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
-            imageio::write_png_bands(&a.output, w, h, |y0| {
-                let band = file.rti.rows(y0, y0 + rows);
-                Ok(PointLight::new(&band, light, a.decode).image_display(encoding))
-            })?;
-        }
-        Out::Exr => {
-            let pl = PointLight::new(&file.rti, light, Decode::Exact);
-            imageio::write_exr(&a.output, w, h, &pl.image_linear(encoding))?;
-        }
+        Out::Png => imageio::write_png_bands(&a.output, w, h, |y0| {
+            let band = file.rti.rows(y0, y0 + rows);
+            Ok(PointLight::new(&band, light, a.decode).image_display(encoding))
+        })?,
+        Out::Exr => imageio::write_exr_bands(&a.output, w, h, |y0| {
+            let band = file.rti.rows(y0, y0 + rows);
+            Ok(PointLight::new(&band, light, Decode::Exact).image_linear(encoding))
+        })?,
     }
     eprintln!(
         "wrote {} ({w}x{h}, lit from the direction ({:.3}, {:.3}, {:.3}) in the artwork's frame)",
