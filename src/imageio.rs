@@ -123,60 +123,72 @@ pub fn write_exr(
     Ok(())
 }
 
-/// Write a 32-bit float OpenEXR of `height` rows of linear RGB handed over in bands:
-/// `band(y0)` gives the rows from `y0` (at least one; the last band what is left), asked
-/// for as the encoder reaches them, so that the image is never held whole — one band and
-/// one block of the file at a time; atomic as [`write_exr`].
+/// Write a 32-bit float OpenEXR of `height` rows of linear RGB handed over in bands of
+/// `rows`: `band(y0)` gives the `min(rows, height − y0)` rows from `y0`, asked for once
+/// each, in order, as the encoder reaches them, so that the image is never held whole —
+/// two bands and one block of the file at a time; atomic as [`write_exr`].
 pub fn write_exr_bands(
     path: &Path,
     width: usize,
     height: usize,
+    rows: usize,
     band: impl FnMut(usize) -> Result<Vec<f32>, String> + Send,
 ) -> Result<(), ImageWriteError> {
     use exr::prelude::*;
+    use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
     use std::sync::{Mutex, PoisonError};
-    /// The band held: its first row, its rows, and the first error met.
-    struct Held<F> {
-        band: F,
-        y0: usize,
-        rows: usize,
-        rgb: Vec<f32>,
-        failed: Option<String>,
-    }
-    let row = (3 * width).max(1);
-    let held = Mutex::new(Held { band, y0: 0, rows: 0, rgb: Vec::new(), failed: None });
-    // The encoder asks pixel by pixel, rows in increasing order (scan-line blocks, one
-    // thread): a band is made when the first of its pixels is asked for.
+    let rows = rows.clamp(1, height.max(1));
+    let row = 3 * width;
+    // The encoder asks pixel by pixel through a shared `Fn`, one thread, rows in
+    // increasing order but for blocks of several lines channel by channel, so that a block
+    // across two bands asks them in turn: two bands are held, band b in slot b % 2, each
+    // read without a lock (f32 bits in atomics); the lock is taken only to make a band.
+    let slots: [(Vec<AtomicU32>, AtomicUsize); 2] = std::array::from_fn(|_| {
+        ((0..rows * row).map(|_| AtomicU32::new(0)).collect(), AtomicUsize::new(usize::MAX))
+    });
+    let failed = AtomicBool::new(false);
+    let maker = Mutex::new((band, None::<String>));
     let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-        let mut g = held.lock().unwrap_or_else(PoisonError::into_inner);
-        let h = &mut *g;
-        if h.failed.is_some() {
-            return (0f32, 0f32, 0f32);
-        }
-        if y < h.y0 || y >= h.y0 + h.rows {
-            match (h.band)(y) {
-                Ok(rgb) if !rgb.is_empty() && rgb.len() % row == 0 => {
-                    (h.y0, h.rows, h.rgb) = (y, rgb.len() / row, rgb);
+        // One 32-bit division a pixel (rows and heights fit: EXR sizes are i32).
+        let b = (y as u32 / rows as u32) as usize;
+        let y0 = b * rows;
+        let (held, loaded) = &slots[b & 1];
+        if loaded.load(Ordering::Acquire) != y0 && !failed.load(Ordering::Relaxed) {
+            let mut g = maker.lock().unwrap_or_else(PoisonError::into_inner);
+            let (make, error) = &mut *g;
+            if loaded.load(Ordering::Acquire) != y0 && error.is_none() {
+                let want = rows.min(height - y0) * row;
+                match make(y0) {
+                    Ok(rgb) if rgb.len() == want => {
+                        for (a, v) in held.iter().zip(rgb) {
+                            a.store(v.to_bits(), Ordering::Relaxed);
+                        }
+                        loaded.store(y0, Ordering::Release);
+                    }
+                    Ok(rgb) => {
+                        *error = Some(format!(
+                            "a band from row {y0} of {} values, not {want}",
+                            rgb.len()
+                        ));
+                    }
+                    Err(e) => *error = Some(e),
                 }
-                Ok(rgb) => {
-                    h.failed = Some(format!("a band from row {y} of {} values", rgb.len()));
-                    return (0.0, 0.0, 0.0);
-                }
-                Err(e) => {
-                    h.failed = Some(e);
-                    return (0.0, 0.0, 0.0);
-                }
+                failed.store(error.is_some(), Ordering::Relaxed);
             }
         }
-        let i = ((y - h.y0) * width + x) * 3;
-        (h.rgb[i], h.rgb[i + 1], h.rgb[i + 2])
+        if failed.load(Ordering::Relaxed) {
+            return (0f32, 0f32, 0f32);
+        }
+        let i = ((y - y0) * width + x) * 3;
+        let at = |k: usize| f32::from_bits(held[k].load(Ordering::Relaxed));
+        (at(i), at(i + 1), at(i + 2))
     });
     let image = Image::from_channels((width, height), channels);
     let mut encode = None;
     let written = fsutil::write_atomic_with(path, |f| {
         let r = image.write().non_parallel().to_buffered(std::io::BufWriter::new(f));
-        let failed = held.lock().unwrap_or_else(PoisonError::into_inner).failed.take();
-        match (r, failed) {
+        let band_error = maker.lock().unwrap_or_else(PoisonError::into_inner).1.take();
+        match (r, band_error) {
             (_, Some(e)) => {
                 encode = Some(e.clone());
                 Err(std::io::Error::other(e))
@@ -226,36 +238,37 @@ mod tests {
     use super::*;
 
     /// An EXR written in bands of 7 rows reads back as the whole image, each band made
-    /// once, in order; a band that fails fails the write with its message and leaves no
+    /// once, in order (blocks across two bands among them); a band that fails fails the write with its message and leaves no
     /// file.
     #[test]
     fn an_exr_in_bands_is_the_whole_image() {
-        let (w, h) = (13, 50);
+        // Bands of 104 rows: the encoder's blocks of several lines cross band edges.
+        let (w, h, rows) = (400, 300, 104);
         let whole: Vec<f32> = (0..w * h * 3).map(|i| (i as f32 * 0.37).sin().abs() * 4.0).collect();
+        let band = |y0: usize| whole[y0 * w * 3..(y0 + rows).min(h) * w * 3].to_vec();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bands.exr");
         let mut asked = Vec::new();
-        write_exr_bands(&path, w, h, |y0| {
+        write_exr_bands(&path, w, h, rows, |y0| {
             asked.push(y0);
-            let y1 = (y0 + 7).min(h);
-            Ok(whole[y0 * w * 3..y1 * w * 3].to_vec())
+            Ok(band(y0))
         })
         .unwrap();
-        assert_eq!(asked, (0..h).step_by(7).collect::<Vec<_>>(), "each band once, in order");
-        assert_eq!(read_exr(&path).unwrap(), (w, h, whole.clone()));
+        assert_eq!(asked, [0, 104, 208], "each band once, in order");
+        assert!(read_exr(&path).unwrap() == (w, h, whole.clone()));
         let bad = dir.path().join("bad.exr");
-        let e = write_exr_bands(&bad, w, h, |y0| {
-            if y0 >= 14 {
+        let e = write_exr_bands(&bad, w, h, rows, |y0| {
+            if y0 >= 200 {
                 return Err("the lights ran out".into());
             }
-            Ok(whole[y0 * w * 3..(y0 + 7) * w * 3].to_vec())
+            Ok(band(y0))
         })
         .unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("bad.exr") && msg.contains("the lights ran out"), "{msg}");
         assert!(!bad.exists(), "nothing written");
-        let e = write_exr_bands(&bad, w, h, |_| Ok(vec![0.0; 5])).unwrap_err();
-        assert!(e.to_string().contains("5 values"), "{e}");
+        let e = write_exr_bands(&bad, w, h, rows, |_| Ok(vec![0.0; 5])).unwrap_err();
+        assert!(e.to_string().contains("5 values, not 124800"), "{e}");
         assert!(!bad.exists());
     }
 }

@@ -539,7 +539,7 @@ impl Prepared {
         let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
         let whole = Window::whole(rti, 0);
         let mut summary = None;
-        crate::imageio::write_exr_bands(output, w, h, |y0| {
+        crate::imageio::write_exr_bands(output, w, h, rows, |y0| {
             let band_rti = rti.rows(y0, y0 + rows);
             let at = Window { y0, height: band_rti.height(), ..whole };
             let mut band = self.relit_at(&band_rti, &at, opts);
