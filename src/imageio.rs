@@ -123,31 +123,37 @@ pub fn write_exr(
     Ok(())
 }
 
+/// Rows of the encoder's tiles ([`write_exr_bands`]: `Encoding::FAST_LOSSLESS`, RLE in
+/// 64 × 64 tiles): bands are at least this tall.
+const EXR_TILE_ROWS: usize = 64;
+
 /// Write a 32-bit float OpenEXR of `height` rows of linear RGB handed over in bands of
-/// `rows`: `band(y0)` gives the `min(rows, height − y0)` rows from `y0`, asked for once
-/// each, in order, as the encoder reaches them, so that the image is never held whole —
-/// two bands and one block of the file at a time; atomic as [`write_exr`].
+/// about `rows` (at least the encoder's 64-row tiles): `band(y0, n)` gives the `n` rows
+/// from `y0`, asked for once each, in order, as the encoder reaches them, so that the
+/// image is never held whole — two bands and one row of tiles at a time; the same bytes
+/// as [`exr_bytes`] of the whole image; atomic as [`write_exr`].
 pub fn write_exr_bands(
     path: &Path,
     width: usize,
     height: usize,
     rows: usize,
-    band: impl FnMut(usize) -> Result<Vec<f32>, String> + Send,
+    mut band: impl FnMut(usize, usize) -> Result<Vec<f32>, String> + Send,
 ) -> Result<(), ImageWriteError> {
     use exr::prelude::*;
     use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
     use std::sync::{Mutex, PoisonError};
-    let rows = rows.clamp(1, height.max(1));
+    let rows = rows.max(EXR_TILE_ROWS).clamp(1, height.max(1));
     let row = 3 * width;
-    // The encoder asks pixel by pixel through a shared `Fn`, one thread, rows in
-    // increasing order but for blocks of several lines channel by channel, so that a block
-    // across two bands asks them in turn: two bands are held, band b in slot b % 2, each
+    // The encoder asks pixel by pixel through a shared `Fn`, one thread, tile by tile
+    // along each row of 64 × 64 tiles: a row of tiles across a band edge asks the two
+    // bands in turn, tile after tile. So two bands are held, band b in slot b % 2, each
     // read without a lock (f32 bits in atomics); the lock is taken only to make a band.
+    let mut band = move |y0: usize| band(y0, rows.min(height - y0));
     let slots: [(Vec<AtomicU32>, AtomicUsize); 2] = std::array::from_fn(|_| {
         ((0..rows * row).map(|_| AtomicU32::new(0)).collect(), AtomicUsize::new(usize::MAX))
     });
     let failed = AtomicBool::new(false);
-    let maker = Mutex::new((band, None::<String>));
+    let maker = Mutex::new((&mut band, None::<String>));
     let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         // One 32-bit division a pixel (rows and heights fit: EXR sizes are i32).
         let b = (y as u32 / rows as u32) as usize;
@@ -237,37 +243,41 @@ mod tests {
     #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
     use super::*;
 
-    /// An EXR written in bands of 7 rows reads back as the whole image, each band made
-    /// once, in order (blocks across two bands among them); a band that fails fails the write with its message and leaves no
-    /// file.
+    /// An EXR written in bands of 104 rows (the encoder's rows of 64-row tiles cross band
+    /// edges) is the whole image's bytes, each band made once, in order; bands asked
+    /// shorter than a tile are a tile tall; a band that fails, or is of the wrong size,
+    /// fails the write with its message and leaves no file.
     #[test]
     fn an_exr_in_bands_is_the_whole_image() {
-        // Bands of 104 rows: the encoder's blocks of several lines cross band edges.
-        let (w, h, rows) = (400, 300, 104);
+        let (w, h) = (400, 300);
         let whole: Vec<f32> = (0..w * h * 3).map(|i| (i as f32 * 0.37).sin().abs() * 4.0).collect();
-        let band = |y0: usize| whole[y0 * w * 3..(y0 + rows).min(h) * w * 3].to_vec();
+        let band = |y0: usize, n: usize| whole[y0 * w * 3..(y0 + n) * w * 3].to_vec();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bands.exr");
-        let mut asked = Vec::new();
-        write_exr_bands(&path, w, h, rows, |y0| {
-            asked.push(y0);
-            Ok(band(y0))
-        })
-        .unwrap();
-        assert_eq!(asked, [0, 104, 208], "each band once, in order");
+        for (rows, want) in [(104, vec![0, 104, 208]), (10, vec![0, 64, 128, 192, 256])] {
+            let mut asked = Vec::new();
+            write_exr_bands(&path, w, h, rows, |y0, n| {
+                asked.push(y0);
+                Ok(band(y0, n))
+            })
+            .unwrap();
+            assert_eq!(asked, want, "bands of {rows}: each once, in order");
+            let bytes = std::fs::read(&path).unwrap();
+            assert!(bytes == exr_bytes(w, h, &whole).unwrap(), "the whole image's bytes");
+        }
         assert!(read_exr(&path).unwrap() == (w, h, whole.clone()));
         let bad = dir.path().join("bad.exr");
-        let e = write_exr_bands(&bad, w, h, rows, |y0| {
+        let e = write_exr_bands(&bad, w, h, 104, |y0, n| {
             if y0 >= 200 {
                 return Err("the lights ran out".into());
             }
-            Ok(band(y0))
+            Ok(band(y0, n))
         })
         .unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("bad.exr") && msg.contains("the lights ran out"), "{msg}");
         assert!(!bad.exists(), "nothing written");
-        let e = write_exr_bands(&bad, w, h, rows, |_| Ok(vec![0.0; 5])).unwrap_err();
+        let e = write_exr_bands(&bad, w, h, 104, |_, _| Ok(vec![0.0; 5])).unwrap_err();
         assert!(e.to_string().contains("5 values, not 124800"), "{e}");
         assert!(!bad.exists());
     }

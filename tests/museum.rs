@@ -555,6 +555,33 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
         assert!(lw >= dw && lh >= dh, "lit {lw} × {lh} is coarser than drawn {dw} × {dh}");
         assert!(lw < 2 * dw, "lit {lw} × {lh}: the next level would do for {dw} × {dh}");
     }
+    // No light draws black at any size, reduced or enlarged (not the sheet's white); a
+    // capture smaller than its panel is lit at its own resolution and enlarged.
+    let assert_dark = |b: &board::Board| {
+        let mut dark = b.clone();
+        for p in &mut dark.panels {
+            p.relit.linear.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let sheet = board::draw::render(&dark).unwrap();
+        for r in &sheet.panels {
+            // Inside the frame drawn round the image.
+            let [x0, y0, w, h] = [r.image[0] + 3, r.image[1] + 3, r.image[2] - 6, r.image[3] - 6];
+            for y in y0..y0 + h {
+                let row = &sheet.rgb[(y * sheet.width + x0) * 3..(y * sheet.width + x0 + w) * 3];
+                assert!(row.iter().all(|v| *v == 0), "an unlit panel is black, row {y}");
+            }
+        }
+    };
+    assert_dark(&b);
+    let small = board::build(&scene, &icon, "icon", &opts, &|_, _, _| {}).unwrap();
+    assert_eq!(small.artwork_level, 0);
+    assert_dark(&small);
+    let small_sheet = board::draw::render(&small).unwrap();
+    for (p, r) in small.panels.iter().zip(&small_sheet.panels) {
+        assert!(p.relit.width < r.image[2], "the icon is enlarged: {:?}", r.image);
+        let (_, lit) = sheet_de95(&small_sheet, &small_sheet, r.image);
+        assert!(lit > 0.5, "the enlarged icon is drawn ({lit:.2} lit)");
+    }
     // The same panels lit at full resolution, then averaged to the level as the pyramid
     // averages (so that both are drawn by the same resampling).
     let settings =

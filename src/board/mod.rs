@@ -318,19 +318,32 @@ impl Panel {
     pub fn image_rgb_sized(&self, capture_lux: f64, width: usize, height: usize) -> Vec<u8> {
         use image::imageops::{resize, FilterType};
         let r = &self.relit;
+        if (width, height) == (r.width, r.height) {
+            return self.image_rgb(capture_lux);
+        }
+        let filter = if width > r.width { FilterType::CatmullRom } else { FilterType::Triangle };
         // `resize` clamps float pixels to 0..1: the image goes through scaled by its peak.
         let peak = r.linear.iter().fold(0f32, |m, v| m.max(*v));
-        let same = (width, height) == (r.width, r.height);
-        if same || width == 0 || height == 0 || !peak.is_normal() {
-            return self.image_rgb(capture_lux);
+        if peak == 0.0 {
+            return vec![0; width * height * 3]; // no light: black, at any size
         }
         let img = image::ImageBuffer::<image::Rgb<f32>, Vec<f32>>::from_raw(
             r.width as u32,
             r.height as u32,
             r.linear.iter().map(|v| v / peak).collect(),
         );
-        let Some(img) = img else { return self.image_rgb(capture_lux) };
-        let filter = if width > r.width { FilterType::CatmullRom } else { FilterType::Triangle };
+        let Some(img) = img.filter(|_| peak.is_normal()) else {
+            // A peak past f32 (or a size mismatch): the display bytes resampled instead.
+            let shown = image::RgbImage::from_raw(
+                r.width as u32,
+                r.height as u32,
+                self.image_rgb(capture_lux),
+            );
+            return match shown {
+                Some(img) => resize(&img, width as u32, height as u32, filter).into_raw(),
+                None => vec![0; width * height * 3],
+            };
+        };
         let scaled = resize(&img, width as u32, height as u32, filter);
         // Catmull–Rom rings below zero at edges; light does not.
         let linear: Vec<f32> = scaled.into_raw().into_iter().map(|v| (v * peak).max(0.0)).collect();

@@ -77,10 +77,10 @@ pub struct Layout {
     /// Coefficient bytes per pixel: 6 (PTM LRGB, LUM), 18 (PTM RGB), 3 × terms (HSH), the
     /// planes (web).
     pub stride: u32,
-    /// Terms per channel: 6 for PTM, 4, 9 or 16 for HSH.
+    /// Terms per channel: 6 for PTM, 4, 9 or 16 for HSH, 1 to 16 for the web format.
     pub terms: u32,
-    /// Byte offset of each channel's terms within a pixel (all 0 when one polynomial
-    /// serves every channel).
+    /// Byte offset of each channel's terms within a pixel (all equal when one set of
+    /// bytes serves every channel: PTM LRGB and LUM, web lrgb, mrgb and mycc).
     pub channel_offset: [u32; 3],
     /// Whether a per-pixel RGB colour plane multiplies the sums (PTM LRGB, web `lrgb`).
     pub has_rgb: bool,

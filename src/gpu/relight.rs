@@ -41,7 +41,7 @@ pub enum GpuError {
     },
     /// The artwork's layout has no GPU path (a web model of more than 16 terms a
     /// channel): it is relit on the CPU.
-    #[error("{0} has more terms a channel than the GPU paths hold (16); it is relit on the CPU")]
+    #[error("{0} has more terms a channel than the GPU paths hold (16); relight it on the CPU")]
     Layout(String),
     /// Mapping the result buffer back to the CPU failed (device lost, map error).
     #[error("GPU read-back: {0}")]

@@ -539,8 +539,8 @@ impl Prepared {
         let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
         let whole = Window::whole(rti, 0);
         let mut summary = None;
-        crate::imageio::write_exr_bands(output, w, h, rows, |y0| {
-            let band_rti = rti.rows(y0, y0 + rows);
+        crate::imageio::write_exr_bands(output, w, h, rows, |y0, n| {
+            let band_rti = rti.rows(y0, y0 + n);
             let at = Window { y0, height: band_rti.height(), ..whole };
             let mut band = self.relit_at(&band_rti, &at, opts);
             let linear = std::mem::take(&mut band.linear);

@@ -419,8 +419,8 @@ fn point_light(a: &RelightArgs, file: &RtiFile, light: Vec3, out: Out) -> Result
             let band = file.rti.rows(y0, y0 + rows);
             Ok(PointLight::new(&band, light, a.decode).image_display(encoding))
         })?,
-        Out::Exr => imageio::write_exr_bands(&a.output, w, h, rows, |y0| {
-            let band = file.rti.rows(y0, y0 + rows);
+        Out::Exr => imageio::write_exr_bands(&a.output, w, h, rows, |y0, n| {
+            let band = file.rti.rows(y0, y0 + n);
             Ok(PointLight::new(&band, light, Decode::Exact).image_linear(encoding))
         })?,
     }
