@@ -5,6 +5,16 @@ mod common;
 
 use common::vitrine_bin;
 
+/// The bundled scene, its icon, and the icon tiled 3 × 3 (1206 × 1185, the icon's sidecar).
+fn gallery_and_tiled_icon() -> (vitrine::scene::Scene, vitrine::rti::RtiFile, vitrine::rti::RtiFile)
+{
+    let root = common::scenes_dir();
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
+    let art = vitrine::rti::RtiFile { rti: tiled(&icon.rti, 3), sidecar: icon.sidecar.clone() };
+    (scene, icon, art)
+}
+
 /// `rti` tiled `n × n`: a larger capture of real coefficients.
 fn tiled(rti: &vitrine::rti::Rti, n: usize) -> vitrine::rti::Rti {
     let (w, h) = (rti.width(), rti.height());
@@ -410,11 +420,8 @@ fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
     use vitrine::app::worker::{light_levels, Job, Settings as AppSettings, BASE_PIXELS};
     use vitrine::relight::{Exposure, Method};
     use vitrine::rti::pyramid::{self, Pyramid, Window};
-    let root = common::scenes_dir();
-    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
-    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
     // The icon tiled 3 × 3: 1206 × 1185, past the base level's 2¹⁸ pixels.
-    let art = vitrine::rti::RtiFile { rti: tiled(&icon.rti, 3), sidecar: icon.sidecar.clone() };
+    let (scene, _, art) = gallery_and_tiled_icon();
     let levels = Pyramid::build(&art.rti, |_, _| {});
     let sizes = pyramid::level_sizes(art.rti.width(), art.rti.height());
     let base = pyramid::base_level(&sizes, BASE_PIXELS);
@@ -525,10 +532,7 @@ fn sheet_de95(
 fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
     use vitrine::board::{self, BoardOptions};
     use vitrine::relight::{pipeline, Method};
-    let root = common::scenes_dir();
-    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
-    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap();
-    let art = vitrine::rti::RtiFile { rti: tiled(&icon.rti, 3), sidecar: icon.sidecar.clone() };
+    let (scene, icon, art) = gallery_and_tiled_icon();
     let presets: Vec<Option<String>> =
         board::resolve_presets(&scene, &[], true).unwrap().into_iter().take(2).collect();
     let opts = BoardOptions {
