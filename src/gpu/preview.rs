@@ -904,10 +904,10 @@ impl PreviewRenderer {
             return;
         }
         let base = levels.level(rti, self.residency.base_level);
-        let (c, o) = byte_arrays(base);
         if (base.width() as u32, base.height() as u32) != (self.art.width, self.art.height) {
             return;
         }
+        let (c, o) = byte_arrays(base);
         queue.write_buffer(&self.coeffs, 0, &words(&c));
         if !o.is_empty() {
             queue.write_buffer(&self.colours, 0, &words(o));
