@@ -80,6 +80,8 @@ pub enum FileInfo {
     },
     /// An IES LM-63 photometric file.
     Ies(crate::scene::ies::IesSummary),
+    /// A EULUMDAT photometric file (`.ldt`), with the keys of an IES file's.
+    Ldt(crate::scene::ies::IesSummary),
     /// A capture's light-position file (`.lp`), checked against the images it names.
     LightPositions {
         /// Number of lights (photographs) listed.
@@ -112,14 +114,18 @@ fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
     Ok(RtiFile { rti, sidecar })
 }
 
-/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`).
+/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`, `.ldt`).
 pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
     let has_ext = |x: &str| path.extension().is_some_and(|e| e.eq_ignore_ascii_case(x));
-    if has_ext("ies") {
+    if has_ext("ies") || has_ext("ldt") {
         let bytes = crate::fsutil::read(path)?;
-        let ies = crate::scene::ies::Ies::parse(&String::from_utf8_lossy(&bytes))
+        let ies = crate::scene::ies::Ies::parse_file(path, &String::from_utf8_lossy(&bytes))
             .map_err(|e| RtiError::parse(path, e))?;
-        return Ok(FileInfo::Ies(ies.summary()));
+        return Ok(if has_ext("ldt") {
+            FileInfo::Ldt(ies.summary())
+        } else {
+            FileInfo::Ies(ies.summary())
+        });
     }
     let is_lp = has_ext("lp");
     if is_lp {
@@ -271,12 +277,12 @@ impl std::fmt::Display for FileInfo {
                 let how = if *sidecar_present { "" } else { " (from info.json's colorprofile)" };
                 write!(f, "encoding  {}{how}", crate::choice::Choice::label(sidecar.encoding))
             }
-            FileInfo::Ies(s) => {
+            FileInfo::Ies(s) | FileInfo::Ldt(s) => {
                 let angle = |a: Option<f64>| a.map_or("none".to_string(), |a| format!("{a:.1}°"));
                 writeln!(
                     f,
-                    "IES {}, photometric type {}, {:?} symmetry",
-                    s.version.name(),
+                    "{}, photometric type {}, {:?} symmetry",
+                    s.version.label(),
                     s.photometric_type,
                     s.symmetry
                 )?;

@@ -188,7 +188,7 @@ pub fn scene_inputs(scene: &crate::scene::Scene) -> Vec<Input> {
     let mut ies = Vec::new();
     for f in &scene.document.fixtures {
         if let LightFile::Track(t) = &f.light {
-            if let PhotometryFile::Ies(rel) = &t.photometry {
+            if let PhotometryFile::Ies(rel) | PhotometryFile::Ldt(rel) = &t.photometry {
                 ies.push(dir.join(rel));
             }
         }
@@ -196,14 +196,18 @@ pub fn scene_inputs(scene: &crate::scene::Scene) -> Vec<Input> {
     if lib.is_file() {
         if let Ok(l) = load_library(&lib) {
             for e in &l.fixtures {
-                if let LibraryLight::Track { photometry: PhotometryFile::Ies(rel), .. } = &e.light {
+                if let LibraryLight::Track {
+                    photometry: PhotometryFile::Ies(rel) | PhotometryFile::Ldt(rel),
+                    ..
+                } = &e.light
+                {
                     ies.push(dir.join(rel));
                 }
             }
         }
         v.push(Input::new(lib, "the scene's fixture library"));
     }
-    v.extend(ies.into_iter().map(|p| Input::new(p, "an IES file of the scene")));
+    v.extend(ies.into_iter().map(|p| Input::new(p, "a photometric file of the scene")));
     if let Some(rti) = &scene.artwork.rti {
         v.extend(rti_inputs(rti, "the scene's artwork"));
     }

@@ -31,7 +31,7 @@ impl Ask {
             Self::SaveSceneAs => "Save scene as",
             Self::ImportGltf => "Import a glTF room (.gltf, .glb)",
             Self::OpenRti => "Open an RTI (.ptm, .rti, or a Relight web folder)",
-            Self::AddIes => "Add a fixture from an IES file",
+            Self::AddIes => "Add a fixture from an IES or EULUMDAT (.ldt) file",
             Self::ExportPng => "Export the preview (PNG)",
             Self::ExportBoard => "Export a board of every preset (.png or .pdf)",
             Self::NewPreset => "Save the lighting as a preset",
@@ -104,7 +104,7 @@ impl VitrineApp {
             Ask::AddIes => {
                 let text = std::fs::read_to_string(&path)
                     .map_err(|e| format!("{}: {e}", path.display()))?;
-                crate::scene::ies::Ies::parse(&text)
+                crate::scene::ies::Ies::parse_file(&path, &text)
                     .map_err(|e| format!("{}: {e}", path.display()))?;
                 let abs = std::fs::canonicalize(&path).unwrap_or(path.clone());
                 self.add(&PaletteItem::Ies(abs));

@@ -160,6 +160,9 @@ impl VitrineApp {
                         PhotometryFile::Ies(p) => {
                             ui.label(format!("IES {p}"));
                         }
+                        PhotometryFile::Ldt(p) => {
+                            ui.label(format!("EULUMDAT {p}"));
+                        }
                         PhotometryFile::Library(id) => {
                             ui.label(format!("library {id}"));
                         }

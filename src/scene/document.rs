@@ -271,10 +271,24 @@ pub enum PhotometryFile {
     Beam(BeamFile),
     /// An IES LM-63 file, relative to the scene file.
     Ies(String),
+    /// A EULUMDAT file (`.ldt`), relative to the scene file.
+    Ldt(String),
     /// A fixture type of the library (`fixtures.json` in the scene file's folder), by id.
     Library(String),
     /// The same intensity in every direction, candela (glTF point lights).
     IsotropicCd(f64),
+}
+
+impl PhotometryFile {
+    /// The photometry of a file, by its extension: `{"ldt": …}` for `.ldt`, else
+    /// `{"ies": …}`.
+    pub fn of_file(path: &str) -> Self {
+        if crate::scene::ies::is_ldt(std::path::Path::new(path)) {
+            Self::Ldt(path.to_string())
+        } else {
+            Self::Ies(path.to_string())
+        }
+    }
 }
 
 /// A smooth rotationally symmetric beam through two points of a datasheet.

@@ -45,7 +45,7 @@ pub enum PaletteItem {
     /// Diffusing roof light 1.2 m × 1.2 m, transmittance 0.6, under a CIE overcast sky of
     /// 10 000 lx horizontal.
     Skylight,
-    /// A track fixture with this IES file's photometry.
+    /// A track fixture with this IES or EULUMDAT file's photometry.
     Ies(PathBuf),
 }
 
@@ -63,7 +63,11 @@ impl PaletteItem {
             Self::WallWasher => "Wall-washer".into(),
             Self::Panel => "LED panel".into(),
             Self::Skylight => "Skylight".into(),
-            Self::Ies(p) => format!("IES {}", p.file_name().unwrap_or_default().to_string_lossy()),
+            Self::Ies(p) => format!(
+                "{} {}",
+                if crate::scene::ies::is_ldt(p) { "LDT" } else { "IES" },
+                p.file_name().unwrap_or_default().to_string_lossy()
+            ),
         }
     }
 
@@ -472,7 +476,7 @@ impl Editor {
                     position: at_30.to_array(),
                     aim: AimFile::Point(c.to_array()),
                     aperture_diameter_m: *aperture_diameter_m,
-                    photometry: PhotometryFile::Ies(path.to_string_lossy().into_owned()),
+                    photometry: PhotometryFile::of_file(&path.to_string_lossy()),
                     intensity_scale: 1.0,
                 })
             }

@@ -791,7 +791,7 @@ pub fn import_bytes(
                             // Relative to the glTF; written absolute so the scene file can
                             // live anywhere.
                             match base.join(uri).canonicalize() {
-                                Ok(abs) => PhotometryFile::Ies(abs.display().to_string()),
+                                Ok(abs) => PhotometryFile::of_file(&abs.display().to_string()),
                                 Err(_) => {
                                     return Err(err(
                                         path,

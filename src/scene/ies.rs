@@ -25,9 +25,10 @@ use crate::rti::error::ParseError;
 /// Largest table accepted (angles per axis); real files have at most a few hundred.
 const MAX_ANGLES: usize = 10_000;
 
-/// Which edition of LM-63 a file follows, from its first line.
+/// Which format and edition a photometric file follows: an edition of LM-63 from its
+/// first line, or EULUMDAT ([`crate::scene::ldt`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum IesVersion {
+pub enum FileVersion {
     /// No version line: the original format.
     #[serde(rename = "LM-63-1986")]
     Lm63_1986,
@@ -43,9 +44,13 @@ pub enum IesVersion {
     /// `IES:LM-63-2019`: the second factor is the file generation type.
     #[serde(rename = "LM-63-2019")]
     Lm63_2019,
+    /// EULUMDAT (`.ldt`), 1990 or EULUMDAT/2 (1998): intensities in cd/klm of the lamps'
+    /// flux.
+    #[serde(rename = "EULUMDAT")]
+    Eulumdat,
 }
 
-impl IesVersion {
+impl FileVersion {
     /// The edition's name, "LM-63-1995".
     pub fn name(self) -> &'static str {
         match self {
@@ -54,6 +59,15 @@ impl IesVersion {
             Self::Lm63_1995 => "LM-63-1995",
             Self::Lm63_2002 => "LM-63-2002",
             Self::Lm63_2019 => "LM-63-2019",
+            Self::Eulumdat => "EULUMDAT",
+        }
+    }
+
+    /// The format's name with its edition: "IES LM-63-1995", "EULUMDAT".
+    pub fn label(self) -> String {
+        match self {
+            Self::Eulumdat => self.name().to_string(),
+            _ => format!("IES {}", self.name()),
         }
     }
 }
@@ -72,11 +86,12 @@ pub enum Symmetry {
     None,
 }
 
-/// A type C intensity distribution in candela, ready to sample.
+/// A type C intensity distribution in candela, ready to sample, read from an IES LM-63
+/// file ([`Ies::parse`]) or a EULUMDAT file ([`crate::scene::ldt::parse`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ies {
     /// The edition the file follows.
-    pub version: IesVersion,
+    pub version: FileVersion,
     /// `[KEYWORD]` lines as (keyword, text).
     pub keywords: Vec<(String, String)>,
     /// Number of lamps in the luminaire (1 for most track spots).
@@ -116,7 +131,7 @@ pub struct Ies {
 #[derive(Debug, Clone, Serialize)]
 pub struct IesSummary {
     /// The edition the file follows.
-    pub version: IesVersion,
+    pub version: FileVersion,
     /// Always "C": the only photometric type Vitrine reads.
     pub photometric_type: &'static str,
     /// The C-plane symmetry of the table.
@@ -195,7 +210,7 @@ impl Ies {
     pub fn parse(text: &str) -> Result<Self, ParseError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text.lines().enumerate();
-        let mut version = IesVersion::Lm63_1986;
+        let mut version = FileVersion::Lm63_1986;
         let mut keywords = Vec::new();
         let mut tilt_line = None;
         for (n, raw) in lines.by_ref() {
@@ -203,10 +218,10 @@ impl Ies {
             if n == 0 {
                 let up = line.to_ascii_uppercase();
                 let v = match up.as_str() {
-                    "IESNA91" | "IESNA:LM-63-1991" => Some(IesVersion::Lm63_1991),
-                    "IESNA:LM-63-1995" => Some(IesVersion::Lm63_1995),
-                    "IESNA:LM-63-2002" => Some(IesVersion::Lm63_2002),
-                    "IES:LM-63-2019" | "IESNA:LM-63-2019" => Some(IesVersion::Lm63_2019),
+                    "IESNA91" | "IESNA:LM-63-1991" => Some(FileVersion::Lm63_1991),
+                    "IESNA:LM-63-1995" => Some(FileVersion::Lm63_1995),
+                    "IESNA:LM-63-2002" => Some(FileVersion::Lm63_2002),
+                    "IES:LM-63-2019" | "IESNA:LM-63-2019" => Some(FileVersion::Lm63_2019),
                     _ if up.starts_with("IESNA") || up.starts_with("IES:") => {
                         return Err(ParseError::new(
                             "line 1",
@@ -374,7 +389,7 @@ impl Ies {
         }
         let old = matches!(
             version,
-            IesVersion::Lm63_1986 | IesVersion::Lm63_1991 | IesVersion::Lm63_1995
+            FileVersion::Lm63_1986 | FileVersion::Lm63_1991 | FileVersion::Lm63_1995
         );
         // Every factor that multiplies the table must be non-negative (found by fuzzing: a
         // ballast-lamp factor of −1 in a 1986 file gave negative flux), and their product
@@ -396,22 +411,14 @@ impl Ies {
             ));
         }
         let tilt_factor = tilt.as_ref().map(|t| interpolate_pairs(t, 0.0)).unwrap_or(1.0);
+        let lamps = lamps.max(0.0) as u32;
         let factor = multiplier * ballast * if old { second } else { 1.0 } * tilt_factor;
-        let candela: Vec<Vec<f64>> =
-            table.into_iter().map(|row| row.into_iter().map(|v| v * factor).collect()).collect();
-        if let Some(v) = candela.iter().flatten().find(|v| !v.is_finite() || **v > 1e15) {
-            return Err(ParseError::new(
-                "candela table",
-                format!(
-                    "intensity {v} cd after the multiplier {multiplier} and the factors: more \
-                     than 1e15 cd; correct the multiplier or the table"
-                ),
-            ));
-        }
+        let candela =
+            scaled_table(table, factor, &format!("the multiplier {multiplier} and the factors"))?;
         Ok(Self {
             version,
             keywords,
-            lamps: lamps.max(0.0) as u32,
+            lamps,
             lumens_per_lamp: (lumens > 0.0).then_some(lumens),
             candela_multiplier: multiplier,
             ballast_factor: ballast,
@@ -423,13 +430,19 @@ impl Ies {
             symmetry,
             candela,
             tilt,
-            digest: {
-                use std::hash::{Hash, Hasher};
-                let mut h = std::hash::DefaultHasher::new();
-                text.hash(&mut h);
-                h.finish()
-            },
+            digest: digest(text),
         })
+    }
+
+    /// Read a photometric file by its extension: `.ldt` as EULUMDAT, anything else as
+    /// IES LM-63. The one reader for every caller that is handed a file (info, the app's
+    /// palette, glTF `EXT_lights_ies`).
+    pub fn parse_file(path: &std::path::Path, text: &str) -> Result<Self, ParseError> {
+        if is_ldt(path) {
+            crate::scene::ldt::parse(text)
+        } else {
+            Self::parse(text)
+        }
     }
 
     /// Fold any C-plane angle (degrees) into the table's range by its symmetry.
@@ -595,6 +608,40 @@ impl Ies {
             horizontal_angles: self.horizontal_deg.len(),
         }
     }
+}
+
+/// Whether `path` names a EULUMDAT file (`.ldt`, any case).
+pub fn is_ldt(path: &std::path::Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ldt"))
+}
+
+/// A hash of a photometric file's text ([`Ies::digest`]).
+pub(crate) fn digest(text: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    text.hash(&mut h);
+    h.finish()
+}
+
+/// The table times `factor`, refused where a value is not finite or passes 1e15 cd
+/// (`what` names the factors for the message).
+pub(crate) fn scaled_table(
+    table: Vec<Vec<f64>>,
+    factor: f64,
+    what: &str,
+) -> Result<Vec<Vec<f64>>, ParseError> {
+    let candela: Vec<Vec<f64>> =
+        table.into_iter().map(|row| row.into_iter().map(|v| v * factor).collect()).collect();
+    if let Some(v) = candela.iter().flatten().find(|v| !v.is_finite() || **v > 1e15) {
+        return Err(ParseError::new(
+            "candela table",
+            format!(
+                "intensity {v} cd after {what}: more than 1e15 cd; correct the factors or the \
+                 table"
+            ),
+        ));
+    }
+    Ok(candela)
 }
 
 /// Index i and fraction t with `x` between `nodes[i]` and `nodes[i + 1]` (clamped).

@@ -1,4 +1,4 @@
-//! Scene stage: fixtures and their photometry (IES, beam models), rooms, skylights,
+//! Scene stage: fixtures and their photometry (IES, EULUMDAT, beam models), rooms, skylights,
 //! presets, glTF import, the light at the artwork, and the document being edited
 //! ([`edit`]: undo, the palette, preset rules).
 
@@ -7,6 +7,7 @@ pub mod edit;
 pub mod exposure;
 pub mod gltf_import;
 pub mod ies;
+pub mod ldt;
 pub mod lux;
 pub mod model;
 pub mod photometry;

@@ -42,7 +42,7 @@ enum Command {
     /// Relight an RTI by one point light (--light), an environment map (--env), a light
     /// list (--lights) or a scene (--scene).
     Relight(Box<relight::RelightArgs>),
-    /// Describe a file Vitrine reads (.ptm, .rti, a Relight web folder, .lp, .ies).
+    /// Describe a file Vitrine reads (.ptm, .rti, a Relight web folder, .lp, .ies, .ldt).
     Info {
         /// The file to describe.
         file: PathBuf,

@@ -559,14 +559,26 @@ fn validate_photometry(
             }
             Ok(Photometry::Beam(BeamModel::new(peak, beam.to_radians(), field.to_radians())))
         }
-        PhotometryFile::Ies(rel) => {
-            let file = c.file_beside(&format!("{path}.ies"), rel)?;
+        PhotometryFile::Ies(rel) | PhotometryFile::Ldt(rel) => {
+            let (key, parse): (_, fn(&str) -> Result<Ies, _>) = match ph {
+                PhotometryFile::Ldt(_) => ("ldt", crate::scene::ldt::parse),
+                _ => ("ies", Ies::parse),
+            };
+            let file = c.file_beside(&format!("{path}.{key}"), rel)?;
             let bytes = fsutil::read(&file)?;
-            let ies = Ies::parse(&String::from_utf8_lossy(&bytes)).map_err(|e| {
+            let ies = parse(&String::from_utf8_lossy(&bytes)).map_err(|e| {
+                // The other format named by the wrong key says which key to use.
+                let hint = match (key, crate::scene::ies::is_ldt(&file)) {
+                    ("ies", true) => "; it is a EULUMDAT file: write {\"ldt\": …}",
+                    ("ldt", false) if Ies::parse(&String::from_utf8_lossy(&bytes)).is_ok() => {
+                        "; it is an IES file: write {\"ies\": …}"
+                    }
+                    _ => "",
+                };
                 c.err(
-                    &format!("{path}.ies"),
+                    &format!("{path}.{key}"),
                     format!("\"{rel}\""),
-                    &format!("{}: {e}", file.display()),
+                    &format!("{}: {e}{hint}", file.display()),
                 )
             })?;
             Ok(Photometry::Ies(Arc::new(ies)))
