@@ -99,6 +99,7 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
             up,
             width_m: 0.5,
             height_m: 0.5,
+            mirrored: false,
             rti: None,
             capture: CaptureFile::default(),
             conservation: Conservation::Medium,

@@ -509,12 +509,21 @@ pub fn light_levels(
             let prepared = lit.take_prepared(method);
             // Side A at the artwork's resolution, from these same maps, in bands of rows
             // (`Prepared::write_png`, as `vitrine relight` writes it).
+            // As the work hangs: turned and mirrored as the scene's artwork says.
             if let Some(path) = export {
-                prepared
-                    .write_png(path, rti, &settings.relight_options(), settings.exposure)
+                let hang = crate::relight::frame::Hang::of(
+                    &crate::relight::frame::ArtworkFrame::of(&lit.scene.artwork),
+                );
+                let r = prepared
+                    .write_png(path, rti, &settings.relight_options(), settings.exposure, hang)
                     .map_err(|e| e.to_string())?;
-                let (w, h) = (rti.width(), rti.height());
-                message = Some(format!("exported {} ({w}×{h})", path.display()));
+                let (w, h) = (r.width, r.height);
+                let how = if hang.is_upright() {
+                    String::new()
+                } else {
+                    format!(", {}", hang.describe())
+                };
+                message = Some(format!("exported {} ({w}×{h}{how})", path.display()));
             }
             // A frame re-weighted during a gesture is followed at rest by one sampled
             // afresh: it draws the view's window a level coarser (a quarter of the pixels).

@@ -387,7 +387,7 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "Scene {} · {} {} · artwork {} ({}, {:.2} × {:.2} m) · {}",
+            "Scene {} · {} {} · artwork {} ({}, {:.2} × {:.2} m{}) · {}",
             b.scene_file,
             n,
             if n == 1 { "panel" } else { "panels" },
@@ -395,6 +395,7 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
             b.artwork_desc,
             b.artwork_size_m.0,
             b.artwork_size_m.1,
+            if b.hang.is_upright() { String::new() } else { format!(", {}", b.hang.describe()) },
             conservation
         ),
         INK,

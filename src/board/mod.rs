@@ -27,8 +27,9 @@ use glam::DVec3;
 use serde::Serialize;
 
 use crate::fsutil::FileError;
+use crate::relight::frame::{ArtworkFrame, Hang};
 use crate::relight::pipeline::{self, PipelineError};
-use crate::relight::{self, frame::ArtworkFrame, Exposure, Method, RelightError};
+use crate::relight::{self, Exposure, Method, RelightError};
 use crate::report::metrics::Errors;
 use crate::rti::{pyramid, Encoding, Rti, RtiFile};
 use crate::sampling::DirLight;
@@ -364,8 +365,11 @@ pub struct Board {
     pub artwork_name: String,
     /// "PTM LRGB 402 × 395 px, sRGB-encoded"
     pub artwork_desc: String,
-    /// The artwork's width and height in the scene, metres.
+    /// The artwork's width and height as it hangs, metres (the scene's, swapped for a
+    /// capture turned a quarter).
     pub artwork_size_m: (f64, f64),
+    /// How the capture is shown to hang upright ([`Hang::of`] the artwork's frame).
+    pub hang: Hang,
     /// The level of the artwork's pyramid the panels were lit at (0: its own resolution;
     /// each level halves it), the coarsest still as fine as the panels draw it.
     pub artwork_level: usize,
@@ -494,11 +498,14 @@ pub fn build(
         lux_grid: LUX_GRID,
         reweight_lights: false,
     };
-    // Panels are lit at the level of the artwork's pyramid their drawing needs, not at a
-    // large capture's full resolution (the blit only averages down from it).
-    let aspect = rti.height() as f64 / rti.width().max(1) as f64;
+    // Panels show the work as it hangs (turned, mirrored), and are lit at the level of the
+    // artwork's pyramid their drawing needs, not at a large capture's full resolution (the
+    // blit only averages down from it).
+    let hang = Hang::of(&frame);
+    let (hung_w, hung_h) = hang.size(rti.width(), rti.height());
+    let aspect = hung_h as f64 / hung_w.max(1) as f64;
     let room = draw::artwork_room(opts.page, opts.presets.len(), opts.columns, aspect);
-    let artwork_level = pyramid::level_to_draw(rti.width(), rti.height(), room);
+    let artwork_level = pyramid::level_to_draw(hung_w, hung_h, room);
     let drawn = pyramid::level_alone(rti, artwork_level);
     let total = opts.presets.len() * 3 + 1;
     let mut done = 0;
@@ -519,7 +526,7 @@ pub fn build(
         let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
         let map_plot = front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
         step(&format!("{label}: error against reference"));
-        let Some(relit) = lit.relit.clone() else {
+        let Some(relit) = lit.relit.clone().map(|r| r.hung(hang)) else {
             return Err(RelightError::Unsupported("the pipeline returned no image".into()).into());
         };
         panels.push(Panel {
@@ -567,7 +574,15 @@ pub fn build(
             .map_or_else(|| scene.path.display().to_string(), |n| n.to_string_lossy().into_owned()),
         artwork_name: artwork_name.to_string(),
         artwork_desc: describe(rti, settings.encoding),
-        artwork_size_m: (scene.artwork.width_m, scene.artwork.height_m),
+        artwork_size_m: {
+            let (w, h) = (scene.artwork.width_m, scene.artwork.height_m);
+            if hang.turns % 2 == 1 {
+                (h, w)
+            } else {
+                (w, h)
+            }
+        },
+        hang,
         artwork_level,
         date: opts.date.clone(),
         method: settings.method,
@@ -691,8 +706,11 @@ pub struct Sidecar {
     /// The pyramid level the panels were lit at (0: the artwork's own resolution).
     pub artwork_level: usize,
     /// The size the panels were lit at, pixels (the artwork's, halved `artwork_level`
-    /// times).
+    /// times), as it hangs.
     pub artwork_relit_px: (usize, usize),
+    /// How the capture is shown as it hangs: "as captured", "turned 90° clockwise",
+    /// "mirrored, turned 180°".
+    pub artwork_hang: String,
     /// Print resolution the page is laid out for, pixels per inch ([`DPI`]).
     pub dpi: f64,
     /// Seconds lighting the panels took.
@@ -769,6 +787,7 @@ impl Sidecar {
                 .panels
                 .first()
                 .map_or((0, 0), |p| (p.relit.width, p.relit.height)),
+            artwork_hang: board.hang.describe(),
             dpi: DPI,
             build_s: board.build_s,
             panels,

@@ -31,7 +31,7 @@ use crate::envmap::{sh, LatLong};
 use crate::rti::pyramid::Window;
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
-use frame::ArtworkFrame;
+use frame::{ArtworkFrame, Hang};
 use grid::SumGrid;
 use sums::Sums;
 
@@ -225,6 +225,17 @@ impl Relit {
     /// RGBA8 for display.
     pub fn display(&self, exposure: Exposure, capture_lux: f64) -> Vec<u8> {
         display::display_from_linear(&self.linear, self.exposure_factor(exposure, capture_lux))
+    }
+
+    /// The image as the artwork hangs ([`Hang`]): turned and mirrored, width and height
+    /// swapped for a quarter turn.
+    pub fn hung(self, hang: Hang) -> Relit {
+        if hang.is_upright() {
+            return self;
+        }
+        let (width, height) = hang.size(self.width, self.height);
+        let linear = hang.apply(&self.linear, 3, self.width, self.height);
+        Relit { width, height, linear, ..self }
     }
 }
 
@@ -496,29 +507,42 @@ impl Prepared {
 pub const BAND_PIXELS: usize = 1 << 22;
 
 impl Prepared {
+    /// Hung rows `v0..v0 + n` of `rti` relit ([`Hang::source_rect`]: rows of the
+    /// capture upright, columns for a quarter turn), and the capture window they came from.
+    fn hung_band(&self, rti: &Rti, hang: Hang, v0: usize, n: usize, opts: &Options) -> Relit {
+        let (w, h) = (rti.width(), rti.height());
+        let whole = Window::whole(rti, 0);
+        let (x0, y0, width, height) = hang.source_rect(v0, n, w, h);
+        let at = Window { x0, y0, width, height, ..whole };
+        let band_rti = if width == w { rti.rows(y0, y0 + height) } else { at.cut(rti) };
+        self.relit_at(&band_rti, &at, opts)
+    }
+
     /// `rti` relit from these sums or lights (any K × K grid: each band is placed on the
-    /// artwork, [`Prepared::relit_at`]), displayed at `exposure` and encoded into the PNG
-    /// at `output` a band of [`BAND_PIXELS`] at a time, so that the peak memory is the
-    /// artwork's coefficients and one band, whatever the artwork's size (atomic, as
-    /// [`crate::imageio::write_png`]). The `Relit` returned has the figures and no pixels.
+    /// artwork, [`Prepared::relit_at`]), shown as it hangs (`hang`), displayed at
+    /// `exposure` and encoded into the PNG at `output` a band of [`BAND_PIXELS`] at a
+    /// time, so that the peak memory is the artwork's coefficients and one band, whatever
+    /// the artwork's size (atomic, as [`crate::imageio::write_png`]). The `Relit` returned
+    /// has the figures and the hung size, and no pixels.
     pub fn write_png(
         &self,
         output: &std::path::Path,
         rti: &Rti,
         opts: &Options,
         exposure: Exposure,
+        hang: Hang,
     ) -> Result<Relit, crate::imageio::ImageWriteError> {
         let (w, h) = (rti.width(), rti.height());
-        let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
-        let whole = Window::whole(rti, 0);
+        let (hw, hh) = hang.size(w, h);
+        let rows = (BAND_PIXELS / hw.max(1)).clamp(1, hh.max(1));
         let mut summary = None;
-        crate::imageio::write_png_bands(output, w, h, |y0| {
-            let band_rti = rti.rows(y0, y0 + rows);
-            let at = Window { y0, height: band_rti.height(), ..whole };
-            let band = self.relit_at(&band_rti, &at, opts);
+        crate::imageio::write_png_bands(output, hw, hh, |v0| {
+            let n = rows.min(hh - v0);
+            let band = self.hung_band(rti, hang, v0, n, opts);
             let rgba = band.display(exposure, opts.capture_lux);
+            let rgba = if hang.is_upright() { rgba } else { hang.band(&rgba, 4, v0, n, w, h) };
             let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-            summary.get_or_insert(Relit { linear: Vec::new(), height: h, ..band });
+            summary.get_or_insert(Relit { linear: Vec::new(), width: hw, height: hh, ..band });
             Ok(rgb)
         })?;
         Ok(match summary {
@@ -534,17 +558,18 @@ impl Prepared {
         output: &std::path::Path,
         rti: &Rti,
         opts: &Options,
+        hang: Hang,
     ) -> Result<Relit, crate::imageio::ImageWriteError> {
         let (w, h) = (rti.width(), rti.height());
-        let rows = (BAND_PIXELS / w.max(1)).clamp(1, h.max(1));
-        let whole = Window::whole(rti, 0);
+        let (hw, hh) = hang.size(w, h);
+        let rows = (BAND_PIXELS / hw.max(1)).clamp(1, hh.max(1));
         let mut summary = None;
-        crate::imageio::write_exr_bands(output, w, h, rows, |y0, n| {
-            let band_rti = rti.rows(y0, y0 + n);
-            let at = Window { y0, height: band_rti.height(), ..whole };
-            let mut band = self.relit_at(&band_rti, &at, opts);
+        crate::imageio::write_exr_bands(output, hw, hh, rows, |v0, n| {
+            let mut band = self.hung_band(rti, hang, v0, n, opts);
             let linear = std::mem::take(&mut band.linear);
-            summary.get_or_insert(Relit { height: h, ..band });
+            let linear =
+                if hang.is_upright() { linear } else { hang.band(&linear, 3, v0, n, w, h) };
+            summary.get_or_insert(Relit { width: hw, height: hh, ..band });
             Ok(linear)
         })?;
         Ok(summary.unwrap_or_else(|| self.relit(&rti.rows(0, 0), opts)))

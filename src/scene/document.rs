@@ -100,6 +100,11 @@ pub struct ArtworkFile {
     pub width_m: f64,
     /// Height along `up`, metres.
     pub height_m: f64,
+    /// The capture is mirror-imaged: its image x runs along `normal × up`, not
+    /// `up × normal` (a capture flipped left to right). It is lit in that frame and shown
+    /// flipped back, as it hangs.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirrored: bool,
     /// The RTI, relative to the scene file: a `.ptm`, an HSH `.rti`, or a folder in
     /// Relight's web format (`info.json` and its planes, or that `info.json`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -1050,6 +1050,7 @@ fn artwork_file(center: DVec3, normal: DVec3, up: DVec3, w: f64, h: f64) -> Artw
         up: up.tidy(),
         width_m: w,
         height_m: h,
+        mirrored: false,
         rti: None,
         capture: CaptureFile::default(),
         // A glTF file says nothing of the work's materials: medium (50 lx) until the user

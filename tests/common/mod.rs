@@ -111,6 +111,7 @@ pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
             up: [0.0, 1.0, 0.0],
             width_m: 1.0,
             height_m: 1.0,
+            mirrored: false,
             rti: None,
             capture: CaptureFile::default(),
             conservation: Conservation::Medium,

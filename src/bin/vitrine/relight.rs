@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use glam::{DVec3, Vec3};
 use vitrine::imageio;
 use vitrine::output::Input;
-use vitrine::relight::frame::ArtworkFrame;
+use vitrine::relight::frame::{ArtworkFrame, Hang};
 use vitrine::relight::pipeline::{self, Want};
 use vitrine::relight::{self, Environment, Exposure, Relit};
 use vitrine::rti::eval::{Decode, PointLight};
@@ -224,10 +224,13 @@ pub fn run(a: &RelightArgs) -> Result<()> {
     let mut adapter = None;
     // Whether the output was written on the way (band by band), not from a whole image.
     let mut written = false;
+    // A scene's artwork is shown as it hangs; a bare map's or light list's as captured.
+    let mut hang = Hang::UPRIGHT;
     let (relit, k, capture_lux, capture_known) = match &a.scene {
         Some(path) => {
             let scene = crate::scene::load_scene(path, None)?;
             crate::guard::outputs(&[&a.output], &vitrine::output::scene_inputs(&scene))?;
+            hang = Hang::of(&ArtworkFrame::of(&scene.artwork));
             crate::guard::grid(a.lighting.map_height, a.lighting.env_grid)?;
             let ov = pipeline::Overrides {
                 sh_order: Some(a.sh_order as usize),
@@ -259,7 +262,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                 let prepared = lit.take_prepared(settings.method);
                 let opts = settings.relight_options();
                 written = true;
-                (write_bands(a, out, &file.rti, &prepared, &opts, exposure)?, lit.k)
+                (write_bands(a, out, &file.rti, &prepared, &opts, exposure, hang)?, lit.k)
             };
             (relit, k, settings.capture_lux, settings.capture_lux_known)
         }
@@ -275,13 +278,15 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             (relit, 1, e_c, a.capture_lux.is_some())
         }
     };
+    let relit = if written { relit } else { relit.hung(hang) };
     let (w, h) = (relit.width, relit.height);
     if !written {
         write(&relit, out, a, exposure, capture_lux)?;
     }
     eprintln!(
-        "wrote {} ({w}x{h}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display",
+        "wrote {} ({w}x{h}{}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display",
         a.output.display(),
+        if hang.is_upright() { String::new() } else { format!(" as it hangs, {}", hang.describe()) },
         relit.method.name(),
         if relit.lights_per_node > 0 {
             let auto = match a.lighting.auto_de95(relit.method) {
@@ -337,7 +342,10 @@ fn environment_bands(
 ) -> Result<(Relit, f64)> {
     let (env, frame, opts) = environment_of(a, file)?;
     let prepared = relight::prepare(&file.rti, &[env], &frame, &opts)?;
-    Ok((write_bands(a, out, &file.rti, &prepared, &opts, exposure)?, opts.capture_lux))
+    Ok((
+        write_bands(a, out, &file.rti, &prepared, &opts, exposure, Hang::UPRIGHT)?,
+        opts.capture_lux,
+    ))
 }
 
 /// `rti` relit from `prepared` into `a.output` band by band: a display PNG, or linear
@@ -349,10 +357,11 @@ fn write_bands(
     prepared: &relight::Prepared,
     opts: &relight::Options,
     exposure: Exposure,
+    hang: Hang,
 ) -> Result<Relit> {
     Ok(match out {
-        Out::Png => prepared.write_png(&a.output, rti, opts, exposure)?,
-        Out::Exr => prepared.write_exr(&a.output, rti, opts)?,
+        Out::Png => prepared.write_png(&a.output, rti, opts, exposure, hang)?,
+        Out::Exr => prepared.write_exr(&a.output, rti, opts, hang)?,
     })
 }
 

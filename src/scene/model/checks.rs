@@ -155,19 +155,34 @@ fn artwork_off_wall(a: &Artwork, room: &[Surface]) -> Option<String> {
 /// The capture's pixel aspect against the artwork's width / height; `None` within
 /// [`ASPECT_TOLERANCE`] or where the header cannot be read (loading the RTI says why).
 fn aspect_warning(a: &Artwork, rti: &std::path::Path) -> Option<String> {
+    use crate::relight::frame::{ArtworkFrame, Hang};
     let (w, h) = crate::rti::dimensions(rti).ok()?;
+    // Compared as the work hangs (a capture turned a quarter shows h × w): the stretch is
+    // the same either way, the figures are the ones the user sees.
+    let hang = Hang::of(&ArtworkFrame::of(a));
+    let quarter = hang.turns % 2 == 1;
+    let ((w, h), (mw, mh)) =
+        if quarter { ((h, w), (a.height_m, a.width_m)) } else { ((w, h), (a.width_m, a.height_m)) };
     let pixels = w as f64 / h as f64;
-    let size = a.width_m / a.height_m;
+    let size = mw / mh;
     let stretch = size / pixels - 1.0;
     (stretch.abs() > ASPECT_TOLERANCE).then(|| {
         format!(
-            "the capture is {w} × {h} px (aspect {pixels:.3}) but the artwork is {:.2} × {:.2} \
-             m (aspect {size:.3}): it is shown stretched {:.0} % {}; set artwork.width_m and \
-             height_m to the work's size",
-            a.width_m,
-            a.height_m,
+            "the capture {} {w} × {h} px (aspect {pixels:.3}) but the artwork is {mw:.2} × \
+             {mh:.2} m (aspect {size:.3}): it is shown stretched {:.0} % {}; set \
+             artwork.width_m and height_m to the work's size{}",
+            if hang.is_upright() {
+                "is".to_string()
+            } else {
+                format!("hangs {}:", hang.describe())
+            },
             100.0 * stretch.abs(),
-            if stretch > 0.0 { "wider" } else { "narrower" }
+            if stretch > 0.0 { "wider" } else { "narrower" },
+            if quarter {
+                " (width_m runs along the capture's x, up or down the wall as it hangs)"
+            } else {
+                ""
+            }
         )
     })
 }

@@ -98,7 +98,8 @@ pub struct Artwork {
     pub normal: DVec3,
     /// Unit up, orthogonal to the normal.
     pub up: DVec3,
-    /// Unit right = up × normal (image x).
+    /// Unit right, the world direction of image x: up × normal, or normal × up for a
+    /// mirrored capture.
     pub right: DVec3,
     /// Width along `right`, metres (the bundled scenes' artwork: 0.8).
     pub width_m: f64,

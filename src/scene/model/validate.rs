@@ -220,7 +220,7 @@ impl Scene {
             center: c.point("artwork.center", a.center)?,
             normal,
             up,
-            right: up.cross(normal),
+            right: if a.mirrored { normal.cross(up) } else { up.cross(normal) },
             width_m: c.length("artwork.width_m", a.width_m)?,
             height_m: c.length("artwork.height_m", a.height_m)?,
             rti: a.rti.as_deref().map(|r| c.rti_beside("artwork.rti", r)).transpose()?,
