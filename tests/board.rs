@@ -372,3 +372,148 @@ fn a_real_hsh_fit_boards_by_per_light_and_refuses_moments() {
         &["moments", "HSH", "hsh-direct"],
     );
 }
+
+/// The luminaire schedule of every bundled scene's board, row by row against the scene
+/// file read here (positions, aims, the room's floor, the fixture library, each preset's
+/// overrides applied by hand), and drawn on the sheet below the panels.
+#[test]
+fn boards_of_the_bundled_scenes_carry_the_luminaire_schedule() {
+    use glam::DVec3;
+    let dir = common::scenes_dir();
+    let library: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fixtures.json")).unwrap()).unwrap();
+    let entry = |id: &str| -> Value {
+        library["fixtures"].as_array().unwrap().iter().find(|e| e["id"] == id).unwrap().clone()
+    };
+    let v3 = |v: &Value| {
+        DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    };
+    let close = |a: Option<f64>, b: Option<f64>, what: &str| match (a, b) {
+        (Some(a), Some(b)) => {
+            assert!((a - b).abs() < 1e-4 * b.abs().max(1.0), "{what}: {a} vs {b}")
+        }
+        (a, b) => assert_eq!(a, b, "{what}"),
+    };
+    let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
+    for name in ["a-small-gallery", "b-wall-washers", "c-skylit-room", "d-mixed-room"] {
+        let path = dir.join(format!("{name}.scene.json"));
+        let doc: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let scene = Scene::load(&path).unwrap();
+        let presets = board::resolve_presets(&scene, &[], true).unwrap();
+        let opts = BoardOptions {
+            presets: presets.clone(),
+            lighting: vitrine::relight::pipeline::Overrides {
+                map_height: Some(16),
+                method: Some(Method::Moments),
+                ..Default::default()
+            },
+            page: (1600, 1131),
+            date: "2026-12-22 08:00 UTC".into(),
+            ..Default::default()
+        };
+        let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
+        let fixtures = doc["fixtures"].as_array().unwrap();
+        assert_eq!(b.schedule.len(), fixtures.len(), "{name}");
+        let floor = doc["room"]["box"]["min"][1].as_f64().unwrap_or(0.0);
+        let centre = v3(&doc["artwork"]["center"]);
+        let angle = |a: DVec3, b: DVec3| {
+            a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+        };
+        for (row, f) in b.schedule.iter().zip(fixtures) {
+            let what = format!("{name}: {}", row.id);
+            assert_eq!(row.id, f["id"].as_str().unwrap(), "{what}");
+            assert_eq!(row.power_w, f["power_w"].as_f64(), "{what}");
+            assert_eq!(row.cct_k, f["color"]["cct_k"].as_f64(), "{what}");
+            if let Some(t) = f["light"].get("track") {
+                assert_eq!(row.kind, "track light");
+                let p = v3(&t["position"]);
+                let aim = match t["aim"].get("point") {
+                    Some(q) => v3(q) - p,
+                    None => v3(&t["aim"]["direction"]),
+                };
+                close(row.mounting_height_m, Some(p.y - floor), &format!("{what} height"));
+                close(row.tilt_deg, Some(angle(aim, DVec3::NEG_Y)), &format!("{what} tilt"));
+                close(
+                    row.angle_to_artwork_deg,
+                    Some(angle(centre - p, DVec3::NEG_Y)),
+                    &format!("{what} sightline"),
+                );
+                close(row.off_centre_deg, Some(angle(aim, centre - p)), &format!("{what} off aim"));
+                let lib = t["photometry"]["library"].as_str().map(entry);
+                let ph =
+                    lib.as_ref().map_or(&t["photometry"], |e| &e["light"]["track"]["photometry"]);
+                if let Some(beam) = ph.get("beam") {
+                    close(
+                        row.beam_angle_deg,
+                        beam["beam_angle_deg"].as_f64(),
+                        &format!("{what} beam"),
+                    );
+                    close(
+                        row.field_angle_deg,
+                        beam["field_angle_deg"].as_f64(),
+                        &format!("{what} field"),
+                    );
+                } else {
+                    let ies = dir.join(ph["ies"].as_str().unwrap());
+                    let text = String::from_utf8_lossy(&std::fs::read(ies).unwrap()).into_owned();
+                    let s = vitrine::scene::ies::Ies::parse(&text).unwrap().summary();
+                    close(row.beam_angle_deg, s.beam_angle_deg, &format!("{what} beam"));
+                    close(row.field_angle_deg, s.field_angle_deg, &format!("{what} field"));
+                }
+                if let Some(e) = &lib {
+                    assert_eq!(row.photometry, format!("library {}", e["id"].as_str().unwrap()));
+                    assert_eq!(row.cri_ra, e["cri_ra"].as_f64().or(f["cri_ra"].as_f64()), "{what}");
+                }
+            } else {
+                assert!(
+                    row.beam_angle_deg.is_none() && row.angle_to_artwork_deg.is_none(),
+                    "{what}"
+                );
+            }
+            // Each preset's state: the fixture as saved, overridden by what the preset says.
+            assert_eq!(row.dimming.len(), presets.len());
+            for (state, preset) in row.dimming.iter().zip(&presets) {
+                let mut on = f.get("on").and_then(Value::as_bool).unwrap_or(true);
+                let mut dim = f["dimming"].as_f64().unwrap_or(1.0);
+                if let Some(p) = preset {
+                    let o = &doc["presets"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find(|x| x["name"] == *p)
+                        .unwrap()["fixtures"][&row.id];
+                    on = o["on"].as_bool().unwrap_or(on);
+                    dim = o["dimming"].as_f64().unwrap_or(dim);
+                }
+                assert_eq!(state.preset, *preset);
+                assert_eq!((state.on, state.dimming), (on, dim), "{what} in {preset:?}");
+            }
+        }
+        // On the sheet: under its heading, every fixture a row with its states, below the
+        // panels and within the sheet.
+        let sheet = board::draw::render(&b).unwrap();
+        let heading = sheet.spans.iter().find(|s| s.text == "Luminaire schedule").expect("heading");
+        let lowest_panel = sheet.panels.iter().map(|p| p.panel[1] + p.panel[3]).max().unwrap();
+        assert!(heading.baseline > lowest_panel as f64, "{name}: the schedule is below the panels");
+        for row in &b.schedule {
+            let line =
+                sheet.spans.iter().find(|s| s.text.starts_with(&format!("{} (", row.id))).unwrap();
+            let texts: Vec<&str> = sheet
+                .spans
+                .iter()
+                .filter(|s| (s.baseline - line.baseline).abs() < 1.0)
+                .map(|s| s.text.as_str())
+                .collect();
+            for state in &row.dimming {
+                assert!(texts.contains(&state.label().as_str()), "{name}: {} {texts:?}", row.id);
+            }
+            assert!(line.baseline < sheet.height as f64, "{name}: within the sheet");
+        }
+        let json = serde_json::to_value(board::Sidecar::of(&b, &sheet)).unwrap();
+        assert_eq!(json["schedule"].as_array().unwrap().len(), fixtures.len());
+        assert!(
+            json["schedule"][0].get("mounting_height_m").is_some()
+                && json["schedule"][0].get("type").is_some()
+        );
+    }
+}

@@ -174,6 +174,80 @@ fn title_height(b: &Board) -> i32 {
     line(TITLE) + (4 + warnings(b).len() as i32) * line(BODY) + 40
 }
 
+/// Height of the luminaire schedule below the panels: its heading, a header row and a row
+/// a fixture, after a gap; none for a scene without fixtures.
+fn schedule_height(b: &Board) -> i32 {
+    if b.schedule.is_empty() {
+        return 0;
+    }
+    GAP + line(HEAD) + (b.schedule.len() as i32 + 1) * line(SMALL)
+}
+
+/// The luminaire schedule as a table `w` wide from `top`: per fixture its type,
+/// photometry, beam and field, CCT, Ra, UV, power, mounting height, tilt, the sightline to
+/// the artwork's centre (off-aim in brackets), then its state in each panel's preset.
+fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<(), String> {
+    use crate::scene::schedule::ScheduleRow;
+    pen.text(x, top, HEAD, "Luminaire schedule", INK)?;
+    let mut y = top + line(HEAD);
+    let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
+    type Column = (&'static str, f64, fn(&ScheduleRow) -> Option<String>);
+    let columns: [Column; 11] = [
+        ("Fixture", 0.13, |r| Some(format!("{} ({})", r.id, r.name))),
+        ("Type", 0.07, |r| Some(r.kind.to_string())),
+        ("Photometry", 0.14, |r| (!r.photometry.is_empty()).then(|| r.photometry.clone())),
+        ("Beam / field", 0.07, |r| {
+            Some(format!(
+                "{} / {}",
+                r.beam_angle_deg.map_or("—".into(), |d| format!("{d:.0}°")),
+                r.field_angle_deg.map_or("—".into(), |d| format!("{d:.0}°"))
+            ))
+            .filter(|_| r.beam_angle_deg.is_some() || r.field_angle_deg.is_some())
+        }),
+        ("CCT", 0.05, |r| r.cct_k.map(|k| format!("{k:.0} K"))),
+        ("Ra", 0.03, |r| r.cri_ra.map(|v| format!("{v:.0}"))),
+        ("UV µW/lm", 0.05, |r| r.uv_uw_per_lm.map(|v| format!("{v:.0}"))),
+        ("Power", 0.05, |r| r.power_w.map(|v| format!("{v:.0} W"))),
+        ("Height", 0.05, |r| r.mounting_height_m.map(|v| format!("{v:.2} m"))),
+        ("Tilt", 0.04, |r| r.tilt_deg.map(|d| format!("{d:.0}°"))),
+        ("To centre (off aim)", 0.08, |r| {
+            r.angle_to_artwork_deg
+                .map(|d| format!("{d:.0}° ({:.0}°)", r.off_centre_deg.unwrap_or(0.0)))
+        }),
+    ];
+    let fixed: f64 = columns.iter().map(|c| c.1).sum();
+    let presets: Vec<String> = b.panels.iter().map(|p| p.label()).collect();
+    let each = ((1.0 - fixed) / presets.len().max(1) as f64 * w as f64) as i32;
+    let mut xs = Vec::with_capacity(columns.len() + presets.len());
+    let mut at = x;
+    for c in &columns {
+        let cw = (c.1 * w as f64) as i32;
+        xs.push((at, cw));
+        at += cw;
+    }
+    for _ in &presets {
+        xs.push((at, each));
+        at += each;
+    }
+    let gutter = 16;
+    for (i, title) in
+        columns.iter().map(|c| c.0.to_string()).chain(presets.iter().cloned()).enumerate()
+    {
+        pen.text_fit(xs[i].0, y, SMALL, &title, GREY, xs[i].1 - gutter)?;
+    }
+    y += line(SMALL);
+    pen.rect(R { x, y: y - 6, w, h: 2 }, Some(RULE), None)?;
+    for row in &b.schedule {
+        let cells =
+            columns.iter().map(|c| or_dash(c.2(row))).chain(row.dimming.iter().map(|s| s.label()));
+        for (i, text) in cells.enumerate() {
+            pen.text_fit(xs[i].0, y, SMALL, &text, INK, xs[i].1 - gutter)?;
+        }
+        y += line(SMALL);
+    }
+    Ok(())
+}
+
 /// The scene's warnings, as every panel's lux report carries them.
 fn warnings(b: &Board) -> &[String] {
     b.panels.first().map_or(&[], |p| p.lux.warnings.as_slice())
@@ -816,7 +890,8 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         return Err("no panels".into());
     }
     let title = title_height(b);
-    let Cells { cols, width, height, cell_w, cell_h } = cells(b.page, n, b.columns, title);
+    let Cells { cols, width, height, cell_w, cell_h } =
+        cells(b.page, n, b.columns, title + schedule_height(b));
     let (wu, hu) = (width as usize, height as usize);
     let mut rgb = vec![255u8; wu * hu * 3];
     let layouts: Vec<PanelLayout> = b
@@ -846,6 +921,11 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
         let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
         title_block(&mut pen, b, width)?;
+        if !b.schedule.is_empty() {
+            let rows = (n as i32 + cols - 1) / cols;
+            let top = MARGIN + title + rows * cell_h + (rows - 1) * GAP + GAP;
+            schedule_table(&mut pen, b, MARGIN, top, width - 2 * MARGIN)?;
+        }
         for (p, l) in b.panels.iter().zip(&layouts) {
             let c = l.cell;
             pen.rect(c, None, Some((RULE, 3)))?;

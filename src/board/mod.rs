@@ -370,6 +370,8 @@ pub struct Board {
     pub artwork_size_m: (f64, f64),
     /// How the capture is shown to hang upright ([`Hang::of`] the artwork's frame).
     pub hang: Hang,
+    /// The luminaire schedule, with each fixture's state in each panel's preset.
+    pub schedule: Vec<crate::scene::schedule::ScheduleRow>,
     /// The level of the artwork's pyramid the panels were lit at (0: its own resolution;
     /// each level halves it), the coarsest still as fine as the panels draw it.
     pub artwork_level: usize,
@@ -514,6 +516,7 @@ pub fn build(
         progress(done, total, what);
     };
     let mut panels = Vec::with_capacity(opts.presets.len());
+    let mut states = Vec::with_capacity(opts.presets.len());
     for preset in &opts.presets {
         let label = preset.clone().unwrap_or_else(|| "as saved".into());
         step(&format!("{label}: lighting"));
@@ -529,6 +532,7 @@ pub fn build(
         let Some(relit) = lit.relit.clone().map(|r| r.hung(hang)) else {
             return Err(RelightError::Unsupported("the pipeline returned no image".into()).into());
         };
+        states.push((preset.clone(), lit.scene.clone()));
         panels.push(Panel {
             preset: preset.clone(),
             plan: Plan::of(&lit.scene),
@@ -583,6 +587,10 @@ pub fn build(
             }
         },
         hang,
+        schedule: crate::scene::schedule::schedule(
+            scene,
+            &states.iter().map(|(p, s)| (p.clone(), s)).collect::<Vec<_>>(),
+        ),
         artwork_level,
         date: opts.date.clone(),
         method: settings.method,
@@ -720,6 +728,10 @@ pub struct Sidecar {
     /// The scene's warnings (a fixture outside the room, an artwork off its wall), one
     /// line each, as the sheet prints them.
     pub warnings: Vec<String>,
+    /// The luminaire schedule as the sheet prints it: per fixture its type, photometry,
+    /// beam and field, CCT, Ra, UV, power, mounting height, tilt, the sightline to the
+    /// artwork's centre and the aim's offset from it, and its state in each preset.
+    pub schedule: Vec<crate::scene::schedule::ScheduleRow>,
 }
 
 impl Sidecar {
@@ -770,6 +782,7 @@ impl Sidecar {
             .collect();
         Self {
             warnings: board.panels.first().map(|p| p.lux.warnings.clone()).unwrap_or_default(),
+            schedule: board.schedule.clone(),
             scene: board.scene_name.clone(),
             scene_file: board.scene_file.clone(),
             artwork: board.artwork_name.clone(),

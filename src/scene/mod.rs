@@ -11,5 +11,6 @@ pub mod ldt;
 pub mod lux;
 pub mod model;
 pub mod photometry;
+pub mod schedule;
 
 pub use model::{Scene, SceneError};
