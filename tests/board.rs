@@ -498,15 +498,15 @@ fn boards_of_the_bundled_scenes_carry_the_luminaire_schedule() {
         for row in &b.schedule {
             let line =
                 sheet.spans.iter().find(|s| s.text.starts_with(&format!("{} (", row.id))).unwrap();
-            let texts: Vec<&str> = sheet
-                .spans
-                .iter()
-                .filter(|s| (s.baseline - line.baseline).abs() < 1.0)
-                .map(|s| s.text.as_str())
-                .collect();
-            for state in &row.dimming {
-                assert!(texts.contains(&state.label().as_str()), "{name}: {} {texts:?}", row.id);
-            }
+            // The row's cells left to right: the last ones are the presets' states, in
+            // the panels' order.
+            let mut cells: Vec<&board::draw::Span> =
+                sheet.spans.iter().filter(|s| (s.baseline - line.baseline).abs() < 1.0).collect();
+            cells.sort_by(|a, b| a.x.total_cmp(&b.x));
+            let states: Vec<&str> =
+                cells[cells.len() - row.dimming.len()..].iter().map(|s| s.text.as_str()).collect();
+            let want: Vec<String> = row.dimming.iter().map(|s| s.label()).collect();
+            assert_eq!(states, want, "{name}: {}", row.id);
             assert!(line.baseline < sheet.height as f64, "{name}: within the sheet");
         }
         let json = serde_json::to_value(board::Sidecar::of(&b, &sheet)).unwrap();

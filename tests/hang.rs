@@ -113,23 +113,34 @@ fn a_sideways_capture_hung_with_up_x_is_written_upright() {
 }
 
 #[test]
-fn a_mirrored_capture_is_flipped_back_and_a_turned_one_half_turned() {
+fn a_mirrored_capture_is_flipped_back_and_turned_ones_turned() {
     let dir = tempfile::tempdir().unwrap();
-    for (up, mirrored, name) in
-        [([0.0, 1.0, 0.0], true, "mirrored"), ([0.0, -1.0, 0.0], false, "turned 180°")]
-    {
+    // (up, mirrored, what relight says, whether width and height swap)
+    let cases = [
+        ([0.0, 1.0, 0.0], true, "mirrored", false),
+        ([0.0, -1.0, 0.0], false, "turned 180°", false),
+        ([-1.0, 0.0, 0.0], false, "turned 90° anticlockwise", true),
+    ];
+    for (up, mirrored, name, swap) in cases {
         let scene = hung_scene(dir.path(), up, mirrored);
         let (w, h, rgba, _) = as_captured(&scene);
         let png = dir.path().join(format!("{name}.png"));
         let said = relight(&scene, &png);
-        assert!(said.contains(&format!("402x395 as it hangs, {name}")), "{said}");
+        let (hw, hh) = if swap { (h, w) } else { (w, h) };
+        assert!(said.contains(&format!("{hw}x{hh} as it hangs, {name}")), "{said}");
         let img = image::open(&png).unwrap().to_rgb8();
-        assert_eq!((img.width() as usize, img.height() as usize), (w, h));
+        assert_eq!((img.width() as usize, img.height() as usize), (hw, hh));
         let mut worst = 0i32;
-        for v in 0..h {
-            for u in 0..w {
-                // Mirrored: left and right swap; half turned: both axes reverse.
-                let (x, y) = if mirrored { (w - 1 - u, v) } else { (w - 1 - u, h - 1 - v) };
+        for v in 0..hh {
+            for u in 0..hw {
+                // Mirrored: left and right swap; half turned: both axes reverse; a turn
+                // anticlockwise (up along −X: image +x runs up the wall) puts the
+                // capture's right edge at the top.
+                let (x, y) = match (mirrored, swap) {
+                    (true, _) => (w - 1 - u, v),
+                    (false, false) => (w - 1 - u, h - 1 - v),
+                    (false, true) => (w - 1 - v, u),
+                };
                 let p = img.get_pixel(u as u32, v as u32).0;
                 let q = &rgba[(y * w + x) * 4..(y * w + x) * 4 + 3];
                 for c in 0..3 {
@@ -192,4 +203,56 @@ fn the_aspect_check_speaks_of_the_hung_work() {
             && w.contains("stretched"),
         "{w}"
     );
+}
+
+/// A mirrored capture is lit in its own (mirrored) frame and flipped back: the spot on the
+/// viewer's left still lights the left of the picture, as for the capture hung plainly.
+/// Each half's brightness under the left spot over that under the right one cancels the
+/// picture's own content.
+#[test]
+fn a_mirrored_capture_keeps_the_left_spot_on_the_left() {
+    let dir = tempfile::tempdir().unwrap();
+    for mirrored in [false, true] {
+        let scene = hung_scene(dir.path(), [0.0, 1.0, 0.0], mirrored);
+        let mut doc: Value =
+            serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+        doc["presets"].as_array_mut().unwrap().push(serde_json::json!({
+            "name": "right only", "fixtures": {"spot-left": {"on": false}}
+        }));
+        std::fs::write(&scene, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+        let art = dir.path().join("artworks/gilded-icon.ptm");
+        let halves = |preset: &str| {
+            let out = dir.path().join(format!("{preset}-{mirrored}.exr"));
+            let (code, _, err) = common::run_vitrine(&[
+                "relight",
+                art.to_str().unwrap(),
+                "--scene",
+                scene.to_str().unwrap(),
+                "--preset",
+                preset,
+                "--method",
+                "moments",
+                "--map-height",
+                "32",
+                "-o",
+                out.to_str().unwrap(),
+            ]);
+            assert_eq!(code, 0, "{err}");
+            let (w, h, px) = vitrine::imageio::read_exr(&out).unwrap();
+            let mut sum = [0f64; 2];
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) * 3;
+                    sum[usize::from(x >= w / 2)] += f64::from(px[i] + px[i + 1] + px[i + 2]);
+                }
+            }
+            sum
+        };
+        let (l, r) = (halves("left only"), halves("right only"));
+        let (left, right) = (l[0] / r[0], l[1] / r[1]);
+        assert!(
+            left > 1.1 * right,
+            "mirrored {mirrored}: left spot over right spot, left half {left:.3}, right half {right:.3}"
+        );
+    }
 }

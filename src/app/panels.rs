@@ -106,7 +106,7 @@ impl VitrineApp {
                     self.add(&item);
                 }
             }
-            if ui.button("IES file…").clicked() {
+            if ui.button("IES / LDT file…").clicked() {
                 self.ask = Some((Ask::AddIes, String::new()));
             }
         });

@@ -11,6 +11,7 @@ use plotters::prelude::*;
 
 use super::text::Type;
 use super::{Board, BoardExposure, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS};
+use crate::relight::frame::Hang;
 use crate::relight::Method;
 use crate::scene::lux::{thousands, Verdict};
 
@@ -797,9 +798,18 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
 
 /// The lux grid over the artwork as a table, rows from the top, each cell coloured from
 /// white (dark) through yellow at the category's limit to red at twice it.
-fn lux_grid(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
+/// The panel's lux grid in false colour, turned and mirrored as the picture beside it is
+/// (`hang`): its cells where they lie on the work as it hangs.
+fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, r: R) -> Result<(), String> {
     let l = &p.lux;
-    let (cols, rows) = (l.grid_cols.max(1) as i32, l.grid_rows.max(1) as i32);
+    let (gc, gr) = (l.grid_cols.max(1), l.grid_rows.max(1));
+    let values = if l.grid_lux.len() == gc * gr {
+        hang.apply(&l.grid_lux, 1, gc, gr)
+    } else {
+        l.grid_lux.clone()
+    };
+    let (gc, gr) = hang.size(gc, gr);
+    let (cols, rows) = (gc as i32, gr as i32);
     let caption = line(SMALL);
     pen.text(
         r.x,
@@ -810,7 +820,7 @@ fn lux_grid(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
     )?;
     let scale = l.limit_lux.unwrap_or(l.max_lux.max(1e-9));
     let (cw, ch) = (r.w / cols, (r.h - caption) / rows);
-    for (i, v) in l.grid_lux.iter().enumerate() {
+    for (i, v) in values.iter().enumerate() {
         let (c, k) = (i as i32 % cols, i as i32 / cols);
         let t = (v / scale).clamp(0.0, 2.0);
         let fill = if t <= 1.0 {
@@ -950,7 +960,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             pen.spans.extend(spans);
             figures(&mut pen, b, p, x, l.figures_y, w)?;
             if let Some(g) = l.lux_grid {
-                lux_grid(&mut pen, p, g)?;
+                lux_grid(&mut pen, p, b.hang, g)?;
             }
         }
         area.present().map_err(err)?;

@@ -61,11 +61,15 @@ impl Hang {
     pub const UPRIGHT: Hang = Hang { turns: 0, mirror: false };
 
     /// The hang of an artwork in `frame`: the quarter turn nearest to the wall's vertical.
+    /// The (mirrored) picture's image x and y are the frame's `up × normal` and `up`.
     pub fn of(frame: &ArtworkFrame) -> Self {
         let true_right = frame.up.cross(frame.normal);
         let mirror = frame.right.dot(true_right) < 0.0;
         let g = DVec3::Y - frame.normal * frame.normal.y;
-        if g.length() < 1e-6 {
+        // Within 5° of facing straight up or down (a table, a ceiling), the wall's
+        // vertical barely lies in the work: shown as captured, not by a quarter turn
+        // a slight tilt would pick.
+        if g.length() < 5f64.to_radians().sin() {
             return Self { turns: 0, mirror };
         }
         // The wall's vertical in the (mirrored) image's axes: +y upright, −x one turn
@@ -210,6 +214,18 @@ mod tests {
         assert_eq!(up(3).apply(&px, 1, 3, 2), vec![2, 5, 1, 4, 0, 3]);
         let m = Hang { turns: 0, mirror: true };
         assert_eq!(m.apply(&px, 1, 3, 2), vec![2, 1, 0, 5, 4, 3]);
+        // Mirrored [2 1 0] over [5 4 3], then turned clockwise and anticlockwise.
+        let mt = |t: u8| Hang { turns: t, mirror: true };
+        assert_eq!(mt(1).apply(&px, 1, 3, 2), vec![5, 2, 4, 1, 3, 0]);
+        assert_eq!(mt(2).apply(&px, 1, 3, 2), vec![3, 4, 5, 0, 1, 2]);
+        assert_eq!(mt(3).apply(&px, 1, 3, 2), vec![0, 3, 1, 4, 2, 5]);
+        // Within 5° of facing up, no turn; at 10° the wall's vertical shows.
+        let tilted = |deg: f64| {
+            let n = DVec3::new(0.0, deg.to_radians().cos(), deg.to_radians().sin());
+            Hang::of(&ArtworkFrame::facing(n, DVec3::X).unwrap())
+        };
+        assert!(tilted(3.0).is_upright());
+        assert!(!tilted(80.0).is_upright());
         let mut mirrored = f;
         mirrored.right = -mirrored.right;
         assert_eq!(Hang::of(&mirrored), Hang { turns: 1, mirror: true });

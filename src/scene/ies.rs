@@ -435,8 +435,9 @@ impl Ies {
     }
 
     /// Read a photometric file by its extension: `.ldt` as EULUMDAT, anything else as
-    /// IES LM-63. The one reader for every caller that is handed a file (info, the app's
-    /// palette, glTF `EXT_lights_ies`).
+    /// IES LM-63: for callers handed a bare file (`vitrine info`, the app's palette).
+    /// Scenes read by their key (`{"ies": …}`, `{"ldt": …}`), which glTF import picks by
+    /// the extension ([`crate::scene::document::PhotometryFile::of_file`]).
     pub fn parse_file(path: &std::path::Path, text: &str) -> Result<Self, ParseError> {
         if is_ldt(path) {
             crate::scene::ldt::parse(text)

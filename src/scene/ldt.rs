@@ -58,7 +58,10 @@ impl<'a> Lines<'a> {
         // first word is the value.
         let word = t.split_whitespace().next().unwrap_or("");
         number(word).ok_or_else(|| {
-            ParseError::new(format!("line {n} ({what})"), format!("'{t}' is not a number"))
+            ParseError::new(
+                format!("line {n} ({what})"),
+                format!("'{}' is not a number", quoted(t)),
+            )
         })
     }
 
@@ -75,13 +78,23 @@ impl<'a> Lines<'a> {
     }
 }
 
+/// A line or word quoted in an error: at most 40 characters, control characters escaped,
+/// so that the error stays one short line whatever the file holds.
+fn quoted(t: &str) -> String {
+    let mut q: String = t.chars().take(40).collect::<String>().escape_debug().collect();
+    if t.chars().count() > 40 {
+        q.push('…');
+    }
+    q
+}
+
 /// A finite number with '.' or ',' as its decimal separator.
 fn number(word: &str) -> Option<f64> {
     let v: f64 = word.parse().ok().or_else(|| word.replace(',', ".").parse().ok())?;
     v.is_finite().then_some(v)
 }
 
-/// The first number of a text ("3000K", "830 warm white", "Ra 90" gives 90), if any.
+/// The first number of a text ("3000K", "warm white 2700", "3000 K" give 3000), if any.
 fn leading_number(text: &str) -> Option<f64> {
     let start = text.find(|c: char| c.is_ascii_digit())?;
     let digits: String =
@@ -172,8 +185,8 @@ pub fn parse(text: &str) -> Result<Ies, ParseError> {
     }
     if !colour.is_empty() {
         keywords.push(("_COLOR".to_string(), colour.to_string()));
-        // "3000K", "3000 K", "warm white 2700": a colour temperature; "830" (the
-        // 3-digit lamp code) says Ra 8x at 3000 K.
+        // "3000K", "3000 K", "warm white 2700": a colour temperature (a 3-digit lamp code
+        // such as "830" is below 1000 and is kept as text only).
         match leading_number(colour) {
             Some(k) if (1000.0..=25_000.0).contains(&k) => {
                 keywords.push(("_CCT".to_string(), format!("{k}")))
@@ -231,7 +244,7 @@ pub fn parse(text: &str) -> Result<Ies, ParseError> {
     if numbers.len() < needed {
         let why = match tokens.get(numbers.len()) {
             Some((n, t)) if numbers.len() < tokens.len() => {
-                format!("'{t}' on line {n} is not a number")
+                format!("'{}' on line {n} is not a number", quoted(t))
             }
             _ => format!("the file ends after {}", numbers.len()),
         };
@@ -295,8 +308,12 @@ pub fn parse(text: &str) -> Result<Ies, ParseError> {
     let table: Vec<Vec<f64>> = (0..stored.len())
         .map(|p| values[10 + mc + ng + p * ng..10 + mc + ng + (p + 1) * ng].to_vec())
         .collect();
-    if let Some(v) = table.iter().flatten().find(|v| **v < 0.0) {
-        return Err(ParseError::new("intensity table", format!("negative intensity {v} cd/klm")));
+    if let Some(i) = values[10 + mc + ng..].iter().position(|v| *v < 0.0) {
+        let (line, v) = numbers[10 + mc + ng + i];
+        return Err(ParseError::new(
+            format!("line {line} (intensities)"),
+            format!("negative intensity {v} cd/klm"),
+        ));
     }
     let (horizontal, symmetry, table) = match isym {
         1 => (vec![0.0], Symmetry::Rotational, table),

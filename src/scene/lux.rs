@@ -189,7 +189,8 @@ pub struct FixtureLux {
 /// A point of the artwork: where an extreme lies.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ArtworkPoint {
-    /// Metres right of the artwork's centre (along its image x).
+    /// Metres along the artwork's image x from its centre (to the right seen from the
+    /// room; to the left for a mirrored capture, whose image x runs the other way).
     pub right_m: f64,
     /// Metres up from the artwork's centre.
     pub up_m: f64,

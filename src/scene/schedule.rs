@@ -26,7 +26,8 @@ pub struct ScheduleRow {
     pub beam_angle_deg: Option<f64>,
     /// Full angle at 10 %, degrees.
     pub field_angle_deg: Option<f64>,
-    /// Correlated colour temperature, kelvin, where the scene gives one.
+    /// Correlated colour temperature, kelvin, where the scene gives one (`color.cct_k`; a
+    /// fixture without a colour is lit white and has none here).
     pub cct_k: Option<f64>,
     /// Colour rendering index Ra, where known.
     pub cri_ra: Option<f64>,
@@ -124,17 +125,11 @@ pub fn schedule(scene: &Scene, presets: &[(Option<String>, &Scene)]) -> Vec<Sche
             }
             .filter(|(p, _)| !p.is_empty())
             .map(|(p, n)| (p.iter().map(|v| v.y).sum::<f64>() / p.len() as f64, n));
+            // The colour the scene lights it with (a fixture without one is lit white,
+            // whatever its photometric file's lamp says).
             let cct_k = match &doc.color {
                 Some(ColorFile::CctK(k)) => Some(*k),
-                _ => match place.map(|p| p.2) {
-                    // A EULUMDAT lamp set's colour temperature, where it states one.
-                    Some(Photometry::Ies(t)) => t
-                        .keywords
-                        .iter()
-                        .find(|(k, _)| k == "_CCT")
-                        .and_then(|(_, v)| v.parse().ok()),
-                    _ => None,
-                },
+                _ => None,
             };
             ScheduleRow {
                 id: f.id.clone(),
