@@ -41,22 +41,20 @@ fn as_captured(scene: &Path) -> (usize, usize, Vec<u8>, Vec<f32>) {
     (relit.width, relit.height, rgba, relit.linear)
 }
 
-fn relight(scene: &Path, out: &Path) -> String {
+/// `vitrine relight` of the scene's icon (moments, small maps), `extra` flags after the
+/// scene; returns what it said.
+fn relight_with(scene: &Path, out: &Path, extra: &[&str]) -> String {
     let art = scene.parent().unwrap().join("artworks/gilded-icon.ptm");
-    let (code, _, err) = common::run_vitrine(&[
-        "relight",
-        art.to_str().unwrap(),
-        "--scene",
-        scene.to_str().unwrap(),
-        "--method",
-        "moments",
-        "--map-height",
-        "32",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let mut args = vec!["relight", art.to_str().unwrap(), "--scene", scene.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    args.extend(["--method", "moments", "--map-height", "32", "-o", out.to_str().unwrap()]);
+    let (code, _, err) = common::run_vitrine(&args);
     assert_eq!(code, 0, "{err}");
     err
+}
+
+fn relight(scene: &Path, out: &Path) -> String {
+    relight_with(scene, out, &[])
 }
 
 #[test]
@@ -220,24 +218,9 @@ fn a_mirrored_capture_keeps_the_left_spot_on_the_left() {
             "name": "right only", "fixtures": {"spot-left": {"on": false}}
         }));
         std::fs::write(&scene, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
-        let art = dir.path().join("artworks/gilded-icon.ptm");
         let halves = |preset: &str| {
             let out = dir.path().join(format!("{preset}-{mirrored}.exr"));
-            let (code, _, err) = common::run_vitrine(&[
-                "relight",
-                art.to_str().unwrap(),
-                "--scene",
-                scene.to_str().unwrap(),
-                "--preset",
-                preset,
-                "--method",
-                "moments",
-                "--map-height",
-                "32",
-                "-o",
-                out.to_str().unwrap(),
-            ]);
-            assert_eq!(code, 0, "{err}");
+            relight_with(&scene, &out, &["--preset", preset]);
             let (w, h, px) = vitrine::imageio::read_exr(&out).unwrap();
             let mut sum = [0f64; 2];
             for y in 0..h {

@@ -231,7 +231,8 @@ fn an_ldt_twin_lights_a_scene_as_its_ies_and_info_says_so() {
     std::fs::copy(&bundled, dir.path().join("d.ies")).unwrap();
     std::fs::write(dir.path().join("d.ldt"), to_ldt(&ies, Keep::Own, Dialect::Wild).unwrap().0)
         .unwrap();
-    let lux = |photometry: serde_json::Value| {
+    // One track light of `photometry` aimed at a 1 m work.
+    let load = |photometry: serde_json::Value| {
         let doc: SceneFile = serde_json::from_value(json!({
             "name": "twin", "artwork": {"center": [0.0, 1.5, 0.0], "normal": [0.0, 0.0, 1.0],
             "up": [0.0, 1.0, 0.0], "width_m": 1.0, "height_m": 1.0, "conservation": "low",
@@ -240,7 +241,10 @@ fn an_ldt_twin_lights_a_scene_as_its_ies_and_info_says_so() {
             "aim": {"point": [0.0, 1.5, 0.0]}, "aperture_diameter_m": 0.1,
             "photometry": photometry}}}]}))
         .unwrap();
-        let s = Scene::from_document(&dir.path().join("s.scene.json"), doc).unwrap();
+        Scene::from_document(&dir.path().join("s.scene.json"), doc)
+    };
+    let lux = |photometry: serde_json::Value| {
+        let s = load(photometry).unwrap();
         let r = lux_report(&s, None, 5, 3);
         (r.center_lux, r.max_lux)
     };
@@ -253,15 +257,7 @@ fn an_ldt_twin_lights_a_scene_as_its_ies_and_info_says_so() {
     );
 
     // The wrong key names the right one.
-    let doc: SceneFile = serde_json::from_value(json!({
-        "name": "twin", "artwork": {"center": [0.0, 1.5, 0.0], "normal": [0.0, 0.0, 1.0],
-        "up": [0.0, 1.0, 0.0], "width_m": 1.0, "height_m": 1.0, "conservation": "low",
-            "display_hours_per_year": 2500.0},
-        "fixtures": [{"id": "d", "name": "d", "light": {"track": {"position": [0.4, 2.9, 1.5],
-        "aim": {"point": [0.0, 1.5, 0.0]}, "aperture_diameter_m": 0.1,
-        "photometry": {"ies": "d.ldt"}}}}]}))
-    .unwrap();
-    let Err(e) = Scene::from_document(&dir.path().join("s.scene.json"), doc) else {
+    let Err(e) = load(json!({"ies": "d.ldt"})) else {
         panic!("an LDT file under the key ies loaded")
     };
     let e = e.to_string();
