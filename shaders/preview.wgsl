@@ -48,7 +48,9 @@ struct View {
     channel_phi: u32,
     // 1: the LRGB colour is the pixel's first three coefficient bytes (web lrgb).
     colour_inline: u32,
-    pad2: u32,
+    // How the capture hangs: clockwise quarter turns (0..3), plus 4 when mirrored first;
+    // offset and scale are in the hung picture's uv (`hung_to_capture`).
+    hang: u32,
     // Where the bytes of the pyramid levels drawn lie (twin: `gpu::preview::RegionGpu`):
     // [0] a level whole, [1] a window of a finer level over the view (w = 0: none), in
     // the same buffers after region 0's bytes. A fragment takes the finer where it falls.
@@ -431,9 +433,26 @@ fn false_colour(v: f32) -> vec3<f32> {
     return vec3<f32>(1.0, 4.0 - x, 0.0);
 }
 
+// The capture's uv shown at hung uv `h` (twin: `Hang::source_uv`).
+fn hung_to_capture(h: vec2<f32>, code: u32) -> vec2<f32> {
+    let t = code & 3u;
+    var c = h;
+    if (t == 1u) {
+        c = vec2<f32>(h.y, 1.0 - h.x);
+    } else if (t == 2u) {
+        c = vec2<f32>(1.0 - h.x, 1.0 - h.y);
+    } else if (t == 3u) {
+        c = vec2<f32>(1.0 - h.y, h.x);
+    }
+    if ((code & 4u) != 0u) {
+        c.x = 1.0 - c.x;
+    }
+    return c;
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    let uv = view.offset + in.uv * view.scale;
+    let uv = hung_to_capture(view.offset + in.uv * view.scale, view.hang);
     var out = vec3<f32>(0.08, 0.08, 0.09);
     if (all(uv >= vec2<f32>(0.0, 0.0)) && all(uv < vec2<f32>(1.0, 1.0))) {
         let s = select(0u, 1u, in.uv.x >= view.split && view.sides > 1u);

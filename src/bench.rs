@@ -702,6 +702,7 @@ pub fn bench_app(repeats: usize) -> Result<AppBench, String> {
                 let job = Job {
                     generation: r as u64,
                     doc: ed.doc.clone(),
+                    artwork: ed.artwork,
                     path: ed.path.clone(),
                     sides: vec![None],
                     settings: Settings { map_height: height, ..Settings::default() },
@@ -876,11 +877,24 @@ pub fn bench_app_artwork(
     let (aw, ah) = (art.rti.width() as f32, art.rti.height() as f32);
     let fit = (vw as f32 / aw).min(vh as f32 / ah);
     let art_rect = egui::Rect::from_center_size(panel.center(), egui::vec2(aw, ah) * fit);
-    let window = crate::app::preview::cpu_view_window(&art.rti, panel, art_rect, 1.0).1;
+    let window = crate::app::preview::cpu_view_window(
+        &art.rti,
+        crate::relight::frame::Hang::UPRIGHT,
+        panel,
+        art_rect,
+        1.0,
+    )
+    .1;
     if let (Some(r), Some(c)) = (renderer.as_mut(), &ctx) {
         let base = r.residency().base_level;
-        if let Some((_, w)) = crate::app::preview::view_window(&art.rti, base, panel, art_rect, 1.0)
-        {
+        if let Some((_, w)) = crate::app::preview::view_window(
+            &art.rti,
+            crate::relight::frame::Hang::UPRIGHT,
+            base,
+            panel,
+            art_rect,
+            1.0,
+        ) {
             r.set_window(&c.queue, levels.level(&art.rti, w.level), Some(&w))
                 .map_err(|e| e.to_string())?;
         }
@@ -888,6 +902,7 @@ pub fn bench_app_artwork(
     let job = |ed: &crate::scene::edit::Editor, generation: u64| Job {
         generation,
         doc: ed.doc.clone(),
+        artwork: ed.artwork,
         path: ed.path.clone(),
         sides: vec![None],
         settings: settings.clone(),

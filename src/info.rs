@@ -8,7 +8,7 @@ use crate::rti::capture::Capture;
 use crate::rti::{Rti, RtiError, RtiFile, Sidecar};
 
 /// What `vitrine info` prints about a file, as text ([`std::fmt::Display`]) or as JSON
-/// tagged by `kind` (`ptm`, `hsh`, `ies`, `light-positions`).
+/// tagged by `kind` (`ptm`, `hsh`, `web`, `photo`, `ies`, `ldt`, `light-positions`).
 #[derive(Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum FileInfo {
@@ -78,6 +78,15 @@ pub enum FileInfo {
         /// Whether `vitrine.json` exists; when false, `sidecar` is from `info.json`.
         sidecar_present: bool,
     },
+    /// A plain photograph (`.jpg`, `.png`, `.tif`), relit as a flat diffuse surface.
+    Photo {
+        /// Width in pixels.
+        width: usize,
+        /// Height in pixels.
+        height: usize,
+        /// How Vitrine relights it, in words.
+        relit_as: &'static str,
+    },
     /// An IES LM-63 photometric file.
     Ies(crate::scene::ies::IesSummary),
     /// A EULUMDAT photometric file (`.ldt`), with the keys of an IES file's.
@@ -114,7 +123,11 @@ fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
     Ok(RtiFile { rti, sidecar })
 }
 
-/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`, `.ldt`).
+/// How a photograph artwork is relit, as `vitrine info` says it.
+const PHOTO_RELIT_AS: &str =
+    "a flat diffuse surface: albedo × cos θ (sRGB decoded to linear), as a 4-term HSH";
+
+/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`, `.ldt`, photographs).
 pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
     let has_ext = |x: &str| path.extension().is_some_and(|e| e.eq_ignore_ascii_case(x));
     if has_ext("ies") || has_ext("ldt") {
@@ -126,6 +139,10 @@ pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
         } else {
             FileInfo::Ies(ies.summary())
         });
+    }
+    if crate::rti::photo::is_photo(path) {
+        let (width, height) = crate::rti::dimensions(path)?;
+        return Ok(FileInfo::Photo { width, height, relit_as: PHOTO_RELIT_AS });
     }
     let is_lp = has_ext("lp");
     if is_lp {
@@ -239,6 +256,11 @@ impl std::fmt::Display for FileInfo {
                     )?;
                 }
                 Ok(())
+            }
+            FileInfo::Photo { width, height, relit_as } => {
+                writeln!(f, "photograph")?;
+                writeln!(f, "size      {width} x {height}")?;
+                write!(f, "relit as  {relit_as}")
             }
             FileInfo::Hsh {
                 width, height, terms, scale, bias, sidecar, sidecar_present, ..

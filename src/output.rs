@@ -208,8 +208,16 @@ pub fn scene_inputs(scene: &crate::scene::Scene) -> Vec<Input> {
         v.push(Input::new(lib, "the scene's fixture library"));
     }
     v.extend(ies.into_iter().map(|p| Input::new(p, "a photometric file of the scene")));
-    if let Some(rti) = &scene.artwork.rti {
-        v.extend(rti_inputs(rti, "the scene's artwork"));
+    // Every work's capture or photograph, not only the one lit.
+    for (i, a) in scene.artworks.iter().enumerate() {
+        if let Some(rti) = &a.rti {
+            let what = if i == scene.selected {
+                "the scene's artwork".to_string()
+            } else {
+                format!("the scene's artwork '{}'", a.id)
+            };
+            v.extend(rti_inputs(rti, &what));
+        }
     }
     v
 }

@@ -422,7 +422,7 @@ fn a_relight_web_folder_opens_as_the_artwork() {
     let before = preview_pixels(&mut h);
     h.state_mut().open_rti(&folder);
     assert!(h.state().status.starts_with("opened"), "{}", h.state().status);
-    let named = h.state().editor.doc.artwork.rti.clone();
+    let named = h.state().editor.art().rti.clone();
     assert!(named.is_some_and(|r| r.ends_with("bilinear_mycc")), "the scene names the folder");
     h.step();
     settle(&mut h);
@@ -462,4 +462,38 @@ fn readouts_show_the_scenes_warnings_and_uv_and_colour() {
     let shown = format!("{:.1} / {:.1} lx", lux.min_lux, lux.max_lux);
     assert!(h.query_by_label(&shown).is_some(), "min / max {shown} not shown");
     assert!(errors().is_empty(), "{:?}", errors());
+}
+
+/// Turning the capture with the preview bar's buttons: the scene's artwork turns, the
+/// preview draws the hung picture (width and height swapped: the icon is 402 × 395) lit,
+/// the bar says how it hangs, and one undo each brings it back.
+#[test]
+fn the_capture_turns_and_mirrors_from_the_preview_bar() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(common::default_scene_copy(dir.path()));
+    settle(&mut h);
+    let upright = h.state().artwork_rect.unwrap();
+    assert!((upright.width() / upright.height() - 402.0 / 395.0).abs() < 0.01);
+    h.get_by_label("Turn right").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().editor.art().up, [1.0, 0.0, 0.0]);
+    let turned = h.state().artwork_rect.unwrap();
+    assert!((turned.width() / turned.height() - 395.0 / 402.0).abs() < 0.01, "{turned:?}");
+    assert!(h.query_by_label("turned 90° clockwise").is_some());
+    let pixels = preview_pixels(&mut h);
+    assert!(lit_pixels(&pixels) > pixels.len() / 4 / 10, "the hung preview is lit");
+    h.get_by_label("Mirror").click();
+    h.step();
+    settle(&mut h);
+    assert!(h.state().editor.art().mirrored);
+    assert!(h.query_by_label("mirrored, turned 90° clockwise").is_some());
+    h.state_mut().editor.undo();
+    h.state_mut().editor.undo();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().editor.art().up, [0.0, 1.0, 0.0]);
+    assert!(!h.state().editor.art().mirrored);
+    assert!(h.query_by_label("upright").is_some());
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }

@@ -395,7 +395,9 @@ fn boards_of_the_bundled_scenes_carry_the_luminaire_schedule() {
         (a, b) => assert_eq!(a, b, "{what}"),
     };
     let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
-    for name in ["a-small-gallery", "b-wall-washers", "c-skylit-room", "d-mixed-room"] {
+    for name in
+        ["a-small-gallery", "b-wall-washers", "c-skylit-room", "d-mixed-room", "e-wall-of-three"]
+    {
         let path = dir.join(format!("{name}.scene.json"));
         let doc: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let scene = Scene::load(&path).unwrap();
@@ -415,7 +417,9 @@ fn boards_of_the_bundled_scenes_carry_the_luminaire_schedule() {
         let fixtures = doc["fixtures"].as_array().unwrap();
         assert_eq!(b.schedule.len(), fixtures.len(), "{name}");
         let floor = doc["room"]["box"]["min"][1].as_f64().unwrap_or(0.0);
-        let centre = v3(&doc["artwork"]["center"]);
+        // The work the board shows: the single one, or the first of several.
+        let work = doc.get("artwork").unwrap_or(&doc["artworks"][0]);
+        let centre = v3(&work["center"]);
         let angle = |a: DVec3, b: DVec3| {
             a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
         };

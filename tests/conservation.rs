@@ -104,12 +104,17 @@ fn lux_json_gives_cie_157_limits_for_each_category() {
 #[test]
 fn bundled_presets_max_is_the_fine_grids_within_one_percent() {
     let mut grid_only_worst = 0.0f64;
-    for name in ["a-small-gallery", "b-wall-washers", "c-skylit-room", "d-mixed-room"] {
-        let base = Scene::load(&common::scenes_dir().join(format!("{name}.scene.json"))).unwrap();
+    let names =
+        ["a-small-gallery", "b-wall-washers", "c-skylit-room", "d-mixed-room", "e-wall-of-three"];
+    for name in names {
+        let scene = Scene::load(&common::scenes_dir().join(format!("{name}.scene.json"))).unwrap();
         let presets: Vec<Option<String>> = std::iter::once(None)
-            .chain(base.document.presets.iter().map(|p| Some(p.name.clone())))
+            .chain(scene.document.presets.iter().map(|p| Some(p.name.clone())))
             .collect();
-        for preset in presets {
+        // Every work of the scene, in every preset.
+        let works = (0..scene.artworks.len()).map(|i| scene.with_artwork_index(i));
+        for (base, preset) in works.flat_map(|b| presets.iter().map(move |p| (b.clone(), p))) {
+            let name = format!("{name} '{}'", base.artwork.id);
             let s = match &preset {
                 Some(p) => base.with_preset(p).unwrap(),
                 None => base.clone(),

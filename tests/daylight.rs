@@ -93,7 +93,8 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
         description: None,
         site: None,
         room: None,
-        artwork: ArtworkFile {
+        artwork: Some(ArtworkFile {
+            id: None,
             center: [0.0, 0.0, 0.0],
             normal: n.to_array(),
             up,
@@ -106,7 +107,9 @@ fn scene(a: f64, n: DVec3, sky: Sky) -> Scene {
             display_hours_per_year: 1000.0,
             uv_limit_uw_per_lm: None,
             cri_floor_ra: None,
-        },
+        }),
+        artworks: Vec::new(),
+        calculation_surfaces: Vec::new(),
         fixtures: vec![FixtureFile {
             id: "roof".into(),
             name: "roof".into(),

@@ -471,6 +471,7 @@ fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_
         Box::new(Job {
             generation,
             doc: ed.doc.clone(),
+            artwork: 0,
             path: ed.path.clone(),
             sides: vec![None],
             settings: Settings { map_height: 16, ..Settings::default() },

@@ -71,7 +71,7 @@ fn editor_presets_undo_palette_and_saves() {
     assert_eq!(ids.len(), ed.doc.fixtures.len(), "ids are unique");
     // A spot added on the 30° line sees the artwork centre at 30° from vertical.
     let s = ed.index_of("track-spot-24-1").unwrap();
-    let (p, c) = (ed.position(s).unwrap(), glam::DVec3::from_array(ed.doc.artwork.center));
+    let (p, c) = (ed.position(s).unwrap(), glam::DVec3::from_array(ed.art().center));
     let d = c - p;
     let from_vertical = (-d.y / d.length()).acos().to_degrees();
     let sideways = (d.x / d.length()).asin().to_degrees();
@@ -94,4 +94,51 @@ fn editor_presets_undo_palette_and_saves() {
     assert!(!ed.unsaved());
     let back = vitrine::scene::Scene::load(&path).unwrap();
     assert_eq!(back.document, ed.doc);
+}
+
+/// Turning the capture a quarter clockwise as seen from the room turns its `up` to the
+/// world's right of it (up × normal) and swaps its width and height, so the work keeps its
+/// footprint; the hang then reads one turn clockwise; four turns are the start again;
+/// mirroring toggles `mirrored`; each is one undo step.
+#[test]
+fn the_capture_turns_by_quarters_and_mirrors() {
+    use vitrine::relight::frame::Hang;
+    let dir = tempfile::tempdir().unwrap();
+    let path = common::default_scene_copy(dir.path());
+    let mut ed = Editor::open(&path).unwrap();
+    let start = ed.art().clone();
+    assert_eq!((start.normal, start.up), ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]));
+    assert!(Hang::of_file(ed.art()).is_upright());
+    ed.checkpoint("turn");
+    ed.turn_artwork(1);
+    ed.end_gesture();
+    let a = ed.art().clone();
+    assert_eq!(a.up, [1.0, 0.0, 0.0], "the capture's top now points right on the wall");
+    assert_eq!((a.width_m, a.height_m), (start.height_m, start.width_m));
+    assert_eq!(Hang::of_file(&a), Hang { turns: 1, mirror: false });
+    // The validated scene agrees: its frame's hang is the file's.
+    let scene = ed.scene().unwrap();
+    let frame = vitrine::relight::frame::ArtworkFrame::of(&scene.artwork);
+    assert_eq!(Hang::of(&frame), Hang { turns: 1, mirror: false });
+    ed.checkpoint("turn");
+    ed.turn_artwork(-2);
+    ed.end_gesture();
+    assert_eq!(ed.art().up, [-1.0, 0.0, 0.0]);
+    assert_eq!(Hang::of_file(ed.art()), Hang { turns: 3, mirror: false });
+    ed.checkpoint("turn");
+    ed.turn_artwork(5);
+    ed.end_gesture();
+    assert_eq!(ed.art().up, start.up, "1 − 2 + 5 = 4 quarters: a whole turn");
+    assert_eq!((ed.art().width_m, ed.art().height_m), (start.width_m, start.height_m));
+    ed.checkpoint("mirror");
+    ed.mirror_artwork();
+    ed.end_gesture();
+    assert!(ed.art().mirrored);
+    assert_eq!(Hang::of_file(ed.art()), Hang { turns: 0, mirror: true });
+    assert!(ed.scene().unwrap().artwork.right.x < 0.0, "a mirrored capture's x runs left");
+    // Four undo steps back to the start.
+    for _ in 0..4 {
+        assert!(ed.undo());
+    }
+    assert_eq!(ed.art(), &start);
 }

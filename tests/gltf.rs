@@ -136,9 +136,12 @@ fn emissive_artwork_skylight_and_ies_nodes_import() {
     let imported =
         import(&path, ArtworkPlacement { center: DVec3::ZERO, normal: DVec3::Y }).unwrap();
     let doc = &imported.document;
-    assert_eq!(doc.artwork.center, [0.3, 1.5, -0.5]);
-    assert_eq!(doc.artwork.normal, [0.0, 0.0, 1.0]);
-    assert_eq!((doc.artwork.width_m, doc.artwork.height_m), (0.6, 0.4));
+    assert_eq!(doc.artwork_file(0).unwrap().center, [0.3, 1.5, -0.5]);
+    assert_eq!(doc.artwork_file(0).unwrap().normal, [0.0, 0.0, 1.0]);
+    assert_eq!(
+        (doc.artwork_file(0).unwrap().width_m, doc.artwork_file(0).unwrap().height_m),
+        (0.6, 0.4)
+    );
     let kinds: Vec<&str> = doc
         .fixtures
         .iter()

@@ -203,7 +203,7 @@ fn preview_layouts_match_naga() {
         ("row0", 96),
         ("channel_phi", 100),
         ("colour_inline", 104),
-        ("pad2", 108),
+        ("hang", 108),
         ("regions", 112),
     ];
     assert_eq!(members, expect.map(|(n, o)| (n.to_string(), o)));
@@ -318,6 +318,71 @@ fn gpu_preview_equals_the_cpu_relight() {
         assert!(lit * 2 > channels, "{name}: most of the image is neither black nor white");
         assert!(worst <= 1, "{name}: worst {worst} levels, {off} channels > 1 level");
     }
+}
+
+/// A capture hung turned or mirrored: the preview drawn over the hung picture (its `hang`
+/// code, offset and scale in the hung picture's uv) is the upright preview turned and
+/// mirrored pixel for pixel, as `Hang::apply` turns the PNGs.
+#[test]
+fn the_preview_shows_a_capture_as_it_hangs() {
+    use vitrine::envmap::raster::RasterOptions;
+    use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
+    use vitrine::relight::frame::Hang;
+    use vitrine::relight::grid::SumGrid;
+    use vitrine::rti::RtiFile;
+    let Some(ctx) = context() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let rti = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
+    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
+    let envs = vitrine::relight::pipeline::environments(
+        &scene,
+        3,
+        &RasterOptions { height: 32, ..Default::default() },
+    );
+    let frame = ArtworkFrame::of(&scene.artwork);
+    let nodes: Vec<Sums> = envs
+        .iter()
+        .map(|env| {
+            let vitrine::relight::Environment::Map(m) = env else { panic!() };
+            Sums::ptm_moments(m, &frame, 40.0)
+        })
+        .collect();
+    let grid = SumGrid { k: 3, nodes };
+    let mut r =
+        PreviewRenderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm, &rti, Encoding::Srgb)
+            .unwrap();
+    let gpu_nodes = grid.nodes.iter().map(|s| NodeGpu::new(&rti, s)).collect();
+    r.set_lighting(
+        &ctx.device,
+        &ctx.queue,
+        &Lighting { k: 3, nodes: gpu_nodes, lux_grid: 1, lux: vec![0.0] },
+    );
+    let e = (1.0 / grid.nodes[4].illuminance_ratio()) as f32;
+    let (w, h) = (rti.width(), rti.height());
+    let upright = r
+        .render_offscreen(
+            &ctx.device,
+            &ctx.queue,
+            &ViewGpu { exposure: [e; 2], ..ViewGpu::default() },
+            w as u32,
+            h as u32,
+        )
+        .unwrap();
+    for turns in 0..4u8 {
+        for mirror in [false, true] {
+            let hang = Hang { turns, mirror };
+            let (hw, hh) = hang.size(w, h);
+            let view = ViewGpu { exposure: [e; 2], hang: hang.code(), ..ViewGpu::default() };
+            let hung =
+                r.render_offscreen(&ctx.device, &ctx.queue, &view, hw as u32, hh as u32).unwrap();
+            let want = hang.apply(&upright, 4, w, h);
+            assert_eq!(hung.len(), want.len());
+            let worst = hung.iter().zip(&want).map(|(a, b)| (*a as i32 - *b as i32).abs()).max();
+            assert!(worst <= Some(1), "{}: worst {worst:?} levels", hang.describe());
+        }
+    }
+    // Not a picture that a turn leaves alone: the quarter turn differs from upright.
+    assert_ne!(w, h, "a non-square capture shows the swap of width and height");
 }
 
 // ---- per-light ----
@@ -735,6 +800,7 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
     let job = |cpu_image: bool, export: Option<std::path::PathBuf>| Job {
         generation: 1,
         doc: scene.document.clone(),
+        artwork: 0,
         path: scene.path.clone(),
         sides: vec![Some("left only".into()), None],
         settings: AppSettings {

@@ -431,6 +431,7 @@ fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
         let job = |view: Option<Window>| Job {
             generation: 1,
             doc: scene.document.clone(),
+            artwork: 0,
             path: scene.path.clone(),
             sides: vec![Some("left only".into())],
             settings: AppSettings {
@@ -596,7 +597,7 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
         nodes: false,
         centre_lights: None,
         lux_grid: (1, 1),
-        reweight_lights: false,
+        ..pipeline::Want::default()
     };
     let mut full = b.clone();
     for (p, preset) in full.panels.iter_mut().zip(&presets) {

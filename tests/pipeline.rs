@@ -84,6 +84,7 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
         let job = Job {
             generation: 1,
             doc: scene.document.clone(),
+            artwork: 0,
             path: scene.path.clone(),
             sides: vec![Some(PRESET.into())],
             // The stills' count (chosen within the budget, at most STILL_MAX_COUNT) in
@@ -122,8 +123,8 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
 fn relight_scene_honours_the_scenes_capture_encoding() {
     // The same scene, stating that the capture's values are linear light.
     let mut scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
-    scene.document.artwork.capture.encoding = Some(Encoding::Linear);
-    scene.document.artwork.rti = Some(SAMPLE_ARTWORK.into());
+    scene.document.artwork_file_mut(0).unwrap().capture.encoding = Some(Encoding::Linear);
+    scene.document.artwork_file_mut(0).unwrap().rti = Some(SAMPLE_ARTWORK.into());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("linear.scene.json");
     Scene::save_document(&scene.document, &path).unwrap();

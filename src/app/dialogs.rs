@@ -30,7 +30,9 @@ impl Ask {
             Self::OpenScene => "Open scene (.scene.json)",
             Self::SaveSceneAs => "Save scene as",
             Self::ImportGltf => "Import a glTF room (.gltf, .glb)",
-            Self::OpenRti => "Open an RTI (.ptm, .rti, or a Relight web folder)",
+            Self::OpenRti => {
+                "Open an RTI (.ptm, .rti, a Relight web folder) or a photograph (.jpg, .png, .tif)"
+            }
             Self::AddIes => "Add a fixture from an IES or EULUMDAT (.ldt) file",
             Self::ExportPng => "Export the preview (PNG)",
             Self::ExportBoard => "Export a board of every preset (.png or .pdf)",
@@ -62,7 +64,7 @@ impl VitrineApp {
                 Ok(format!("saved {}", path.display()))
             }
             Ask::ImportGltf => {
-                let a = &self.editor.doc.artwork;
+                let a = self.editor.art();
                 let placement = crate::scene::gltf_import::ArtworkPlacement {
                     center: glam::DVec3::from_array(a.center),
                     normal: glam::DVec3::from_array(a.normal),
@@ -70,11 +72,22 @@ impl VitrineApp {
                 let imported = crate::scene::gltf_import::import(&path, placement)
                     .map_err(|e| e.to_string())?;
                 let mut doc = imported.document;
-                let mut artwork = self.editor.doc.artwork.clone();
-                if let Some(rti) = self.editor.artwork_file() {
-                    artwork.rti = Some(rti.to_string_lossy().into_owned());
+                // The room's lights around the works as they were: every work kept, each
+                // RTI resolved to where it is.
+                let dir =
+                    self.editor.path.parent().unwrap_or(std::path::Path::new("")).to_path_buf();
+                let mut works: Vec<_> = self.editor.doc.artwork_files().cloned().collect();
+                for w in &mut works {
+                    if let Some(rti) = &w.rti {
+                        w.rti = Some(dir.join(rti).to_string_lossy().into_owned());
+                    }
                 }
-                doc.artwork = artwork;
+                if self.editor.doc.artwork.is_some() {
+                    doc.artwork = works.pop();
+                } else {
+                    doc.artwork = None;
+                    doc.artworks = works;
+                }
                 let out = path.with_extension("scene.json");
                 crate::scene::Scene::from_document(&out, doc.clone()).map_err(|e| e.to_string())?;
                 let n = doc.fixtures.len();

@@ -38,6 +38,7 @@ impl VitrineApp {
             return;
         };
         let doc = self.editor.doc.clone();
+        let work = self.editor.artwork;
         let scene_path = self.editor.path.clone();
         let st = self.settings.clone();
         let exposure = BoardExposure::Common(self.exposure.locked.then_some(self.exposure.lux));
@@ -52,8 +53,9 @@ impl VitrineApp {
         let spawned = std::thread::Builder::new().name("vitrine-board".into()).spawn(move || {
             let r = (|| -> Result<String, String> {
                 let s = |e: &dyn std::fmt::Display| e.to_string();
-                let scene =
-                    crate::scene::Scene::from_document(&scene_path, doc).map_err(|e| s(&e))?;
+                let scene = crate::scene::Scene::from_document(&scene_path, doc)
+                    .map_err(|e| s(&e))?
+                    .with_artwork_index(work);
                 let opts = BoardOptions {
                     presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
                     exposure,

@@ -79,12 +79,12 @@ impl VitrineApp {
                 ui.end_row();
                 if ui.button("Aim at artwork centre").clicked() {
                     ed.checkpoint(&format!("aimc:{fid}"));
-                    let c = glam::DVec3::from_array(ed.doc.artwork.center);
+                    let c = glam::DVec3::from_array(ed.art().center);
                     ed.set_aim_point(i, c);
                     done = true;
                 }
                 if let Some(p) = ed.position(i) {
-                    let c = glam::DVec3::from_array(ed.doc.artwork.center);
+                    let c = glam::DVec3::from_array(ed.art().center);
                     let d = c - p;
                     let from_vertical =
                         (-d.y / d.length().max(1e-9)).clamp(-1.0, 1.0).acos().to_degrees();

@@ -286,6 +286,7 @@ impl VitrineApp {
     /// exposure (lx·h per year), the CIE 157 verdict, the fixtures on and their power (W).
     pub(super) fn readouts(&mut self, ui: &mut egui::Ui) {
         ui.heading("Readouts");
+        self.artwork_choice(ui);
         let Some(f) = &self.frame else {
             ui.label("lighting…");
             return;
@@ -365,6 +366,57 @@ impl VitrineApp {
                 ui.label(format!("{} on, {:.0} W", s.fixtures_on, s.power_w));
                 ui.end_row();
             });
+            if !s.artworks_lux.is_empty() {
+                ui.label(RichText::new("every work").strong());
+                egui::Grid::new(("works", n)).num_columns(2).show(ui, |ui| {
+                    for a in &s.artworks_lux {
+                        let (colour, words) = verdict(&a.lux);
+                        ui.label(&a.id);
+                        ui.label(
+                            RichText::new(format!(
+                                "{} lx centre, {} max: {words}",
+                                figure(a.lux.center_lux),
+                                figure(a.lux.max_lux)
+                            ))
+                            .color(colour),
+                        );
+                        ui.end_row();
+                    }
+                });
+            }
+            if !s.surfaces.is_empty() {
+                ui.label(RichText::new("calculation surfaces").strong());
+                egui::Grid::new(("surfaces", n)).num_columns(2).show(ui, |ui| {
+                    for (i, c) in s.surfaces.iter().enumerate() {
+                        ui.label(&c.name);
+                        ui.label(format!(
+                            "{} / {} / {} lx min / mean / max, U0 {:.2}",
+                            figure(c.min_lux),
+                            figure(c.mean_lux),
+                            figure(c.max_lux),
+                            c.uniformity_min_mean
+                        ))
+                        .on_hover_text(format!(
+                            "{} × {} points{}",
+                            c.cols,
+                            c.rows,
+                            if c.bounce { ", direct and one bounce" } else { ", direct" }
+                        ));
+                        ui.end_row();
+                        if let Some(t) = self.surface_textures.get(n).and_then(|v| v.get(i)) {
+                            let step = crate::board::isolux::isolux_step(c.max_lux, 8.0);
+                            ui.label("");
+                            ui.image((t.id(), t.size_vec2() * 0.5)).on_hover_text(format!(
+                                "false colour 0 … {} lx, isolux lines every {} lx; {}",
+                                figure(c.max_lux),
+                                figure(step),
+                                crate::board::isolux::view_words(c)
+                            ));
+                            ui.end_row();
+                        }
+                    }
+                });
+            }
             for w in r.warnings.iter().chain(&r.flags) {
                 ui.label(
                     RichText::new(format!("warning: {w}"))
@@ -372,6 +424,33 @@ impl VitrineApp {
                         .small(),
                 );
             }
+        }
+    }
+
+    /// Which of the scene's works is lit and previewed, where it has several: choosing one
+    /// loads its RTI and lights it.
+    fn artwork_choice(&mut self, ui: &mut egui::Ui) {
+        let ids: Vec<String> = self
+            .editor
+            .doc
+            .artwork_files()
+            .enumerate()
+            .map(|(i, a)| a.id.clone().unwrap_or_else(|| format!("work {}", i + 1)))
+            .collect();
+        if ids.len() < 2 {
+            return;
+        }
+        let mut chosen = self.editor.artwork.min(ids.len() - 1);
+        egui::ComboBox::from_label("artwork").selected_text(ids[chosen].as_str()).show_ui(
+            ui,
+            |ui| {
+                for (i, id) in ids.iter().enumerate() {
+                    ui.selectable_value(&mut chosen, i, id.as_str());
+                }
+            },
+        );
+        if chosen != self.editor.artwork {
+            self.select_artwork(chosen);
         }
     }
 

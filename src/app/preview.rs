@@ -8,6 +8,7 @@ use eframe::egui_wgpu;
 
 use super::VitrineApp;
 use crate::gpu::preview::{PreviewRenderer, ViewGpu};
+use crate::relight::frame::Hang;
 use crate::rti::pyramid::{self, Window};
 
 /// The paint callback: the renderer lives in egui-wgpu's callback resources; each frame
@@ -46,6 +47,50 @@ impl egui_wgpu::CallbackTrait for PreviewCallback {
 }
 
 impl VitrineApp {
+    /// How the selected work's capture hangs, and buttons to turn it by quarters and
+    /// mirror it (one undo step each): its `up` and `mirrored` in the scene.
+    fn hang_controls(&mut self, ui: &mut egui::Ui) {
+        let hang = crate::relight::frame::Hang::of_file(self.editor.art());
+        // A work facing up or down (a table) has no wall vertical to turn to: shown as
+        // captured, so turning is left out.
+        let n = glam::DVec3::from_array(self.editor.art().normal).normalize_or_zero();
+        let flat = n.y.abs() > 5f64.to_radians().cos();
+        ui.label(if hang.is_upright() { "upright".to_string() } else { hang.describe() })
+            .on_hover_text(
+                "how the capture hangs on the wall (the scene's artwork up and mirrored); exported PNGs \
+                 and boards show it so",
+            );
+        let mut turn = 0;
+        if ui
+            .add_enabled(!flat, egui::Button::new("Turn left"))
+            .on_hover_text("turn the capture a quarter anticlockwise")
+            .clicked()
+        {
+            turn = -1;
+        }
+        if ui
+            .add_enabled(!flat, egui::Button::new("Turn right"))
+            .on_hover_text("turn the capture a quarter clockwise")
+            .clicked()
+        {
+            turn = 1;
+        }
+        if turn != 0 {
+            self.editor.checkpoint("turn the capture");
+            self.editor.turn_artwork(turn);
+            self.editor.end_gesture();
+        }
+        if ui
+            .button("Mirror")
+            .on_hover_text("mirror the capture along its own x (left to right as captured)")
+            .clicked()
+        {
+            self.editor.checkpoint("mirror the capture");
+            self.editor.mirror_artwork();
+            self.editor.end_gesture();
+        }
+    }
+
     /// The exposure, overlay and zoom bar, then the artwork: through the GPU preview's paint
     /// callback where it can draw the method, else the lighting thread's CPU images.
     pub(super) fn preview(&mut self, ui: &mut egui::Ui) {
@@ -82,6 +127,8 @@ impl VitrineApp {
                     ui.label(format!("scale 0–{:.0} lx, limit at yellow", overlay_scale(&s.lux)));
                 }
             }
+            ui.separator();
+            self.hang_controls(ui);
             ui.separator();
             if ui.button("Fit").clicked() {
                 self.zoom = 1.0;
@@ -124,14 +171,17 @@ impl VitrineApp {
         } else if response.dragged() {
             self.pan += response.drag_delta();
         }
-        // The artwork fitted to the panel at zoom 1, centred, then zoomed and panned.
-        let (aw, ah) = (art.rti.width() as f32, art.rti.height() as f32);
+        // The artwork as it hangs (turned, mirrored: `art_rect` is the hung picture's),
+        // fitted to the panel at zoom 1, centred, then zoomed and panned.
+        let hang = crate::relight::frame::Hang::of_file(self.editor.art());
+        let (hw, hh) = hang.size(art.rti.width(), art.rti.height());
+        let (aw, ah) = (hw as f32, hh as f32);
         let fit = (rect.width() / aw).min(rect.height() / ah);
         let size = Vec2::new(aw, ah) * fit * self.zoom;
         let art_rect = egui::Rect::from_center_size(rect.center() + self.pan, size);
         self.artwork_rect = Some(art_rect);
         if self.gpu_preview {
-            self.gpu_window(&art.rti, rect, art_rect, ui.ctx().pixels_per_point());
+            self.gpu_window(&art.rti, hang, rect, art_rect, ui.ctx().pixels_per_point());
         }
         let frame = self.frame.as_ref();
         let factor = |n: usize| -> f32 {
@@ -163,6 +213,7 @@ impl VitrineApp {
                 } else {
                     None
                 },
+                hang: hang.code(),
             };
             // On a software adapter, while the lighting is still changing, draw the cached
             // view at half resolution (a quarter of the fragments); full once it settles.
@@ -181,26 +232,18 @@ impl VitrineApp {
             // screen's resolution (and the base level whole beneath it): ask for a new
             // window when the view leaves the one asked for, or wants another level.
             let ppp = ui.ctx().pixels_per_point();
-            let (need, ask) = cpu_view_window(&art.rti, rect, art_rect, ppp);
+            let (need, ask) = cpu_view_window(&art.rti, hang, rect, art_rect, ppp);
             if !self.view_window.is_some_and(|w| w.contains(&need)) {
                 self.view_window = Some(ask);
             }
             let painter = ui.painter_at(rect);
             painter.rect_filled(rect, 0.0, Color32::from_gray(20));
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             let draw = |p: &egui::Painter, n: usize| {
                 if let Some(t) = self.textures.get(n) {
-                    p.image(t.id(), art_rect, uv, Color32::WHITE);
+                    hung_image(p, t.id(), art_rect, [0.0, 0.0, 1.0, 1.0], hang);
                 }
                 if let Some((w, t)) = self.detail_textures.get(n) {
-                    let [u0, v0, u1, v1] = w.uv().map(|v| v as f32);
-                    let at = |u: f32, v: f32| art_rect.min + art_rect.size() * Vec2::new(u, v);
-                    p.image(
-                        t.id(),
-                        egui::Rect::from_min_max(at(u0, v0), at(u1, v1)),
-                        uv,
-                        Color32::WHITE,
-                    );
+                    hung_image(p, t.id(), art_rect, w.uv(), hang);
                 }
             };
             draw(&painter, 0);
@@ -224,7 +267,7 @@ impl VitrineApp {
                         } else {
                             rect
                         };
-                        draw_lux_cells(&ui.painter_at(clip), art_rect, &side.lux, scale);
+                        draw_lux_cells(&ui.painter_at(clip), art_rect, &side.lux, scale, hang);
                     }
                 }
             }
@@ -273,12 +316,13 @@ impl VitrineApp {
     }
 }
 
-/// The pyramid window the preview needs for the artwork `rti` drawn at `art` within the
-/// panel `panel` (points; `ppp` pixels a point), where the level nearest the screen's
+/// The pyramid window the preview needs for the artwork `rti` drawn at `art` (hung as
+/// `hang`) within the panel `panel` (points; `ppp` pixels a point), where the level nearest the screen's
 /// resolution ([`pyramid::level_for`]) is finer than `base`, the level held whole: the
 /// visible part at that level, and that grown by a quarter on every side to pan in.
 pub fn view_window(
     rti: &crate::rti::Rti,
+    hang: Hang,
     base: usize,
     panel: egui::Rect,
     art: egui::Rect,
@@ -289,13 +333,15 @@ pub fn view_window(
     if !seen.is_positive() {
         return None;
     }
-    let uv = [
+    // The part seen of the hung picture, then of the capture beneath it.
+    let uv = hang.source_rect_uv([
         ((seen.left() - art.left()) / art.width()) as f64,
         ((seen.top() - art.top()) / art.height()) as f64,
         ((seen.right() - art.left()) / art.width()) as f64,
         ((seen.bottom() - art.top()) / art.height()) as f64,
-    ];
-    let texels_per_pixel = rti.width() as f64 / (art.width() * ppp).max(1e-3) as f64;
+    ]);
+    let hung_width = hang.size(rti.width(), rti.height()).0;
+    let texels_per_pixel = hung_width as f64 / (art.width() * ppp).max(1e-3) as f64;
     let level = pyramid::level_for(texels_per_pixel, sizes.len());
     (level < base).then(|| {
         (
@@ -312,13 +358,14 @@ pub fn view_window(
 /// [`Job::view`]: super::worker::Job::view
 pub fn cpu_view_window(
     rti: &crate::rti::Rti,
+    hang: Hang,
     panel: egui::Rect,
     art: egui::Rect,
     ppp: f32,
 ) -> (Window, Window) {
     let sizes = pyramid::level_sizes(rti.width(), rti.height());
     let base = pyramid::base_level(&sizes, super::worker::BASE_PIXELS);
-    view_window(rti, base, panel, art, ppp).unwrap_or_else(|| {
+    view_window(rti, hang, base, panel, art, ppp).unwrap_or_else(|| {
         let whole = Window::covering(sizes[base], base, [0.0, 0.0, 1.0, 1.0], 0.0);
         (whole, whole)
     })
@@ -329,12 +376,19 @@ impl VitrineApp {
     /// uploaded to the preview when the view leaves the one uploaded (cut from the pyramid
     /// here, a copy of rows: no relighting), the margin dropped, then a coarser level taken,
     /// where the room is short.
-    fn gpu_window(&mut self, rti: &crate::rti::Rti, panel: egui::Rect, art: egui::Rect, ppp: f32) {
+    fn gpu_window(
+        &mut self,
+        rti: &crate::rti::Rti,
+        hang: Hang,
+        panel: egui::Rect,
+        art: egui::Rect,
+        ppp: f32,
+    ) {
         let (Some(rs), Some(levels)) = (&self.render_state, &self.levels) else { return };
         let mut renderer = rs.renderer.write();
         let Some(r) = renderer.callback_resources.get_mut::<PreviewRenderer>() else { return };
         let base = r.residency().base_level;
-        let Some((need, ask)) = view_window(rti, base, panel, art, ppp) else {
+        let Some((need, ask)) = view_window(rti, hang, base, panel, art, ppp) else {
             if r.window().is_some() {
                 let _ = r.set_window(&rs.queue, rti, None);
             }
@@ -378,9 +432,10 @@ fn draw_lux_cells(
     art: egui::Rect,
     lux: &crate::scene::lux::LuxReport,
     scale: f64,
+    hang: Hang,
 ) {
     let (cols, rows) = (lux.grid_cols.max(1), lux.grid_rows.max(1));
-    let (cw, rh) = (art.width() / cols as f32, art.height() / rows as f32);
+    let (cw, rh) = (1.0 / cols as f64, 1.0 / rows as f64);
     for (k, v) in lux.grid_lux.iter().enumerate().take(cols * rows) {
         let (r, c) = (k / cols, k % cols);
         let x = (v / scale.max(f64::MIN_POSITIVE)).clamp(0.0, 1.0) as f32 * 4.0;
@@ -396,9 +451,35 @@ fn draw_lux_cells(
             (blue * 255.0) as u8,
             140,
         );
-        let min = art.min + Vec2::new(c as f32 * cw, r as f32 * rh);
-        p.rect_filled(egui::Rect::from_min_size(min, Vec2::new(cw, rh)), 0.0, colour);
+        // The cell on the capture, then where it shows on the hung picture.
+        let (a, b) = (
+            hang.hung_uv(c as f64 * cw, r as f64 * rh),
+            hang.hung_uv((c + 1) as f64 * cw, (r + 1) as f64 * rh),
+        );
+        let at = |u: f64, v: f64| art.min + art.size() * Vec2::new(u as f32, v as f32);
+        let cell = egui::Rect::from_two_pos(at(a.0, a.1), at(b.0, b.1));
+        p.rect_filled(cell, 0.0, colour);
     }
+}
+
+/// Texture `tex`, which covers the capture's uv rectangle `uv` (`[u0, v0, u1, v1]`),
+/// drawn where that rectangle shows on the hung picture at `art`: turned and mirrored by
+/// the texture's corners.
+fn hung_image(p: &egui::Painter, tex: egui::TextureId, art: egui::Rect, uv: [f64; 4], hang: Hang) {
+    let [u0, v0, u1, v1] = uv;
+    let mut mesh = egui::Mesh::with_texture(tex);
+    for (x, y, tu, tv) in
+        [(u0, v0, 0.0, 0.0), (u1, v0, 1.0, 0.0), (u1, v1, 1.0, 1.0), (u0, v1, 0.0, 1.0)]
+    {
+        let (hx, hy) = hang.hung_uv(x, y);
+        mesh.vertices.push(egui::epaint::Vertex {
+            pos: art.min + art.size() * Vec2::new(hx as f32, hy as f32),
+            uv: egui::pos2(tu, tv),
+            color: Color32::WHITE,
+        });
+    }
+    mesh.indices.extend([0, 1, 2, 0, 2, 3]);
+    p.add(egui::Shape::mesh(mesh));
 }
 
 /// Full scale of the lux overlay: twice the category's limit (the limit is yellow), else

@@ -13,6 +13,10 @@ use super::dialogs::Ask;
 use super::export::BoardExport;
 use super::hooks::Autodrag;
 use super::views;
+
+/// Pixels along the longer side of a calculation surface's false-colour picture in the
+/// readouts (drawn at half that, sharp on a high-DPI screen).
+const SURFACE_PX: usize = 480;
 use super::worker::{self, Frame, Job, Reply, Request, Settings};
 use super::AppOptions;
 use crate::gpu::preview::PreviewRenderer;
@@ -126,6 +130,9 @@ pub struct VitrineApp {
     pub(super) levels: Option<Arc<crate::rti::pyramid::Pyramid>>,
     /// Side A's environment map with its sampled lights, for the environment panel.
     pub(super) map_texture: Option<egui::TextureHandle>,
+    /// Each side's calculation surfaces in false colour with isolux lines, in the scene's
+    /// order (the readouts draw them).
+    pub(super) surface_textures: Vec<Vec<egui::TextureHandle>>,
     /// The last light preparation time of each method tried (ms), shown beside it.
     pub(super) method_ms: Vec<(Method, f64)>,
     /// The status line: what the last action did, or why it failed.
@@ -209,6 +216,7 @@ impl VitrineApp {
             view_window: None,
             levels: None,
             map_texture: None,
+            surface_textures: Vec::new(),
             method_ms: Vec::new(),
             status: String::new(),
             ask: None,
@@ -242,6 +250,16 @@ impl VitrineApp {
         }
         app.load_artwork(&art);
         Ok(app)
+    }
+
+    /// Light and preview work `i` of the scene: its RTI loaded where it names one.
+    pub fn select_artwork(&mut self, i: usize) {
+        self.editor.select_artwork(i);
+        if let Some(rti) = self.editor.artwork_file() {
+            if rti != self.artwork_path {
+                self.load_artwork(&rti);
+            }
+        }
     }
 
     /// Ask the lighting thread to load the RTI at `path` as the artwork.
@@ -325,7 +343,7 @@ impl VitrineApp {
 
     /// The capture light's angular width the scene states (degrees), the default merge.
     pub(super) fn capture_width_deg(&self) -> Option<f64> {
-        self.editor.doc.artwork.capture.light_angular_width_deg
+        self.editor.art().capture.light_angular_width_deg
     }
 
     /// The lux that shows as the capture's level now.
@@ -356,6 +374,7 @@ impl VitrineApp {
         let job = Job {
             generation: self.sent,
             doc: self.editor.doc.clone(),
+            artwork: self.editor.artwork,
             path: self.editor.path.clone(),
             sides: key.sides.clone(),
             settings: self.settings.clone(),
@@ -384,7 +403,7 @@ impl VitrineApp {
                     self.per_light_on_cpu = false;
                     if let Some(rs) = &self.render_state {
                         let enc = crate::relight::pipeline::encoding_of(
-                            self.editor.doc.artwork.capture.encoding,
+                            self.editor.art().capture.encoding,
                             art.sidecar.encoding,
                         );
                         let fmt = rs.target_format;
@@ -505,6 +524,26 @@ impl VitrineApp {
                 }
             }
         }
+        self.surface_textures = f
+            .sides
+            .iter()
+            .enumerate()
+            .map(|(n, side)| {
+                side.surfaces
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        let (w, h) = crate::board::isolux::field_size(s, SURFACE_PX);
+                        let (rgb, _) = crate::board::isolux::field_rgb(s, w, h, s.max_lux);
+                        ctx.load_texture(
+                            format!("surface-{n}-{i}"),
+                            egui::ColorImage::from_rgb([w, h], &rgb),
+                            egui::TextureOptions::LINEAR,
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
         if let Some(s) = f.sides.first() {
             let (w, h, rgb) = &s.map_plot;
             let image = egui::ColorImage::from_rgb([*w, *h], rgb);

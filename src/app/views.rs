@@ -7,7 +7,7 @@ use eframe::egui::{self, Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2};
 use glam::DVec3;
 
 use crate::scene::document::{AreaShape, LightFile, RoomFile};
-use crate::scene::edit::Editor;
+use crate::scene::edit::{on_wall_of, Editor};
 
 /// A view's mapping from its two world axes (metres) to the screen.
 #[derive(Debug, Clone, Copy)]
@@ -87,7 +87,7 @@ fn room_bounds(ed: &Editor) -> (DVec3, DVec3) {
         }
         None => {}
     }
-    add(DVec3::from_array(ed.doc.artwork.center));
+    add(DVec3::from_array(ed.art().center));
     for i in 0..ed.doc.fixtures.len() {
         if let Some(p) = ed.position(i) {
             add(p);
@@ -165,11 +165,36 @@ pub fn plan(
         let r = Rect::from_two_pos(x.to_screen(a[0], a[2]), x.to_screen(b[0], b[2]));
         painter.rect_stroke(r, 0.0, Stroke::new(2.0, WALL), egui::StrokeKind::Middle);
     }
-    let art = &ed.doc.artwork;
+    let art = ed.art().clone();
     let (c, n) = (DVec3::from_array(art.center), DVec3::from_array(art.normal));
-    let right = DVec3::from_array(art.up).cross(n).normalize_or(DVec3::X);
-    let half = right * art.width_m / 2.0;
+    // The footprint along the wall, as the work hangs.
+    let (right, hung_w, _) = on_wall_of(&art);
+    let half = right * hung_w / 2.0;
     let (p0, p1) = (c - half, c + half);
+    // The other works of the scene, fainter, each named.
+    let many = ed.doc.artwork_files().count() > 1;
+    for (i, other) in ed.doc.artwork_files().enumerate() {
+        let oc = DVec3::from_array(other.center);
+        let on = DVec3::from_array(other.normal);
+        let (oa, ow, _) = on_wall_of(other);
+        let oh = oa * ow / 2.0;
+        let (q0, q1) = (oc - oh, oc + oh);
+        if i != ed.artwork {
+            painter.line_segment(
+                [x.to_screen(q0.x, q0.z), x.to_screen(q1.x, q1.z)],
+                Stroke::new(4.0, ART.gamma_multiply(0.45)),
+            );
+        }
+        if many {
+            painter.text(
+                x.to_screen(oc.x + on.x * 0.25, oc.z + on.z * 0.25),
+                egui::Align2::CENTER_CENTER,
+                other.id.as_deref().unwrap_or("work"),
+                egui::FontId::proportional(11.0),
+                if i == ed.artwork { ART } else { ART.gamma_multiply(0.6) },
+            );
+        }
+    }
     painter.line_segment([x.to_screen(p0.x, p0.z), x.to_screen(p1.x, p1.z)], Stroke::new(5.0, ART));
     // The 30° guide: where a ceiling-height light sees the artwork centre at 30° from
     // vertical, a line parallel to the wall.
@@ -270,9 +295,9 @@ pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) ->
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::hover());
     let rect = response.rect;
     painter.rect_filled(rect, 4.0, Color32::from_gray(28));
-    let art = &ed.doc.artwork;
+    let art = ed.art().clone();
     let (c, n) = (DVec3::from_array(art.center), DVec3::from_array(art.normal));
-    let right = DVec3::from_array(art.up).cross(n).normalize_or(DVec3::X);
+    let right = on_wall_of(&art).0;
     let (lo, hi) = room_bounds(ed);
     // Horizontal: along the wall; vertical: height (b = −y so up is up on screen).
     let corners = [lo, hi, DVec3::new(lo.x, lo.y, hi.z), DVec3::new(hi.x, hi.y, lo.z)];
@@ -288,9 +313,24 @@ pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) ->
         Stroke::new(2.0, WALL),
         egui::StrokeKind::Middle,
     );
-    let (w2, h2) = (art.width_m / 2.0, art.height_m / 2.0);
-    let ar = Rect::from_two_pos(x.to_screen(-w2, -(c.y + h2)), x.to_screen(w2, -(c.y - h2)));
-    painter.rect_filled(ar, 0.0, ART.gamma_multiply(0.6));
+    // The works on this wall (facing the same way, their faces within 10 cm of its
+    // plane): the selected one brighter.
+    for (i, w) in ed.doc.artwork_files().enumerate() {
+        let (wc, wn) = (DVec3::from_array(w.center), DVec3::from_array(w.normal));
+        if i != ed.artwork && (wn.normalize_or_zero().dot(n) < 0.99 || (wc - c).dot(n).abs() > 0.1)
+        {
+            continue;
+        }
+        let (_, ww, wh) = on_wall_of(w);
+        let (w2, h2) = (ww / 2.0, wh / 2.0);
+        let a = (wc - c).dot(right);
+        let ar = Rect::from_two_pos(
+            x.to_screen(a - w2, -(wc.y + h2)),
+            x.to_screen(a + w2, -(wc.y - h2)),
+        );
+        let shade = if i == ed.artwork { 0.6 } else { 0.3 };
+        painter.rect_filled(ar, 0.0, ART.gamma_multiply(shade));
+    }
     painter.text(
         rect.left_top() + Vec2::new(6.0, 4.0),
         egui::Align2::LEFT_TOP,

@@ -95,6 +95,8 @@ pub struct Job {
     pub generation: u64,
     /// The scene document as edited (unsaved edits included).
     pub doc: SceneFile,
+    /// The work lit (its index among the document's works).
+    pub artwork: usize,
     /// Where the document lives: its relative file references resolve from here.
     pub path: PathBuf,
     /// The presets to light (A, and B for the split view); `None` is the scene as saved.
@@ -139,6 +141,11 @@ pub struct Side {
     /// uniformity, annual exposure and CIE 157 verdict (lux; the palette's 24° spot of
     /// 2 600 cd gives about 360 lx undimmed from 2.5 m at 30° incidence).
     pub lux: LuxReport,
+    /// Every work's figures where the scene has several (the readouts' verdicts of the
+    /// others), in the file's order; empty for one work.
+    pub artworks_lux: Vec<crate::scene::lux::ArtworkLux>,
+    /// Each calculation surface's figures.
+    pub surfaces: Vec<crate::scene::lux::SurfaceLux>,
     /// The artwork centre's illuminance over `E_c` by the environment (for auto exposure).
     pub centre_ratio: f64,
     /// The centre node's sampled lights (empty for methods that sample none).
@@ -451,7 +458,9 @@ pub fn light_levels(
     reweight: bool,
 ) -> Result<(Frame, Option<ErrorCheck>), String> {
     let start = Instant::now();
-    let base = Scene::from_document(&job.path, job.doc.clone()).map_err(|e| e.to_string())?;
+    let base = Scene::from_document(&job.path, job.doc.clone())
+        .map_err(|e| e.to_string())?
+        .with_artwork_index(job.artwork);
     let st = &job.settings;
     let rti = &art.rti;
     let settings = pipeline::Settings::resolve(
@@ -488,6 +497,7 @@ pub fn light_levels(
             centre_lights: None,
             lux_grid: (LUX_GRID, LUX_GRID),
             reweight_lights: reweight,
+            every_work: true,
         };
         let mut lit =
             pipeline::light_preset_with(&base, preset.as_deref(), rti, &settings, &want, cache)
@@ -562,6 +572,8 @@ pub fn light_levels(
         sides.push(Side {
             preset: preset.clone(),
             lux: lit.lux,
+            artworks_lux: if lit.artworks_lux.len() > 1 { lit.artworks_lux } else { Vec::new() },
+            surfaces: lit.surfaces,
             centre_ratio: lit.centre_ratio,
             lights: lit.centre_lights,
             map_plot,

@@ -4,11 +4,13 @@
 //! [`super::text::Type`] (egui's Ubuntu Light through `ab_glyph`). Sizes are pixels at
 //! 300 dpi: body text 40 px (9.6 pt), small text 33 px (8 pt), headings 60 px.
 
+use glam::DVec3;
 use image::imageops::{resize, FilterType};
 use image::RgbImage;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::isolux;
 use super::text::Type;
 use super::{Board, BoardExposure, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS};
 use crate::relight::frame::Hang;
@@ -24,8 +26,25 @@ const BODY: f64 = 40.0;
 const SMALL: f64 = 33.0;
 /// Line pitch over the font size.
 const LEADING: f64 = 1.4;
-/// Rows of figures under each panel's pictures.
+/// Rows of figures under each panel's pictures (one more for the other works' verdicts,
+/// one more for the calculation surfaces, where the scene has them: [`figure_rows`]).
 const FIGURE_ROWS: usize = 9;
+
+/// The figure rows of every panel of `b`: [`FIGURE_ROWS`] and the extra rows of
+/// [`extra_rows`].
+fn figure_rows(b: &Board) -> usize {
+    FIGURE_ROWS
+        + extra_rows(
+            b.panels.iter().any(|p| p.artworks_lux.len() > 1),
+            b.panels.iter().any(|p| !p.surfaces.is_empty()),
+        )
+}
+
+/// The rows added under each panel for a scene of several works and one with
+/// calculation surfaces.
+pub(super) fn extra_rows(several_works: bool, surfaces: bool) -> usize {
+    usize::from(several_works) + usize::from(surfaces)
+}
 /// The narrowest a panel may get before the page grows (pixels).
 const MIN_CELL: (i32, i32) = (900, 1500);
 
@@ -131,10 +150,10 @@ fn line(size: f64) -> i32 {
 /// Lay out a panel in `cell`: the artwork as large as fits, under it the map (square: the
 /// hemisphere in front of the artwork) and the plan side by side, then the figures, then
 /// the lux grid where there is room for it.
-fn layout_panel(cell: R, artwork_aspect: f64) -> PanelLayout {
+fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     let iw = (cell.w - 2 * PAD) as f64;
     let header = line(HEAD) + 12;
-    let figures = FIGURE_ROWS as i32 * line(BODY) + 8;
+    let figures = rows as i32 * line(BODY) + 8;
     let caption = line(SMALL);
     let gap = 24;
     let top = cell.y + PAD;
@@ -182,6 +201,138 @@ fn schedule_height(b: &Board) -> i32 {
         return 0;
     }
     GAP + line(HEAD) + (b.schedule.len() as i32 + 1) * line(SMALL)
+}
+
+/// The most pixels a calculation surface's field is drawn down the sheet.
+const SURFACE_FIELD_H: i32 = 420;
+
+/// The pixels (across, down) of each calculation surface's fields on a sheet `width`
+/// wide: one field a panel side by side, to scale, the same size in every panel.
+fn surface_rows(b: &Board, width: i32) -> Vec<(usize, usize)> {
+    let Some(first) = b.panels.first() else { return Vec::new() };
+    let n = b.panels.len() as i32;
+    let slot = ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900);
+    first
+        .surfaces
+        .iter()
+        .map(|s| {
+            let (w, h) = isolux::field_size(s, 1000);
+            let k = (slot as f64 / w as f64).min(SURFACE_FIELD_H as f64 / h as f64);
+            let side = |v: usize| ((v as f64 * k).round() as usize).max(8);
+            (side(w), side(h))
+        })
+        .collect()
+}
+
+/// The height of one surface's row: its caption, its fields, each field's figures.
+fn surface_row_height(h: usize) -> i32 {
+    h as i32 + 3 * line(SMALL) + GAP / 2
+}
+
+/// The height of the calculation surfaces' section on a sheet `width` wide (0 without
+/// surfaces).
+fn surfaces_height(b: &Board, width: i32) -> i32 {
+    let rows = surface_rows(b, width);
+    if rows.is_empty() {
+        return 0;
+    }
+    GAP + line(HEAD) + rows.iter().map(|(_, h)| surface_row_height(*h)).sum::<i32>()
+}
+
+/// Where each surface's row starts and each of its fields lies, from `top` on a sheet
+/// `width` wide, and the row's shared scale (white at its greatest lux): the same for
+/// the fields blitted and the captions drawn.
+fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, Vec<R>)> {
+    let n = b.panels.len() as i32;
+    let slot = ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900);
+    let mut y = top + line(HEAD);
+    surface_rows(b, width)
+        .into_iter()
+        .enumerate()
+        .map(|(k, (w, h))| {
+            let row_top = y;
+            y += surface_row_height(h);
+            let scale = b
+                .panels
+                .iter()
+                .filter_map(|p| p.surfaces.get(k).map(|s| s.max_lux))
+                .fold(0.0, f64::max);
+            let fields = (0..n)
+                .map(|i| R {
+                    x: MARGIN + i * (slot + GAP),
+                    y: row_top + line(SMALL),
+                    w: w as i32,
+                    h: h as i32,
+                })
+                .collect();
+            (row_top, scale, fields)
+        })
+        .collect()
+}
+
+/// The captions of the calculation surfaces' section from `top`: the heading, each row's
+/// surface, scale and view, each field's preset and figures.
+fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(), String> {
+    let first = &b.panels[0];
+    pen.text(
+        MARGIN,
+        top,
+        HEAD,
+        &format!(
+            "Calculation surfaces, lux ({}; each row on one scale)",
+            if first.surfaces.iter().any(|s| s.bounce) {
+                "direct and one bounce"
+            } else {
+                "direct"
+            }
+        ),
+        INK,
+    )?;
+    for (k, (row_top, scale, fields)) in surface_fields(b, top, width).into_iter().enumerate() {
+        let s = &first.surfaces[k];
+        pen.text_fit(
+            MARGIN,
+            row_top,
+            SMALL,
+            &format!(
+                "{}: false colour 0 … {} lx, isolux lines every {} lx · {} × {} m · {}",
+                s.name,
+                lux(scale),
+                crate::scene::lux::figure(isolux::isolux_step(scale, 8.0)),
+                crate::scene::lux::figure(DVec3::from_array(s.edge_u_m).length()),
+                crate::scene::lux::figure(DVec3::from_array(s.edge_v_m).length()),
+                isolux::view_words(s)
+            ),
+            GREY,
+            width - 2 * MARGIN,
+        )?;
+        // Each field's figures may run to the next field, not into it.
+        let pitch = match fields.as_slice() {
+            [f0, f1, ..] => f1.x - f0.x - GAP / 2,
+            _ => width - 2 * MARGIN,
+        };
+        for (p, r) in b.panels.iter().zip(&fields) {
+            pen.rect(*r, None, Some((RULE, 2)))?;
+            if let Some(s) = p.surfaces.get(k) {
+                pen.text_fit(
+                    r.x,
+                    r.y + r.h + 6,
+                    SMALL,
+                    &format!(
+                        "{}: {}–{} lx, mean {}, U0 {:.2}",
+                        p.label(),
+                        lux(s.min_lux),
+                        lux(s.max_lux),
+                        lux(s.mean_lux),
+                        s.uniformity_min_mean
+                    ),
+                    INK,
+                    pitch,
+                )?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The luminaire schedule as a table `w` wide from `top`: per fixture its type,
@@ -462,10 +613,15 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "Scene {} · {} {} · artwork {} ({}, {:.2} × {:.2} m{}) · {}",
+            "Scene {} · {} {} · artwork {}{} ({}, {:.2} × {:.2} m{}) · {}",
             b.scene_file,
             n,
             if n == 1 { "panel" } else { "panels" },
+            if b.panels[0].artworks_lux.len() > 1 {
+                format!("'{}' of {}, ", b.panels[0].lux.artwork, b.panels[0].artworks_lux.len())
+            } else {
+                String::new()
+            },
             b.artwork_name,
             b.artwork_desc,
             b.artwork_size_m.0,
@@ -569,6 +725,9 @@ fn plan(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
         let mut pts: Vec<(i32, i32)> = poly.iter().map(|q| to(*q)).collect();
         pts.push(pts[0]);
         pen.path(pts, RGBColor(150, 150, 158).to_rgba(), 2)?;
+    }
+    for (_, (l, r)) in &p.plan.others {
+        pen.path(vec![to(*l), to(*r)], GOLD.mix(0.35), 8)?;
     }
     pen.path(vec![to(p.plan.artwork.0), to(p.plan.artwork.1)], GOLD.to_rgba(), 10)?;
     // Labels keep clear of every symbol and of each other.
@@ -737,7 +896,7 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
     } else {
         format!("{} lx", lux(l.center_lux))
     };
-    let rows: [(&str, String, RGBColor); FIGURE_ROWS] = [
+    let mut rows: Vec<(&str, String, RGBColor)> = vec![
         ("Centre", centre, INK),
         (
             "Min, max",
@@ -788,12 +947,53 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
             GREY,
         ),
     ];
+    if b.panels.iter().any(|p| p.artworks_lux.len() > 1) {
+        rows.push(other_works(p));
+    }
+    if b.panels.iter().any(|p| !p.surfaces.is_empty()) {
+        // The means here; each surface's range and uniformity under its field below.
+        let text: Vec<String> =
+            p.surfaces.iter().map(|s| format!("{} {} lx", s.name, lux(s.mean_lux))).collect();
+        rows.push(("Surfaces, mean", text.join(" · "), INK));
+    }
     for (label, value, colour) in rows {
         pen.text(x, y, BODY, label, GREY)?;
         pen.text_fit(value_x, y, BODY, &value, colour, value_w)?;
         y += line(BODY);
     }
     Ok(())
+}
+
+/// The figure row of the works a panel does not show: each one's peak, "near" or "OVER"
+/// where it is near or past its limit, the row amber or red by the worst.
+fn other_works(p: &Panel) -> (&'static str, String, RGBColor) {
+    let shown = &p.lux.artwork;
+    let others: Vec<&crate::scene::lux::ArtworkLux> =
+        p.artworks_lux.iter().filter(|a| &a.id != shown).collect();
+    let worst = others.iter().map(|a| a.lux.verdict()).max_by_key(|v| match v {
+        Verdict::Within => 0,
+        Verdict::Near => 1,
+        Verdict::Over => 2,
+    });
+    // Each work's peak, its verdict said only where it is not within (the row's colour
+    // is the worst's).
+    let text: Vec<String> = others
+        .iter()
+        .map(|a| {
+            let short = match a.lux.verdict() {
+                Verdict::Within => "",
+                Verdict::Near => " near",
+                Verdict::Over => " OVER",
+            };
+            format!("{} {} lx{short}", a.id, lux(a.lux.max_lux))
+        })
+        .collect();
+    let colour = match worst {
+        Some(Verdict::Over) => FAIL,
+        Some(Verdict::Near) => NEAR,
+        _ => INK,
+    };
+    ("Others, max", text.join(" · "), colour)
 }
 
 /// The lux grid over the artwork as a table, rows from the top, each cell coloured from
@@ -885,10 +1085,11 @@ pub(super) fn artwork_room(
     n: usize,
     columns: Option<usize>,
     aspect: f64,
+    extra: usize,
 ) -> (usize, usize) {
     let c = cells(page, n, columns, 0);
     let cell = R { x: 0, y: 0, w: c.cell_w, h: c.cell_h };
-    let a = layout_panel(cell, aspect).artwork;
+    let a = layout_panel(cell, aspect, FIGURE_ROWS + extra).artwork;
     (a.w.max(1) as usize, a.h.max(1) as usize)
 }
 
@@ -900,8 +1101,15 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         return Err("no panels".into());
     }
     let title = title_height(b);
+    let figure_rows = figure_rows(b);
+    let surfaces_h = surfaces_height(b, cells(b.page, n, b.columns, 0).width);
     let Cells { cols, width, height, cell_w, cell_h } =
-        cells(b.page, n, b.columns, title + schedule_height(b));
+        cells(b.page, n, b.columns, title + schedule_height(b) + surfaces_h);
+    let panels_bottom = {
+        let rows = (n as i32 + cols - 1) / cols;
+        MARGIN + title + rows * cell_h + (rows - 1) * GAP
+    };
+    let surfaces_top = panels_bottom + schedule_height(b) + GAP;
     let (wu, hu) = (width as usize, height as usize);
     let mut rgb = vec![255u8; wu * hu * 3];
     let layouts: Vec<PanelLayout> = b
@@ -916,7 +1124,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
                 w: cell_w,
                 h: cell_h,
             };
-            layout_panel(cell, p.relit.height as f64 / p.relit.width.max(1) as f64)
+            layout_panel(cell, p.relit.height as f64 / p.relit.width.max(1) as f64, figure_rows)
         })
         .collect();
     for (p, l) in b.panels.iter().zip(&layouts) {
@@ -926,15 +1134,28 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         let (mw, mh, map) = &p.map_plot;
         blit(&mut rgb, wu, hu, l.env, (*mw, *mh, map));
     }
+    if surfaces_h > 0 {
+        for (k, (_, scale, fields)) in
+            surface_fields(b, surfaces_top, width).into_iter().enumerate()
+        {
+            for (p, r) in b.panels.iter().zip(&fields) {
+                if let Some(s) = p.surfaces.get(k) {
+                    let (field, _) = isolux::field_rgb(s, r.w as usize, r.h as usize, scale);
+                    blit(&mut rgb, wu, hu, *r, (r.w as usize, r.h as usize, &field));
+                }
+            }
+        }
+    }
     let spans = {
         let area =
             BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
         let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
         title_block(&mut pen, b, width)?;
         if !b.schedule.is_empty() {
-            let rows = (n as i32 + cols - 1) / cols;
-            let top = MARGIN + title + rows * cell_h + (rows - 1) * GAP + GAP;
-            schedule_table(&mut pen, b, MARGIN, top, width - 2 * MARGIN)?;
+            schedule_table(&mut pen, b, MARGIN, panels_bottom + GAP, width - 2 * MARGIN)?;
+        }
+        if surfaces_h > 0 {
+            surfaces_captions(&mut pen, b, surfaces_top, width)?;
         }
         for (p, l) in b.panels.iter().zip(&layouts) {
             let c = l.cell;
@@ -999,7 +1220,7 @@ mod tests {
         ];
         for cell in cells {
             for a in [0.5, 1.0, 1.6] {
-                let l = layout_panel(cell, a);
+                let l = layout_panel(cell, a, FIGURE_ROWS + 2);
                 for r in
                     [Some(l.artwork), Some(l.env), Some(l.plan), l.lux_grid].into_iter().flatten()
                 {
@@ -1010,7 +1231,7 @@ mod tests {
                     );
                 }
                 assert!(!overlaps(l.env, l.plan) && !overlaps(l.artwork, l.env));
-                let bottom = l.figures_y + FIGURE_ROWS as i32 * line(BODY);
+                let bottom = l.figures_y + (FIGURE_ROWS + 2) as i32 * line(BODY);
                 assert!(bottom <= cell.y + cell.h, "{cell:?} {a}: figures end at {bottom}");
             }
         }

@@ -17,6 +17,7 @@
 //! are `vitrine lux`'s, preset by preset ([`LUX_GRID`]).
 
 pub mod draw;
+pub mod isolux;
 pub mod pdf;
 pub mod text;
 
@@ -172,6 +173,9 @@ pub struct PlanFixture {
     pub shape: PlanShape,
 }
 
+/// A work's footprint on the plan: its left end and right end (x, z), metres.
+pub type Footprint = ((f64, f64), (f64, f64));
+
 /// The plan of one lighting state.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -182,6 +186,8 @@ pub struct Plan {
     /// The artwork's horizontal extent through its centre, left end then right end (its
     /// footprint on the plan).
     pub artwork: ((f64, f64), (f64, f64)),
+    /// The scene's other works, by id, with their footprints as `artwork`'s.
+    pub others: Vec<(String, Footprint)>,
     /// Every fixture of the scene, in scene order, off ones included.
     pub fixtures: Vec<PlanFixture>,
 }
@@ -210,8 +216,20 @@ impl Plan {
                     .to_vec()
             })
             .collect();
-        let half = a.right * (a.width_m / 2.0);
-        let artwork = (xz(a.center - half), xz(a.center + half));
+        // Each work's extent along its wall, as it hangs.
+        let footprint = |a: &crate::scene::model::Artwork| {
+            let (across, w, _) = a.on_wall();
+            let half = across * (w / 2.0);
+            (xz(a.center - half), xz(a.center + half))
+        };
+        let artwork = footprint(a);
+        let others: Vec<(String, Footprint)> = scene
+            .artworks
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != scene.selected)
+            .map(|(_, o)| (o.id.clone(), footprint(o)))
+            .collect();
         let fixtures: Vec<PlanFixture> = scene
             .fixtures
             .iter()
@@ -242,14 +260,14 @@ impl Plan {
             })
             .collect();
         // What matters: the artwork and the fixtures, 0.7 m around them, within the room.
-        let mut core =
-            [artwork.0, artwork.1].into_iter().chain(fixtures.iter().flat_map(
-                |f| match &f.shape {
-                    PlanShape::Track { at, .. } => vec![*at],
-                    PlanShape::Area { outline, .. } => outline.clone(),
-                    PlanShape::Distant => Vec::new(),
-                },
-            ));
+        let mut core = [artwork.0, artwork.1]
+            .into_iter()
+            .chain(others.iter().flat_map(|(_, (l, r))| [*l, *r]))
+            .chain(fixtures.iter().flat_map(|f| match &f.shape {
+                PlanShape::Track { at, .. } => vec![*at],
+                PlanShape::Area { outline, .. } => outline.clone(),
+                PlanShape::Distant => Vec::new(),
+            }));
         let (mut lo, mut hi) = bounds_of(&mut core);
         lo = (lo.0 - 0.7, lo.1 - 0.7);
         hi = (hi.0 + 0.7, hi.1 + 0.7);
@@ -259,7 +277,7 @@ impl Plan {
             lo = (lo.0.max(rlo.0 - m), lo.1.max(rlo.1 - m));
             hi = (hi.0.min(rhi.0 + m), hi.1.min(rhi.1 + m));
         }
-        Self { bounds: (lo, hi), room, artwork, fixtures }
+        Self { bounds: (lo, hi), room, artwork, others, fixtures }
     }
 }
 
@@ -270,6 +288,11 @@ pub struct Panel {
     pub preset: Option<String>,
     /// `vitrine lux` for this preset ([`LUX_GRID`]).
     pub lux: LuxReport,
+    /// Every work's figures in this preset, where the scene has several (the shown work's
+    /// among them); else empty.
+    pub artworks_lux: Vec<crate::scene::lux::ArtworkLux>,
+    /// Each calculation surface's figures in this preset.
+    pub surfaces: Vec<crate::scene::lux::SurfaceLux>,
     /// Fixtures on in this preset.
     pub fixtures_on: usize,
     /// Fixtures in the scene.
@@ -499,6 +522,7 @@ pub fn build(
         centre_lights: Some(THUMBNAIL_LIGHTS),
         lux_grid: LUX_GRID,
         reweight_lights: false,
+        every_work: scene.artworks.len() > 1 || !scene.surfaces.is_empty(),
     };
     // Panels show the work as it hangs (turned, mirrored), and are lit at the level of the
     // artwork's pyramid their drawing needs, not at a large capture's full resolution (the
@@ -506,7 +530,8 @@ pub fn build(
     let hang = Hang::of(&frame);
     let (hung_w, hung_h) = hang.size(rti.width(), rti.height());
     let aspect = hung_h as f64 / hung_w.max(1) as f64;
-    let room = draw::artwork_room(opts.page, opts.presets.len(), opts.columns, aspect);
+    let extra = draw::extra_rows(scene.artworks.len() > 1, !scene.surfaces.is_empty());
+    let room = draw::artwork_room(opts.page, opts.presets.len(), opts.columns, aspect, extra);
     let artwork_level = pyramid::level_to_draw(hung_w, hung_h, room);
     let drawn = pyramid::level_alone(rti, artwork_level);
     let total = opts.presets.len() * 3 + 1;
@@ -537,6 +562,8 @@ pub fn build(
             preset: preset.clone(),
             plan: Plan::of(&lit.scene),
             lux: lit.lux,
+            artworks_lux: if lit.artworks_lux.len() > 1 { lit.artworks_lux } else { Vec::new() },
+            surfaces: lit.surfaces,
             fixtures_on: lit.fixtures_on,
             fixtures: lit.fixtures,
             power_w: lit.power_w,
@@ -683,10 +710,58 @@ pub struct PanelFigures {
     pub exposure_lux: f64,
     /// The method's error against `reference` at the centre.
     pub method_error: ErrorFigures,
+    /// Every work's figures in this preset, where the scene has several (the shown one's
+    /// among them): `[{id, center_lux, max_lux, min_lux, mean_lux, annual_lux_hours,
+    /// limit_lux, passes, verdict}]`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub artworks: Vec<WorkFigures>,
+    /// Each calculation surface's figures in this preset.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub surfaces: Vec<SurfaceFigures>,
     /// Where the panel lies on the sheet, pixels.
     pub panel_rect: PxRect,
     /// Where its relit artwork lies on the sheet, pixels.
     pub image_rect: PxRect,
+}
+
+/// One work's figures in a panel of `BOARD.json` (a scene of several works).
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkFigures {
+    /// The work's id.
+    pub id: String,
+    /// Illuminance at its centre, lux (direct).
+    pub center_lux: f64,
+    /// The lowest anywhere on it, lux.
+    pub min_lux: f64,
+    /// The highest anywhere on it, lux.
+    pub max_lux: f64,
+    /// Its area mean, lux.
+    pub mean_lux: f64,
+    /// Its annual exposure at the brightest point, lx·h.
+    pub annual_lux_hours: f64,
+    /// Its CIE 157 limit, lux (`null` for an irresponsive work).
+    pub limit_lux: Option<f64>,
+    /// Whether it meets CIE 157.
+    pub passes: bool,
+    /// Within, near or over.
+    pub verdict: Verdict,
+}
+
+/// A calculation surface's figures in a panel of `BOARD.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceFigures {
+    /// The surface's name.
+    pub name: String,
+    /// The least of its grid, lux.
+    pub min_lux: f64,
+    /// The mean of its grid, lux.
+    pub mean_lux: f64,
+    /// The greatest of its grid, lux.
+    pub max_lux: f64,
+    /// Emin / Emean.
+    pub uniformity_min_mean: f64,
+    /// Emin / Emax.
+    pub uniformity_min_max: f64,
 }
 
 /// `BOARD.json`.
@@ -698,6 +773,8 @@ pub struct Sidecar {
     pub scene_file: String,
     /// The artwork's name.
     pub artwork: String,
+    /// The scene's work shown, by its id ("artwork" for a scene of one work).
+    pub artwork_id: String,
     /// The date in the title block.
     pub date: String,
     /// The relighting method's name ("moments", "reference", ...).
@@ -775,6 +852,33 @@ impl Sidecar {
                         rel_rmse: p.error.rel_rmse,
                         brightness_ratio: p.error.brightness_ratio,
                     },
+                    artworks: p
+                        .artworks_lux
+                        .iter()
+                        .map(|a| WorkFigures {
+                            id: a.id.clone(),
+                            center_lux: a.lux.center_lux,
+                            min_lux: a.lux.min_lux,
+                            max_lux: a.lux.max_lux,
+                            mean_lux: a.lux.mean_lux,
+                            annual_lux_hours: a.lux.annual_lux_hours,
+                            limit_lux: a.lux.limit_lux,
+                            passes: a.lux.passes,
+                            verdict: a.lux.verdict(),
+                        })
+                        .collect(),
+                    surfaces: p
+                        .surfaces
+                        .iter()
+                        .map(|s| SurfaceFigures {
+                            name: s.name.clone(),
+                            min_lux: s.min_lux,
+                            mean_lux: s.mean_lux,
+                            max_lux: s.max_lux,
+                            uniformity_min_mean: s.uniformity_min_mean,
+                            uniformity_min_max: s.uniformity_min_max,
+                        })
+                        .collect(),
                     panel_rect: r.panel,
                     image_rect: r.image,
                 }
@@ -786,6 +890,7 @@ impl Sidecar {
             scene: board.scene_name.clone(),
             scene_file: board.scene_file.clone(),
             artwork: board.artwork_name.clone(),
+            artwork_id: board.panels.first().map(|p| p.lux.artwork.clone()).unwrap_or_default(),
             date: board.date.clone(),
             method: board.method.name(),
             map: format!("{}x{}", board.map_height * 2, board.map_height),

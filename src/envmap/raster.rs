@@ -35,8 +35,8 @@ use super::shares::{LightKey, RasterCache, RoomKey};
 use crate::scene::lux::{c_plane_frame, fixture_illuminance_with};
 use crate::scene::model::{Fixture, Light, Scene, Surface};
 use crate::scene::photometry::{
-    clip_to_halfspace, disc_fraction, polygon_solid_angle, polygon_solid_integral, SkyShape,
-    SUN_ANGULAR_RADIUS_RAD,
+    clip_to_halfspace, disc_fraction, polygon_irradiance, polygon_solid_angle,
+    polygon_solid_integral, SkyShape, SUN_ANGULAR_RADIUS_RAD,
 };
 
 /// The map height (texels; the width is twice it) a scene is rasterised at unless asked
@@ -791,6 +791,85 @@ fn patch_luminance(
     }
     (geoms, luminance)
 }
+
+/// One bounce of the lit fixtures' direct light off the room at each of `points`, on a
+/// surface of unit normal `n`, lux (Rec. 709 luminance): each patch of about `patch_m` a
+/// Lambertian rectangle of its luminance `ρ E / π` ([`patch_luminance`], the same patches
+/// the maps' bounce gathers), by Lambert's polygon formula. A patch in the plane of the
+/// point (its own surface) or facing away from it gives nothing; nothing between is taken
+/// to block, which is exact in a box room (convex). The factors (the room's geometry
+/// alone) are kept in `cache` for the points, so a dimming or a drag only re-weights them.
+/// The calculation surfaces' bounce.
+pub(crate) fn bounce_lux(
+    scene: &Scene,
+    points: &[DVec3],
+    n: DVec3,
+    patch_m: f64,
+    cache: &mut RasterCache,
+) -> Vec<f64> {
+    if !scene.room.iter().any(|s| s.reflectance > 0.0) {
+        return vec![0.0; points.len()];
+    }
+    let lit: Vec<(usize, &Fixture, LightKey)> = scene
+        .fixtures
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.output() > 0.0)
+        .map(|(i, f)| (i, f, LightKey::of(f)))
+        .collect();
+    let (geoms, luminance_rgb) = patch_luminance(scene, &lit, patch_m, cache);
+    // Each reflecting patch's corners and normal, and its luminance (cd/m², Rec. 709).
+    let mut quads: Vec<([DVec3; 4], DVec3)> = Vec::new();
+    let mut y: Vec<f64> = Vec::new();
+    for g in &geoms {
+        let s = &scene.room[g.surface];
+        if s.reflectance <= 0.0 {
+            continue;
+        }
+        for k in 0..g.nu * g.nv {
+            let (du, dv) = (s.edge_u / g.nu as f64, s.edge_v / g.nv as f64);
+            let c = s.corner + du * (k % g.nu) as f64 + dv * (k / g.nu) as f64;
+            quads.push(([c, c + du, c + du + dv, c + dv], g.normal));
+            y.push(luminance(luminance_rgb[g.offset + k]));
+        }
+    }
+    // A patch lights a point in front of it, not one in its plane or behind it.
+    let scale = patch_m.max(1e-3);
+    let form = |p: DVec3, (q, normal): &([DVec3; 4], DVec3)| {
+        if normal.dot(p - q[0]) > 1e-6 * scale {
+            polygon_irradiance(p, n, q)
+        } else {
+            0.0
+        }
+    };
+    if points.len().saturating_mul(quads.len()) <= MAX_KEPT_FORMS {
+        // The factors kept (they are the room's geometry alone), the luminances new.
+        let room = RoomKey::of(scene, patch_m);
+        let forms = cache.forms(&room, points, n, || {
+            points
+                .par_iter()
+                .flat_map_iter(|&p| {
+                    quads.iter().map(move |q| form(p, q) as f32).collect::<Vec<_>>()
+                })
+                .collect()
+        });
+        forms
+            .par_chunks(quads.len().max(1))
+            .map(|row| row.iter().zip(&y).map(|(f, y)| *f as f64 * y).sum())
+            .collect()
+    } else {
+        points
+            .par_iter()
+            .map(|&p| {
+                quads.iter().zip(&y).filter(|(_, y)| **y > 0.0).map(|(q, y)| y * form(p, q)).sum()
+            })
+            .collect()
+    }
+}
+
+/// The most patch-by-point factors of a calculation surface's bounce kept in the cache
+/// (4 bytes each: 32 MB; the bundled wall's floor, 640 points by 2 632 patches, is 1.7 M).
+const MAX_KEPT_FORMS: usize = 8 << 20;
 
 /// One bounce of the direct light into `acc`, behind what the fixtures `cover`: each
 /// texel gathers the `luminance` of the patches it sees (`table`, the room's

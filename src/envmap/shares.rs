@@ -137,6 +137,7 @@ enum Part {
     Lux(Arc<Vec<f64>>),
     Partitions(Arc<KeptPartitions>),
     Table(Arc<PatchTable>),
+    Forms(Arc<Vec<f32>>),
     Count(usize),
 }
 
@@ -280,6 +281,28 @@ impl RasterCache {
         let bytes = std::mem::size_of::<Vec<f64>>() + e.len() * 8;
         self.keep(key, Part::Lux(e.clone()), bytes);
         e
+    }
+
+    /// The geometric factors of the room's reflecting patches at a calculation surface's
+    /// points (`points` with normal `n`), made by `make` where not kept: they do not depend
+    /// on the fixtures, so a dimming or a drag multiplies them by new patch luminances.
+    pub(crate) fn forms(
+        &mut self,
+        room: &RoomKey,
+        points: &[DVec3],
+        n: DVec3,
+        make: impl FnOnce() -> Vec<f32>,
+    ) -> Arc<Vec<f32>> {
+        let mut vectors = vec![n];
+        vectors.extend_from_slice(points);
+        let key = key_of(&[6, room.0, points.len() as u64], &vectors);
+        if let Some(Part::Forms(f)) = self.find(key) {
+            return f;
+        }
+        let f = Arc::new(make());
+        let bytes = std::mem::size_of::<Vec<f32>>() + f.len() * 4;
+        self.keep(key, Part::Forms(f.clone()), bytes);
+        f
     }
 
     /// The key of a grid's kept partitions: `words` and `vectors` name the grid, the

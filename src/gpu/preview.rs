@@ -205,11 +205,21 @@ pub struct ViewGpu {
     pub split: f32,
     /// False-colour lux overlay, full scale in lux (the limit shows at half scale).
     pub overlay: Option<f32>,
+    /// How the capture hangs ([`crate::relight::frame::Hang::code`]): `offset` and `scale`
+    /// are then in the hung picture's uv, which the shader turns back to the capture's.
+    pub hang: u32,
 }
 
 impl Default for ViewGpu {
     fn default() -> Self {
-        Self { offset: [0.0; 2], scale: [1.0; 2], exposure: [1.0; 2], split: 2.0, overlay: None }
+        Self {
+            offset: [0.0; 2],
+            scale: [1.0; 2],
+            exposure: [1.0; 2],
+            split: 2.0,
+            overlay: None,
+            hang: 0,
+        }
     }
 }
 
@@ -316,7 +326,7 @@ pub(crate) fn view_block(a: &Layout, st: &ViewState, v: &ViewGpu) -> Vec<u8> {
         st.row0,
         a.channel_phi as u32,
         a.colour_inline as u32,
-        0,
+        v.hang,
     ] {
         u(&mut out, x);
     }

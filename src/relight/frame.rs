@@ -89,6 +89,16 @@ impl Hang {
         Self { turns, mirror }
     }
 
+    /// The hang of a work as its scene file gives it (`normal`, `up`, `mirrored`), before
+    /// validation: upright where they are parallel or zero.
+    pub fn of_file(a: &crate::scene::document::ArtworkFile) -> Self {
+        let (n, up) = (DVec3::from_array(a.normal), DVec3::from_array(a.up));
+        ArtworkFrame::facing(n, up).map_or(Self::UPRIGHT, |f| {
+            let right = if a.mirrored { -f.right } else { f.right };
+            Self::of(&ArtworkFrame { right, ..f })
+        })
+    }
+
     /// Whether it changes nothing.
     pub fn is_upright(self) -> bool {
         self == Self::UPRIGHT
@@ -113,6 +123,41 @@ impl Hang {
             _ => (w - 1 - v, u),
         };
         (if self.mirror { w - 1 - x } else { x }, y)
+    }
+
+    /// The capture's uv (0..1 across and down) shown at hung uv (u, v): [`Hang::source`]
+    /// for points between pixels too (the preview's mapping).
+    pub fn source_uv(self, u: f64, v: f64) -> (f64, f64) {
+        let (x, y) = match self.turns % 4 {
+            0 => (u, v),
+            1 => (v, 1.0 - u),
+            2 => (1.0 - u, 1.0 - v),
+            _ => (1.0 - v, u),
+        };
+        (if self.mirror { 1.0 - x } else { x }, y)
+    }
+
+    /// Where the capture's uv (x, y) shows in the hung picture: [`Hang::source_uv`]
+    /// undone.
+    pub fn hung_uv(self, x: f64, y: f64) -> (f64, f64) {
+        let x = if self.mirror { 1.0 - x } else { x };
+        match self.turns % 4 {
+            0 => (x, y),
+            1 => (1.0 - y, x),
+            2 => (1.0 - x, 1.0 - y),
+            _ => (y, 1.0 - x),
+        }
+    }
+
+    /// The capture's uv rectangle `[u0, v0, u1, v1]` under the hung picture's `r`.
+    pub fn source_rect_uv(self, r: [f64; 4]) -> [f64; 4] {
+        let (a, b) = (self.source_uv(r[0], r[1]), self.source_uv(r[2], r[3]));
+        [a.0.min(b.0), a.1.min(b.1), a.0.max(b.0), a.1.max(b.1)]
+    }
+
+    /// The preview shader's `View.hang`: the clockwise turns, plus 4 when mirrored.
+    pub fn code(self) -> u32 {
+        u32::from(self.turns % 4) | if self.mirror { 4 } else { 0 }
     }
 
     /// The capture's columns and rows `(x0, y0, width, height)` whose pixels make hung
@@ -189,6 +234,33 @@ impl Hang {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The continuous maps agree with the pixel map at every pixel's centre, for every
+    /// turn and mirror, and undo each other; the shader's code packs both.
+    #[test]
+    fn the_uv_maps_are_the_pixel_map_between_pixels() {
+        let (w, h) = (5usize, 3usize);
+        for turns in 0..4u8 {
+            for mirror in [false, true] {
+                let hang = Hang { turns, mirror };
+                let (hw, hh) = hang.size(w, h);
+                for v in 0..hh {
+                    for u in 0..hw {
+                        let (x, y) = hang.source(u, v, w, h);
+                        let (hu, hv) = ((u as f64 + 0.5) / hw as f64, (v as f64 + 0.5) / hh as f64);
+                        let (cx, cy) = hang.source_uv(hu, hv);
+                        let want = ((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
+                        assert!((cx - want.0).abs() < 1e-12 && (cy - want.1).abs() < 1e-12);
+                        let back = hang.hung_uv(cx, cy);
+                        assert!((back.0 - hu).abs() < 1e-12 && (back.1 - hv).abs() < 1e-12);
+                    }
+                }
+                assert_eq!(hang.code(), u32::from(turns) + if mirror { 4 } else { 0 });
+                let r = hang.source_rect_uv([0.0, 0.0, 1.0, 1.0]);
+                assert_eq!(r, [0.0, 0.0, 1.0, 1.0], "the whole picture is the whole capture");
+            }
+        }
+    }
 
     #[test]
     fn a_sideways_capture_turns_so_its_x_runs_down() {

@@ -21,7 +21,7 @@ use crate::envmap::shares::{KeptPartitions, LightKey, RoomKey};
 use crate::envmap::{luminance, LatLong, RasterCache, RasterOptions};
 use crate::rti::{Encoding, Rti};
 use crate::sampling::{self, DirLight};
-use crate::scene::lux::{lux_report_with, LuxReport};
+use crate::scene::lux::{lux_report_with, scene_lux_with, ArtworkLux, LuxReport, SurfaceLux};
 use crate::scene::model::SceneError;
 use crate::scene::Scene;
 use crate::stats::time_ms;
@@ -346,6 +346,9 @@ pub struct Want {
     /// afresh ([`Lit::lights_reweighted`]). The app's live frames ask it while a gesture
     /// goes on and sample afresh when it rests; nothing else does.
     pub reweight_lights: bool,
+    /// Every work's lux figures and every calculation surface's ([`Lit::artworks_lux`],
+    /// [`Lit::surfaces`]), not the lit work's alone: the app's readouts of a wall.
+    pub every_work: bool,
 }
 
 impl Default for Want {
@@ -356,6 +359,7 @@ impl Default for Want {
             centre_lights: None,
             lux_grid: crate::scene::lux::DEFAULT_GRID,
             reweight_lights: false,
+            every_work: false,
         }
     }
 }
@@ -408,6 +412,11 @@ pub struct Lit {
     pub centre_map_lux: f64,
     /// `vitrine lux` for this preset on the asked grid.
     pub lux: LuxReport,
+    /// Where [`Want::every_work`] asked: each work's figures, in the file's order (the lit
+    /// one's equal to `lux`); else empty.
+    pub artworks_lux: Vec<ArtworkLux>,
+    /// Where [`Want::every_work`] asked: each calculation surface's figures; else empty.
+    pub surfaces: Vec<SurfaceLux>,
     /// Fixtures on, of [`Lit::fixtures`].
     pub fixtures_on: usize,
     /// Fixtures in the scene.
@@ -639,8 +648,19 @@ pub fn light_preset_with(
             l.iter().map(|l| l.rgb * l.direction.dot(frame.normal).max(0.0)).sum::<DVec3>(),
         ),
     };
-    let (lux_ms, lux) =
-        time_ms(|| lux_report_with(&scene, preset, want.lux_grid.0, want.lux_grid.1, cache));
+    let (lux_ms, (lux, artworks_lux, surfaces)) = time_ms(|| {
+        if want.every_work {
+            let (cols, rows) = want.lux_grid;
+            let all = scene_lux_with(&scene, preset, cols, rows, true, cache);
+            (all.selected, all.artworks, all.surfaces)
+        } else {
+            (
+                lux_report_with(&scene, preset, want.lux_grid.0, want.lux_grid.1, cache),
+                vec![],
+                vec![],
+            )
+        }
+    });
     let (power_w, power_known) = scene.power_w();
     Ok(Lit {
         preset: preset.map(str::to_string),
@@ -657,6 +677,8 @@ pub fn light_preset_with(
         centre_lights,
         centre_map_lux,
         lux,
+        artworks_lux,
+        surfaces,
         power_w,
         power_known,
         timings: Timings { raster_ms, relight_ms, lux_ms },

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod fit;
 mod header;
 pub mod hsh;
+pub mod photo;
 pub mod ptm;
 mod ptm_jpeg;
 pub mod pyramid;
@@ -195,6 +196,11 @@ impl Rti {
 /// the planes' image headers): what the scene's checks compare with the
 /// artwork's size.
 pub fn dimensions(path: &Path) -> Result<(usize, usize), RtiError> {
+    if photo::is_photo(path) {
+        let (w, h) = image::image_dimensions(path)
+            .map_err(|e| RtiError::image(path, format!("cannot read the photograph: {e}")))?;
+        return Ok((w as usize, h as usize));
+    }
     if web::is_web(path) {
         let s = WebRti::summary(path)?;
         return Ok((s.rti.width, s.rti.height));
@@ -235,10 +241,14 @@ pub struct RtiFile {
 
 impl RtiFile {
     /// Read an RTI file and its sidecar (`FILE.json`); without a sidecar the values are
-    /// taken as sRGB-encoded, as photographs are. A folder in Relight's web format (or its
+    /// taken as sRGB-encoded, as photographs are. A plain photograph (`.jpg`, `.png`,
+    /// `.tif`) is read as a flat diffuse surface ([`photo`]), linear, with no sidecar. A folder in Relight's web format (or its
     /// `info.json`) is read whole, its sidecar `vitrine.json` inside it; without one the
     /// encoding is what `info.json`'s `colorprofile` says.
     pub fn load(path: &Path) -> Result<Self, RtiError> {
+        if photo::is_photo(path) {
+            return photo::load(path);
+        }
         if web::is_web(path) {
             let rti = WebRti::load(path)?;
             let sidecar = rti.sidecar(path)?;

@@ -26,8 +26,18 @@ pub struct SceneFile {
     /// Room surfaces with diffuse reflectance (for inter-reflection); none by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub room: Option<RoomFile>,
-    /// The artwork being lit: where it hangs, its RTI and its conservation category.
-    pub artwork: ArtworkFile,
+    /// The one artwork being lit: where it hangs, its RTI and its conservation category
+    /// (a scene of one work; `artworks` holds several).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub artwork: Option<ArtworkFile>,
+    /// The works of a wall or a room, each with its `id`; give this or `artwork`, not both.
+    /// The first is the one lit where a command is not told which (`--artwork ID`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub artworks: Vec<ArtworkFile>,
+    /// Planes whose illuminance is reported (the artwork wall, the floor for circulation,
+    /// a work plane): a grid over each with its minimum, mean, maximum and uniformity.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub calculation_surfaces: Vec<CalcSurfaceFile>,
     /// Every light source of the scene, daylight included, each as it is without a preset.
     pub fixtures: Vec<FixtureFile>,
     /// Named lighting states.
@@ -79,7 +89,7 @@ pub struct SurfaceFile {
     pub corner: Vec3File,
     /// The first edge from `corner`, metres (its length is the rectangle's side).
     pub edge_u: Vec3File,
-    /// The second edge from `corner`, metres; not parallel to `edge_u`.
+    /// The second edge from `corner`, metres; at right angles to `edge_u`.
     pub edge_v: Vec3File,
     /// Diffuse reflectance 0..1 (white wall about 0.8, dark grey fabric 0.1).
     pub reflectance: f64,
@@ -89,6 +99,10 @@ pub struct SurfaceFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ArtworkFile {
+    /// The work's name in commands (`--artwork ID`), messages and reports; required in
+    /// `artworks`, "artwork" where absent from a single `artwork`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
     /// Centre of the artwork's surface, metres.
     pub center: Vec3File,
     /// Unit normal pointing into the room.
@@ -106,7 +120,8 @@ pub struct ArtworkFile {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirrored: bool,
     /// The RTI, relative to the scene file: a `.ptm`, an HSH `.rti`, or a folder in
-    /// Relight's web format (`info.json` and its planes, or that `info.json`).
+    /// Relight's web format (`info.json` and its planes, or that `info.json`); or a plain
+    /// photograph (`.jpg`, `.png`, `.tif`), relit as a flat diffuse surface.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rti: Option<String>,
     /// What is known about the light the RTI was captured under; nothing by default.
@@ -127,6 +142,51 @@ pub struct ArtworkFile {
     /// absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cri_floor_ra: Option<f64>,
+}
+
+/// A calculation surface: a named rectangle with a grid of points where illuminance is
+/// computed from every fixture (direct, plus one bounce where the room reflects).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CalcSurfaceFile {
+    /// Its name in commands (`vitrine lux --surface NAME`) and reports: "floor".
+    pub name: String,
+    /// Which plane.
+    pub plane: CalcPlaneFile,
+    /// Grid spacing, metres (0.25 by default); points sit at the cells' centres, at most
+    /// 200 a side.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacing_m: Option<f64>,
+}
+
+/// The plane of a calculation surface.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum CalcPlaneFile {
+    /// The room box's floor, facing up (needs `room.box`).
+    Floor,
+    /// A horizontal plane across the room box at this height above its floor, metres,
+    /// facing up (a desk or a showcase top: 0.75 to 0.85).
+    WorkPlane {
+        /// Height above the floor, metres.
+        height_m: f64,
+    },
+    /// The wall the first artwork (or the one named) hangs on, across the room box, facing
+    /// into the room, a few millimetres in front of the wall.
+    Wall {
+        /// The artwork whose wall it is; the first where absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        artwork: Option<String>,
+    },
+    /// Any rectangle: a corner and two edges (metres); it faces `edge_u × edge_v`.
+    Rectangle {
+        /// One corner, metres.
+        corner: Vec3File,
+        /// The first edge from `corner`, metres.
+        edge_u: Vec3File,
+        /// The second edge from `corner`, metres; at right angles to `edge_u`.
+        edge_v: Vec3File,
+    },
 }
 
 /// The RTI capture's light, where known: it fixes the scale of the relit images.
@@ -486,6 +546,32 @@ pub struct PresetFixtureFile {
     /// A new aim for track lights.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<AimFile>,
+}
+
+impl SceneFile {
+    /// The scene's works in file order: the one `artwork`, or every one of `artworks`.
+    pub fn artwork_files(&self) -> impl Iterator<Item = &ArtworkFile> {
+        self.artwork.iter().chain(self.artworks.iter())
+    }
+
+    /// Work `i` of [`Self::artwork_files`], where it exists.
+    pub fn artwork_file(&self, i: usize) -> Option<&ArtworkFile> {
+        self.artwork_files().nth(i)
+    }
+
+    /// Work `i` of [`Self::artwork_files`], to edit.
+    pub fn artwork_file_mut(&mut self, i: usize) -> Option<&mut ArtworkFile> {
+        self.artwork.iter_mut().chain(self.artworks.iter_mut()).nth(i)
+    }
+
+    /// The JSON path of work `i`: `artwork` or `artworks[i]`.
+    pub fn artwork_path(&self, i: usize) -> String {
+        if self.artwork.is_some() {
+            "artwork".to_string()
+        } else {
+            format!("artworks[{i}]")
+        }
+    }
 }
 
 /// The JSON Schema of scene files, as committed at scenes/schema.json.

@@ -15,12 +15,40 @@ use glam::DVec3;
 
 use crate::fsutil::Snapshot;
 use crate::scene::document::{
-    AimFile, AreaFile, AreaShape, ColorFile, EmissionFile, FixtureFile, LightFile, PhotometryFile,
-    PresetFile, PresetFixtureFile, RoomFile, SceneFile, SkyFile, SkyLevel, SkyModel, SkylightFile,
-    TrackFile,
+    AimFile, AreaFile, AreaShape, ArtworkFile, ColorFile, EmissionFile, FixtureFile, LightFile,
+    PhotometryFile, PresetFile, PresetFixtureFile, RoomFile, SceneFile, SkyFile, SkyLevel,
+    SkyModel, SkylightFile, TrackFile,
 };
 use crate::scene::model::{Library, LibraryLight, SceneError};
 use crate::scene::Scene;
+
+/// [`crate::scene::model::on_wall`] of a work as its file gives it (before validation;
+/// a work whose up is parallel to its normal as if upright on a wall facing +Z).
+pub fn on_wall_of(a: &ArtworkFile) -> (DVec3, f64, f64) {
+    let (n, up) = (DVec3::from_array(a.normal), DVec3::from_array(a.up));
+    let f = crate::relight::frame::ArtworkFrame::facing(n, up).unwrap_or(
+        crate::relight::frame::ArtworkFrame { right: DVec3::X, up: DVec3::Y, normal: DVec3::Z },
+    );
+    crate::scene::model::on_wall(f.normal, f.right, f.up, a.width_m, a.height_m)
+}
+
+/// What [`Editor::art`] gives for a document without a work: a 1 m square at the origin
+/// facing +Z.
+static NO_ARTWORK: std::sync::LazyLock<ArtworkFile> = std::sync::LazyLock::new(|| ArtworkFile {
+    id: None,
+    center: [0.0, 0.0, 0.0],
+    normal: [0.0, 0.0, 1.0],
+    up: [0.0, 1.0, 0.0],
+    width_m: 1.0,
+    height_m: 1.0,
+    mirrored: false,
+    rti: None,
+    capture: Default::default(),
+    conservation: crate::scene::document::Conservation::Medium,
+    display_hours_per_year: 1000.0,
+    uv_limit_uw_per_lm: None,
+    cri_floor_ra: None,
+});
 
 /// The bundled fixture library (scenes/fixtures.json), for the palette: palette fixtures
 /// carry their photometry inline, so they work in scenes saved anywhere.
@@ -103,6 +131,9 @@ pub struct Editor {
     pub path: PathBuf,
     /// The active preset (`None`: the scene as saved, without a preset).
     pub preset: Option<String>,
+    /// The work selected (its index among the document's works): the one previewed,
+    /// lit and aimed at.
+    pub artwork: usize,
     saved: SceneFile,
     /// The file at [`Self::path`] as last read or written, so that a save can tell
     /// whether someone else saved it since.
@@ -149,6 +180,7 @@ impl Editor {
             doc,
             path,
             preset: None,
+            artwork: 0,
             saved: saved_doc,
             disk,
             undo: Vec::new(),
@@ -302,10 +334,44 @@ impl Editor {
 
     /// The scene as the pipeline sees it, with the active preset applied.
     pub fn scene(&self) -> Result<Scene, SceneError> {
-        let s = Scene::from_document(&self.path, self.doc.clone())?;
+        let s =
+            Scene::from_document(&self.path, self.doc.clone())?.with_artwork_index(self.artwork);
         match &self.preset {
             Some(p) => s.with_preset(p),
             None => Ok(s),
+        }
+    }
+
+    /// The selected work's entry in the document (the last where the selection is past
+    /// the end, as after a work was deleted elsewhere; a placeholder for a document with no
+    /// work, which validation refuses).
+    pub fn art(&self) -> &ArtworkFile {
+        if let Some(a) = &self.doc.artwork {
+            return a;
+        }
+        let i = self.artwork.min(self.doc.artworks.len().saturating_sub(1));
+        self.doc.artworks.get(i).unwrap_or(&NO_ARTWORK)
+    }
+
+    /// The selected work's entry, to edit (a document with no work gets the placeholder
+    /// as its one work, for the edit to land on).
+    pub fn art_mut(&mut self) -> &mut ArtworkFile {
+        if let Some(a) = self.doc.artwork.as_mut() {
+            return a;
+        }
+        if self.doc.artworks.is_empty() {
+            self.doc.artworks.push(NO_ARTWORK.clone());
+        }
+        let i = self.artwork.min(self.doc.artworks.len() - 1);
+        &mut self.doc.artworks[i]
+    }
+
+    /// Select work `i` (clamped to the last): the one lit, previewed and aimed at from now.
+    pub fn select_artwork(&mut self, i: usize) {
+        let i = i.min(self.doc.artwork_files().count().saturating_sub(1));
+        if i != self.artwork {
+            self.artwork = i;
+            self.generation += 1;
         }
     }
 
@@ -401,7 +467,7 @@ impl Editor {
             AimFile::Point(p) => DVec3::from_array(*p),
             AimFile::Direction(d) => {
                 let d = DVec3::from_array(*d).normalize_or(DVec3::NEG_Y);
-                let a = &self.doc.artwork;
+                let a = self.art();
                 let (c, n) = (DVec3::from_array(a.center), DVec3::from_array(a.normal));
                 let denom = d.dot(n);
                 let t = if denom.abs() > 1e-6 { (c - pos).dot(n) / denom } else { -1.0 };
@@ -430,13 +496,13 @@ impl Editor {
         }
         let top = (0..self.doc.fixtures.len()).filter_map(|i| self.position(i)).map(|p| p.y);
         top.fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))))
-            .unwrap_or(self.doc.artwork.center[1] + 1.4)
+            .unwrap_or(self.art().center[1] + 1.4)
     }
 
     /// Distance from the artwork's wall at which a light at ceiling height meets the
     /// artwork's centre at 30° from vertical (the museum aiming angle).
     pub fn thirty_degree_offset(&self) -> f64 {
-        ((self.ceiling() - self.doc.artwork.center[1]).max(0.0)) * 30f64.to_radians().tan()
+        ((self.ceiling() - self.art().center[1]).max(0.0)) * 30f64.to_radians().tan()
     }
 
     /// `stem` made id-safe with the first free `-n` suffix.
@@ -461,9 +527,10 @@ impl Editor {
             .iter()
             .find(|e| e.id == item.library_id())
             .ok_or("the bundled library lacks a palette fixture")?;
-        let a = &self.doc.artwork;
+        let a = self.art();
         let (c, n) = (DVec3::from_array(a.center), DVec3::from_array(a.normal));
-        let right = DVec3::from_array(a.up).cross(n).normalize_or(DVec3::X);
+        // Beside the work along its wall, however its capture is turned.
+        let right = on_wall_of(a).0;
         let ceiling = self.ceiling();
         let count = self.doc.fixtures.len() as f64;
         let side = if (count as usize).is_multiple_of(2) { 1.0 } else { -1.0 };
@@ -546,9 +613,7 @@ impl Editor {
             }
         }
         let j = self.doc.fixtures.len() - 1;
-        let a = &self.doc.artwork;
-        let right =
-            DVec3::from_array(a.up).cross(DVec3::from_array(a.normal)).normalize_or(DVec3::X);
+        let right = on_wall_of(self.art()).0;
         if let Some(p) = self.position(j) {
             self.set_position(j, p + right * 0.3);
         }
@@ -630,12 +695,42 @@ impl Editor {
     pub fn set_artwork_file(&mut self, rti: &Path) {
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let rel = rti.strip_prefix(dir).unwrap_or(rti);
-        self.doc.artwork.rti = Some(rel.to_string_lossy().into_owned());
+        self.art_mut().rti = Some(rel.to_string_lossy().into_owned());
+    }
+
+    /// Turn the selected work's capture by `quarters` quarter turns, clockwise as seen
+    /// from the room (negative: anticlockwise): its `up` turns about its normal, and its
+    /// width and height (along the capture's own axes) swap on an odd count, so the work
+    /// keeps its place and size on the wall while the picture on it turns. Call
+    /// [`Self::checkpoint`] first.
+    pub fn turn_artwork(&mut self, quarters: i32) {
+        let a = self.art_mut();
+        let n = DVec3::from_array(a.normal).normalize_or_zero();
+        let raw = DVec3::from_array(a.up);
+        let Some(mut up) = (raw - n * raw.dot(n)).try_normalize() else { return };
+        let q = quarters.rem_euclid(4);
+        for _ in 0..q {
+            // Clockwise seen from the front (looking along −n): up to up × n.
+            up = up.cross(n);
+        }
+        // Whole numbers stay whole (an axis turns to an axis, not to 1e-17 off it).
+        let tidy = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
+        a.up = up.to_array().map(tidy);
+        if q % 2 == 1 {
+            std::mem::swap(&mut a.width_m, &mut a.height_m);
+        }
+    }
+
+    /// Mirror the selected work's capture left to right (a capture photographed through a
+    /// mirror or from the back): `mirrored` toggles. Call [`Self::checkpoint`] first.
+    pub fn mirror_artwork(&mut self) {
+        let a = self.art_mut();
+        a.mirrored = !a.mirrored;
     }
 
     /// The artwork file the scene names, resolved, if any.
     pub fn artwork_file(&self) -> Option<PathBuf> {
-        let rti = self.doc.artwork.rti.as_ref()?;
+        let rti = self.art().rti.as_ref()?;
         Some(self.path.parent().unwrap_or(Path::new("")).join(rti))
     }
 }

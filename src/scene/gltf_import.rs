@@ -1018,7 +1018,9 @@ pub fn import_bytes(
         description: Some(format!("Imported from {}", path.display())),
         site: None,
         room: None,
-        artwork,
+        artwork: Some(artwork),
+        artworks: Vec::new(),
+        calculation_surfaces: Vec::new(),
         fixtures: kept,
         presets: vec![PresetFile { name: "all on".into(), fixtures: Default::default() }],
     };
@@ -1045,6 +1047,7 @@ pub fn import_bytes(
 
 fn artwork_file(center: DVec3, normal: DVec3, up: DVec3, w: f64, h: f64) -> ArtworkFile {
     ArtworkFile {
+        id: None,
         center: center.tidy(),
         normal: normal.tidy(),
         up: up.tidy(),

@@ -224,6 +224,10 @@ pub struct AnnualExposure {
 /// rendering against the artwork's conservation limits, and the scene's warnings.
 #[derive(Debug, Clone, Serialize)]
 pub struct LuxReport {
+    /// The work these figures are on (its `id`; "artwork" for a scene of one work), as
+    /// `artwork_id` (BOARD.json's key for it; its `artwork` is the file).
+    #[serde(rename = "artwork_id")]
+    pub artwork: String,
     /// The scene's name.
     pub scene: String,
     /// The preset applied, if any.
@@ -755,6 +759,7 @@ pub fn lux_report_with(
     let passes =
         limits.is_none_or(|(lux, hours)| uv_passes && max <= lux && annual.lux_hours <= hours);
     LuxReport {
+        artwork: a.id.clone(),
         scene: scene.name.clone(),
         preset: preset.map(str::to_string),
         center_lux,
@@ -1015,6 +1020,201 @@ impl std::fmt::Display for LuxReport {
                 if self.passes { "PASS" } else { "FAIL (UV)" }
             ),
         }
+    }
+}
+
+/// The lux figures of a whole scene: the selected work's at the top (as for a scene of
+/// one work), every work's (`artworks`), and every calculation surface's.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneLux {
+    /// The selected work's figures.
+    #[serde(flatten)]
+    pub selected: LuxReport,
+    /// Each work's figures, in the file's order (only the selected one where a command was
+    /// told one).
+    pub artworks: Vec<ArtworkLux>,
+    /// Each calculation surface's figures, in the file's order.
+    pub surfaces: Vec<SurfaceLux>,
+}
+
+/// One work's figures in [`SceneLux::artworks`].
+#[derive(Debug, Clone, Serialize)]
+pub struct ArtworkLux {
+    /// The work's id.
+    pub id: String,
+    /// Its figures.
+    #[serde(flatten)]
+    pub lux: LuxReport,
+}
+
+/// The illuminance over a calculation surface ([`crate::scene::model::CalcSurface`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceLux {
+    /// The surface's name.
+    pub name: String,
+    /// Grid points along `edge_u_m` (columns).
+    pub cols: usize,
+    /// Grid points along `edge_v_m` (rows).
+    pub rows: usize,
+    /// The surface's corner, metres.
+    pub corner_m: [f64; 3],
+    /// Its first edge, metres: the columns run along it.
+    pub edge_u_m: [f64; 3],
+    /// Its second edge, metres: the rows.
+    pub edge_v_m: [f64; 3],
+    /// The normal the illuminance is on.
+    pub normal: [f64; 3],
+    /// Illuminance at each cell's centre, lx: direct plus bounce, rows in turn (row `j`,
+    /// column `i` at `j × cols + i`; cell centre `corner + edge_u (i + ½)/cols + edge_v
+    /// (j + ½)/rows`).
+    pub grid_lux: Vec<f64>,
+    /// The direct part of `grid_lux`, lx.
+    pub direct_lux: Vec<f64>,
+    /// Whether a bounce off the room is included (the room reflects).
+    pub bounce: bool,
+    /// The least of the grid, lx.
+    pub min_lux: f64,
+    /// The mean of the grid (the area mean by cell centres), lx.
+    pub mean_lux: f64,
+    /// The greatest of the grid, lx.
+    pub max_lux: f64,
+    /// Uniformity U0 = Emin / Emean (0 where the mean is 0).
+    pub uniformity_min_mean: f64,
+    /// Emin / Emax (0 where the maximum is 0).
+    pub uniformity_min_max: f64,
+}
+
+/// Side of the room's patches for a surface's bounce, metres: the maps' default.
+const SURFACE_PATCH_M: f64 = 0.25;
+
+/// The figures of calculation surface `s` of `scene`: every fixture's direct light at each
+/// grid point (kept in `cache` at unit output, so a dimming rescales it) and one bounce
+/// off the room ([`crate::envmap::raster`]'s patches, each a Lambertian rectangle).
+pub fn surface_lux(
+    scene: &Scene,
+    s: &crate::scene::model::CalcSurface,
+    cache: &mut RasterCache,
+) -> SurfaceLux {
+    let points = s.points();
+    let placement = [s.corner, s.edge_u, s.edge_v, s.normal];
+    let mut direct = vec![0.0; points.len()];
+    for f in &scene.fixtures {
+        let out = f.output();
+        if out == 0.0 {
+            continue;
+        }
+        let unit =
+            cache.lux(&LightKey::of(f), &placement, &[7, s.cols as u64, s.rows as u64], || {
+                points.par_iter().map(|&p| unit_illuminance(f, p, s.normal, SKY_ORDER)).collect()
+            });
+        for (d, u) in direct.iter_mut().zip(unit.iter()) {
+            *d += out * u;
+        }
+    }
+    let bounce =
+        crate::envmap::raster::bounce_lux(scene, &points, s.normal, SURFACE_PATCH_M, cache);
+    let grid: Vec<f64> = direct.iter().zip(&bounce).map(|(d, b)| d + b).collect();
+    let min = grid.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = grid.iter().copied().fold(0.0, f64::max);
+    let mean = grid.iter().sum::<f64>() / grid.len() as f64;
+    let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+    SurfaceLux {
+        name: s.name.clone(),
+        cols: s.cols,
+        rows: s.rows,
+        corner_m: s.corner.to_array(),
+        edge_u_m: s.edge_u.to_array(),
+        edge_v_m: s.edge_v.to_array(),
+        normal: s.normal.to_array(),
+        grid_lux: grid,
+        direct_lux: direct,
+        bounce: scene.room.iter().any(|r| r.reflectance > 0.0),
+        min_lux: min,
+        mean_lux: mean,
+        max_lux: max,
+        uniformity_min_mean: ratio(min, mean),
+        uniformity_min_max: ratio(min, max),
+    }
+}
+
+/// The lux figures of `scene` (`preset` applied, named in the reports): its selected
+/// work's, each work's where `every_work` (else the selected one's alone), and each
+/// calculation surface's, through one `cache`.
+pub fn scene_lux_with(
+    scene: &Scene,
+    preset: Option<&str>,
+    cols: usize,
+    rows: usize,
+    every_work: bool,
+    cache: &mut RasterCache,
+) -> SceneLux {
+    let selected = lux_report_with(scene, preset, cols, rows, cache);
+    let artworks = if every_work && scene.artworks.len() > 1 {
+        (0..scene.artworks.len())
+            .map(|i| {
+                let lux = if i == scene.selected {
+                    selected.clone()
+                } else {
+                    lux_report_with(&scene.with_artwork_index(i), preset, cols, rows, cache)
+                };
+                ArtworkLux { id: lux.artwork.clone(), lux }
+            })
+            .collect()
+    } else {
+        vec![ArtworkLux { id: selected.artwork.clone(), lux: selected.clone() }]
+    };
+    let surfaces = scene.surfaces.iter().map(|s| surface_lux(scene, s, cache)).collect();
+    SceneLux { selected, artworks, surfaces }
+}
+
+impl std::fmt::Display for SurfaceLux {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "surface '{}': {} × {} points, {} — min {} lx, mean {} lx, max {} lx; uniformity \
+             Emin/Emean {:.2}, Emin/Emax {:.2}",
+            self.name,
+            self.cols,
+            self.rows,
+            if self.bounce { "direct and one bounce" } else { "direct" },
+            figure(self.min_lux),
+            figure(self.mean_lux),
+            figure(self.max_lux),
+            self.uniformity_min_mean,
+            self.uniformity_min_max
+        )
+    }
+}
+
+impl std::fmt::Display for SceneLux {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.artworks.len() > 1 {
+            for (k, a) in self.artworks.iter().enumerate() {
+                if k > 0 {
+                    writeln!(f)?;
+                }
+                writeln!(f, "── artwork '{}' ──", a.id)?;
+                writeln!(f, "{}", a.lux)?;
+            }
+            let fails: Vec<&str> =
+                self.artworks.iter().filter(|a| !a.lux.passes).map(|a| a.id.as_str()).collect();
+            write!(
+                f,
+                "\n{} works: {}",
+                self.artworks.len(),
+                if fails.is_empty() {
+                    "every one passes".to_string()
+                } else {
+                    format!("FAIL: {}", fails.join(", "))
+                }
+            )?;
+        } else {
+            write!(f, "{}", self.selected)?;
+        }
+        for s in &self.surfaces {
+            write!(f, "\n{s}")?;
+        }
+        Ok(())
     }
 }
 

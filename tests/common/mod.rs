@@ -105,7 +105,8 @@ pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
         description: None,
         site: None,
         room: None,
-        artwork: ArtworkFile {
+        artwork: Some(ArtworkFile {
+            id: None,
             center: [0.0, 0.0, 0.0],
             normal: [0.0, 0.0, 1.0],
             up: [0.0, 1.0, 0.0],
@@ -118,7 +119,9 @@ pub fn scene_with(fixtures: Vec<FixtureFile>) -> Scene {
             display_hours_per_year: 1000.0,
             uv_limit_uw_per_lm: None,
             cri_floor_ra: None,
-        },
+        }),
+        artworks: Vec::new(),
+        calculation_surfaces: Vec::new(),
         fixtures,
         presets: vec![],
     };

@@ -242,6 +242,9 @@ pub struct MapArgs {
     /// The scene's preset to light (default: the scene as saved).
     #[arg(long)]
     pub preset: Option<String>,
+    /// The scene's work the map is seen from, by its id (default: the first).
+    #[arg(long, value_name = "ID")]
+    pub artwork: Option<String>,
     /// Height of the maps rasterised from a scene, texels (the width is twice it).
     #[arg(long, value_name = "TEXELS", default_value_t = pipeline::DEFAULT_MAP_HEIGHT, value_parser = map_height)]
     pub map_height: usize,

@@ -36,6 +36,9 @@ pub struct RelightArgs {
     /// The scene's preset to light (default: the scene as saved).
     #[arg(long)]
     preset: Option<String>,
+    /// The scene's work the RTI is placed as, by its id (default: the first).
+    #[arg(long = "artwork", value_name = "ID", requires = "scene")]
+    artwork_id: Option<String>,
     #[command(flatten)]
     lighting: LightingArgs,
     /// Bands of the map's SH for --method hsh-sh (the paper's 3; up to 8).
@@ -228,7 +231,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
     let mut hang = Hang::UPRIGHT;
     let (relit, k, capture_lux, capture_known) = match &a.scene {
         Some(path) => {
-            let scene = crate::scene::load_scene(path, None)?;
+            let scene = crate::scene::load_scene(path, None, a.artwork_id.as_deref())?;
             crate::guard::outputs(&[&a.output], &vitrine::output::scene_inputs(&scene))?;
             hang = Hang::of(&ArtworkFrame::of(&scene.artwork));
             crate::guard::grid(a.lighting.map_height, a.lighting.env_grid)?;

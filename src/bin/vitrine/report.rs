@@ -1,6 +1,6 @@
 //! Results for people: `report`, `board`, `bench`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -25,6 +25,10 @@ pub struct ReportArgs {
     /// The one preset of each scene to report on.
     #[arg(long)]
     preset: Option<String>,
+    /// The work of each scene the artwork is placed as, by its id (default: each scene's
+    /// first).
+    #[arg(long = "artwork", value_name = "ID", requires = "scene")]
+    artwork_id: Option<String>,
     /// Pixels on the longer side of the evaluation grid over the artwork.
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u16).range(4..=1024))]
     pixels: u16,
@@ -62,9 +66,10 @@ pub struct BoardArgs {
     /// Every preset of the scene.
     #[arg(long)]
     all: bool,
-    /// The RTI (.ptm, .rti, a Relight web folder) to relight, instead of the one the scene names.
-    #[arg(long)]
-    artwork: Option<PathBuf>,
+    /// The work to show, by its id among the scene's artworks (default: the first); or an
+    /// RTI (.ptm, .rti, a Relight web folder) to relight instead of the one the scene names.
+    #[arg(long, value_name = "ID|FILE")]
+    artwork: Option<String>,
     /// The illuminance (lux) that shows as the capture's level on every panel; default the
     /// median of the panels' centres.
     #[arg(long, value_name = "LUX", conflicts_with = "own_exposure", allow_negative_numbers = true, value_parser = args::lux)]
@@ -160,7 +165,7 @@ pub fn report(a: &ReportArgs) -> Result<()> {
         });
     }
     for path in &a.scene {
-        let scene = Scene::load(path)?;
+        let scene = crate::scene::load_scene(path, None, a.artwork_id.as_deref())?;
         inputs.extend(vitrine::output::scene_inputs(&scene));
         sources.extend(vitrine::report::scene_sources(&scene, a.preset.as_deref())?);
     }
@@ -296,14 +301,26 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         "give a smaller --page",
     )?;
     crate::guard::grid(a.lighting.map_height, a.lighting.env_grid)?;
-    let scene = Scene::load(&a.scene)?;
+    let mut scene = Scene::load(&a.scene)?;
+    // An id of the scene's works selects it; anything else is a file.
+    let mut art_file = None;
+    if let Some(given) = &a.artwork {
+        if scene.artworks.iter().any(|w| &w.id == given) {
+            scene = scene.with_artwork(given)?;
+        } else if scene.artworks.len() > 1 && !Path::new(given).exists() {
+            scene.with_artwork(given)?;
+        } else {
+            art_file = Some(PathBuf::from(given));
+        }
+    }
     let presets = board::resolve_presets(&scene, &a.presets, a.all)?;
-    let art_path = match (&a.artwork, &scene.artwork.rti) {
+    let art_path = match (&art_file, &scene.artwork.rti) {
         (Some(p), _) => p.clone(),
         (None, Some(p)) => p.clone(),
         (None, None) => bail!(
-            "{}: the scene names no artwork (artwork.rti): give --artwork FILE",
-            a.scene.display()
+            "{}: the scene names no RTI for its work ({}.rti): give --artwork FILE",
+            a.scene.display(),
+            scene.document.artwork_path(scene.selected)
         ),
     };
     let mut inputs = vitrine::output::scene_inputs(&scene);

@@ -7,7 +7,6 @@ use glam::DVec3;
 use vitrine::envmap::raster::{rasterise, RasterOptions};
 use vitrine::envmap::LatLong;
 use vitrine::output::Input;
-use vitrine::scene::lux::lux_report;
 use vitrine::scene::model::PresetChange;
 use vitrine::scene::Scene;
 
@@ -21,9 +20,18 @@ pub struct LuxArgs {
     /// The preset to light (default: the scene as saved).
     #[arg(long)]
     preset: Option<String>,
+    /// The one work to report on, by its id (default: every work of the scene).
+    #[arg(long, value_name = "ID")]
+    artwork: Option<String>,
     /// Columns x rows of the calculation grid over the artwork.
     #[arg(long, default_value = "5x3", value_parser = args::size)]
     grid: (usize, usize),
+    /// Report on this calculation surface alone (its name in calculation_surfaces).
+    #[arg(long, value_name = "NAME")]
+    surface: Option<String>,
+    /// With --surface: draw its illuminance as false colour with isolux lines to this PNG.
+    #[arg(long, value_name = "PNG", requires = "surface")]
+    plot: Option<PathBuf>,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -155,9 +163,12 @@ pub fn print_report(
     Ok(())
 }
 
-/// A scene with `preset` applied.
-pub fn load_scene(path: &Path, preset: Option<&str>) -> Result<Scene> {
-    let loaded = Scene::load(path)?;
+/// A scene with work `artwork` selected (the first where `None`) and `preset` applied.
+pub fn load_scene(path: &Path, preset: Option<&str>, artwork: Option<&str>) -> Result<Scene> {
+    let mut loaded = Scene::load(path)?;
+    if let Some(id) = artwork {
+        loaded = loaded.with_artwork(id)?;
+    }
     Ok(match preset {
         Some(p) => loaded.with_preset(p)?,
         None => loaded,
@@ -174,13 +185,16 @@ enum Environment {
 /// the outputs to be checked against) and the map height checked against memory.
 fn open_environment(input: &Path, m: &MapArgs) -> Result<(Environment, Vec<Input>)> {
     if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        let scene = load_scene(input, m.preset.as_deref())?;
+        let scene = load_scene(input, m.preset.as_deref(), m.artwork.as_deref())?;
         crate::guard::map_height(m.map_height)?;
         let inputs = vitrine::output::scene_inputs(&scene);
         Ok((Environment::Scene(Box::new(scene)), inputs))
     } else {
         if m.preset.is_some() {
             bail!("{}: --preset applies to scenes, not to maps", input.display());
+        }
+        if m.artwork.is_some() {
+            bail!("{}: --artwork applies to scenes, not to maps", input.display());
         }
         let map = vitrine::envmap::read_map(input)?;
         Ok((Environment::Map(map), vec![Input::new(input, "the input map")]))
@@ -201,7 +215,10 @@ fn raster(m: &MapArgs, at: Option<DVec3>) -> RasterOptions {
 
 /// `vitrine lux`.
 pub fn lux(a: &LuxArgs) -> Result<()> {
-    let scene = load_scene(&a.scene, a.preset.as_deref())?;
+    let scene = load_scene(&a.scene, a.preset.as_deref(), a.artwork.as_deref())?;
+    if let Some(name) = &a.surface {
+        return surface(a, &scene, name);
+    }
     let (cols, rows) = a.grid;
     let per_point = vitrine::limits::lux_point_bytes(scene.fixtures.len());
     let side = vitrine::limits::max_square_side(per_point);
@@ -213,7 +230,54 @@ pub fn lux(a: &LuxArgs) -> Result<()> {
             scene.fixtures.len()
         ),
     )?;
-    print_report(&lux_report(&scene, a.preset.as_deref(), a.grid.0, a.grid.1), a.json)
+    let lux = vitrine::scene::lux::scene_lux_with(
+        &scene,
+        a.preset.as_deref(),
+        cols,
+        rows,
+        a.artwork.is_none(),
+        &mut vitrine::envmap::shares::RasterCache::default(),
+    );
+    print_report(&lux, a.json)
+}
+
+/// `vitrine lux --surface NAME [--plot PNG]`.
+fn surface(a: &LuxArgs, scene: &Scene, name: &str) -> Result<()> {
+    let Some(s) = scene.surfaces.iter().find(|s| s.name == name) else {
+        let names: Vec<&str> = scene.surfaces.iter().map(|s| s.name.as_str()).collect();
+        bail!(
+            "{}: --surface {name}: no such calculation surface ({})",
+            a.scene.display(),
+            if names.is_empty() {
+                "the scene has none: add calculation_surfaces to it".to_string()
+            } else {
+                format!("the scene has: {}", names.join(", "))
+            }
+        );
+    };
+    if let Some(out) = &a.plot {
+        let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        if ext.as_deref() != Some("png") {
+            bail!("{}: --plot writes a PNG: give a name ending in .png", out.display());
+        }
+        crate::guard::outputs(&[out], &vitrine::output::scene_inputs(scene))?;
+    }
+    let lux = vitrine::scene::lux::surface_lux(
+        scene,
+        s,
+        &mut vitrine::envmap::shares::RasterCache::default(),
+    );
+    if let Some(out) = &a.plot {
+        let title = format!(
+            "{}{} — surface '{}'",
+            scene.name,
+            a.preset.as_ref().map_or(String::new(), |p| format!(", preset {p}")),
+            lux.name
+        );
+        vitrine::board::isolux::write_plot(&lux, &title, out)?;
+        eprintln!("wrote {}", out.display());
+    }
+    print_report(&lux, a.json)
 }
 
 /// `vitrine import`.
@@ -278,7 +342,7 @@ pub fn envmap(a: &EnvmapArgs) -> Result<()> {
             a.output.display()
         );
     }
-    let scene = load_scene(&a.scene, a.map.preset.as_deref())?;
+    let scene = load_scene(&a.scene, a.map.preset.as_deref(), a.map.artwork.as_deref())?;
     crate::guard::outputs(&[&a.output], &vitrine::output::scene_inputs(&scene))?;
     crate::guard::map_height(a.map.map_height)?;
     let (map, stats) = rasterise(&scene, &raster(&a.map, a.at));

@@ -30,16 +30,20 @@ const ASPECT_TOLERANCE: f64 = 0.05;
 /// Every warning of `scene`, one line each, in the order: room, artwork, fixtures.
 pub(super) fn scene_warnings(scene: &Scene) -> Vec<String> {
     let mut out = Vec::new();
-    let a = &scene.artwork;
     let room_box = match &scene.document.room {
         Some(RoomFile::Box { min, max, .. }) => Some((DVec3::from(*min), DVec3::from(*max))),
         _ => None,
     };
-    if let Some(w) = artwork_off_wall(a, &scene.room) {
-        out.push(w);
-    }
-    if let Some(w) = a.rti.as_deref().and_then(|p| aspect_warning(a, p)) {
-        out.push(w);
+    let many = scene.artworks.len() > 1;
+    for a in &scene.artworks {
+        // One work speaks of "the artwork", as ever; several name theirs.
+        let name = |w: String| if many { format!("artwork '{}': {w}", a.id) } else { w };
+        if let Some(w) = artwork_off_wall(a, &scene.room) {
+            out.push(name(w));
+        }
+        if let Some(w) = a.rti.as_deref().and_then(|p| aspect_warning(a, p)) {
+            out.push(name(w));
+        }
     }
     // Without a room (a glTF import of a building, a bare scene) there is no wall to be
     // behind and nothing else an aim could be meant for: those checks need one.
@@ -57,14 +61,30 @@ pub(super) fn scene_warnings(scene: &Scene) -> Vec<String> {
         if !has_room {
             continue;
         }
-        let behind = (at - a.center).dot(a.normal);
-        if behind < -BEHIND_SLACK_M {
+        // Behind every work's wall, it lights none; a spot whose field meets any work is
+        // aimed at that one.
+        let behind = scene
+            .artworks
+            .iter()
+            .map(|a| -(at - a.center).dot(a.normal))
+            .fold(f64::INFINITY, f64::min);
+        if behind > BEHIND_SLACK_M {
+            let wall = if many {
+                "every artwork's wall (the planes the works hang on)"
+            } else {
+                "the artwork's wall (the plane the work hangs on)"
+            };
             out.push(format!(
-                "{who} is {:.2} m behind the artwork's wall (the plane the work hangs on): it \
-                 cannot light the work's face; move it in front",
-                -behind
+                "{who} is {behind:.2} m behind {wall}: it cannot light the work's face; move it \
+                 in front"
             ));
-        } else if let Some(w) = aimed_away(f, a, &scene.room) {
+        } else if let Some(w) = scene
+            .artworks
+            .iter()
+            .map(|a| aimed_away(f, a, &scene.room))
+            .collect::<Option<Vec<String>>>()
+            .and_then(|ws| ws.into_iter().next())
+        {
             out.push(format!("{who} {w}"));
         }
     }

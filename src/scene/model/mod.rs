@@ -26,7 +26,10 @@ use crate::fsutil;
 
 pub use library::{library_path, load_library, Library, LibraryEntry, LibraryLight};
 pub use presets::{set_preset, PresetChange};
-pub use validate::{disc_polygon, sun_world_direction, MAX_COORD_M, MAX_MAGNITUDE};
+pub use validate::{
+    disc_polygon, sun_world_direction, DEFAULT_SURFACE_SPACING_M, MAX_COORD_M, MAX_MAGNITUDE,
+    MAX_SURFACE_POINTS,
+};
 
 /// Limits of CIE 157:2004 (Table 4.3) by responsivity category: (illuminance, lux; annual
 /// exposure, lx·h per year). None for irresponsive objects.
@@ -88,10 +91,34 @@ pub enum SceneError {
     },
 }
 
+/// A work on its wall: the wall's horizontal across it, the viewer's right facing it
+/// (`Y × normal`; the capture's `right` for a work facing within 5° of straight up or
+/// down), and its width and height as it hangs (the capture's `width_m` along `right` and
+/// `height_m` along `up` projected on that horizontal and the wall's vertical: swapped
+/// for a capture turned a quarter). Plans, elevations and fixture placement use it.
+pub fn on_wall(
+    normal: DVec3,
+    right: DVec3,
+    up: DVec3,
+    width_m: f64,
+    height_m: f64,
+) -> (DVec3, f64, f64) {
+    let across = match DVec3::Y.cross(normal).try_normalize() {
+        Some(a) if normal.y.abs() < 5f64.to_radians().cos() => a,
+        _ => right,
+    };
+    let vertical = normal.cross(across);
+    let w = width_m * right.dot(across).abs() + height_m * up.dot(across).abs();
+    let h = width_m * right.dot(vertical).abs() + height_m * up.dot(vertical).abs();
+    (across, w, h)
+}
+
 /// The artwork on its wall: where it hangs, which way it faces, and what its capture and
 /// conservation category say about lighting it.
 #[derive(Debug, Clone)]
 pub struct Artwork {
+    /// Its name in commands and reports ("artwork" for a scene's single work).
+    pub id: String,
     /// Centre of the artwork's surface (world, metres).
     pub center: DVec3,
     /// Unit normal into the room.
@@ -135,6 +162,11 @@ pub const DEFAULT_UV_LIMIT_UW_PER_LM: f64 = 75.0;
 pub const DEFAULT_CRI_FLOOR_RA: f64 = 90.0;
 
 impl Artwork {
+    /// [`on_wall`] of this work: the wall's horizontal, its hung width and height.
+    pub fn on_wall(&self) -> (DVec3, f64, f64) {
+        on_wall(self.normal, self.right, self.up, self.width_m, self.height_m)
+    }
+
     /// The point at (s, t) ∈ [−½, ½]² of the artwork (s right, t up).
     pub fn point(&self, s: f64, t: f64) -> DVec3 {
         self.center + self.right * (s * self.width_m) + self.up * (t * self.height_m)
@@ -310,6 +342,40 @@ pub struct Surface {
     pub reflectance: f64,
 }
 
+/// A calculation surface: a rectangle with a grid of `cols × rows` points at its cells'
+/// centres, where illuminance is reported.
+#[derive(Debug, Clone)]
+pub struct CalcSurface {
+    /// Its name (`vitrine lux --surface NAME`).
+    pub name: String,
+    /// One corner (world, metres).
+    pub corner: DVec3,
+    /// The first edge from the corner, metres (the grid's columns run along it).
+    pub edge_u: DVec3,
+    /// The second edge, metres (the grid's rows).
+    pub edge_v: DVec3,
+    /// The unit normal the illuminance is taken on: `edge_u × edge_v`, normalised.
+    pub normal: DVec3,
+    /// Points along `edge_u`.
+    pub cols: usize,
+    /// Points along `edge_v`.
+    pub rows: usize,
+}
+
+impl CalcSurface {
+    /// The centre of cell (`i`, `j`).
+    pub fn point(&self, i: usize, j: usize) -> DVec3 {
+        self.corner
+            + self.edge_u * ((i as f64 + 0.5) / self.cols as f64)
+            + self.edge_v * ((j as f64 + 0.5) / self.rows as f64)
+    }
+
+    /// Every grid point, row by row (`j` outer).
+    pub fn points(&self) -> Vec<DVec3> {
+        (0..self.rows).flat_map(|j| (0..self.cols).map(move |i| self.point(i, j))).collect()
+    }
+}
+
 /// A validated scene: the room, the artwork and its fixtures, in the types the pipeline
 /// uses, with the document it came from.
 #[derive(Debug, Clone)]
@@ -320,8 +386,15 @@ pub struct Scene {
     pub name: String,
     /// The room's diffuse surfaces (empty: no bounce).
     pub room: Vec<Surface>,
-    /// The artwork.
+    /// The artwork being lit: the one selected of `artworks` (the first unless
+    /// [`Scene::with_artwork`] chose another).
     pub artwork: Artwork,
+    /// Every work of the scene, in the file's order.
+    pub artworks: Vec<Artwork>,
+    /// The index of `artwork` in `artworks`.
+    pub selected: usize,
+    /// The calculation surfaces, in the file's order.
+    pub surfaces: Vec<CalcSurface>,
     /// Where the building stands (the scene's `site`, else the first sun given by its
     /// position); `None` where neither is given.
     pub site: Option<Site>,

@@ -7,7 +7,8 @@ use crate::scene::document::{LightFile, PresetFile, SceneFile};
 
 impl Scene {
     /// The scene in the lighting state of preset `name`: each fixture the preset names
-    /// switched, dimmed or re-aimed as it says, the rest as saved; validated again. An
+    /// switched, dimmed or re-aimed as it says, the rest as saved; validated again, with the
+    /// same artwork selected. An
     /// unknown name is an error listing the scene's presets.
     pub fn with_preset(&self, name: &str) -> Result<Self, SceneError> {
         let Some(preset) = self.document.presets.iter().find(|p| p.name == name) else {
@@ -33,7 +34,7 @@ impl Scene {
                 }
             }
         }
-        Self::from_document(&self.path, doc)
+        Ok(Self::from_document(&self.path, doc)?.with_artwork_index(self.selected))
     }
 }
 

@@ -11,8 +11,8 @@ use glam::DVec3;
 
 use super::library::{library_path, load_library, Library, LibraryLight};
 use super::{
-    parse_json, Artwork, Fixture, Light, LightQuality, Photometry, Scene, SceneError, Site,
-    Skylight, Surface, DEFAULT_CRI_FLOOR_RA, DEFAULT_UV_LIMIT_UW_PER_LM,
+    parse_json, Artwork, CalcSurface, Fixture, Light, LightQuality, Photometry, Scene, SceneError,
+    Site, Skylight, Surface, DEFAULT_CRI_FLOOR_RA, DEFAULT_UV_LIMIT_UW_PER_LM,
 };
 use crate::color::luminance;
 use crate::fsutil;
@@ -210,51 +210,8 @@ impl Scene {
         } else {
             None
         };
-        let a = &document.artwork;
-        let normal = c.unit("artwork.normal", a.normal)?;
-        let up_raw = c.unit("artwork.up", a.up)?;
-        let up = orthogonal_up(normal, up_raw).ok_or_else(|| {
-            c.err("artwork.up", format!("{:?}", a.up), "must not be parallel to artwork.normal")
-        })?;
-        let artwork = Artwork {
-            center: c.point("artwork.center", a.center)?,
-            normal,
-            up,
-            right: if a.mirrored { normal.cross(up) } else { up.cross(normal) },
-            width_m: c.length("artwork.width_m", a.width_m)?,
-            height_m: c.length("artwork.height_m", a.height_m)?,
-            rti: a.rti.as_deref().map(|r| c.rti_beside("artwork.rti", r)).transpose()?,
-            capture_angular_width_rad: a
-                .capture
-                .light_angular_width_deg
-                .map(|d| {
-                    c.range("artwork.capture.light_angular_width_deg", d, 0.0, 90.0, false)
-                        .map(f64::to_radians)
-                })
-                .transpose()?,
-            capture_illuminance_lux: a
-                .capture
-                .illuminance_lux
-                .map(|v| c.positive("artwork.capture.illuminance_lux", v))
-                .transpose()?,
-            encoding: a.capture.encoding,
-            conservation: a.conservation,
-            display_hours_per_year: c.range(
-                "artwork.display_hours_per_year",
-                a.display_hours_per_year,
-                0.0,
-                8784.0,
-                true,
-            )?,
-            uv_limit_uw_per_lm: a
-                .uv_limit_uw_per_lm
-                .map_or(Ok(DEFAULT_UV_LIMIT_UW_PER_LM), |v| {
-                    c.non_negative("artwork.uv_limit_uw_per_lm", v)
-                })?,
-            cri_floor_ra: a.cri_floor_ra.map_or(Ok(DEFAULT_CRI_FLOOR_RA), |v| {
-                c.range("artwork.cri_floor_ra", v, 0.0, 100.0, true)
-            })?,
-        };
+        let artworks = validate_artworks(&c, &document)?;
+        let surfaces_doc = document.calculation_surfaces.clone();
         let room = match &document.room {
             None => Vec::new(),
             Some(RoomFile::Box {
@@ -439,16 +396,290 @@ impl Scene {
         let mut scene = Self {
             path: path.to_path_buf(),
             name: document.name.clone(),
+            artwork: artworks[0].clone(),
+            artworks,
+            selected: 0,
+            surfaces: Vec::new(),
             room,
-            artwork,
             site,
             fixtures,
             warnings: Vec::new(),
             document,
         };
+        scene.surfaces = surfaces_doc
+            .iter()
+            .enumerate()
+            .map(|(i, f)| calc_surface(&c, i, f, &scene))
+            .collect::<Result<_, _>>()?;
+        if let Some((i, f)) = surfaces_doc.iter().enumerate().find(|(i, f)| {
+            surfaces_doc[..*i].iter().any(|g| g.name == f.name) || f.name.trim().is_empty()
+        }) {
+            return Err(c.err(
+                &format!("calculation_surfaces[{i}].name"),
+                format!("\"{}\"", f.name),
+                if f.name.trim().is_empty() {
+                    "must not be empty: name the surface (\"floor\")"
+                } else {
+                    "must be a name no other calculation surface has"
+                },
+            ));
+        }
         scene.warnings = super::checks::scene_warnings(&scene);
         Ok(scene)
     }
+
+    /// The scene with work `id` of its `artworks` selected: the one every command and the
+    /// pipeline light. An unknown id is an error listing the scene's.
+    pub fn with_artwork(&self, id: &str) -> Result<Self, SceneError> {
+        let Some(i) = self.artworks.iter().position(|a| a.id == id) else {
+            let ids: Vec<&str> = self.artworks.iter().map(|a| a.id.as_str()).collect();
+            return Err(SceneError::Invalid {
+                file: self.path.clone(),
+                path: "artworks".into(),
+                value: format!("\"{id}\""),
+                problem: format!("no such artwork (the scene has: {})", ids.join(", ")),
+            });
+        };
+        Ok(self.with_artwork_index(i))
+    }
+
+    /// The scene with work `i` (clamped to the last) selected.
+    pub fn with_artwork_index(&self, i: usize) -> Self {
+        let mut s = self.clone();
+        s.selected = i.min(s.artworks.len() - 1);
+        s.artwork = s.artworks[s.selected].clone();
+        s
+    }
+}
+
+/// The most grid points along a calculation surface's side.
+pub const MAX_SURFACE_POINTS: usize = 200;
+
+/// A calculation surface's spacing unless the file gives one, metres.
+pub const DEFAULT_SURFACE_SPACING_M: f64 = 0.25;
+
+/// How far in front of its wall a `wall` calculation surface lies, metres: the light on
+/// the wall's face, off the plane where an area light or the wall's own patches sit.
+const WALL_SURFACE_OFFSET_M: f64 = 0.005;
+
+fn calc_surface(
+    c: &Check,
+    i: usize,
+    f: &CalcSurfaceFile,
+    scene: &Scene,
+) -> Result<CalcSurface, SceneError> {
+    let at = format!("calculation_surfaces[{i}]");
+    let room_box = match &scene.document.room {
+        Some(RoomFile::Box { min, max, .. }) => Some((DVec3::from(*min), DVec3::from(*max))),
+        _ => None,
+    };
+    let need_box = |what: &str| {
+        c.err(
+            &format!("{at}.plane"),
+            what,
+            "needs the room as a box (room.box) to span; give a rectangle instead",
+        )
+    };
+    let (corner, edge_u, edge_v) = match &f.plane {
+        CalcPlaneFile::Floor => {
+            let (lo, hi) = room_box.ok_or_else(|| need_box("\"floor\""))?;
+            let d = hi - lo;
+            // Facing up: +X across, from the +Z side toward −Z (X × −Z = +Y).
+            (lo + DVec3::Z * d.z, DVec3::X * d.x, DVec3::NEG_Z * d.z)
+        }
+        CalcPlaneFile::WorkPlane { height_m } => {
+            let (lo, hi) = room_box.ok_or_else(|| need_box("\"work_plane\""))?;
+            let d = hi - lo;
+            let h =
+                c.range(&format!("{at}.plane.work_plane.height_m"), *height_m, 0.0, d.y, false)?;
+            (lo + DVec3::new(0.0, h, d.z), DVec3::X * d.x, DVec3::NEG_Z * d.z)
+        }
+        CalcPlaneFile::Wall { artwork } => {
+            let (lo, hi) = room_box.ok_or_else(|| need_box("\"wall\""))?;
+            let a = match artwork {
+                None => &scene.artworks[0],
+                Some(id) => scene.artworks.iter().find(|a| &a.id == id).ok_or_else(|| {
+                    c.err(
+                        &format!("{at}.plane.wall.artwork"),
+                        format!("\"{id}\""),
+                        "names no artwork of this scene",
+                    )
+                })?,
+            };
+            // The box's wall the work faces out of: the axis of its normal.
+            let n = a.normal;
+            let axis = if n.x.abs() >= n.y.abs() && n.x.abs() >= n.z.abs() {
+                0
+            } else if n.z.abs() >= n.y.abs() {
+                2
+            } else {
+                return Err(c.err(
+                    &format!("{at}.plane"),
+                    "\"wall\"",
+                    "the artwork faces up or down, not out of a wall: give a rectangle",
+                ));
+            };
+            let sign = n[axis].signum();
+            let d = hi - lo;
+            let mut corner = lo;
+            corner[axis] =
+                if sign > 0.0 { lo[axis] } else { hi[axis] } + sign * WALL_SURFACE_OFFSET_M;
+            let across = if axis == 0 { DVec3::Z * d.z } else { DVec3::X * d.x };
+            let up = DVec3::Y * d.y;
+            // Facing the way the work faces: edge_u × edge_v along `n`.
+            if across.cross(up).dot(n) > 0.0 {
+                (corner, across, up)
+            } else {
+                (corner, up, across)
+            }
+        }
+        CalcPlaneFile::Rectangle { corner, edge_u, edge_v } => (
+            c.point(&format!("{at}.plane.rectangle.corner"), *corner)?,
+            c.point(&format!("{at}.plane.rectangle.edge_u"), *edge_u)?,
+            c.point(&format!("{at}.plane.rectangle.edge_v"), *edge_v)?,
+        ),
+    };
+    let normal = edge_u
+        .cross(edge_v)
+        .try_normalize()
+        .ok_or_else(|| c.err(&format!("{at}.plane"), "…", "the edges must span a rectangle"))?;
+    let skew = edge_u.normalize().dot(edge_v.normalize());
+    if skew.abs() > 1e-3 {
+        return Err(c.err(
+            &format!("{at}.plane.rectangle.edge_v"),
+            format!("{:.1}° from edge_u", skew.clamp(-1.0, 1.0).acos().to_degrees()),
+            "must be at right angles to edge_u (a rectangle, not a parallelogram)",
+        ));
+    }
+    let spacing = match f.spacing_m {
+        Some(v) => c.positive(&format!("{at}.spacing_m"), v)?,
+        None => DEFAULT_SURFACE_SPACING_M,
+    };
+    let count = |edge: DVec3| (edge.length() / spacing).ceil().max(1.0) as usize;
+    let (cols, rows) = (count(edge_u), count(edge_v));
+    if cols.max(rows) > MAX_SURFACE_POINTS {
+        return Err(c.err(
+            &format!("{at}.spacing_m"),
+            format!("{spacing}"),
+            &format!(
+                "gives {cols} × {rows} points: at most {MAX_SURFACE_POINTS} a side; give a \
+                 larger spacing"
+            ),
+        ));
+    }
+    Ok(CalcSurface { name: f.name.clone(), corner, edge_u, edge_v, normal, cols, rows })
+}
+
+/// Every work of `document` validated, in file order: exactly one of `artwork` and
+/// `artworks`, ids unique.
+fn validate_artworks(c: &Check, document: &SceneFile) -> Result<Vec<Artwork>, SceneError> {
+    match (&document.artwork, document.artworks.is_empty()) {
+        (Some(_), false) => {
+            return Err(c.err(
+                "artworks",
+                "[…]",
+                "the scene gives both artwork and artworks: move the single artwork into the \
+                 artworks list",
+            ))
+        }
+        (None, true) => {
+            return Err(c.err(
+                "artworks",
+                "[]",
+                "the scene has no artwork: give artwork, or artworks with at least one work",
+            ))
+        }
+        _ => {}
+    }
+    let many = document.artwork.is_none();
+    let mut out: Vec<Artwork> = Vec::new();
+    for (i, a) in document.artwork_files().enumerate() {
+        let at = document.artwork_path(i);
+        let id = match (&a.id, many) {
+            (Some(id), _) if id.trim().is_empty() => {
+                return Err(c.err(&format!("{at}.id"), "\"\"", "must not be empty: name the work"))
+            }
+            (Some(id), _) => id.clone(),
+            (None, false) => "artwork".to_string(),
+            (None, true) => {
+                return Err(c.err(
+                    &format!("{at}.id"),
+                    "(missing)",
+                    "each of artworks needs an id (\"id\": \"left-panel\")",
+                ))
+            }
+        };
+        if let Some(prev) = out.iter().position(|o| o.id == id) {
+            return Err(c.err(
+                &format!("{at}.id"),
+                format!("\"{id}\""),
+                &format!("duplicates artworks[{prev}].id; ids must be unique"),
+            ));
+        }
+        out.push(validate_artwork(c, &at, id, a)?);
+    }
+    Ok(out)
+}
+
+fn validate_artwork(
+    c: &Check,
+    at: &str,
+    id: String,
+    a: &ArtworkFile,
+) -> Result<Artwork, SceneError> {
+    let path = |field: &str| format!("{at}.{field}");
+    let normal = c.unit(&path("normal"), a.normal)?;
+    let up_raw = c.unit(&path("up"), a.up)?;
+    let up = orthogonal_up(normal, up_raw).ok_or_else(|| {
+        c.err(&path("up"), format!("{:?}", a.up), &format!("must not be parallel to {at}.normal"))
+    })?;
+    let photo = a.rti.as_deref().is_some_and(|r| crate::rti::photo::is_photo(Path::new(r)));
+    if photo && a.capture.encoding.is_some() {
+        return Err(c.err(
+            &path("capture.encoding"),
+            "…",
+            "does not apply to a photograph (its sRGB is decoded to linear light as it is read): \
+             remove it",
+        ));
+    }
+    Ok(Artwork {
+        id,
+        center: c.point(&path("center"), a.center)?,
+        normal,
+        up,
+        right: if a.mirrored { normal.cross(up) } else { up.cross(normal) },
+        width_m: c.length(&path("width_m"), a.width_m)?,
+        height_m: c.length(&path("height_m"), a.height_m)?,
+        rti: a.rti.as_deref().map(|r| c.rti_beside(&path("rti"), r)).transpose()?,
+        capture_angular_width_rad: a
+            .capture
+            .light_angular_width_deg
+            .map(|d| {
+                c.range(&path("capture.light_angular_width_deg"), d, 0.0, 90.0, false)
+                    .map(f64::to_radians)
+            })
+            .transpose()?,
+        capture_illuminance_lux: a
+            .capture
+            .illuminance_lux
+            .map(|v| c.positive(&path("capture.illuminance_lux"), v))
+            .transpose()?,
+        encoding: a.capture.encoding,
+        conservation: a.conservation,
+        display_hours_per_year: c.range(
+            &path("display_hours_per_year"),
+            a.display_hours_per_year,
+            0.0,
+            8784.0,
+            true,
+        )?,
+        uv_limit_uw_per_lm: a.uv_limit_uw_per_lm.map_or(Ok(DEFAULT_UV_LIMIT_UW_PER_LM), |v| {
+            c.non_negative(&path("uv_limit_uw_per_lm"), v)
+        })?,
+        cri_floor_ra: a.cri_floor_ra.map_or(Ok(DEFAULT_CRI_FLOOR_RA), |v| {
+            c.range(&path("cri_floor_ra"), v, 0.0, 100.0, true)
+        })?,
+    })
 }
 
 fn aim_direction(
