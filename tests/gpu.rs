@@ -212,28 +212,32 @@ fn preview_layouts_match_naga() {
     assert_eq!(members, [("u", 0), ("c0", 256), ("weight", 272)].map(|(n, o)| (n.to_string(), o)));
 }
 
-/// The preview shader against the CPU path it twins (`linear_image` over a K × K grid, then
-/// `display_from_linear`), one fragment per texel, for every byte layout it reads.
-#[test]
-fn gpu_preview_equals_the_cpu_relight() {
-    use vitrine::envmap::raster::RasterOptions;
-    use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
-    use vitrine::relight::display::display_from_linear;
-    use vitrine::relight::grid::{linear_image, SumGrid};
-    use vitrine::rti::hsh::Hsh;
-    use vitrine::rti::RtiFile;
-    let Some(ctx) = context() else { return };
-    // The bundled icon in the default scene's 3 × 3 grid of maps (spots near the artwork,
-    // so the nodes differ).
+/// The bundled icon, the default scene's 3 × 3 grid of maps at height 32 and the
+/// artwork's frame.
+fn icon_in_the_default_scene() -> (Rti, Vec<vitrine::relight::Environment>, ArtworkFrame) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let icon = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
+    let icon = vitrine::rti::RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
     let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
     let envs = vitrine::relight::pipeline::environments(
         &scene,
         3,
-        &RasterOptions { height: 32, ..Default::default() },
+        &vitrine::envmap::raster::RasterOptions { height: 32, ..Default::default() },
     );
-    let frame = ArtworkFrame::of(&scene.artwork);
+    (icon, envs, ArtworkFrame::of(&scene.artwork))
+}
+
+/// The preview shader against the CPU path it twins (`linear_image` over a K × K grid, then
+/// `display_from_linear`), one fragment per texel, for every byte layout it reads.
+#[test]
+fn gpu_preview_equals_the_cpu_relight() {
+    use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
+    use vitrine::relight::display::display_from_linear;
+    use vitrine::relight::grid::{linear_image, SumGrid};
+    use vitrine::rti::hsh::Hsh;
+    let Some(ctx) = context() else { return };
+    // The bundled icon in the default scene's 3 × 3 grid of maps (spots near the artwork,
+    // so the nodes differ).
+    let (icon, envs, frame) = icon_in_the_default_scene();
     let grid_for = |rti: &Rti| -> SumGrid {
         let nodes = envs
             .iter()
@@ -325,21 +329,11 @@ fn gpu_preview_equals_the_cpu_relight() {
 /// mirrored pixel for pixel, as `Hang::apply` turns the PNGs.
 #[test]
 fn the_preview_shows_a_capture_as_it_hangs() {
-    use vitrine::envmap::raster::RasterOptions;
     use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
     use vitrine::relight::frame::Hang;
     use vitrine::relight::grid::SumGrid;
-    use vitrine::rti::RtiFile;
     let Some(ctx) = context() else { return };
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let rti = RtiFile::load(&root.join("artworks/gilded-icon.ptm")).unwrap().rti;
-    let scene = vitrine::scene::Scene::load(&root.join("a-small-gallery.scene.json")).unwrap();
-    let envs = vitrine::relight::pipeline::environments(
-        &scene,
-        3,
-        &RasterOptions { height: 32, ..Default::default() },
-    );
-    let frame = ArtworkFrame::of(&scene.artwork);
+    let (rti, envs, frame) = icon_in_the_default_scene();
     let nodes: Vec<Sums> = envs
         .iter()
         .map(|env| {
