@@ -204,7 +204,7 @@ fn schedule_height(b: &Board) -> i32 {
 }
 
 /// The most pixels a calculation surface's field is drawn down the sheet.
-const SURFACE_FIELD_H: i32 = 420;
+const SURFACE_FIELD_H: i32 = 320;
 
 /// The pixels (across, down) of each calculation surface's fields on a sheet `width`
 /// wide: one field a panel side by side, to scale, the same size in every panel.
