@@ -497,3 +497,55 @@ fn the_capture_turns_and_mirrors_from_the_preview_bar() {
     assert!(h.query_by_label("upright").is_some());
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
+
+/// The bundled wall of three works in the app: every work's verdict and both calculation
+/// surfaces in the readouts, each surface's figures those of `vitrine lux`; choosing
+/// another work lights and reports that one.
+#[test]
+fn the_wall_of_three_shows_every_work_and_its_surfaces() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::scenes_dir();
+    std::fs::create_dir_all(dir.path().join("artworks")).unwrap();
+    for f in [
+        "e-wall-of-three.scene.json",
+        "fixtures.json",
+        "artworks/gilded-icon.ptm",
+        "artworks/gilded-icon.ptm.json",
+    ] {
+        std::fs::copy(root.join(f), dir.path().join(f)).unwrap();
+    }
+    let path = dir.path().join("e-wall-of-three.scene.json");
+    let mut h = harness(path.clone());
+    settle(&mut h);
+    for label in ["every work", "calculation surfaces", "floor", "wall"] {
+        assert!(h.query_all_by_label(label).next().is_some(), "the readouts show {label}");
+    }
+    let want = vitrine::scene::lux::scene_lux_with(
+        &vitrine::scene::Scene::load(&path).unwrap(),
+        None,
+        5,
+        3,
+        true,
+        &mut vitrine::envmap::shares::RasterCache::default(),
+    );
+    {
+        let f = h.state().frame.as_ref().unwrap();
+        let side = &f.sides[0];
+        let ids: Vec<&str> = side.artworks_lux.iter().map(|a| a.id.as_str()).collect();
+        assert_eq!(ids, ["left", "centre", "right"]);
+        assert_eq!(side.lux.artwork, "left");
+        assert_eq!(side.surfaces.len(), 2);
+        for (got, want) in side.surfaces.iter().zip(&want.surfaces) {
+            assert_eq!(got.name, want.name);
+            assert!((got.mean_lux - want.mean_lux).abs() <= 1e-9 * want.mean_lux.max(1.0));
+        }
+    }
+    h.state_mut().select_artwork(2);
+    h.step();
+    settle(&mut h);
+    let f = h.state().frame.as_ref().unwrap();
+    assert_eq!(f.sides[0].lux.artwork, "right");
+    let right = &want.artworks[2].lux;
+    assert!((f.sides[0].lux.center_lux - right.center_lux).abs() <= 1e-9 * right.center_lux);
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}

@@ -229,3 +229,64 @@ fn glb_files_import() {
     let e = fixture_illuminance(point, scene.artwork.center, scene.artwork.normal);
     assert!((e - 20.0).abs() < 1e-9, "{e}");
 }
+
+/// Several artwork nodes become the scene's `artworks`, each by its node's name (a name
+/// used twice made unique, a nameless one numbered), placed as their nodes say; a node with
+/// a negative x scale holds a mirrored capture; the scene validates and lights every work.
+#[test]
+fn several_artwork_nodes_become_the_scenes_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let work = |name: Option<&str>, x: f64, scale: [f64; 3]| {
+        let mut n = serde_json::json!({
+            "translation": [x, 1.5, 0.0],
+            "scale": scale,
+            "extras": {"vitrine": {"role": "artwork", "width_m": 0.5, "height_m": 0.4}}
+        });
+        if let Some(name) = name {
+            n["name"] = name.into();
+        }
+        n
+    };
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 100.0}]}},
+        "nodes": [
+            work(Some("left"), -1.0, [1.0, 1.0, 1.0]),
+            work(Some("left"), 0.0, [-1.0, 1.0, 1.0]),
+            work(None, 1.0, [1.0, 1.0, 1.0]),
+            {"name": "lamp", "translation": [0.0, 2.8, 1.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}
+        ],
+        "scenes": [{"nodes": [0, 1, 2, 3]}],
+        "scene": 0
+    });
+    let path = dir.path().join("wall.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    let imported =
+        import(&path, ArtworkPlacement { center: DVec3::ZERO, normal: DVec3::Z }).unwrap();
+    assert!(!imported.artwork_placed);
+    let doc = &imported.document;
+    assert!(doc.artwork.is_none());
+    let ids: Vec<&str> = doc.artworks.iter().map(|a| a.id.as_deref().unwrap()).collect();
+    assert_eq!(ids, ["left", "left-2", "artwork-3"]);
+    let xs: Vec<f64> = doc.artworks.iter().map(|a| a.center[0]).collect();
+    assert_eq!(xs, [-1.0, 0.0, 1.0]);
+    let mirrored: Vec<bool> = doc.artworks.iter().map(|a| a.mirrored).collect();
+    assert_eq!(mirrored, [false, true, false]);
+    for a in &doc.artworks {
+        assert_eq!(
+            (a.normal, a.up, a.width_m, a.height_m),
+            ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0], 0.5, 0.4)
+        );
+    }
+    let scene = Scene::from_document(&dir.path().join("wall.scene.json"), doc.clone()).unwrap();
+    assert_eq!(scene.artworks.len(), 3);
+    assert!(scene.artworks[1].right.x < 0.0, "the mirrored work's x runs left");
+    // Every work is lit by the lamp, the middle one (straight below it) the most.
+    let lux: Vec<f64> = (0..3)
+        .map(|i| {
+            vitrine::scene::lux::lux_report(&scene.with_artwork_index(i), None, 3, 3).center_lux
+        })
+        .collect();
+    assert!(lux[1] > lux[0] && lux[1] > lux[2] && lux[0] > 0.0, "{lux:?}");
+}

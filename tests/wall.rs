@@ -416,6 +416,11 @@ fn wrong_works_and_surfaces_are_refused_with_the_place_and_the_fix() {
             vec!["calculation_surfaces[1].plane.wall.artwork", "middle"],
         ),
         (
+            "partition",
+            Box::new(|d| d["artworks"][1]["center"] = serde_json::json!([0.0, 1.6, 1.5])),
+            vec!["calculation_surfaces[1].plane", "'centre' hangs 1.50 m", "rectangle"],
+        ),
+        (
             "fine",
             Box::new(|d| d["calculation_surfaces"][0]["spacing_m"] = 0.01.into()),
             vec!["calculation_surfaces[0].spacing_m", "at most 200"],

@@ -84,6 +84,7 @@ impl VitrineApp {
                 }
                 if self.editor.doc.artwork.is_some() {
                     doc.artwork = works.pop();
+                    doc.artworks = Vec::new();
                 } else {
                     doc.artwork = None;
                     doc.artworks = works;

@@ -833,6 +833,9 @@ pub(crate) fn bounce_lux(
             y.push(luminance(luminance_rgb[g.offset + k]));
         }
     }
+    if quads.is_empty() {
+        return vec![0.0; points.len()];
+    }
     // A patch lights a point in front of it, not one in its plane or behind it.
     let scale = patch_m.max(1e-3);
     let form = |p: DVec3, (q, normal): &([DVec3; 4], DVec3)| {
@@ -854,7 +857,7 @@ pub(crate) fn bounce_lux(
                 .collect()
         });
         forms
-            .par_chunks(quads.len().max(1))
+            .par_chunks(quads.len())
             .map(|row| row.iter().zip(&y).map(|(f, y)| *f as f64 * y).sum())
             .collect()
     } else {

@@ -12,7 +12,9 @@
 //!   one-sided polygon area lights whose front is the counter-clockwise side.
 //! - The artwork: the node named `artwork`, or with extras
 //!   `{"vitrine": {"role": "artwork", "width_m": W, "height_m": H}}`: its translation is the
-//!   centre, local +Z the normal, local +Y the up. Nodes with role `skylight` become
+//!   centre, local +Z the normal, local +Y the up; a node whose local +X runs against
+//!   up × normal (a negative scale) holds a mirrored capture. Several artwork nodes become
+//!   the scene's `artworks`, each by its node's name (made unique). Nodes with role `skylight` become
 //!   skylight openings (local +Z into the room; `width_m`, `height_m`; an overcast sky of
 //!   10 000 lx and τ = 0.7 unless the extras say `horizontal_lux`, `transmittance`).
 //!
@@ -609,7 +611,8 @@ pub fn import_bytes(
     let mut fixtures = Vec::new();
     // The node each fixture came from, for errors of the scene's validation.
     let mut origins: Vec<String> = Vec::new();
-    let mut artwork: Option<(ArtworkFile, String)> = None;
+    // Every artwork node: its index, the work, its node's name and where it came from.
+    let mut works: Vec<(usize, ArtworkFile, String, String)> = Vec::new();
     let mut emissive_triangles = 0usize;
     let ies_profiles: Vec<String> = doc
         .extension_value("EXT_lights_ies")
@@ -677,7 +680,11 @@ pub fn import_bytes(
                             "{place}: no width_m/height_m in its extras; using {w} x {h} m"
                         ));
                     }
-                    artwork = Some((artwork_file(position, normal, up, w, h), place.clone()));
+                    let mut a = artwork_file(position, normal, up, w, h);
+                    // A node whose x axis runs against up × normal (a negative scale) holds
+                    // a mirrored capture.
+                    a.mirrored = axis(DVec3::X).is_some_and(|x| x.dot(up.cross(normal)) < 0.0);
+                    works.push((node.index(), a, name.clone(), place.clone()));
                 } else {
                     let lux = extra(
                         path,
@@ -983,25 +990,47 @@ pub fn import_bytes(
             notes.push(format!("{place}: camera dropped"));
         }
     }
-    let artwork_placed = artwork.is_none();
-    let (artwork, artwork_origin) = match artwork {
-        Some((a, place)) => (a, place),
-        None => {
-            notes.push(format!(
-                "no artwork node: placed a 1 x 1 m artwork at {:?} facing {:?} (name a node 'artwork', or give its placement)",
-                placement.center.tidy(),
-                placement.normal.tidy()
-            ));
-            let up = if placement.normal.cross(DVec3::Y).length() > 1e-6 {
-                DVec3::Y
-            } else {
-                DVec3::NEG_Z
-            };
-            (
-                artwork_file(placement.center, placement.normal, up, 1.0, 1.0),
-                "the artwork's placement".to_string(),
-            )
-        }
+    let artwork_placed = works.is_empty();
+    if artwork_placed {
+        notes.push(format!(
+            "no artwork node: placed a 1 x 1 m artwork at {:?} facing {:?} (name a node 'artwork', or give its placement)",
+            placement.center.tidy(),
+            placement.normal.tidy()
+        ));
+        let up =
+            if placement.normal.cross(DVec3::Y).length() > 1e-6 { DVec3::Y } else { DVec3::NEG_Z };
+        works.push((
+            0,
+            artwork_file(placement.center, placement.normal, up, 1.0, 1.0),
+            String::new(),
+            "the artwork's placement".to_string(),
+        ));
+    }
+    // In the file's order of nodes, whatever order the tree was walked in.
+    works.sort_by_key(|w| w.0);
+    // One work is the scene's `artwork`, as before; several are its `artworks`, each by
+    // its node's name (or "artwork-N"), made unique.
+    let work_origins: Vec<String> = works.iter().map(|w| w.3.clone()).collect();
+    let (artwork, artworks) = if works.len() == 1 {
+        (works.pop().map(|w| w.1), Vec::new())
+    } else {
+        let mut taken = std::collections::BTreeSet::new();
+        let list = works
+            .into_iter()
+            .enumerate()
+            .map(|(i, (_, mut a, name, _))| {
+                let base = if name.trim().is_empty() { format!("artwork-{}", i + 1) } else { name };
+                let mut id = base.clone();
+                let mut k = 2;
+                while !taken.insert(id.clone()) {
+                    id = format!("{base}-{k}");
+                    k += 1;
+                }
+                a.id = Some(id);
+                a
+            })
+            .collect();
+        (None, list)
     };
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut ids = std::collections::BTreeSet::new();
@@ -1018,8 +1047,8 @@ pub fn import_bytes(
         description: Some(format!("Imported from {}", path.display())),
         site: None,
         room: None,
-        artwork: Some(artwork),
-        artworks: Vec::new(),
+        artwork,
+        artworks,
         calculation_surfaces: Vec::new(),
         fixtures: kept,
         presets: vec![PresetFile { name: "all on".into(), fixtures: Default::default() }],
@@ -1029,14 +1058,19 @@ pub fn import_bytes(
     if let Err(e) = super::Scene::from_document(path, document.clone()) {
         return Err(match e {
             SceneError::Invalid { path: field, value, problem, .. } => {
-                let (origin, rest) = match field.strip_prefix("fixtures[") {
-                    Some(r) => {
+                // The node a field of the unwritten scene came from: a fixture's, a work's.
+                let indexed = |prefix: &str, origins: &[String]| {
+                    field.strip_prefix(prefix).map(|r| {
                         let (i, rest) = r.split_once(']').unwrap_or((r, ""));
-                        let origin = i.parse::<usize>().ok().and_then(|i| kept_origins.get(i));
+                        let origin = i.parse::<usize>().ok().and_then(|i| origins.get(i));
                         (origin.cloned().unwrap_or_default(), rest.trim_start_matches('.'))
-                    }
-                    None => (artwork_origin, field.as_str()),
+                    })
                 };
+                let (origin, rest) = indexed("fixtures[", &kept_origins)
+                    .or_else(|| indexed("artworks[", &work_origins))
+                    .unwrap_or_else(|| {
+                        (work_origins.first().cloned().unwrap_or_default(), field.as_str())
+                    });
                 err(path, format!("{origin}: as imported, {rest} = {value}: {problem}"))
             }
             other => other,

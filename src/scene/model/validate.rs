@@ -462,6 +462,10 @@ pub const DEFAULT_SURFACE_SPACING_M: f64 = 0.25;
 /// the wall's face, off the plane where an area light or the wall's own patches sit.
 const WALL_SURFACE_OFFSET_M: f64 = 0.005;
 
+/// How far a work's centre may lie from the box wall it faces out of for a `wall`
+/// surface to be that wall, metres (a frame's depth and more).
+const WALL_SURFACE_SLACK_M: f64 = 0.25;
+
 fn calc_surface(
     c: &Check,
     i: usize,
@@ -520,10 +524,23 @@ fn calc_surface(
                 ));
             };
             let sign = n[axis].signum();
+            let wall = if sign > 0.0 { lo[axis] } else { hi[axis] };
+            // A work on a partition or a free-standing panel is not on the box's wall.
+            let off = (a.center[axis] - wall).abs();
+            if off > WALL_SURFACE_SLACK_M {
+                return Err(c.err(
+                    &format!("{at}.plane"),
+                    "\"wall\"",
+                    &format!(
+                        "the artwork '{}' hangs {off:.2} m from the room box's wall it faces \
+                         out of: give a rectangle over its wall instead",
+                        a.id
+                    ),
+                ));
+            }
             let d = hi - lo;
             let mut corner = lo;
-            corner[axis] =
-                if sign > 0.0 { lo[axis] } else { hi[axis] } + sign * WALL_SURFACE_OFFSET_M;
+            corner[axis] = wall + sign * WALL_SURFACE_OFFSET_M;
             let across = if axis == 0 { DVec3::Z * d.z } else { DVec3::X * d.x };
             let up = DVec3::Y * d.y;
             // Facing the way the work faces: edge_u × edge_v along `n`.
