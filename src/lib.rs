@@ -58,3 +58,4 @@ pub mod rti;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod units;

@@ -547,5 +547,13 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
     assert_eq!(f.sides[0].lux.artwork, "right");
     let right = &want.artworks[2].lux;
     assert!((f.sides[0].lux.center_lux - right.center_lux).abs() <= 1e-9 * right.center_lux);
+    // US units: the readouts in foot-candles, the centre the SI figure converted.
+    let centre_fc = right.center_lux * 0.3048 * 0.3048;
+    h.get_by_label("us").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().units, vitrine::units::Units::Us);
+    let shown = format!("{centre_fc:.2} fc");
+    assert!(h.query_all_by_label(&shown).next().is_some(), "the centre as {shown}");
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }

@@ -42,6 +42,7 @@ impl VitrineApp {
         let scene_path = self.editor.path.clone();
         let st = self.settings.clone();
         let exposure = BoardExposure::Common(self.exposure.locked.then_some(self.exposure.lux));
+        let units = self.units;
         let name = self
             .artwork_path
             .file_name()
@@ -60,6 +61,7 @@ impl VitrineApp {
                     presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
                     exposure,
                     lighting: st.overrides(&art.rti, crate::relight::Exposure::Auto { ev: 0.0 }),
+                    units,
                     ..BoardOptions::default()
                 };
                 let b = board::build(&scene, &art, &name, &opts, &|d, t, what| {

@@ -285,7 +285,25 @@ impl VitrineApp {
     /// Per side: the artwork's illuminance (centre, min, max, in lux), uniformity, annual
     /// exposure (lx·h per year), the CIE 157 verdict, the fixtures on and their power (W).
     pub(super) fn readouts(&mut self, ui: &mut egui::Ui) {
+        use crate::choice::Choice;
         ui.heading("Readouts");
+        ui.horizontal(|ui| {
+            ui.label("units");
+            for u in crate::units::Units::ALL {
+                ui.radio_value(&mut self.units, *u, u.label()).on_hover_text(u.about());
+            }
+        });
+        let u = self.units;
+        let lx = u.lux_unit();
+        let xh = u.exposure_unit();
+        // An illuminance in the units shown, one more decimal for foot-candles.
+        let e = |v: f64| {
+            if u == crate::units::Units::Us {
+                format!("{:.2}", u.illuminance(v))
+            } else {
+                format!("{v:.1}")
+            }
+        };
         self.artwork_choice(ui);
         let Some(f) = &self.frame else {
             ui.label("lighting…");
@@ -304,13 +322,17 @@ impl VitrineApp {
             );
             egui::Grid::new(("readouts", n)).num_columns(2).show(ui, |ui| {
                 ui.label("centre");
-                ui.label(format!("{:.1} lx", r.center_lux));
+                ui.label(format!("{} {lx}", e(r.center_lux)));
                 ui.end_row();
                 ui.label("min / max");
-                ui.label(format!("{:.1} / {:.1} lx", r.min_lux, r.max_lux)).on_hover_text(format!(
-                    "anywhere on the work; max at {:+.2} m right, {:+.2} m up of the centre",
-                    r.max_at.right_m, r.max_at.up_m
-                ));
+                ui.label(format!("{} / {} {lx}", e(r.min_lux), e(r.max_lux))).on_hover_text(
+                    format!(
+                    "anywhere on the work; max at {:+.2} {m} right, {:+.2} {m} up of the centre",
+                    u.length(r.max_at.right_m),
+                    u.length(r.max_at.up_m),
+                    m = u.length_unit()
+                ),
+                );
                 ui.end_row();
                 ui.label("uniformity");
                 ui.label(format!(
@@ -322,7 +344,7 @@ impl VitrineApp {
                 ));
                 ui.end_row();
                 ui.label("annual");
-                ui.label(format!("{} lx·h/yr", thousands(r.annual_lux_hours)))
+                ui.label(format!("{} {xh}/yr", thousands(u.illuminance(r.annual_lux_hours))))
                     .on_hover_text(&r.annual.method);
                 ui.end_row();
                 ui.label("UV, colour");
@@ -349,15 +371,16 @@ impl VitrineApp {
                 ui.end_row();
                 let (colour, verdict) = verdict(r);
                 ui.label("verdict");
-                let limit = r
-                    .annual_limit_lux_hours
-                    .map_or("no limit".to_string(), |l| format!("limit {} lx·h", thousands(l)));
+                let limit = r.annual_limit_lux_hours.map_or("no limit".to_string(), |l| {
+                    format!("limit {} {xh}", thousands(u.illuminance(l)))
+                });
                 ui.label(RichText::new(format!("{verdict} ({limit})")).color(colour));
                 ui.end_row();
                 if let Some(l) = r.limit_lux {
                     ui.label("limit");
                     ui.label(format!(
-                        "{l:.0} lx (CIE 157 {} responsivity)",
+                        "{} (CIE 157 {} responsivity)",
+                        u.limit(l),
                         category_words(r.conservation)
                     ));
                     ui.end_row();
@@ -374,9 +397,9 @@ impl VitrineApp {
                         ui.label(&a.id);
                         ui.label(
                             RichText::new(format!(
-                                "{} lx centre, {} max: {words}",
-                                figure(a.lux.center_lux),
-                                figure(a.lux.max_lux)
+                                "{} {lx} centre, {} max: {words}",
+                                e(a.lux.center_lux),
+                                e(a.lux.max_lux)
                             ))
                             .color(colour),
                         );
@@ -390,10 +413,10 @@ impl VitrineApp {
                     for (i, c) in s.surfaces.iter().enumerate() {
                         ui.label(&c.name);
                         ui.label(format!(
-                            "{} / {} / {} lx min / mean / max, U0 {:.2}",
-                            figure(c.min_lux),
-                            figure(c.mean_lux),
-                            figure(c.max_lux),
+                            "{} / {} / {} {lx} min / mean / max, U0 {:.2}",
+                            e(c.min_lux),
+                            e(c.mean_lux),
+                            e(c.max_lux),
                             c.uniformity_min_mean
                         ))
                         .on_hover_text(format!(

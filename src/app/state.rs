@@ -133,6 +133,8 @@ pub struct VitrineApp {
     /// Each side's calculation surfaces in false colour with isolux lines, in the scene's
     /// order (the readouts draw them).
     pub(super) surface_textures: Vec<Vec<egui::TextureHandle>>,
+    /// The units the readouts show (and boards exported from the app): files stay SI.
+    pub units: crate::units::Units,
     /// The last light preparation time of each method tried (ms), shown beside it.
     pub(super) method_ms: Vec<(Method, f64)>,
     /// The status line: what the last action did, or why it failed.
@@ -217,6 +219,7 @@ impl VitrineApp {
             levels: None,
             map_texture: None,
             surface_textures: Vec::new(),
+            units: crate::units::Units::Metric,
             method_ms: Vec::new(),
             status: String::new(),
             ask: None,

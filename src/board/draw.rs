@@ -16,6 +16,7 @@ use super::{Board, BoardExposure, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAI
 use crate::relight::frame::Hang;
 use crate::relight::Method;
 use crate::scene::lux::{thousands, Verdict};
+use crate::units::Units;
 
 const MARGIN: i32 = 120;
 const GAP: i32 = 70;
@@ -240,9 +241,10 @@ fn surfaces_height(b: &Board, width: i32) -> i32 {
 }
 
 /// Where each surface's row starts and each of its fields lies, from `top` on a sheet
-/// `width` wide, and the row's shared scale (white at its greatest lux): the same for
-/// the fields blitted and the captions drawn.
-fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, Vec<R>)> {
+/// `width` wide, the row's shared scale (white at its greatest lux) and its isolux step
+/// (lux; a round step in the board's units): the same for the fields blitted and the
+/// captions drawn.
+fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, f64, Vec<R>)> {
     let n = b.panels.len() as i32;
     let slot = ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900);
     let mut y = top + line(HEAD);
@@ -257,6 +259,8 @@ fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, Vec<R>)> {
                 .iter()
                 .filter_map(|p| p.surfaces.get(k).map(|s| s.max_lux))
                 .fold(0.0, f64::max);
+            let u = b.units;
+            let step = u.to_lux(isolux::isolux_step(u.illuminance(scale), 8.0));
             let fields = (0..n)
                 .map(|i| R {
                     x: MARGIN + i * (slot + GAP),
@@ -265,7 +269,7 @@ fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, Vec<R>)> {
                     h: h as i32,
                 })
                 .collect();
-            (row_top, scale, fields)
+            (row_top, scale, step, fields)
         })
         .collect()
 }
@@ -274,12 +278,15 @@ fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, Vec<R>)> {
 /// surface, scale and view, each field's preset and figures.
 fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(), String> {
     let first = &b.panels[0];
+    let u = b.units;
+    let lx = u.lux_unit();
     pen.text(
         MARGIN,
         top,
         HEAD,
         &format!(
-            "Calculation surfaces, lux ({}; each row on one scale)",
+            "Calculation surfaces, {} ({}; each row on one scale)",
+            if u == Units::Us { "foot-candles" } else { "lux" },
             if first.surfaces.iter().any(|s| s.bounce) {
                 "direct and one bounce"
             } else {
@@ -288,19 +295,21 @@ fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(
         ),
         INK,
     )?;
-    for (k, (row_top, scale, fields)) in surface_fields(b, top, width).into_iter().enumerate() {
+    for (k, (row_top, scale, step, fields)) in surface_fields(b, top, width).into_iter().enumerate()
+    {
         let s = &first.surfaces[k];
         pen.text_fit(
             MARGIN,
             row_top,
             SMALL,
             &format!(
-                "{}: false colour 0 … {} lx, isolux lines every {} lx · {} × {} m · {}",
+                "{}: false colour 0 … {} {lx}, isolux lines every {} {lx} · {} × {} {} · {}",
                 s.name,
-                lux(scale),
-                crate::scene::lux::figure(isolux::isolux_step(scale, 8.0)),
-                crate::scene::lux::figure(DVec3::from_array(s.edge_u_m).length()),
-                crate::scene::lux::figure(DVec3::from_array(s.edge_v_m).length()),
+                lux(u, scale),
+                crate::scene::lux::figure(u.illuminance(step)),
+                crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_u_m).length())),
+                crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_v_m).length())),
+                u.length_unit(),
                 isolux::view_words(s)
             ),
             GREY,
@@ -319,11 +328,11 @@ fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(
                     r.y + r.h + 6,
                     SMALL,
                     &format!(
-                        "{}: {}–{} lx, mean {}, U0 {:.2}",
+                        "{}: {}–{} {lx}, mean {}, U0 {:.2}",
                         p.label(),
-                        lux(s.min_lux),
-                        lux(s.max_lux),
-                        lux(s.mean_lux),
+                        lux(u, s.min_lux),
+                        lux(u, s.max_lux),
+                        lux(u, s.mean_lux),
                         s.uniformity_min_mean
                     ),
                     INK,
@@ -343,12 +352,12 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
     pen.text(x, top, HEAD, "Luminaire schedule", INK)?;
     let mut y = top + line(HEAD);
     let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
-    type Column = (&'static str, f64, fn(&ScheduleRow) -> Option<String>);
+    type Column = (&'static str, f64, fn(&ScheduleRow, Units) -> Option<String>);
     let columns: [Column; 11] = [
-        ("Fixture", 0.13, |r| Some(format!("{} ({})", r.id, r.name))),
-        ("Type", 0.07, |r| Some(r.kind.to_string())),
-        ("Photometry", 0.14, |r| (!r.photometry.is_empty()).then(|| r.photometry.clone())),
-        ("Beam / field", 0.07, |r| {
+        ("Fixture", 0.13, |r, _| Some(format!("{} ({})", r.id, r.name))),
+        ("Type", 0.07, |r, _| Some(r.kind.to_string())),
+        ("Photometry", 0.14, |r, _| (!r.photometry.is_empty()).then(|| r.photometry.clone())),
+        ("Beam / field", 0.07, |r, _| {
             Some(format!(
                 "{} / {}",
                 r.beam_angle_deg.map_or("—".into(), |d| format!("{d:.0}°")),
@@ -356,13 +365,15 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
             ))
             .filter(|_| r.beam_angle_deg.is_some() || r.field_angle_deg.is_some())
         }),
-        ("CCT", 0.05, |r| r.cct_k.map(|k| format!("{k:.0} K"))),
-        ("Ra", 0.03, |r| r.cri_ra.map(|v| format!("{v:.0}"))),
-        ("UV µW/lm", 0.05, |r| r.uv_uw_per_lm.map(|v| format!("{v:.0}"))),
-        ("Power", 0.05, |r| r.power_w.map(|v| format!("{v:.0} W"))),
-        ("Height", 0.05, |r| r.mounting_height_m.map(|v| format!("{v:.2} m"))),
-        ("Tilt", 0.04, |r| r.tilt_deg.map(|d| format!("{d:.0}°"))),
-        ("To centre (off aim)", 0.08, |r| {
+        ("CCT", 0.05, |r, _| r.cct_k.map(|k| format!("{k:.0} K"))),
+        ("Ra", 0.03, |r, _| r.cri_ra.map(|v| format!("{v:.0}"))),
+        ("UV µW/lm", 0.05, |r, _| r.uv_uw_per_lm.map(|v| format!("{v:.0}"))),
+        ("Power", 0.05, |r, _| r.power_w.map(|v| format!("{v:.0} W"))),
+        ("Height", 0.05, |r, u| {
+            r.mounting_height_m.map(|v| format!("{:.2} {}", u.length(v), u.length_unit()))
+        }),
+        ("Tilt", 0.04, |r, _| r.tilt_deg.map(|d| format!("{d:.0}°"))),
+        ("To centre (off aim)", 0.08, |r, _| {
             r.angle_to_artwork_deg
                 .map(|d| format!("{d:.0}° ({:.0}°)", r.off_centre_deg.unwrap_or(0.0)))
         }),
@@ -390,8 +401,10 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
     y += line(SMALL);
     pen.rect(R { x, y: y - 6, w, h: 2 }, Some(RULE), None)?;
     for row in &b.schedule {
-        let cells =
-            columns.iter().map(|c| or_dash(c.2(row))).chain(row.dimming.iter().map(|s| s.label()));
+        let cells = columns
+            .iter()
+            .map(|c| or_dash(c.2(row, b.units)))
+            .chain(row.dimming.iter().map(|s| s.label()));
         for (i, text) in cells.enumerate() {
             pen.text_fit(xs[i].0, y, SMALL, &text, INK, xs[i].1 - gutter)?;
         }
@@ -574,9 +587,14 @@ fn range(v: impl Iterator<Item = f64>, fmt: impl Fn(f64) -> String) -> String {
     }
 }
 
-fn lux(v: f64) -> String {
+/// An illuminance in `u`'s unit, the number alone: whole from 100, else one decimal
+/// (two below 10 fc, a tenth of a lux's precision kept).
+fn lux(u: Units, v: f64) -> String {
+    let v = u.illuminance(v);
     if v >= 100.0 {
         format!("{v:.0}")
+    } else if u == Units::Us && v < 10.0 {
+        format!("{v:.2}")
     } else {
         format!("{v:.1}")
     }
@@ -597,13 +615,15 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     pen.text(x, y, TITLE, &format!("{} — lighting board", b.scene_name), INK)?;
     pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
     y += line(TITLE);
+    let u = b.units;
     let first = &b.panels[0].lux;
     let conservation = match (first.limit_lux, first.annual_limit_lux_hours) {
         (Some(l), Some(h)) => format!(
-            "CIE 157:2004 {} responsivity: {} lx, {} lx·h a year",
+            "CIE 157:2004 {} responsivity: {}, {} {} a year",
             crate::scene::lux::category_words(first.conservation),
-            lux(l),
-            thousands(h)
+            u.limit(l),
+            thousands(u.illuminance(h)),
+            u.exposure_unit()
         ),
         _ => "no conservation limit".into(),
     };
@@ -613,7 +633,7 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "Scene {} · {} {} · artwork {}{} ({}, {:.2} × {:.2} m{}) · {}",
+            "Scene {} · {} {} · artwork {}{} ({}, {:.2} × {:.2} {}{}) · {}",
             b.scene_file,
             n,
             if n == 1 { "panel" } else { "panels" },
@@ -624,8 +644,9 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
             },
             b.artwork_name,
             b.artwork_desc,
-            b.artwork_size_m.0,
-            b.artwork_size_m.1,
+            u.length(b.artwork_size_m.0),
+            u.length(b.artwork_size_m.1),
+            u.length_unit(),
             if b.hang.is_upright() { String::new() } else { format!(", {}", b.hang.describe()) },
             conservation
         ),
@@ -653,8 +674,9 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     y += line(BODY);
     let exposure = match b.exposure {
         BoardExposure::Common(Some(l)) => format!(
-            "Exposure: {} lx shows as the capture's level on every panel, so brightness differences show",
-            lux(l)
+            "Exposure: {} {} shows as the capture's level on every panel, so brightness differences show",
+            lux(u, l),
+            u.lux_unit()
         ),
         _ => "Exposure: each panel for its own centre (brightness differences hidden)".into(),
     };
@@ -676,7 +698,8 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         y,
         BODY,
         &format!(
-            "Lux: direct; table {}×{} at cell centres; min and max searched over the whole work; mean and uniformity on a {}×{} grid · annual: {}",
+            "{}: direct; table {}×{} at cell centres; min and max searched over the whole work; mean and uniformity on a {}×{} grid · annual: {}",
+            if u == Units::Us { "Illuminance in foot-candles (files in lux)" } else { "Lux" },
             super::LUX_GRID.0,
             super::LUX_GRID.1,
             first.uniformity_grid[0],
@@ -848,22 +871,24 @@ fn dots(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
 
 fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> Result<(), String> {
     let l = &p.lux;
+    let u = b.units;
+    let (lx, xh) = (u.lux_unit(), u.exposure_unit());
     let verdict = l.verdict();
     let vc = verdict_colour(verdict);
     let value_x = x + (w as f64 * 0.3) as i32;
     let value_w = x + w - value_x;
     let annual = match l.annual_limit_lux_hours {
         Some(h) => format!(
-            "{} of {} lx·h a year ({:.0} %)",
-            thousands(l.annual_lux_hours),
-            thousands(h),
+            "{} of {} {xh} a year ({:.0} %)",
+            thousands(u.illuminance(l.annual_lux_hours)),
+            thousands(u.illuminance(h)),
             100.0 * l.annual_lux_hours / h
         ),
-        None => format!("{} lx·h a year (no limit)", thousands(l.annual_lux_hours)),
+        None => format!("{} {xh} a year (no limit)", thousands(u.illuminance(l.annual_lux_hours))),
     };
     let peak = match l.limit_lux {
-        Some(lim) => format!("max {} of {} lx", lux(l.max_lux), lux(lim)),
-        None => format!("max {} lx (no limit)", lux(l.max_lux)),
+        Some(lim) => format!("max {} of {}", lux(u, l.max_lux), u.limit(lim)),
+        None => format!("max {} {lx} (no limit)", lux(u, l.max_lux)),
     };
     let lit: Vec<_> = l.per_fixture.iter().filter(|f| f.lit).collect();
     let unstated = |n: usize| match n {
@@ -889,22 +914,22 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
     };
     let centre = if b.bounce {
         format!(
-            "{} lx direct · {} lx by the map, bounce in",
-            lux(l.center_lux),
-            lux(p.centre_map_lux)
+            "{} {lx} direct · {} {lx} by the map, bounce in",
+            lux(u, l.center_lux),
+            lux(u, p.centre_map_lux)
         )
     } else {
-        format!("{} lx", lux(l.center_lux))
+        format!("{} {lx}", lux(u, l.center_lux))
     };
     let mut rows: Vec<(&str, String, RGBColor)> = vec![
         ("Centre", centre, INK),
         (
             "Min, max",
             format!(
-                "{}, {} lx anywhere on the work (mean {})",
-                lux(l.min_lux),
-                lux(l.max_lux),
-                lux(l.mean_lux)
+                "{}, {} {lx} anywhere on the work (mean {})",
+                lux(u, l.min_lux),
+                lux(u, l.max_lux),
+                lux(u, l.mean_lux)
             ),
             INK,
         ),
@@ -943,17 +968,17 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         ),
         (
             "Shown at",
-            format!("{} lx exposure · {}×{} grid", lux(p.exposure_lux), p.grid, p.grid),
+            format!("{} {lx} exposure · {}×{} grid", lux(u, p.exposure_lux), p.grid, p.grid),
             GREY,
         ),
     ];
     if b.panels.iter().any(|p| p.artworks_lux.len() > 1) {
-        rows.push(other_works(p));
+        rows.push(other_works(p, u));
     }
     if b.panels.iter().any(|p| !p.surfaces.is_empty()) {
         // The means here; each surface's range and uniformity under its field below.
         let text: Vec<String> =
-            p.surfaces.iter().map(|s| format!("{} {} lx", s.name, lux(s.mean_lux))).collect();
+            p.surfaces.iter().map(|s| format!("{} {} {lx}", s.name, lux(u, s.mean_lux))).collect();
         rows.push(("Surfaces, mean", text.join(" · "), INK));
     }
     for (label, value, colour) in rows {
@@ -966,7 +991,7 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
 
 /// The figure row of the works a panel does not show: each one's peak, "near" or "OVER"
 /// where it is near or past its limit, the row amber or red by the worst.
-fn other_works(p: &Panel) -> (&'static str, String, RGBColor) {
+fn other_works(p: &Panel, u: Units) -> (&'static str, String, RGBColor) {
     let shown = &p.lux.artwork;
     let others: Vec<&crate::scene::lux::ArtworkLux> =
         p.artworks_lux.iter().filter(|a| &a.id != shown).collect();
@@ -985,7 +1010,7 @@ fn other_works(p: &Panel) -> (&'static str, String, RGBColor) {
                 Verdict::Near => " near",
                 Verdict::Over => " OVER",
             };
-            format!("{} {} lx{short}", a.id, lux(a.lux.max_lux))
+            format!("{} {} {}{short}", a.id, lux(u, a.lux.max_lux), u.lux_unit())
         })
         .collect();
     let colour = match worst {
@@ -1000,7 +1025,7 @@ fn other_works(p: &Panel) -> (&'static str, String, RGBColor) {
 /// white (dark) through yellow at the category's limit to red at twice it.
 /// The panel's lux grid in false colour, turned and mirrored as the picture beside it is
 /// (`hang`): its cells where they lie on the work as it hangs.
-fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, r: R) -> Result<(), String> {
+fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, u: Units, r: R) -> Result<(), String> {
     let l = &p.lux;
     let (gc, gr) = (l.grid_cols.max(1), l.grid_rows.max(1));
     let values = if l.grid_lux.len() == gc * gr {
@@ -1015,7 +1040,10 @@ fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, r: R) -> Result<(), String> {
         r.x,
         r.y,
         SMALL,
-        &format!("Lux over the artwork ({cols}×{rows}, direct), rows from the top"),
+        &format!(
+            "{} over the artwork ({cols}×{rows}, direct), rows from the top",
+            if u == Units::Us { "Foot-candles" } else { "Lux" }
+        ),
         GREY,
     )?;
     let scale = l.limit_lux.unwrap_or(l.max_lux.max(1e-9));
@@ -1030,7 +1058,7 @@ fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, r: R) -> Result<(), String> {
         };
         let cell = R { x: r.x + c * cw, y: r.y + caption + k * ch, w: cw, h: ch };
         pen.rect(cell, Some(fill), Some((RULE, 2)))?;
-        let s = lux(*v);
+        let s = lux(u, *v);
         let tw = pen.width(&s, BODY);
         pen.text(cell.x + (cw - tw) / 2, cell.y + (ch - line(BODY)) / 2 + 4, BODY, &s, INK)?;
     }
@@ -1135,12 +1163,13 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         blit(&mut rgb, wu, hu, l.env, (*mw, *mh, map));
     }
     if surfaces_h > 0 {
-        for (k, (_, scale, fields)) in
+        for (k, (_, scale, step, fields)) in
             surface_fields(b, surfaces_top, width).into_iter().enumerate()
         {
             for (p, r) in b.panels.iter().zip(&fields) {
                 if let Some(s) = p.surfaces.get(k) {
-                    let (field, _) = isolux::field_rgb(s, r.w as usize, r.h as usize, scale);
+                    let field =
+                        isolux::field_rgb_stepped(s, r.w as usize, r.h as usize, scale, step);
                     blit(&mut rgb, wu, hu, *r, (r.w as usize, r.h as usize, &field));
                 }
             }
@@ -1181,7 +1210,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             pen.spans.extend(spans);
             figures(&mut pen, b, p, x, l.figures_y, w)?;
             if let Some(g) = l.lux_grid {
-                lux_grid(&mut pen, p, b.hang, g)?;
+                lux_grid(&mut pen, p, b.hang, b.units, g)?;
             }
         }
         area.present().map_err(err)?;

@@ -146,8 +146,14 @@ pub fn field_size(s: &SurfaceLux, long: usize) -> (usize, usize) {
 /// (the grid's maximum, or a scale shared with other grids), and the isolux step used:
 /// the field alone (boards and the app place it).
 pub fn field_rgb(s: &SurfaceLux, w: usize, h: usize, top: f64) -> (Vec<u8>, f64) {
-    let axes = Axes::of(s);
     let step = isolux_step(top, 8.0);
+    (field_rgb_stepped(s, w, h, top, step), step)
+}
+
+/// [`field_rgb`] with the isolux lines every `step` lx (a round step in other units).
+pub fn field_rgb_stepped(s: &SurfaceLux, w: usize, h: usize, top: f64, step: f64) -> Vec<u8> {
+    let axes = Axes::of(s);
+    let step = step.max(1e-12);
     let top = top.max(1e-12);
     let values: Vec<f64> = (0..w * h)
         .map(|k| {
@@ -171,7 +177,7 @@ pub fn field_rgb(s: &SurfaceLux, w: usize, h: usize, top: f64) -> (Vec<u8>, f64)
             rgb[k * 3..k * 3 + 3].copy_from_slice(&c);
         }
     }
-    (rgb, step)
+    rgb
 }
 
 /// The plot of `vitrine lux --surface NAME --plot`: the field, a colour bar with the isolux

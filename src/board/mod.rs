@@ -112,6 +112,8 @@ pub struct BoardOptions {
     pub page: (usize, usize),
     /// Printed in the title block (see [`date_now`]).
     pub date: String,
+    /// The units the sheet shows figures in (`BOARD.json` stays SI).
+    pub units: crate::units::Units,
 }
 
 impl Default for BoardOptions {
@@ -123,6 +125,7 @@ impl Default for BoardOptions {
             lighting: pipeline::Overrides::default(),
             page: A3_300DPI,
             date: date_now(),
+            units: crate::units::Units::Metric,
         }
     }
 }
@@ -420,6 +423,8 @@ pub struct Board {
     pub capture_lux_known: bool,
     /// The capture light's angular width, degrees, where the scene states it.
     pub capture_width_deg: Option<f64>,
+    /// The units the sheet shows figures in.
+    pub units: crate::units::Units,
     /// Panels per row, if the caller fixed it.
     pub columns: Option<usize>,
     /// Page size in pixels at [`DPI`].
@@ -629,6 +634,7 @@ pub fn build(
         capture_lux: settings.capture_lux,
         capture_lux_known: settings.capture_lux_known,
         capture_width_deg: scene.artwork.capture_angular_width_rad.map(f64::to_degrees),
+        units: opts.units,
         columns: opts.columns,
         page: opts.page,
         panels,
@@ -775,6 +781,9 @@ pub struct Sidecar {
     pub artwork: String,
     /// The scene's work shown, by its id ("artwork" for a scene of one work).
     pub artwork_id: String,
+    /// The units the sheet shows figures in: "metric" or "us" (this file is SI either
+    /// way).
+    pub units: &'static str,
     /// The date in the title block.
     pub date: String,
     /// The relighting method's name ("moments", "reference", ...).
@@ -891,6 +900,7 @@ impl Sidecar {
             scene_file: board.scene_file.clone(),
             artwork: board.artwork_name.clone(),
             artwork_id: board.panels.first().map(|p| p.lux.artwork.clone()).unwrap_or_default(),
+            units: crate::choice::Choice::label(board.units),
             date: board.date.clone(),
             method: board.method.name(),
             map: format!("{}x{}", board.map_height * 2, board.map_height),

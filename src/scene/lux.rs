@@ -932,15 +932,41 @@ pub fn figure(v: f64) -> String {
     }
 }
 
+/// A report shown in `units` ([`crate::units::Units`]): `vitrine lux --units`. Its
+/// `Display` is the report's text in those units; the report's own `Display` is metric.
+pub struct InUnits<'a, T>(pub &'a T, pub crate::units::Units);
+
 impl std::fmt::Display for LuxReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.write_in(f, crate::units::Units::Metric)
+    }
+}
+
+impl std::fmt::Display for InUnits<'_, LuxReport> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.write_in(f, self.1)
+    }
+}
+
+impl LuxReport {
+    /// The report's text, its figures in `u`.
+    fn write_in(
+        &self,
+        f: &mut std::fmt::Formatter<'_>,
+        u: crate::units::Units,
+    ) -> std::fmt::Result {
+        use crate::units::Units;
+        // Foot-candles are about a tenth of lux: one more decimal keeps the precision.
+        let d = if u == Units::Us { 2 } else { 1 };
+        let e = |lux: f64| u.illuminance(lux);
+        let lx = u.lux_unit();
         writeln!(
             f,
             "{}{} — direct illuminance on the artwork (no bounce)",
             self.scene,
             self.preset.as_ref().map_or(String::new(), |p| format!(", preset {p}"))
         )?;
-        writeln!(f, "centre      {:.1} lx", self.center_lux)?;
+        writeln!(f, "centre      {:.d$} {lx}", e(self.center_lux))?;
         for fx in &self.per_fixture {
             let mut notes = Vec::new();
             notes.push(match fx.uv_uw_per_lm {
@@ -952,39 +978,45 @@ impl std::fmt::Display for LuxReport {
                 (Some(ra), None) => format!("Ra {}", figure(ra)),
                 _ => "Ra not stated".to_string(),
             });
-            writeln!(f, "  {:<24} {:>9.1} lx   {}", fx.id, fx.center_lux, notes.join(", "))?;
+            writeln!(f, "  {:<24} {:>9.d$} {lx}   {}", fx.id, e(fx.center_lux), notes.join(", "))?;
         }
         writeln!(
             f,
-            "grid {} × {} at cell centres, lx (rows from the top):",
+            "grid {} × {} at cell centres, {lx} (rows from the top):",
             self.grid_cols, self.grid_rows
         )?;
-        for r in self.grid_lux.chunks(self.grid_cols) {
+        for r in self.grid_lux.chunks(self.grid_cols.max(1)) {
             writeln!(
                 f,
                 "  {}",
-                r.iter().map(|v| format!("{v:8.1}")).collect::<Vec<_>>().join(" ")
+                r.iter().map(|v| format!("{:8.d$}", e(*v))).collect::<Vec<_>>().join(" ")
             )?;
         }
+        let m = u.length_unit();
         let place = |p: &ArtworkPoint| {
-            format!("{:+.3} m right, {:+.3} m up of the centre", p.right_m, p.up_m)
+            format!(
+                "{:+.3} {m} right, {:+.3} {m} up of the centre",
+                u.length(p.right_m),
+                u.length(p.up_m)
+            )
         };
-        writeln!(f, "max  {:.1} lx at {}", self.max_lux, place(&self.max_at))?;
-        writeln!(f, "min  {:.1} lx at {}", self.min_lux, place(&self.min_at))?;
+        writeln!(f, "max  {:.d$} {lx} at {}", e(self.max_lux), place(&self.max_at))?;
+        writeln!(f, "min  {:.d$} {lx} at {}", e(self.min_lux), place(&self.min_at))?;
         writeln!(
             f,
-            "mean {:.1} lx over a {} × {} grid (edges included); uniformity Emin/Eavg {:.3}, \
+            "mean {:.d$} {lx} over a {} × {} grid (edges included); uniformity Emin/Eavg {:.3}, \
              Emin/Emax {:.3}",
-            self.mean_lux,
+            e(self.mean_lux),
             self.uniformity_grid[0],
             self.uniformity_grid[1],
             self.uniformity_min_mean,
             self.uniformity_min_max
         )?;
+        let xh = u.exposure_unit();
         writeln!(
             f,
-            "annual exposure {} lx·h ({})",
-            thousands(self.annual_lux_hours),
+            "annual exposure {} {xh} ({})",
+            thousands(e(self.annual_lux_hours)),
             self.annual.method
         )?;
         writeln!(
@@ -1004,19 +1036,19 @@ impl std::fmt::Display for LuxReport {
         match (self.limit_lux, self.annual_limit_lux_hours) {
             (Some(l), Some(h)) => write!(
                 f,
-                "CIE 157 {} responsivity: max {:.1} lx against {} lx, {} lx·h a year against \
+                "CIE 157 {} responsivity: max {:.d$} {lx} against {}, {} {xh} a year against \
                  {} — {}",
                 category_words(self.conservation),
-                self.max_lux,
-                figure(l),
-                thousands(self.annual_lux_hours),
-                thousands(h),
+                e(self.max_lux),
+                u.limit(l),
+                thousands(e(self.annual_lux_hours)),
+                thousands(e(h)),
                 if self.passes { "PASS" } else { "FAIL" }
             ),
             _ => write!(
                 f,
-                "CIE 157 irresponsive: {} lx·h a year, no limit — {}",
-                thousands(self.annual_lux_hours),
+                "CIE 157 irresponsive: {} {xh} a year, no limit — {}",
+                thousands(e(self.annual_lux_hours)),
                 if self.passes { "PASS" } else { "FAIL (UV)" }
             ),
         }
@@ -1169,17 +1201,34 @@ pub fn scene_lux_with(
 
 impl std::fmt::Display for SurfaceLux {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.write_in(f, crate::units::Units::Metric)
+    }
+}
+
+impl std::fmt::Display for InUnits<'_, SurfaceLux> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.write_in(f, self.1)
+    }
+}
+
+impl SurfaceLux {
+    /// The surface's line, its figures in `u`.
+    fn write_in(
+        &self,
+        f: &mut std::fmt::Formatter<'_>,
+        u: crate::units::Units,
+    ) -> std::fmt::Result {
         write!(
             f,
-            "surface '{}': {} × {} points, {} — min {} lx, mean {} lx, max {} lx; uniformity \
+            "surface '{}': {} × {} points, {} — min {}, mean {}, max {}; uniformity \
              Emin/Emean {:.2}, Emin/Emax {:.2}",
             self.name,
             self.cols,
             self.rows,
             if self.bounce { "direct and one bounce" } else { "direct" },
-            figure(self.min_lux),
-            figure(self.mean_lux),
-            figure(self.max_lux),
+            u.lux(self.min_lux),
+            u.lux(self.mean_lux),
+            u.lux(self.max_lux),
             self.uniformity_min_mean,
             self.uniformity_min_max
         )
@@ -1188,13 +1237,31 @@ impl std::fmt::Display for SurfaceLux {
 
 impl std::fmt::Display for SceneLux {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.write_in(f, crate::units::Units::Metric)
+    }
+}
+
+impl std::fmt::Display for InUnits<'_, SceneLux> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.write_in(f, self.1)
+    }
+}
+
+impl SceneLux {
+    /// Every work's report and every surface's line, in `u`.
+    fn write_in(
+        &self,
+        f: &mut std::fmt::Formatter<'_>,
+        u: crate::units::Units,
+    ) -> std::fmt::Result {
         if self.artworks.len() > 1 {
             for (k, a) in self.artworks.iter().enumerate() {
                 if k > 0 {
                     writeln!(f)?;
                 }
                 writeln!(f, "── artwork '{}' ──", a.id)?;
-                writeln!(f, "{}", a.lux)?;
+                a.lux.write_in(f, u)?;
+                writeln!(f)?;
             }
             let fails: Vec<&str> =
                 self.artworks.iter().filter(|a| !a.lux.passes).map(|a| a.id.as_str()).collect();
@@ -1209,10 +1276,11 @@ impl std::fmt::Display for SceneLux {
                 }
             )?;
         } else {
-            write!(f, "{}", self.selected)?;
+            self.selected.write_in(f, u)?;
         }
         for s in &self.surfaces {
-            write!(f, "\n{s}")?;
+            writeln!(f)?;
+            s.write_in(f, u)?;
         }
         Ok(())
     }

@@ -85,6 +85,10 @@ pub struct BoardArgs {
     /// Page size WxH in pixels at 300 dpi (default A3 landscape, 4961x3508).
     #[arg(long, value_parser = args::page)]
     page: Option<(usize, usize)>,
+    /// The units the sheet shows: metric (lux, metres) or us (foot-candles, feet);
+    /// BOARD.json stays SI.
+    #[arg(long, default_value = "metric", value_parser = args::choice::<vitrine::units::Units>())]
+    units: vitrine::units::Units,
     /// Output: BOARD.png or BOARD.pdf; the figures go to BOARD.json beside it.
     #[arg(short, long)]
     output: PathBuf,
@@ -333,6 +337,7 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         columns: a.columns,
         lighting: a.lighting.overrides(),
         page,
+        units: a.units,
         ..BoardOptions::default()
     };
     let bar = bar(1, STEPS);

@@ -35,6 +35,10 @@ pub struct LuxArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+    /// The units of the text: metric (lux, metres) or us (foot-candles, feet); --json
+    /// stays SI.
+    #[arg(long, default_value = "metric", value_parser = args::choice::<vitrine::units::Units>())]
+    units: vitrine::units::Units,
 }
 
 /// `vitrine import`.
@@ -238,7 +242,21 @@ pub fn lux(a: &LuxArgs) -> Result<()> {
         a.artwork.is_none(),
         &mut vitrine::envmap::shares::RasterCache::default(),
     );
-    print_report(&lux, a.json)
+    print_lux(&lux, a)
+}
+
+/// A lux report as `vitrine lux` prints it: SI JSON, or text in the units asked.
+fn print_lux<T>(report: &T, a: &LuxArgs) -> Result<()>
+where
+    T: serde::Serialize,
+    for<'r> vitrine::scene::lux::InUnits<'r, T>: std::fmt::Display,
+{
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        println!("{}", vitrine::scene::lux::InUnits(report, a.units));
+    }
+    Ok(())
 }
 
 /// `vitrine lux --surface NAME [--plot PNG]`.
@@ -277,7 +295,7 @@ fn surface(a: &LuxArgs, scene: &Scene, name: &str) -> Result<()> {
         vitrine::board::isolux::write_plot(&lux, &title, out)?;
         eprintln!("wrote {}", out.display());
     }
-    print_report(&lux, a.json)
+    print_lux(&lux, a)
 }
 
 /// `vitrine import`.
