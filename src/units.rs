@@ -86,14 +86,18 @@ impl Units {
         }
     }
 
-    /// An illuminance with its unit at [`crate::scene::lux::figure`]'s precision:
-    /// "38.4 lx", "3.6 fc".
+    /// An illuminance with its unit at [`crate::scene::lux::figure`]'s precision, two
+    /// decimals under 10 fc (a tenth of a lux kept): "38.4 lx", "3.57 fc".
     pub fn lux(self, lux: f64) -> String {
-        format!("{} {}", crate::scene::lux::figure(self.illuminance(lux)), self.lux_unit())
+        let v = self.illuminance(lux);
+        match self {
+            Self::Us if v.abs() < 10.0 => format!("{v:.2} fc"),
+            _ => format!("{} {}", crate::scene::lux::figure(v), self.lux_unit()),
+        }
     }
 
     /// A limit set in lux, in these units with the lux it was set in where they differ:
-    /// "50 lx", "4.6 fc (50 lx)".
+    /// "50 lx", "4.65 fc (50 lx)".
     pub fn limit(self, lux: f64) -> String {
         match self {
             Self::Metric => self.lux(lux),
@@ -112,7 +116,9 @@ mod tests {
         assert!((Units::Us.illuminance(50.0) - 4.645_152).abs() < 1e-6);
         assert!((Units::Us.length(3.048) - 10.0).abs() < 1e-12);
         assert_eq!(Units::Metric.lux(38.4), "38.4 lx");
-        assert_eq!(Units::Us.limit(50.0), "4.6 fc (50 lx)");
+        assert_eq!(Units::Us.limit(50.0), "4.65 fc (50 lx)");
+        assert_eq!(Units::Us.lux(0.3), "0.03 fc");
+        assert_eq!(Units::Us.lux(1076.4), "100 fc");
         assert_eq!(Units::Metric.limit(50.0), "50 lx");
     }
 }

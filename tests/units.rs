@@ -57,8 +57,22 @@ fn lux_text_in_us_units_is_the_si_figures_converted() {
     assert!((shown - right / 0.3048).abs() < 0.001, "{line}");
     // The limit in both (CIE 157 sets it in lux), the year in fc·h.
     let cie = us.lines().find(|l| l.starts_with("CIE 157")).unwrap();
-    assert!(cie.contains("against 4.6 fc (50 lx)") && cie.contains(" fc·h a year"), "{cie}");
-    assert!(!us.contains(" lx ") || us.matches(" lx ").count() == us.matches("(50 lx)").count());
+    assert!(cie.contains("against 4.65 fc (50 lx)") && cie.contains(" fc·h a year"), "{cie}");
+    assert!(cie.contains("13 935 fc·h (150 000 lx·h)"), "the annual limit in both: {cie}");
+    // The annual exposure, in fc·h (grouped in thousands).
+    let annual = json["annual_lux_hours"].as_f64().unwrap();
+    let line = us.lines().find(|l| l.starts_with("annual exposure")).unwrap();
+    let shown: f64 = line["annual exposure ".len()..]
+        .split(" fc·h")
+        .next()
+        .unwrap()
+        .replace(' ', "")
+        .parse()
+        .unwrap();
+    assert!((shown - annual / LX_PER_FC).abs() <= 0.5, "{line}");
+    // No lux left but the limits said in both.
+    let rest = us.replace("(50 lx)", "").replace("(150 000 lx·h)", "");
+    assert!(!rest.contains("lx"), "a lux figure in the US text:\n{us}");
     // A calculation surface's line too.
     let floor_json: Value =
         serde_json::from_str(&run(&["lux", &scene, "--surface", "floor", "--json"])).unwrap();
@@ -105,18 +119,12 @@ fn a_board_in_us_units_shows_footcandles_and_keeps_its_figures_si() {
     let row = |sheet: &board::draw::Sheet, start: &str| {
         sheet.spans.iter().find(|s| s.text.starts_with(start)).map(|s| s.text.clone())
     };
-    let fc: f64 = row(&us, &format!("{:.2} fc direct", centre / LX_PER_FC))
-        .map(|_| centre / LX_PER_FC)
-        .unwrap_or_else(|| {
-            panic!(
-                "no centre row in fc: {:?}",
-                us.spans.iter().map(|s| &s.text).collect::<Vec<_>>()
-            )
-        });
-    assert!(fc > 0.0);
-    assert!(row(&metric, &format!("{:.1} lx direct", centre)).is_some());
+    let want = format!("{:.2} fc direct", centre / LX_PER_FC);
+    assert!(row(&us, &want).is_some(), "no centre row '{want}…' on the US sheet");
+    assert!(row(&metric, &format!("{centre:.1} lx direct")).is_some());
     // The title's limit in both units, the schedule's heights in feet.
-    assert!(us.spans.iter().any(|s| s.text.contains("4.6 fc (50 lx)")));
+    assert!(us.spans.iter().any(|s| s.text.contains("4.65 fc (50 lx)")));
+    assert!(metric.spans.iter().any(|s| s.text.contains("responsivity: 50.0 lx, 150 000 lx·h")));
     assert!(
         us.spans.iter().any(|s| s.text == "9.84 ft"),
         "3.00 m mounting heights: {:?}",
@@ -130,7 +138,7 @@ fn a_board_in_us_units_shows_footcandles_and_keeps_its_figures_si() {
     assert!(us.spans.iter().any(|s| s.text.starts_with("Calculation surfaces, foot-candles")));
     // No lux left on the US sheet but the limits said in both.
     for s in &us.spans {
-        let t = s.text.replace("(50 lx)", "").replace("(200 lx)", "");
-        assert!(!t.contains(" lx"), "a lux figure on the US sheet: {:?}", s.text);
+        let t = s.text.replace("(50 lx)", "").replace("(150 000 lx·h)", "");
+        assert!(!t.contains("lx"), "a lux figure on the US sheet: {:?}", s.text);
     }
 }

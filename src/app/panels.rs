@@ -296,14 +296,11 @@ impl VitrineApp {
         let u = self.units;
         let lx = u.lux_unit();
         let xh = u.exposure_unit();
-        // An illuminance in the units shown, one more decimal for foot-candles.
-        let e = |v: f64| {
-            if u == crate::units::Units::Us {
-                format!("{:.2}", u.illuminance(v))
-            } else {
-                format!("{v:.1}")
-            }
-        };
+        // An illuminance in the units shown, one more decimal for foot-candles: `e` as the
+        // work's rows always were ({:.1}), `g` as `figure` rounds.
+        let us = u == crate::units::Units::Us;
+        let e = |v: f64| if us { format!("{:.2}", u.illuminance(v)) } else { format!("{v:.1}") };
+        let g = |v: f64| if us { format!("{:.2}", u.illuminance(v)) } else { figure(v) };
         self.artwork_choice(ui);
         let Some(f) = &self.frame else {
             ui.label("lighting…");
@@ -398,8 +395,8 @@ impl VitrineApp {
                         ui.label(
                             RichText::new(format!(
                                 "{} {lx} centre, {} max: {words}",
-                                e(a.lux.center_lux),
-                                e(a.lux.max_lux)
+                                g(a.lux.center_lux),
+                                g(a.lux.max_lux)
                             ))
                             .color(colour),
                         );
@@ -414,9 +411,9 @@ impl VitrineApp {
                         ui.label(&c.name);
                         ui.label(format!(
                             "{} / {} / {} {lx} min / mean / max, U0 {:.2}",
-                            e(c.min_lux),
-                            e(c.mean_lux),
-                            e(c.max_lux),
+                            g(c.min_lux),
+                            g(c.mean_lux),
+                            g(c.max_lux),
                             c.uniformity_min_mean
                         ))
                         .on_hover_text(format!(

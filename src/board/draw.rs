@@ -306,7 +306,7 @@ fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(
                 "{}: false colour 0 … {} {lx}, isolux lines every {} {lx} · {} × {} {} · {}",
                 s.name,
                 lux(u, scale),
-                crate::scene::lux::figure(u.illuminance(step)),
+                step_words(u.illuminance(step)),
                 crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_u_m).length())),
                 crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_v_m).length())),
                 u.length_unit(),
@@ -587,6 +587,21 @@ fn range(v: impl Iterator<Item = f64>, fmt: impl Fn(f64) -> String) -> String {
     }
 }
 
+/// A limit set in lux as the board says it: "50.0 lx", or in US units with the lux it was
+/// set in, "4.65 fc (50 lx)".
+fn limit(u: Units, l: f64) -> String {
+    match u {
+        Units::Metric => format!("{} lx", lux(u, l)),
+        Units::Us => u.limit(l),
+    }
+}
+
+/// An isolux step in `u`'s unit: as many decimals as a round step needs ("0.25", "20").
+fn step_words(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// An illuminance in `u`'s unit, the number alone: whole from 100, else one decimal
 /// (two below 10 fc, a tenth of a lux's precision kept).
 fn lux(u: Units, v: f64) -> String {
@@ -619,11 +634,15 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     let first = &b.panels[0].lux;
     let conservation = match (first.limit_lux, first.annual_limit_lux_hours) {
         (Some(l), Some(h)) => format!(
-            "CIE 157:2004 {} responsivity: {}, {} {} a year",
+            "CIE 157:2004 {} responsivity: {}, {}{} a year",
             crate::scene::lux::category_words(first.conservation),
-            u.limit(l),
-            thousands(u.illuminance(h)),
-            u.exposure_unit()
+            limit(u, l),
+            match u {
+                Units::Metric => thousands(h),
+                Units::Us =>
+                    format!("{} fc·h ({} lx·h)", thousands(u.illuminance(h)), thousands(h)),
+            },
+            if u == Units::Us { "" } else { " lx·h" }
         ),
         _ => "no conservation limit".into(),
     };
@@ -887,7 +906,7 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         None => format!("{} {xh} a year (no limit)", thousands(u.illuminance(l.annual_lux_hours))),
     };
     let peak = match l.limit_lux {
-        Some(lim) => format!("max {} of {}", lux(u, l.max_lux), u.limit(lim)),
+        Some(lim) => format!("max {} of {}", lux(u, l.max_lux), limit(u, lim)),
         None => format!("max {} {lx} (no limit)", lux(u, l.max_lux)),
     };
     let lit: Vec<_> = l.per_fixture.iter().filter(|f| f.lit).collect();

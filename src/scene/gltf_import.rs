@@ -1019,7 +1019,9 @@ pub fn import_bytes(
             .into_iter()
             .enumerate()
             .map(|(i, (_, mut a, name, _))| {
-                let base = if name.trim().is_empty() { format!("artwork-{}", i + 1) } else { name };
+                let name = name.trim();
+                let base =
+                    if name.is_empty() { format!("artwork-{}", i + 1) } else { name.to_string() };
                 let mut id = base.clone();
                 let mut k = 2;
                 while !taken.insert(id.clone()) {

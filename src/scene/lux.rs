@@ -1042,7 +1042,10 @@ impl LuxReport {
                 e(self.max_lux),
                 u.limit(l),
                 thousands(e(self.annual_lux_hours)),
-                thousands(e(h)),
+                match u {
+                    Units::Metric => thousands(h),
+                    Units::Us => format!("{} fc·h ({} lx·h)", thousands(e(h)), thousands(h)),
+                },
                 if self.passes { "PASS" } else { "FAIL" }
             ),
             _ => write!(

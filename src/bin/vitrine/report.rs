@@ -361,15 +361,17 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         built.build_s,
         written.draw_s
     );
+    let u = a.units;
+    let (lx, xh) = (u.lux_unit(), u.exposure_unit());
     for p in &built.panels {
         eprintln!(
-            "  {:<16} centre {:>7.1} lx  min {:>7.1} lx  max {:>7.1} lx  Emin/Eavg {:.2}  {:>9} lx·h a year  {}",
+            "  {:<16} centre {:>7.1} {lx}  min {:>7.1} {lx}  max {:>7.1} {lx}  Emin/Eavg {:.2}  {:>9} {xh} a year  {}",
             p.label(),
-            p.lux.center_lux,
-            p.lux.min_lux,
-            p.lux.max_lux,
+            u.illuminance(p.lux.center_lux),
+            u.illuminance(p.lux.min_lux),
+            u.illuminance(p.lux.max_lux),
             p.lux.uniformity_min_mean,
-            vitrine::scene::lux::thousands(p.lux.annual_lux_hours),
+            vitrine::scene::lux::thousands(u.illuminance(p.lux.annual_lux_hours)),
             p.lux.verdict().words()
         );
     }
