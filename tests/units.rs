@@ -81,6 +81,14 @@ fn lux_text_in_us_units_is_the_si_figures_converted() {
     let shown = number_after(&floor, "surface", "mean ");
     assert!((shown - mean / LX_PER_FC).abs() <= 0.05 + 0.001 * mean, "{floor}");
     assert!(floor.contains(" fc,"), "{floor}");
+    // Its plot too: the same field, its labels in fc and ft.
+    let dir = tempfile::tempdir().unwrap();
+    let (m, f) = (dir.path().join("m.png"), dir.path().join("f.png"));
+    run(&["lux", &scene, "--surface", "floor", "--plot", m.to_str().unwrap()]);
+    run(&["lux", &scene, "--surface", "floor", "--plot", f.to_str().unwrap(), "--units", "us"]);
+    let (m, f) = (image::open(&m).unwrap().into_rgb8(), image::open(&f).unwrap().into_rgb8());
+    assert_eq!(m.dimensions(), f.dimensions());
+    assert_ne!(m.as_raw(), f.as_raw(), "the US plot's labels differ");
     common::expect_usage_error(&["lux", &scene, "--units", "imperial"], "imperial");
 }
 

@@ -306,7 +306,7 @@ fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(
                 "{}: false colour 0 … {} {lx}, isolux lines every {} {lx} · {} × {} {} · {}",
                 s.name,
                 lux(u, scale),
-                step_words(u.illuminance(step)),
+                isolux::level_words(u.illuminance(step)),
                 crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_u_m).length())),
                 crate::scene::lux::figure(u.length(DVec3::from_array(s.edge_v_m).length())),
                 u.length_unit(),
@@ -594,12 +594,6 @@ fn limit(u: Units, l: f64) -> String {
         Units::Metric => format!("{} lx", lux(u, l)),
         Units::Us => u.limit(l),
     }
-}
-
-/// An isolux step in `u`'s unit: as many decimals as a round step needs ("0.25", "20").
-fn step_words(v: f64) -> String {
-    let s = format!("{v:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// An illuminance in `u`'s unit, the number alone: whole from 100, else one decimal

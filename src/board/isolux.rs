@@ -12,6 +12,7 @@ use glam::DVec3;
 
 use super::text::Type;
 use crate::scene::lux::{figure, SurfaceLux};
+use crate::units::Units;
 
 /// Pixels of the plot's drawing of the surface along its longer side.
 const FIELD: usize = 1200;
@@ -40,6 +41,12 @@ pub fn false_colour(f: f64) -> [u8; 3] {
     let t = x - i as f64;
     let c = |k: usize| (STOPS[i][k] + (STOPS[i + 1][k] - STOPS[i][k]) * t).round() as u8;
     [c(0), c(1), c(2)]
+}
+
+/// An isolux level or step: as many decimals as a round step needs ("0.25", "20").
+pub fn level_words(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A round step (1, 2, 2.5 or 5 × 10ⁿ lx) giving about `levels` isolux lines up to `max`.
@@ -182,13 +189,20 @@ pub fn field_rgb_stepped(s: &SurfaceLux, w: usize, h: usize, top: f64, step: f64
 
 /// The plot of `vitrine lux --surface NAME --plot`: the field, a colour bar with the isolux
 /// levels marked, the sides' lengths and `title` above.
-pub fn plot(s: &SurfaceLux, title: &str) -> Result<(usize, usize, Vec<u8>), String> {
+pub fn plot(s: &SurfaceLux, title: &str, u: Units) -> Result<(usize, usize, Vec<u8>), String> {
     let font = Type::new()?;
     let (across_m, down_m) = sides_m(s);
     let (fw, fh) = field_size(s, FIELD);
     let (w, h) = (LEFT + fw + BAR + RIGHT, TOP + fh + BOTTOM);
     let mut rgb = vec![255u8; w * h * 3];
-    let (field, step) = field_rgb(s, fw, fh, s.max_lux);
+    // The isolux lines at a round step in the units shown.
+    let step = u.to_lux(isolux_step(u.illuminance(s.max_lux), 8.0));
+    let field = field_rgb_stepped(s, fw, fh, s.max_lux, step);
+    // A figure in the units shown: `figure`'s rounding, two decimals under 10 fc.
+    let num = |v: f64| match u {
+        Units::Us if u.illuminance(v) < 10.0 => format!("{:.2}", u.illuminance(v)),
+        _ => figure(u.illuminance(v)),
+    };
     for y in 0..fh {
         let at = ((TOP + y) * w + LEFT) * 3;
         rgb[at..at + fw * 3].copy_from_slice(&field[y * fw * 3..(y + 1) * fw * 3]);
@@ -213,13 +227,13 @@ pub fn plot(s: &SurfaceLux, title: &str) -> Result<(usize, usize, Vec<u8>), Stri
                 bar_x as f64 + (BAR - 20) as f64 + 10.0,
                 y + TEXT * 0.35,
                 TEXT,
-                figure(lv_lux),
+                level_words(u.illuminance(lv_lux)),
             ));
             last_y = y;
         }
         lv_lux += step;
     }
-    labels.push((bar_x as f64, TOP as f64 - 16.0, TEXT, "lx".into()));
+    labels.push((bar_x as f64, TOP as f64 - 16.0, TEXT, u.lux_unit().into()));
     // Tick marks of the levels across the bar, drawn as dark rows.
     let mut lv_lux = step;
     while lv_lux <= s.max_lux && s.max_lux > 0.0 {
@@ -256,35 +270,41 @@ pub fn plot(s: &SurfaceLux, title: &str) -> Result<(usize, usize, Vec<u8>), Stri
         TEXT,
         &fit(
             &format!(
-                "{}; isolux lines every {} lx; {} × {} points; min {} · mean {} · max {} lx; U0 \
-                 {:.2}",
+                "{}; isolux lines every {} {lx}; {} × {} points; min {} · mean {} · max {} {lx}; \
+                 U0 {:.2}",
                 if s.bounce { "direct and one bounce" } else { "direct" },
-                figure(step),
+                level_words(u.illuminance(step)),
                 s.cols,
                 s.rows,
-                figure(s.min_lux),
-                figure(s.mean_lux),
-                figure(s.max_lux),
-                s.uniformity_min_mean
+                num(s.min_lux),
+                num(s.mean_lux),
+                num(s.max_lux),
+                s.uniformity_min_mean,
+                lx = u.lux_unit()
             ),
             TEXT,
         ),
     );
-    let across = format!("{} m · {}", figure(across_m), view_words(s));
+    let across = format!("{} {} · {}", figure(u.length(across_m)), u.length_unit(), view_words(s));
     text(
         LEFT as f64 + fw as f64 / 2.0 - font.width(&across, TEXT) / 2.0,
         (TOP + fh) as f64 + 45.0,
         TEXT,
         &across,
     );
-    let down = format!("{} m", figure(down_m));
+    let down = format!("{} {}", figure(u.length(down_m)), u.length_unit());
     text(10.0, TOP as f64 + fh as f64 / 2.0, TEXT, &down);
     Ok((w, h, rgb))
 }
 
 /// [`plot`] written to `out` as a PNG (atomically).
-pub fn write_plot(s: &SurfaceLux, title: &str, out: &std::path::Path) -> anyhow::Result<()> {
-    let (w, h, rgb) = plot(s, title).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+pub fn write_plot(
+    s: &SurfaceLux,
+    title: &str,
+    u: Units,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let (w, h, rgb) = plot(s, title, u).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     crate::imageio::write_png(out, w, h, &rgb)?;
     Ok(())
 }

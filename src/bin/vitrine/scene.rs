@@ -292,7 +292,7 @@ fn surface(a: &LuxArgs, scene: &Scene, name: &str) -> Result<()> {
             a.preset.as_ref().map_or(String::new(), |p| format!(", preset {p}")),
             lux.name
         );
-        vitrine::board::isolux::write_plot(&lux, &title, out)?;
+        vitrine::board::isolux::write_plot(&lux, &title, a.units, out)?;
         eprintln!("wrote {}", out.display());
     }
     print_lux(&lux, a)
