@@ -89,10 +89,15 @@ impl Units {
     /// An illuminance with its unit at [`crate::scene::lux::figure`]'s precision, two
     /// decimals under 10 fc (a tenth of a lux kept): "38.4 lx", "3.57 fc".
     pub fn lux(self, lux: f64) -> String {
+        format!("{} {}", self.number(lux), self.lux_unit())
+    }
+
+    /// [`Units::lux`]'s number alone: "38.4", "3.57".
+    pub fn number(self, lux: f64) -> String {
         let v = self.illuminance(lux);
         match self {
-            Self::Us if v.abs() < 10.0 => format!("{v:.2} fc"),
-            _ => format!("{} {}", crate::scene::lux::figure(v), self.lux_unit()),
+            Self::Us if v.abs() < 10.0 => format!("{v:.2}"),
+            _ => crate::scene::lux::figure(v),
         }
     }
 

@@ -300,7 +300,7 @@ impl VitrineApp {
         // work's rows always were ({:.1}), `g` as `figure` rounds.
         let us = u == crate::units::Units::Us;
         let e = |v: f64| if us { format!("{:.2}", u.illuminance(v)) } else { format!("{v:.1}") };
-        let g = |v: f64| if us { format!("{:.2}", u.illuminance(v)) } else { figure(v) };
+        let g = |v: f64| u.number(v);
         self.artwork_choice(ui);
         let Some(f) = &self.frame else {
             ui.label("lighting…");

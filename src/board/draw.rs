@@ -207,12 +207,18 @@ fn schedule_height(b: &Board) -> i32 {
 /// The most pixels a calculation surface's field is drawn down the sheet.
 const SURFACE_FIELD_H: i32 = 320;
 
+/// The width each panel's field of a calculation surface may take on a sheet `width`
+/// wide: the panels' share of the row, 60 to 900 px.
+fn surface_slot(b: &Board, width: i32) -> i32 {
+    let n = b.panels.len().max(1) as i32;
+    ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900)
+}
+
 /// The pixels (across, down) of each calculation surface's fields on a sheet `width`
 /// wide: one field a panel side by side, to scale, the same size in every panel.
 fn surface_rows(b: &Board, width: i32) -> Vec<(usize, usize)> {
     let Some(first) = b.panels.first() else { return Vec::new() };
-    let n = b.panels.len() as i32;
-    let slot = ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900);
+    let slot = surface_slot(b, width);
     first
         .surfaces
         .iter()
@@ -246,7 +252,7 @@ fn surfaces_height(b: &Board, width: i32) -> i32 {
 /// captions drawn.
 fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, f64, Vec<R>)> {
     let n = b.panels.len() as i32;
-    let slot = ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900);
+    let slot = surface_slot(b, width);
     let mut y = top + line(HEAD);
     surface_rows(b, width)
         .into_iter()

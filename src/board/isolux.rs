@@ -198,11 +198,7 @@ pub fn plot(s: &SurfaceLux, title: &str, u: Units) -> Result<(usize, usize, Vec<
     // The isolux lines at a round step in the units shown.
     let step = u.to_lux(isolux_step(u.illuminance(s.max_lux), 8.0));
     let field = field_rgb_stepped(s, fw, fh, s.max_lux, step);
-    // A figure in the units shown: `figure`'s rounding, two decimals under 10 fc.
-    let num = |v: f64| match u {
-        Units::Us if u.illuminance(v) < 10.0 => format!("{:.2}", u.illuminance(v)),
-        _ => figure(u.illuminance(v)),
-    };
+    let num = |v: f64| u.number(v);
     for y in 0..fh {
         let at = ((TOP + y) * w + LEFT) * 3;
         rgb[at..at + fw * 3].copy_from_slice(&field[y * fw * 3..(y + 1) * fw * 3]);

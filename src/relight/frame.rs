@@ -33,6 +33,13 @@ impl ArtworkFrame {
         Some(Self { right, up: normal.cross(right), normal })
     }
 
+    /// The frame of a work as its scene file gives it (`normal`, `up`, `mirrored`),
+    /// before validation; `None` where its up is parallel to its normal or either is zero.
+    pub fn of_file(a: &crate::scene::document::ArtworkFile) -> Option<Self> {
+        let f = Self::facing(DVec3::from_array(a.normal), DVec3::from_array(a.up))?;
+        Some(Self { right: if a.mirrored { -f.right } else { f.right }, ..f })
+    }
+
     /// `artwork_from_world`: rows right, up, normal.
     pub fn artwork_from_world(&self) -> DMat3 {
         DMat3::from_cols(self.right, self.up, self.normal).transpose()
@@ -92,11 +99,7 @@ impl Hang {
     /// The hang of a work as its scene file gives it (`normal`, `up`, `mirrored`), before
     /// validation: upright where they are parallel or zero.
     pub fn of_file(a: &crate::scene::document::ArtworkFile) -> Self {
-        let (n, up) = (DVec3::from_array(a.normal), DVec3::from_array(a.up));
-        ArtworkFrame::facing(n, up).map_or(Self::UPRIGHT, |f| {
-            let right = if a.mirrored { -f.right } else { f.right };
-            Self::of(&ArtworkFrame { right, ..f })
-        })
+        ArtworkFrame::of_file(a).map_or(Self::UPRIGHT, |f| Self::of(&f))
     }
 
     /// Whether it changes nothing.

@@ -25,8 +25,7 @@ use crate::scene::Scene;
 /// [`crate::scene::model::on_wall`] of a work as its file gives it (before validation;
 /// a work whose up is parallel to its normal as if upright on a wall facing +Z).
 pub fn on_wall_of(a: &ArtworkFile) -> (DVec3, f64, f64) {
-    let (n, up) = (DVec3::from_array(a.normal), DVec3::from_array(a.up));
-    let f = crate::relight::frame::ArtworkFrame::facing(n, up).unwrap_or(
+    let f = crate::relight::frame::ArtworkFrame::of_file(a).unwrap_or(
         crate::relight::frame::ArtworkFrame { right: DVec3::X, up: DVec3::Y, normal: DVec3::Z },
     );
     crate::scene::model::on_wall(f.normal, f.right, f.up, a.width_m, a.height_m)
