@@ -278,7 +278,7 @@ fn the_board_export_runs_beside_the_lighting_and_writes_every_preset() {
     h.state_mut().editor.set_dimming(0, 0.5);
     h.state_mut().editor.end_gesture();
     let pdf = dir.path().join("board.pdf");
-    h.state_mut().export_board(&pdf);
+    h.state_mut().export_board(&pdf, false);
     assert!(!h.state().board_idle(), "{}", h.state().status);
     // The lighting goes on meanwhile: a preset switch gets its frame.
     h.state_mut().switch_preset(Some("full".into()));
@@ -305,7 +305,7 @@ fn the_board_export_runs_beside_the_lighting_and_writes_every_preset() {
         assert_eq!(p["center_lux"].as_f64(), Some(lux.center_lux), "{name}");
     }
     // A bad name is refused at once.
-    h.state_mut().export_board(&dir.path().join("board.jpg"));
+    h.state_mut().export_board(&dir.path().join("board.jpg"), false);
     assert!(h.state().board_idle() && h.state().status.contains(".png or .pdf"));
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
@@ -555,5 +555,37 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
     assert_eq!(h.state().units, vitrine::units::Units::Us);
     let shown = format!("{centre_fc:.2} fc");
     assert!(h.query_all_by_label(&shown).next().is_some(), "the centre as {shown}");
+    // A board of every work and preset, from the File menu's entry for it.
+    h.get_by_label("File").click();
+    h.step();
+    h.step();
+    assert!(h.query_by_label("Export board of every work…").is_some(), "the menu offers it");
+    h.key_press(egui::Key::Escape);
+    h.step();
+    let board = dir.path().join("works.png");
+    h.state_mut().export_board(&board, true);
+    let start = std::time::Instant::now();
+    while !h.state().board_idle() && start.elapsed().as_secs() < 300 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(h.state().status.contains("wrote"), "{}", h.state().status);
+    eprintln!("board of every work: {:.1} s", start.elapsed().as_secs_f64());
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("works.json")).unwrap()).unwrap();
+    let presets = h.state().editor.preset_names();
+    let panels = json["panels"].as_array().unwrap();
+    assert_eq!(panels.len(), 3 * presets.len());
+    let scene = vitrine::scene::Scene::load(&path).unwrap();
+    for (k, p) in panels.iter().enumerate() {
+        let (work, preset) = (k / presets.len(), &presets[k % presets.len()]);
+        assert_eq!(p["artwork_id"], want.artworks[work].id.as_str(), "{k}");
+        assert_eq!(p["preset"], preset.as_str(), "{k}");
+        let lit = scene.with_preset(preset).unwrap().with_artwork_index(work);
+        let lux = vitrine::scene::lux::lux_report(&lit, Some(preset), 5, 3);
+        let got = p["center_lux"].as_f64().unwrap();
+        assert!((got - lux.center_lux).abs() <= 1e-9 * lux.center_lux.max(1.0), "{k}");
+    }
+    assert_eq!(json["works"].as_array().unwrap().len(), 3);
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }

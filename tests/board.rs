@@ -521,3 +521,75 @@ fn boards_of_the_bundled_scenes_carry_the_luminaire_schedule() {
         );
     }
 }
+
+/// A schedule longer than the board holds (more than 12 fixtures) goes on a sheet of its
+/// own: a second PNG beside the board, or the PDF's second page, with every fixture's row;
+/// the board says where, and `BOARD.json` names the sheet. Twelve stay on the board.
+#[test]
+fn a_long_schedule_gets_a_sheet_of_its_own() {
+    let n = board::draw::SCHEDULE_ROWS_ON_BOARD + 2;
+    let fixtures = (0..n)
+        .map(|i| {
+            let mut f = common::spot([i as f64 * 0.3 - 2.0, 2.5, 2.0], [0.0, 0.0, 0.0], 300.0);
+            f.id = format!("spot-{i}");
+            f.name = format!("Spot {i}");
+            f
+        })
+        .collect();
+    let scene = common::scene_with(fixtures);
+    let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
+    let opts = BoardOptions {
+        presets: vec![None],
+        lighting: vitrine::relight::pipeline::Overrides {
+            map_height: Some(16),
+            method: Some(Method::Moments),
+            ..Default::default()
+        },
+        page: (1600, 1131),
+        date: "2026-12-22 08:00 UTC".into(),
+        ..Default::default()
+    };
+    let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
+    assert_eq!(b.schedule.len(), n);
+    let row_of = |sheet: &board::draw::Sheet, i: usize| {
+        sheet.spans.iter().find(|s| s.text.starts_with(&format!("spot-{i} ("))).cloned()
+    };
+    let sheet = board::draw::render(&b).unwrap();
+    let note = format!("Luminaire schedule: {n} fixtures, on a sheet of its own");
+    assert!(sheet.spans.iter().any(|s| s.text.starts_with(&note)), "the board says where");
+    assert!(row_of(&sheet, 0).is_none(), "no rows on the board");
+    let own = board::draw::render_schedule(&b).unwrap().expect("a sheet of its own");
+    assert!(own.spans.iter().any(|s| s.text.contains("luminaire schedule")));
+    let mut last = 0.0;
+    for i in 0..n {
+        let r = row_of(&own, i).unwrap_or_else(|| panic!("spot-{i}'s row"));
+        assert!(r.baseline > last && r.baseline < own.height as f64, "spot-{i} in order");
+        last = r.baseline;
+    }
+    for s in &own.spans {
+        assert!(s.x >= 0.0 && s.x + s.width <= own.width as f64, "{} inside the sheet", s.text);
+    }
+    // Written: a second PNG beside the board, or a second page of the PDF.
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("long.png");
+    let w = board::write(&b, &png).unwrap();
+    let beside = dir.path().join("long-schedule.png");
+    assert_eq!(w.schedule_sheet.as_deref(), Some(beside.as_path()));
+    let img = image::open(&beside).unwrap();
+    assert_eq!((img.width() as usize, img.height() as usize), (own.width, own.height));
+    assert_eq!(sidecar(&dir.path().join("long.json"))["schedule_sheet"], "long-schedule.png");
+    let pdf = dir.path().join("long.pdf");
+    board::write(&b, &pdf).unwrap();
+    let bytes = std::fs::read(&pdf).unwrap();
+    let count = |needle: &[u8]| bytes.windows(needle.len()).filter(|w| *w == needle).count();
+    assert_eq!(count(b"/Type /Page") - count(b"/Type /Pages"), 2, "two pages");
+    assert_eq!(sidecar(&dir.path().join("long.json"))["schedule_sheet"], "page 2");
+    // Twelve rows stay on the board.
+    let mut short = b.clone();
+    short.schedule.truncate(board::draw::SCHEDULE_ROWS_ON_BOARD);
+    assert!(board::draw::render_schedule(&short).unwrap().is_none());
+    let sheet = board::draw::render(&short).unwrap();
+    assert!(row_of(&sheet, board::draw::SCHEDULE_ROWS_ON_BOARD - 1).is_some());
+    board::write(&short, &png).unwrap();
+    assert!(sidecar(&dir.path().join("long.json"))["schedule_sheet"].is_null());
+}

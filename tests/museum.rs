@@ -551,12 +551,12 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
         ..BoardOptions::default()
     };
     let b = board::build(&scene, &art, "tiled", &opts, &|_, _, _| {}).unwrap();
-    assert!(b.artwork_level >= 1, "a 1206 × 1185 capture in a panel of a 1600 px sheet");
+    assert!(b.works[0].level >= 1, "a 1206 × 1185 capture in a panel of a 1600 px sheet");
     let sheet = board::draw::render(&b).unwrap();
     for (p, r) in b.panels.iter().zip(&sheet.panels) {
         let [_, _, dw, dh] = r.image;
         let (lw, lh) = (p.relit.width, p.relit.height);
-        eprintln!("level {}: lit {lw} × {lh}, drawn {dw} × {dh}", b.artwork_level);
+        eprintln!("level {}: lit {lw} × {lh}, drawn {dw} × {dh}", b.works[0].level);
         assert!(lw >= dw && lh >= dh, "lit {lw} × {lh} is coarser than drawn {dw} × {dh}");
         assert!(lw < 2 * dw, "lit {lw} × {lh}: the next level would do for {dw} × {dh}");
     }
@@ -579,7 +579,7 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
     };
     assert_dark(&b);
     let small = board::build(&scene, &icon, "icon", &opts, &|_, _, _| {}).unwrap();
-    assert_eq!(small.artwork_level, 0);
+    assert_eq!(small.works[0].level, 0);
     assert_dark(&small);
     let small_sheet = board::draw::render(&small).unwrap();
     for (p, r) in small.panels.iter().zip(&small_sheet.panels) {
@@ -605,7 +605,7 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
             pipeline::light_preset(&scene, preset.as_deref(), &art.rti, &settings, &want).unwrap();
         let mut relit = lit.relit.unwrap();
         assert_eq!((relit.width, relit.height), (1206, 1185));
-        for _ in 0..b.artwork_level {
+        for _ in 0..b.works[0].level {
             (relit.linear, relit.width, relit.height) =
                 halve_linear(&relit.linear, relit.width, relit.height);
         }
@@ -617,7 +617,7 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
         let (de95, lit) = sheet_de95(&sheet, &averaged, r.image);
         eprintln!(
             "level {}: ΔE95 {de95:.3} against full resolution averaged, {lit:.2} lit",
-            b.artwork_level
+            b.works[0].level
         );
         assert!(lit > 0.5, "only {lit:.2} of the panel is neither black nor white");
         assert!(de95 < 1.0, "ΔE95 {de95:.3}: visible");

@@ -58,7 +58,7 @@ fn board_rgb(scene: &Scene, art: &RtiFile) -> Vec<u8> {
         ..BoardOptions::default()
     };
     let b = board::build(scene, art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
-    b.panels[0].image_rgb(b.capture_lux)
+    b.panels[0].image_rgb(b.works[0].capture_lux)
 }
 
 #[test]

@@ -546,3 +546,123 @@ fn the_walls_board_gives_every_work_and_draws_every_surface() {
         .collect();
     assert_eq!(figures.len(), 2 * presets.len(), "{figures:?}");
 }
+
+/// `vitrine board --every-artwork`: a panel per work and preset, a row per work, each work
+/// relit from its own capture (here a blue photograph for "right", the icon for the
+/// others), each panel's figures those of its work in its preset, the schedule and the
+/// surfaces once per preset; a work with no capture, or an unknown id, refused.
+#[test]
+fn a_board_of_every_work_has_a_panel_per_work_and_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let icon = common::scenes_dir().join("artworks/gilded-icon.ptm");
+    let blue = dir.path().join("blue.png");
+    image::RgbImage::from_pixel(48, 36, image::Rgb([30, 60, 200])).save(&blue).unwrap();
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(wall_path()).unwrap()).unwrap();
+    let works = doc["artworks"].as_array_mut().unwrap();
+    for w in works.iter_mut() {
+        w["rti"] = Value::from(icon.to_str().unwrap());
+    }
+    works[2]["rti"] = Value::from(blue.to_str().unwrap());
+    let scene_path = dir.path().join("wall.scene.json");
+    std::fs::write(&scene_path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    // The fixture library beside it, its photometry where the library says.
+    std::fs::copy(common::scenes_dir().join("fixtures.json"), dir.path().join("fixtures.json"))
+        .unwrap();
+    std::fs::create_dir(dir.path().join("ies")).unwrap();
+    for f in std::fs::read_dir(common::scenes_dir().join("ies")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, dir.path().join("ies").join(f.file_name().unwrap())).unwrap();
+    }
+    let out = dir.path().join("works.png");
+    let presets = ["exhibition", "centre only"];
+    let (code, _, err) = common::run_vitrine(&[
+        "board",
+        scene_path.to_str().unwrap(),
+        "--every-artwork",
+        "--presets",
+        &presets.join(","),
+        "--map-height",
+        "16",
+        "--count",
+        "32",
+        "--page",
+        "1600x1131",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("right · centre only"), "the summary names work and preset: {err}");
+    let json: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("works.json")).unwrap()).unwrap();
+    let shown: Vec<&str> =
+        json["works"].as_array().unwrap().iter().map(|w| w["id"].as_str().unwrap()).collect();
+    assert_eq!(shown, ["left", "centre", "right"]);
+    assert_eq!(json["works"][2]["artwork"], "blue.png");
+    assert_eq!(json["works"][0]["artwork"], "gilded-icon.ptm");
+    let panels = json["panels"].as_array().unwrap();
+    assert_eq!(panels.len(), 6);
+    let scene = Scene::load(&scene_path).unwrap();
+    let img = image::open(&out).unwrap().to_rgb8();
+    for (k, panel) in panels.iter().enumerate() {
+        let (id, preset) = (shown[k / 2], presets[k % 2]);
+        assert_eq!(
+            (panel["artwork_id"].as_str(), panel["preset"].as_str()),
+            (Some(id), Some(preset))
+        );
+        // Its figures are its work's in its preset.
+        let all = every_work(&scene, Some(preset));
+        let (_, want) = all.iter().find(|(w, _)| w == id).unwrap();
+        close(panel["center_lux"].as_f64().unwrap(), want.center_lux, 1e-9, id);
+        close(panel["max_lux"].as_f64().unwrap(), want.max_lux, 1e-9, id);
+        assert_eq!(panel["passes"], want.passes, "{id} {preset}");
+        // A row per work: the presets side by side, the works one under the other.
+        let r = |p: &Value, i: usize| p["panel_rect"][i].as_u64().unwrap();
+        if k % 2 == 1 {
+            assert_eq!(r(panel, 1), r(&panels[k - 1], 1), "{id}: one row");
+            assert!(r(panel, 0) > r(&panels[k - 1], 0));
+        } else if k > 0 {
+            assert!(r(panel, 1) > r(&panels[k - 1], 1), "{id} below the work before");
+        }
+        // Each relit from its own capture: the blue photograph blue, the gilded icon warm.
+        let rect = &panel["image_rect"];
+        let (mut red, mut bluish) = (0f64, 0f64);
+        let at = |i: usize| rect[i].as_u64().unwrap() as u32;
+        for y in at(1)..at(1) + at(3) {
+            for x in at(0)..at(0) + at(2) {
+                let p = img.get_pixel(x, y).0;
+                red += p[0] as f64;
+                bluish += p[2] as f64;
+            }
+        }
+        if id == "right" {
+            assert!(bluish > 1.5 * red, "{id} {preset}: the photograph ({red} red, {bluish} blue)");
+        } else if preset == "exhibition" || id == "centre" {
+            assert!(red > bluish, "{id} {preset}: the icon ({red} red, {bluish} blue)");
+        }
+    }
+    // The centre work's panel in "centre only" is lit far brighter than its neighbours'.
+    let centre = |k: usize| panels[k]["center_lux"].as_f64().unwrap();
+    assert!(centre(3) > 10.0 * centre(1).max(centre(5)));
+    // The schedule and the surfaces are per preset, not per panel.
+    for row in json["schedule"].as_array().unwrap() {
+        assert_eq!(row["dimming"].as_array().unwrap().len(), presets.len(), "{row}");
+    }
+    // Refused: a work with no capture (with its place), an unknown id, a work named twice.
+    let works = doc["artworks"].as_array_mut().unwrap();
+    works[1].as_object_mut().unwrap().remove("rti");
+    std::fs::write(&scene_path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    let s = scene_path.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    common::expect_error(
+        &["board", s, "--every-artwork", "--all", "-o", o],
+        &["artworks[1].rti", "'centre' names no RTI", "--artworks"],
+    );
+    common::expect_error(
+        &["board", s, "--artworks", "left,nope", "--all", "-o", o],
+        &["no such artwork", "left, centre, right"],
+    );
+    common::expect_error(
+        &["board", s, "--artworks", "left,left", "--all", "-o", o],
+        &["'left' is named twice"],
+    );
+}

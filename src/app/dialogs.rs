@@ -19,6 +19,7 @@ pub(super) enum Ask {
     AddIes,
     ExportPng,
     ExportBoard,
+    ExportBoardEveryWork,
     NewPreset,
     RenamePreset(String),
 }
@@ -36,6 +37,7 @@ impl Ask {
             Self::AddIes => "Add a fixture from an IES or EULUMDAT (.ldt) file",
             Self::ExportPng => "Export the preview (PNG)",
             Self::ExportBoard => "Export a board of every preset (.png or .pdf)",
+            Self::ExportBoardEveryWork => "Export a board of every work and preset (.png or .pdf)",
             Self::NewPreset => "Save the lighting as a preset",
             Self::RenamePreset(_) => "Rename preset",
         }
@@ -128,8 +130,8 @@ impl VitrineApp {
                 self.export_png(&path);
                 Ok(format!("exporting {} …", path.display()))
             }
-            Ask::ExportBoard => {
-                self.export_board(&path);
+            a @ (Ask::ExportBoard | Ask::ExportBoardEveryWork) => {
+                self.export_board(&path, matches!(a, Ask::ExportBoardEveryWork));
                 Ok(self.status.clone())
             }
             Ask::NewPreset => {

@@ -1,5 +1,6 @@
-//! File ▸ Export board…: a board of every preset made by [`crate::board`] on a thread of
-//! its own while the lighting goes on, and its progress polled each frame.
+//! File ▸ Export board…: a board of every preset (or, for a scene of several works, of
+//! every work and preset) made by [`crate::board`] on a thread of its own while the
+//! lighting goes on, and its progress polled each frame.
 
 use std::path::Path;
 use std::sync::mpsc::Receiver;
@@ -22,8 +23,10 @@ impl VitrineApp {
     /// `path` (.png or .pdf, with the figures beside it as .json), on a thread of its own:
     /// the lighting goes on; the status bar shows its progress, then what was written.
     /// The method, map height, grid and bounce are the preview's; the exposure is the
-    /// locked lux, else the median of the panels' centres.
-    pub fn export_board(&mut self, path: &Path) {
+    /// locked lux, else the median of the panels' centres. `every_work`: a panel per work
+    /// and preset, each work relit from the capture the scene names for it (the one
+    /// previewed for the selected work).
+    pub fn export_board(&mut self, path: &Path, every_work: bool) {
         use crate::board::{self, BoardExposure, BoardOptions};
         if self.board.is_some() {
             self.status = "a board is being made; wait for it".into();
@@ -57,14 +60,54 @@ impl VitrineApp {
                 let scene = crate::scene::Scene::from_document(&scene_path, doc)
                     .map_err(|e| s(&e))?
                     .with_artwork_index(work);
+                // The works shown, each with its capture: the one loaded for the selected
+                // work, the file each other names.
+                let others: Vec<crate::rti::RtiFile> = if every_work {
+                    let mut loaded = Vec::new();
+                    for (_, w) in scene.artworks.iter().enumerate().filter(|(i, _)| *i != work) {
+                        let Some(p) = &w.rti else {
+                            return Err(format!(
+                                "the work '{}' names no RTI: open one for it, or export a board of the selected work",
+                                w.id
+                            ));
+                        };
+                        loaded.push(crate::rti::RtiFile::load(p).map_err(|e| s(&e))?);
+                    }
+                    loaded
+                } else {
+                    Vec::new()
+                };
+                let names: Vec<String> = scene
+                    .artworks
+                    .iter()
+                    .map(|w| {
+                        w.rti.as_ref().and_then(|p| p.file_name()).map_or_else(
+                            || "artwork".into(),
+                            |n| n.to_string_lossy().into_owned(),
+                        )
+                    })
+                    .collect();
+                let mut rest = others.iter();
+                let works: Vec<board::WorkToShow> = if every_work {
+                    (0..scene.artworks.len())
+                        .filter_map(|i| {
+                            let art = if i == work { Some(&*art) } else { rest.next() }?;
+                            let name = if i == work { name.as_str() } else { names[i].as_str() };
+                            Some(board::WorkToShow { index: i, art, name })
+                        })
+                        .collect()
+                } else {
+                    vec![board::WorkToShow { index: work, art: &art, name: &name }]
+                };
                 let opts = BoardOptions {
                     presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
                     exposure,
                     lighting: st.overrides(&art.rti, crate::relight::Exposure::Auto { ev: 0.0 }),
                     units,
+                    nearest_method: true,
                     ..BoardOptions::default()
                 };
-                let b = board::build(&scene, &art, &name, &opts, &|d, t, what| {
+                let b = board::build_works(&scene, &works, &opts, &|d, t, what| {
                     if let Ok(mut p) = shared.lock() {
                         *p = (d, t + 1, what.to_string());
                     }

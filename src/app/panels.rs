@@ -17,7 +17,7 @@ impl VitrineApp {
     pub(super) fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                let items = [
+                let mut items = vec![
                     ("Open scene…", Ask::OpenScene),
                     ("Import glTF room…", Ask::ImportGltf),
                     ("Open RTI…", Ask::OpenRti),
@@ -25,12 +25,16 @@ impl VitrineApp {
                     ("Export PNG…", Ask::ExportPng),
                     ("Export board…", Ask::ExportBoard),
                 ];
+                if self.editor.doc.artworks.len() > 1 {
+                    items.push(("Export board of every work…", Ask::ExportBoardEveryWork));
+                }
                 for (label, ask) in items {
                     if ui.button(label).clicked() {
                         let initial = match &ask {
                             Ask::SaveSceneAs => self.editor.path.display().to_string(),
                             Ask::ExportPng => "preview.png".into(),
                             Ask::ExportBoard => "board.pdf".into(),
+                            Ask::ExportBoardEveryWork => "board-every-work.pdf".into(),
                             _ => String::new(),
                         };
                         self.ask = Some((ask, initial));

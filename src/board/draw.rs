@@ -12,7 +12,9 @@ use plotters::prelude::*;
 
 use super::isolux;
 use super::text::Type;
-use super::{Board, BoardExposure, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS};
+use super::{
+    Board, BoardExposure, LuxReport, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS,
+};
 use crate::relight::frame::Hang;
 use crate::relight::Method;
 use crate::scene::lux::{thousands, Verdict};
@@ -189,28 +191,53 @@ fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
 }
 
-/// The height of the title block: the title, four lines of body text and one per
-/// warning of the scene.
+/// The height of the title block: the title, four lines of body text, one per work on a
+/// board of several, and one per warning of the scene.
 fn title_height(b: &Board) -> i32 {
-    line(TITLE) + (4 + warnings(b).len() as i32) * line(BODY) + 40
+    let works = if b.works.len() > 1 { b.works.len() } else { 0 };
+    line(TITLE) + (4 + works as i32 + warnings(b).len() as i32) * line(BODY) + 40
+}
+
+/// The most fixtures the schedule lists below the panels; a longer schedule goes on a
+/// sheet of its own ([`render_schedule`]) and the board says where.
+pub const SCHEDULE_ROWS_ON_BOARD: usize = 12;
+
+/// Whether `b`'s schedule is long enough for a sheet of its own.
+pub fn schedule_on_own_sheet(b: &Board) -> bool {
+    b.schedule.len() > SCHEDULE_ROWS_ON_BOARD
 }
 
 /// Height of the luminaire schedule below the panels: its heading, a header row and a row
-/// a fixture, after a gap; none for a scene without fixtures.
+/// a fixture, after a gap (only the heading where it has a sheet of its own); none for a
+/// scene without fixtures.
 fn schedule_height(b: &Board) -> i32 {
     if b.schedule.is_empty() {
         return 0;
     }
+    if schedule_on_own_sheet(b) {
+        return GAP + line(HEAD);
+    }
+    schedule_table_height(b)
+}
+
+/// Height of the schedule's table with its heading, after a gap.
+fn schedule_table_height(b: &Board) -> i32 {
     GAP + line(HEAD) + (b.schedule.len() as i32 + 1) * line(SMALL)
 }
 
 /// The most pixels a calculation surface's field is drawn down the sheet.
 const SURFACE_FIELD_H: i32 = 320;
 
+/// The panels of the first work shown, one per preset: what the calculation surfaces and
+/// the schedule show (they do not depend on the work a panel shows).
+fn preset_panels(b: &Board) -> impl Iterator<Item = &Panel> + Clone {
+    b.panels.iter().filter(|p| p.work == 0)
+}
+
 /// The width each panel's field of a calculation surface may take on a sheet `width`
 /// wide: the panels' share of the row, 60 to 900 px.
 fn surface_slot(b: &Board, width: i32) -> i32 {
-    let n = b.panels.len().max(1) as i32;
+    let n = preset_panels(b).count().max(1) as i32;
     ((width - 2 * MARGIN - (n - 1) * GAP) / n).clamp(60, 900)
 }
 
@@ -251,7 +278,7 @@ fn surfaces_height(b: &Board, width: i32) -> i32 {
 /// (lux; a round step in the board's units): the same for the fields blitted and the
 /// captions drawn.
 fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, f64, Vec<R>)> {
-    let n = b.panels.len() as i32;
+    let n = preset_panels(b).count() as i32;
     let slot = surface_slot(b, width);
     let mut y = top + line(HEAD);
     surface_rows(b, width)
@@ -260,9 +287,7 @@ fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, f64, Vec<R>
         .map(|(k, (w, h))| {
             let row_top = y;
             y += surface_row_height(h);
-            let scale = b
-                .panels
-                .iter()
+            let scale = preset_panels(b)
                 .filter_map(|p| p.surfaces.get(k).map(|s| s.max_lux))
                 .fold(0.0, f64::max);
             let u = b.units;
@@ -326,7 +351,7 @@ fn surfaces_captions(pen: &mut Pen, b: &Board, top: i32, width: i32) -> Result<(
             [f0, f1, ..] => f1.x - f0.x - GAP / 2,
             _ => width - 2 * MARGIN,
         };
-        for (p, r) in b.panels.iter().zip(&fields) {
+        for (p, r) in preset_panels(b).zip(&fields) {
             pen.rect(*r, None, Some((RULE, 2)))?;
             if let Some(s) = p.surfaces.get(k) {
                 pen.text_fit(
@@ -385,7 +410,7 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
         }),
     ];
     let fixed: f64 = columns.iter().map(|c| c.1).sum();
-    let presets: Vec<String> = b.panels.iter().map(|p| p.label()).collect();
+    let presets: Vec<String> = preset_panels(b).map(|p| p.label()).collect();
     let each = ((1.0 - fixed) / presets.len().max(1) as f64 * w as f64) as i32;
     let mut xs = Vec::with_capacity(columns.len() + presets.len());
     let mut at = x;
@@ -558,13 +583,15 @@ impl<'a, 'b> Pen<'a, 'b> {
     }
 }
 
-fn method_words(b: &Board) -> String {
-    match b.method {
+/// How work `wi` of `b` was relit, in words.
+fn method_words(b: &Board, wi: usize) -> String {
+    let w = &b.works[wi];
+    match w.method {
         Method::Moments => "moments (Eq. 3's sums over every texel of the map, exactly)".into(),
-        Method::Lights => format!("lights (Eq. 3's sums over {} sampled lights)", b.count),
-        Method::PerLight => match b.auto_de95 {
+        Method::Lights => format!("lights (Eq. 3's sums over {} sampled lights)", w.count),
+        Method::PerLight => match w.auto_de95 {
             Some(budget) => {
-                let n = b.panels.iter().map(|p| p.relit.lights_per_node);
+                let n = b.panels.iter().filter(|p| p.work == wi).map(|p| p.relit.lights_per_node);
                 let (lo, hi) = (n.clone().min().unwrap_or(0), n.max().unwrap_or(0));
                 let span = if lo == hi { format!("{lo}") } else { format!("{lo}–{hi}") };
                 format!(
@@ -572,7 +599,7 @@ fn method_words(b: &Board) -> String {
                      reference; each evaluated per pixel)"
                 )
             }
-            None => format!("per-light ({} sampled lights, each evaluated per pixel)", b.count),
+            None => format!("per-light ({} sampled lights, each evaluated per pixel)", w.count),
         },
         Method::HshSh => "hsh-sh (order-3 SH of the map through SH→HSH)".into(),
         Method::HshDirect => "hsh-direct (the map projected onto the HSH basis)".into(),
@@ -632,11 +659,11 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     y += line(TITLE);
     let u = b.units;
     let first = &b.panels[0].lux;
-    let conservation = match (first.limit_lux, first.annual_limit_lux_hours) {
-        (Some(l), Some(h)) => format!(
+    let conservation = |l: &LuxReport| match (l.limit_lux, l.annual_limit_lux_hours) {
+        (Some(lim), Some(h)) => format!(
             "CIE 157:2004 {} responsivity: {}, {}{} a year",
-            crate::scene::lux::category_words(first.conservation),
-            limit(u, l),
+            crate::scene::lux::category_words(l.conservation),
+            limit(u, lim),
             match u {
                 Units::Metric => thousands(h),
                 Units::Us =>
@@ -646,33 +673,59 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         ),
         _ => "no conservation limit".into(),
     };
+    // A work as the title names it: its file, kind, size as it hangs, and its limits.
+    let work_words = |wi: usize| {
+        let w = &b.works[wi];
+        let l = b.panels.iter().find(|p| p.work == wi).map_or(first, |p| &p.lux);
+        format!(
+            "{} ({}, {:.2} × {:.2} {}{}) · {}",
+            w.name,
+            w.desc,
+            u.length(w.size_m.0),
+            u.length(w.size_m.1),
+            u.length_unit(),
+            if w.hang.is_upright() { String::new() } else { format!(", {}", w.hang.describe()) },
+            conservation(l)
+        )
+    };
     let n = b.panels.len();
-    pen.text_fit(
-        x,
-        y,
-        BODY,
-        &format!(
-            "Scene {} · {} {} · artwork {}{} ({}, {:.2} × {:.2} {}{}) · {}",
+    let panels = format!("{} {}", n, if n == 1 { "panel" } else { "panels" });
+    let head = if b.works.len() > 1 {
+        let (k, m) = (b.works.len(), n / b.works.len());
+        let of = b.panels[0].artworks_lux.len();
+        format!(
+            "Scene {} · {panels}, a panel per work and preset: {} × {m} {}",
             b.scene_file,
-            n,
-            if n == 1 { "panel" } else { "panels" },
+            if of > k { format!("{k} of the scene's {of} works") } else { format!("{k} works") },
+            if m == 1 { "preset" } else { "presets" },
+        )
+    } else {
+        format!(
+            "Scene {} · {panels} · artwork {}{}",
+            b.scene_file,
             if b.panels[0].artworks_lux.len() > 1 {
-                format!("'{}' of {}, ", b.panels[0].lux.artwork, b.panels[0].artworks_lux.len())
+                format!("'{}' of {}, ", first.artwork, b.panels[0].artworks_lux.len())
             } else {
                 String::new()
             },
-            b.artwork_name,
-            b.artwork_desc,
-            u.length(b.artwork_size_m.0),
-            u.length(b.artwork_size_m.1),
-            u.length_unit(),
-            if b.hang.is_upright() { String::new() } else { format!(", {}", b.hang.describe()) },
-            conservation
-        ),
-        INK,
-        right - x,
-    )?;
+            work_words(0)
+        )
+    };
+    pen.text_fit(x, y, BODY, &head, INK, right - x)?;
     y += line(BODY);
+    if b.works.len() > 1 {
+        for (wi, w) in b.works.iter().enumerate() {
+            pen.text_fit(
+                x,
+                y,
+                BODY,
+                &format!("Artwork '{}': {}", w.id, work_words(wi)),
+                INK,
+                right - x,
+            )?;
+            y += line(BODY);
+        }
+    }
     let de = range(b.panels.iter().map(|p| p.error.de95), |v| format!("{v:.2}"));
     let rmse = range(b.panels.iter().map(|p| 100.0 * p.error.rel_rmse), |v| format!("{v:.2}"));
     pen.text_fit(
@@ -681,7 +734,15 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         BODY,
         &format!(
             "Relit by {} from {}×{} maps{} · error against reference (every texel a light) at the centre, {}-px grid: ΔE95 {de}, relative RMSE {rmse} %",
-            method_words(b),
+            {
+                let words: Vec<String> = (0..b.works.len()).map(|wi| method_words(b, wi)).collect();
+                if words.iter().all(|w| *w == words[0]) {
+                    words[0].clone()
+                } else {
+                    let each = b.works.iter().zip(&words).map(|(w, m)| format!("'{}' {m}", w.id));
+                    each.collect::<Vec<_>>().join("; ")
+                }
+            },
             b.map_height * 2,
             b.map_height,
             if b.bounce { " with one bounce" } else { ", direct light only" },
@@ -706,7 +767,17 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         &format!(
             "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{}",
             THUMBNAIL_LIGHTS,
-            b.capture_width_deg.map_or(String::new(), |w| format!(" merged at the capture's {w:.0}°")),
+            {
+                let widths: Vec<f64> = b.works.iter().filter_map(|w| w.capture_width_deg).collect();
+                let r = range(widths.iter().copied(), |w| format!("{w:.0}°"));
+                if widths.is_empty() {
+                    String::new()
+                } else if b.works.len() == 1 {
+                    format!(" merged at the capture's {r}")
+                } else {
+                    format!(" merged at each capture's width ({r})")
+                }
+            },
         ),
         GREY,
         right - x,
@@ -1084,7 +1155,7 @@ fn lux_grid(pen: &mut Pen, p: &Panel, hang: Hang, u: Units, r: R) -> Result<(), 
     Ok(())
 }
 
-fn header(pen: &mut Pen, p: &Panel, x: i32, y: i32, w: i32) -> Result<(), String> {
+fn header(pen: &mut Pen, p: &Panel, label: &str, x: i32, y: i32, w: i32) -> Result<(), String> {
     let verdict = p.lux.verdict();
     let badge = match verdict {
         Verdict::Within => "PASS",
@@ -1097,7 +1168,7 @@ fn header(pen: &mut Pen, p: &Panel, x: i32, y: i32, w: i32) -> Result<(), String
     let by = y + (line(HEAD) - bh) / 2;
     pen.rect(R { x: bx, y: by, w: bw, h: bh }, Some(verdict_colour(verdict)), None)?;
     pen.text(bx + 18, by + 4 + (line(BODY) - BODY as i32) / 2 - 4, BODY, badge, WHITE)?;
-    pen.text_fit(x, y, HEAD, &p.label(), INK, w - bw - 24)
+    pen.text_fit(x, y, HEAD, label, INK, w - bw - 24)
 }
 
 /// The sheet's grid of panel cells.
@@ -1176,7 +1247,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         .collect();
     for (p, l) in b.panels.iter().zip(&layouts) {
         let (aw, ah) = (l.artwork.w.max(0) as usize, l.artwork.h.max(0) as usize);
-        let img = p.image_rgb_sized(b.capture_lux, aw, ah);
+        let img = p.image_rgb_sized(b.work(p).capture_lux, aw, ah);
         blit(&mut rgb, wu, hu, l.artwork, (aw, ah, &img));
         let (mw, mh, map) = &p.map_plot;
         blit(&mut rgb, wu, hu, l.env, (*mw, *mh, map));
@@ -1185,7 +1256,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         for (k, (_, scale, step, fields)) in
             surface_fields(b, surfaces_top, width).into_iter().enumerate()
         {
-            for (p, r) in b.panels.iter().zip(&fields) {
+            for (p, r) in preset_panels(b).zip(&fields) {
                 if let Some(s) = p.surfaces.get(k) {
                     let field =
                         isolux::field_rgb_stepped(s, r.w as usize, r.h as usize, scale, step);
@@ -1199,7 +1270,13 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
         let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
         title_block(&mut pen, b, width)?;
-        if !b.schedule.is_empty() {
+        if schedule_on_own_sheet(b) {
+            let words = format!(
+                "Luminaire schedule: {} fixtures, on a sheet of its own after this one",
+                b.schedule.len()
+            );
+            pen.text_fit(MARGIN, panels_bottom + GAP, HEAD, &words, INK, width - 2 * MARGIN)?;
+        } else if !b.schedule.is_empty() {
             schedule_table(&mut pen, b, MARGIN, panels_bottom + GAP, width - 2 * MARGIN)?;
         }
         if surfaces_h > 0 {
@@ -1209,7 +1286,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             let c = l.cell;
             pen.rect(c, None, Some((RULE, 3)))?;
             let (x, w) = (c.x + PAD, c.w - 2 * PAD);
-            header(&mut pen, p, x, l.header_y, w)?;
+            header(&mut pen, p, &b.panel_label(p), x, l.header_y, w)?;
             pen.rect(l.artwork, None, Some((RULE, 2)))?;
             pen.text_fit(
                 l.env.x,
@@ -1229,7 +1306,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             pen.spans.extend(spans);
             figures(&mut pen, b, p, x, l.figures_y, w)?;
             if let Some(g) = l.lux_grid {
-                lux_grid(&mut pen, p, b.hang, b.units, g)?;
+                lux_grid(&mut pen, p, b.work(p).hang, b.units, g)?;
             }
         }
         area.present().map_err(err)?;
@@ -1241,6 +1318,47 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         font.draw(&mut rgb, wu, hu, s.x, s.baseline, s.size, &s.text, s.colour);
     }
     Ok(Sheet { width: wu, height: hu, rgb, spans, panels })
+}
+
+/// The luminaire schedule on a sheet of its own, where it is too long for the board
+/// ([`schedule_on_own_sheet`]; else `None`): a title naming the scene, the date and the
+/// presets, then the table, on a page of the board's size (longer where the table needs).
+pub fn render_schedule(b: &Board) -> Result<Option<Sheet>, String> {
+    if !schedule_on_own_sheet(b) {
+        return Ok(None);
+    }
+    let font = Type::new()?;
+    let width = (b.page.0 as i32).max(2 * MARGIN + MIN_CELL.0);
+    let table = schedule_table_height(b);
+    let height = (b.page.1 as i32).max(2 * MARGIN + line(TITLE) + line(BODY) + table);
+    let (wu, hu) = (width as usize, height as usize);
+    let mut rgb = vec![255u8; wu * hu * 3];
+    let spans = {
+        let area =
+            BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
+        let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
+        let (x, right) = (MARGIN, width - MARGIN);
+        let mut y = MARGIN;
+        pen.text(x, y, TITLE, &format!("{} — luminaire schedule", b.scene_name), INK)?;
+        pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
+        y += line(TITLE);
+        let presets: Vec<String> = preset_panels(b).map(|p| p.label()).collect();
+        let words = format!(
+            "Scene {} · {} fixtures · their state in each preset of the board: {} · sheet 2 of 2",
+            b.scene_file,
+            b.schedule.len(),
+            presets.join(", ")
+        );
+        pen.text_fit(x, y, BODY, &words, GREY, right - x)?;
+        y += line(BODY);
+        schedule_table(&mut pen, b, x, y + GAP / 2, right - x)?;
+        area.present().map_err(err)?;
+        pen.spans
+    };
+    for s in &spans {
+        font.draw(&mut rgb, wu, hu, s.x, s.baseline, s.size, &s.text, s.colour);
+    }
+    Ok(Some(Sheet { width: wu, height: hu, rgb, spans, panels: Vec::new() }))
 }
 
 #[cfg(test)]

@@ -114,6 +114,10 @@ pub struct BoardOptions {
     pub date: String,
     /// The units the sheet shows figures in (`BOARD.json` stays SI).
     pub units: crate::units::Units,
+    /// Where a work's capture is of a kind the method asked for does not apply to (an HSH
+    /// beside PTMs), relight it by that method's nearest for its kind
+    /// ([`Method::applicable`]) rather than refuse it: the app's boards of every work.
+    pub nearest_method: bool,
 }
 
 impl Default for BoardOptions {
@@ -126,6 +130,7 @@ impl Default for BoardOptions {
             page: A3_300DPI,
             date: date_now(),
             units: crate::units::Units::Metric,
+            nearest_method: false,
         }
     }
 }
@@ -289,6 +294,8 @@ impl Plan {
 pub struct Panel {
     /// The preset this panel shows (`None`: the scene as saved).
     pub preset: Option<String>,
+    /// The work it shows: an index into [`Board::works`].
+    pub work: usize,
     /// `vitrine lux` for this preset ([`LUX_GRID`]).
     pub lux: LuxReport,
     /// Every work's figures in this preset, where the scene has several (the shown work's
@@ -381,59 +388,100 @@ impl Panel {
 }
 
 /// Everything a board shows.
+/// A work a board shows, with how its panels were lit.
 #[derive(Debug, Clone)]
-pub struct Board {
-    /// The scene's name, for the title block.
-    pub scene_name: String,
-    /// The scene file's name (no folder).
-    pub scene_file: String,
-    /// The artwork's name as the caller gives it (usually its file name).
-    pub artwork_name: String,
+pub struct Work {
+    /// Its id in the scene ("artwork" for a scene of one work).
+    pub id: String,
+    /// Its name as the caller gives it (usually its file name).
+    pub name: String,
     /// "PTM LRGB 402 × 395 px, sRGB-encoded"
-    pub artwork_desc: String,
-    /// The artwork's width and height as it hangs, metres (the scene's, swapped for a
-    /// capture turned a quarter).
-    pub artwork_size_m: (f64, f64),
+    pub desc: String,
+    /// Its width and height as it hangs, metres (the scene's, swapped for a capture turned
+    /// a quarter).
+    pub size_m: (f64, f64),
     /// How the capture is shown to hang upright ([`Hang::of`] the artwork's frame).
     pub hang: Hang,
-    /// The luminaire schedule, with each fixture's state in each panel's preset.
-    pub schedule: Vec<crate::scene::schedule::ScheduleRow>,
-    /// The level of the artwork's pyramid the panels were lit at (0: its own resolution;
-    /// each level halves it), the coarsest still as fine as the panels draw it.
-    pub artwork_level: usize,
-    /// Printed in the title block (see [`date_now`]).
-    pub date: String,
-    /// The relighting method every panel used.
+    /// The level of its pyramid the panels were lit at (0: its own resolution; each level
+    /// halves it), the coarsest still as fine as the panels draw it.
+    pub level: usize,
+    /// The relighting method its panels used (the capture's kind decides the default).
     pub method: Method,
     /// Lights sampled per map for the methods that sample them (the most, where the count
-    /// is chosen per map: [`Board::auto_de95`]).
+    /// is chosen per map: [`Work::auto_de95`]).
     pub count: usize,
     /// `per-light`'s ΔE95 budget where its light count is chosen per map; `None`: always
     /// `count`.
     pub auto_de95: Option<f64>,
-    /// Height of the environment maps, texels (the width is twice it).
-    pub map_height: usize,
-    /// Whether the maps include one bounce off the room.
-    pub bounce: bool,
-    /// The exposure the panels share, with the median resolved to its value.
-    pub exposure: BoardExposure,
     /// E_c: the capture light's illuminance at normal incidence, lux (1 where unknown).
     pub capture_lux: f64,
     /// Whether `capture_lux` was stated rather than assumed.
     pub capture_lux_known: bool,
     /// The capture light's angular width, degrees, where the scene states it.
     pub capture_width_deg: Option<f64>,
+}
+
+/// A work to put on a board ([`build_works`]): the scene's work `index` with its capture
+/// and the name the sheet gives it.
+#[derive(Debug, Clone, Copy)]
+pub struct WorkToShow<'a> {
+    /// Its index in the scene's works.
+    pub index: usize,
+    /// Its RTI (or photograph).
+    pub art: &'a RtiFile,
+    /// Its name on the sheet (usually the file's).
+    pub name: &'a str,
+}
+
+/// Everything a board shows.
+#[derive(Debug, Clone)]
+pub struct Board {
+    /// The scene's name, for the title block.
+    pub scene_name: String,
+    /// The scene file's name (no folder).
+    pub scene_file: String,
+    /// The works shown, in the order their panels come: one, or every work asked for on a
+    /// board of a panel per work and preset ([`build_works`]).
+    pub works: Vec<Work>,
+    /// The luminaire schedule, with each fixture's state in each preset shown.
+    pub schedule: Vec<crate::scene::schedule::ScheduleRow>,
+    /// Printed in the title block (see [`date_now`]).
+    pub date: String,
+    /// Height of the environment maps, texels (the width is twice it).
+    pub map_height: usize,
+    /// Whether the maps include one bounce off the room.
+    pub bounce: bool,
+    /// The exposure the panels share, with the median resolved to its value.
+    pub exposure: BoardExposure,
     /// The units the sheet shows figures in.
     pub units: crate::units::Units,
-    /// Panels per row, if the caller fixed it.
+    /// Panels per row, if the caller fixed it (a board of several works and presets: one
+    /// row per work, unless asked otherwise).
     pub columns: Option<usize>,
     /// Page size in pixels at [`DPI`].
     pub page: (usize, usize),
-    /// One per preset, in the order asked for.
+    /// One per work and preset, the presets in the order asked for within each work.
     pub panels: Vec<Panel>,
     /// Seconds [`build`] took to light the panels (a few seconds per board, see the
     /// README's benchmark).
     pub build_s: f64,
+}
+
+impl Board {
+    /// The work `p` shows.
+    pub fn work(&self, p: &Panel) -> &Work {
+        &self.works[p.work.min(self.works.len() - 1)]
+    }
+
+    /// A panel's caption: its preset's ("exhibition", "as saved"), with its work's id
+    /// first on a board of several works ("centre · exhibition").
+    pub fn panel_label(&self, p: &Panel) -> String {
+        if self.works.len() > 1 {
+            format!("{} · {}", self.work(p).id, p.label())
+        } else {
+            p.label()
+        }
+    }
 }
 
 /// A lat-long image turned so that column `u_centre` (0..1) is in the middle.
@@ -502,7 +550,8 @@ fn describe(rti: &Rti, encoding: Encoding) -> String {
     )
 }
 
-/// Light every panel. `progress(done, total, what)` is called as each step finishes.
+/// Light every panel of `scene`'s work as it is selected, one per preset.
+/// `progress(done, total, what)` is called as each step finishes.
 pub fn build(
     scene: &Scene,
     art: &RtiFile,
@@ -510,17 +559,32 @@ pub fn build(
     opts: &BoardOptions,
     progress: crate::report::Progress,
 ) -> Result<Board, BoardError> {
+    let work = WorkToShow { index: scene.selected, art, name: artwork_name };
+    build_works(scene, &[work], opts, progress)
+}
+
+/// Light a panel per work and preset: each of `works` (the scene's works by index, with
+/// their captures) under each preset of `opts`, the presets in order within each work. With
+/// several works and presets the sheet has a row per work, unless `opts.columns` says
+/// otherwise. `progress(done, total, what)` is called as each step finishes.
+pub fn build_works(
+    scene: &Scene,
+    works: &[WorkToShow],
+    opts: &BoardOptions,
+    progress: crate::report::Progress,
+) -> Result<Board, BoardError> {
     let start = Instant::now();
+    let refuse = |why: &str| BoardError::Options { scene: scene.path.clone(), why: why.into() };
     if opts.presets.is_empty() {
-        return Err(BoardError::Options {
-            scene: scene.path.clone(),
-            why: "a board needs at least one preset".into(),
-        });
+        return Err(refuse("a board needs at least one preset"));
     }
-    let rti = &art.rti;
-    let settings = pipeline::Settings::resolve(scene, rti, art.sidecar.encoding, &opts.lighting)?;
-    let ropts = settings.relight_options();
-    let frame = ArtworkFrame::of(&scene.artwork);
+    if works.is_empty() {
+        return Err(refuse("a board needs at least one work"));
+    }
+    let n_panels = works.len() * opts.presets.len();
+    let columns = opts
+        .columns
+        .or_else(|| (works.len() > 1 && opts.presets.len() > 1).then_some(opts.presets.len()));
     let want = pipeline::Want {
         image: true,
         nodes: false,
@@ -529,58 +593,114 @@ pub fn build(
         reweight_lights: false,
         every_work: scene.artworks.len() > 1 || !scene.surfaces.is_empty(),
     };
-    // Panels show the work as it hangs (turned, mirrored), and are lit at the level of the
-    // artwork's pyramid their drawing needs, not at a large capture's full resolution (the
-    // blit only averages down from it).
-    let hang = Hang::of(&frame);
-    let (hung_w, hung_h) = hang.size(rti.width(), rti.height());
-    let aspect = hung_h as f64 / hung_w.max(1) as f64;
     let extra = draw::extra_rows(scene.artworks.len() > 1, !scene.surfaces.is_empty());
-    let room = draw::artwork_room(opts.page, opts.presets.len(), opts.columns, aspect, extra);
-    let artwork_level = pyramid::level_to_draw(hung_w, hung_h, room);
-    let drawn = pyramid::level_alone(rti, artwork_level);
-    let total = opts.presets.len() * 3 + 1;
+    let total = n_panels * 3 + 1;
     let mut done = 0;
     let mut step = |what: &str| {
         done += 1;
         progress(done, total, what);
     };
-    let mut panels = Vec::with_capacity(opts.presets.len());
+    let mut shown = Vec::with_capacity(works.len());
+    let mut panels = Vec::with_capacity(n_panels);
     let mut states = Vec::with_capacity(opts.presets.len());
-    for preset in &opts.presets {
-        let label = preset.clone().unwrap_or_else(|| "as saved".into());
-        step(&format!("{label}: lighting"));
-        let lit = pipeline::light_preset(scene, preset.as_deref(), &drawn, &settings, &want)?;
-        step(&format!("{label}: lit on a {0}×{0} grid", lit.k));
-        let Some(map) = lit.centre_map() else {
-            return Err(RelightError::Unsupported("a scene's environment is a map".into()).into());
-        };
-        let error = crate::report::method_error(rti, map, &frame, &ropts, ERROR_SIDE)?;
-        let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
-        let map_plot = front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
-        step(&format!("{label}: error against reference"));
-        let Some(relit) = lit.relit.clone().map(|r| r.hung(hang)) else {
-            return Err(RelightError::Unsupported("the pipeline returned no image".into()).into());
-        };
-        states.push((preset.clone(), lit.scene.clone()));
-        panels.push(Panel {
-            preset: preset.clone(),
-            plan: Plan::of(&lit.scene),
-            lux: lit.lux,
-            artworks_lux: if lit.artworks_lux.len() > 1 { lit.artworks_lux } else { Vec::new() },
-            surfaces: lit.surfaces,
-            fixtures_on: lit.fixtures_on,
-            fixtures: lit.fixtures,
-            power_w: lit.power_w,
-            power_known: lit.power_known,
-            grid: lit.k,
-            centre_map_lux: lit.centre_map_lux,
-            relit,
-            map_plot,
-            map_u_centre,
-            lights: lit.centre_lights,
-            error,
-            exposure_lux: 1.0,
+    let mut maps = (0, false);
+    let mut first_scene = None;
+    for (wi, w) in works.iter().enumerate() {
+        let scene = &scene.with_artwork_index(w.index);
+        let rti = &w.art.rti;
+        let mut lighting = opts.lighting.clone();
+        if opts.nearest_method {
+            lighting.method = lighting.method.map(|m| m.applicable(rti));
+        }
+        let settings = pipeline::Settings::resolve(scene, rti, w.art.sidecar.encoding, &lighting)?;
+        if wi == 0 {
+            maps = (settings.map_height, settings.bounce);
+            first_scene = Some(scene.clone());
+        }
+        let ropts = settings.relight_options();
+        let frame = ArtworkFrame::of(&scene.artwork);
+        // Panels show the work as it hangs (turned, mirrored), and are lit at the level of
+        // the artwork's pyramid their drawing needs, not at a large capture's full
+        // resolution (the blit only averages down from it).
+        let hang = Hang::of(&frame);
+        let (hung_w, hung_h) = hang.size(rti.width(), rti.height());
+        let aspect = hung_h as f64 / hung_w.max(1) as f64;
+        let room = draw::artwork_room(opts.page, n_panels, columns, aspect, extra);
+        let level = pyramid::level_to_draw(hung_w, hung_h, room);
+        let drawn = pyramid::level_alone(rti, level);
+        let id = &scene.artwork.id;
+        for preset in &opts.presets {
+            let mut label = preset.clone().unwrap_or_else(|| "as saved".into());
+            if works.len() > 1 {
+                label = format!("{id} · {label}");
+            }
+            step(&format!("{label}: lighting"));
+            let lit = pipeline::light_preset(scene, preset.as_deref(), &drawn, &settings, &want)?;
+            step(&format!("{label}: lit on a {0}×{0} grid", lit.k));
+            let Some(map) = lit.centre_map() else {
+                return Err(
+                    RelightError::Unsupported("a scene's environment is a map".into()).into()
+                );
+            };
+            let error = crate::report::method_error(rti, map, &frame, &ropts, ERROR_SIDE)?;
+            let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
+            let map_plot =
+                front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
+            step(&format!("{label}: error against reference"));
+            let Some(relit) = lit.relit.clone().map(|r| r.hung(hang)) else {
+                return Err(
+                    RelightError::Unsupported("the pipeline returned no image".into()).into()
+                );
+            };
+            if wi == 0 {
+                // The fixtures' states do not depend on the work shown.
+                states.push((preset.clone(), lit.scene.clone()));
+            }
+            panels.push(Panel {
+                preset: preset.clone(),
+                work: wi,
+                plan: Plan::of(&lit.scene),
+                lux: lit.lux,
+                artworks_lux: if lit.artworks_lux.len() > 1 {
+                    lit.artworks_lux
+                } else {
+                    Vec::new()
+                },
+                surfaces: lit.surfaces,
+                fixtures_on: lit.fixtures_on,
+                fixtures: lit.fixtures,
+                power_w: lit.power_w,
+                power_known: lit.power_known,
+                grid: lit.k,
+                centre_map_lux: lit.centre_map_lux,
+                relit,
+                map_plot,
+                map_u_centre,
+                lights: lit.centre_lights,
+                error,
+                exposure_lux: 1.0,
+            });
+        }
+        shown.push(Work {
+            id: id.clone(),
+            name: w.name.to_string(),
+            desc: describe(rti, settings.encoding),
+            size_m: {
+                let (w, h) = (scene.artwork.width_m, scene.artwork.height_m);
+                if hang.turns % 2 == 1 {
+                    (h, w)
+                } else {
+                    (w, h)
+                }
+            },
+            hang,
+            level,
+            method: settings.method,
+            count: settings.count,
+            auto_de95: settings.auto_de95,
+            capture_lux: settings.capture_lux,
+            capture_lux_known: settings.capture_lux_known,
+            capture_width_deg: scene.artwork.capture_angular_width_rad.map(f64::to_degrees),
         });
     }
     let common = match opts.exposure {
@@ -608,34 +728,19 @@ pub fn build(
             .path
             .file_name()
             .map_or_else(|| scene.path.display().to_string(), |n| n.to_string_lossy().into_owned()),
-        artwork_name: artwork_name.to_string(),
-        artwork_desc: describe(rti, settings.encoding),
-        artwork_size_m: {
-            let (w, h) = (scene.artwork.width_m, scene.artwork.height_m);
-            if hang.turns % 2 == 1 {
-                (h, w)
-            } else {
-                (w, h)
-            }
-        },
-        hang,
+        works: shown,
+        // Aims and sightlines to the first work shown (the scene's selected one, on a
+        // board of one).
         schedule: crate::scene::schedule::schedule(
-            scene,
+            first_scene.as_ref().unwrap_or(scene),
             &states.iter().map(|(p, s)| (p.clone(), s)).collect::<Vec<_>>(),
         ),
-        artwork_level,
         date: opts.date.clone(),
-        method: settings.method,
-        count: settings.count,
-        auto_de95: settings.auto_de95,
-        map_height: settings.map_height,
-        bounce: settings.bounce,
+        map_height: maps.0,
+        bounce: maps.1,
         exposure,
-        capture_lux: settings.capture_lux,
-        capture_lux_known: settings.capture_lux_known,
-        capture_width_deg: scene.artwork.capture_angular_width_rad.map(f64::to_degrees),
         units: opts.units,
-        columns: opts.columns,
+        columns,
         page: opts.page,
         panels,
         build_s: start.elapsed().as_secs_f64(),
@@ -662,6 +767,8 @@ pub struct ErrorFigures {
 pub struct PanelFigures {
     /// The preset's name (`null`: the scene as saved).
     pub preset: Option<String>,
+    /// The work the panel shows, by its id (the figures below are its).
+    pub artwork_id: String,
     /// Illuminance at the artwork's centre, lux, direct light only (as `vitrine lux`).
     pub center_lux: f64,
     /// The lowest illuminance anywhere on the artwork, lux (as `vitrine lux`).
@@ -770,6 +877,25 @@ pub struct SurfaceFigures {
     pub uniformity_min_max: f64,
 }
 
+/// A work a board shows, in `BOARD.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkShown {
+    /// Its id in the scene.
+    pub id: String,
+    /// Its name (its file's).
+    pub artwork: String,
+    /// "PTM LRGB 402 × 395 px, sRGB-encoded".
+    pub description: String,
+    /// Its width and height as it hangs, metres.
+    pub size_m: (f64, f64),
+    /// How the capture is shown as it hangs.
+    pub artwork_hang: String,
+    /// The pyramid level its panels were lit at.
+    pub artwork_level: usize,
+    /// The relighting method its panels used.
+    pub method: &'static str,
+}
+
 /// `BOARD.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sidecar {
@@ -777,16 +903,21 @@ pub struct Sidecar {
     pub scene: String,
     /// The scene file's name.
     pub scene_file: String,
-    /// The artwork's name.
+    /// The artwork's name (the first work's, where the board shows several: `works`).
     pub artwork: String,
-    /// The scene's work shown, by its id ("artwork" for a scene of one work).
+    /// The scene's work shown, by its id ("artwork" for a scene of one work; the first's
+    /// where the board shows several).
     pub artwork_id: String,
+    /// Every work the board shows, in the panels' order: one, or several on a board of a
+    /// panel per work and preset.
+    pub works: Vec<WorkShown>,
     /// The units the sheet shows figures in: "metric" or "us" (this file is SI either
     /// way).
     pub units: &'static str,
     /// The date in the title block.
     pub date: String,
-    /// The relighting method's name ("moments", "reference", ...).
+    /// The relighting method's name ("moments", "reference", ...; the first work's, where
+    /// works differ: `works[].method`).
     pub method: &'static str,
     /// The environment maps' size, "512x256".
     pub map: String,
@@ -818,11 +949,16 @@ pub struct Sidecar {
     /// beam and field, CCT, Ra, UV, power, mounting height, tilt, the sightline to the
     /// artwork's centre and the aim's offset from it, and its state in each preset.
     pub schedule: Vec<crate::scene::schedule::ScheduleRow>,
+    /// Where the schedule is drawn when it is too long for the board (more than
+    /// [`draw::SCHEDULE_ROWS_ON_BOARD`] fixtures): the PNG beside the board
+    /// ("board-schedule.png") or "page 2" of a PDF; `null` where it is on the board.
+    pub schedule_sheet: Option<String>,
 }
 
 impl Sidecar {
     /// The figures of `board` with where [`draw::render`] put each panel on `sheet`.
     pub fn of(board: &Board, sheet: &draw::Sheet) -> Self {
+        let first = &board.works[0];
         let panels = board
             .panels
             .iter()
@@ -831,6 +967,7 @@ impl Sidecar {
                 let l = &p.lux;
                 PanelFigures {
                     preset: p.preset.clone(),
+                    artwork_id: board.work(p).id.clone(),
                     center_lux: l.center_lux,
                     min_lux: l.min_lux,
                     min_at: l.min_at,
@@ -896,13 +1033,27 @@ impl Sidecar {
         Self {
             warnings: board.panels.first().map(|p| p.lux.warnings.clone()).unwrap_or_default(),
             schedule: board.schedule.clone(),
+            schedule_sheet: None,
             scene: board.scene_name.clone(),
             scene_file: board.scene_file.clone(),
-            artwork: board.artwork_name.clone(),
-            artwork_id: board.panels.first().map(|p| p.lux.artwork.clone()).unwrap_or_default(),
+            artwork: first.name.clone(),
+            artwork_id: first.id.clone(),
+            works: board
+                .works
+                .iter()
+                .map(|w| WorkShown {
+                    id: w.id.clone(),
+                    artwork: w.name.clone(),
+                    description: w.desc.clone(),
+                    size_m: w.size_m,
+                    artwork_hang: w.hang.describe(),
+                    artwork_level: w.level,
+                    method: w.method.name(),
+                })
+                .collect(),
             units: crate::choice::Choice::label(board.units),
             date: board.date.clone(),
-            method: board.method.name(),
+            method: first.method.name(),
             map: format!("{}x{}", board.map_height * 2, board.map_height),
             bounce: board.bounce,
             exposure_lux: match board.exposure {
@@ -910,12 +1061,12 @@ impl Sidecar {
                 BoardExposure::PerPanel => None,
             },
             page_px: (sheet.width, sheet.height),
-            artwork_level: board.artwork_level,
+            artwork_level: first.level,
             artwork_relit_px: board
                 .panels
                 .first()
                 .map_or((0, 0), |p| (p.relit.width, p.relit.height)),
-            artwork_hang: board.hang.describe(),
+            artwork_hang: first.hang.describe(),
             dpi: DPI,
             build_s: board.build_s,
             panels,
@@ -928,6 +1079,14 @@ pub fn sidecar_path(out: &Path) -> PathBuf {
     out.with_extension("json")
 }
 
+/// Where a PNG board's schedule goes when it has a sheet of its own
+/// ([`draw::schedule_on_own_sheet`]): `BOARD-schedule.png` beside `BOARD.png`. A PDF board
+/// gives it a second page instead.
+pub fn schedule_sheet_path(out: &Path) -> PathBuf {
+    let stem = out.file_stem().map_or_else(|| "board".into(), |s| s.to_string_lossy().into_owned());
+    out.with_file_name(format!("{stem}-schedule.png"))
+}
+
 /// What [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
@@ -937,6 +1096,8 @@ pub struct Written {
     pub sidecar: PathBuf,
     /// The sheet's size, pixels.
     pub size_px: (usize, usize),
+    /// The schedule's own sheet, where a PNG board's schedule was too long for it.
+    pub schedule_sheet: Option<PathBuf>,
     /// Seconds drawing, encoding and writing took.
     pub draw_s: f64,
 }
@@ -968,25 +1129,44 @@ impl Format {
 pub fn write(board: &Board, out: &Path) -> Result<Written, BoardError> {
     let format = Format::of(out).ok_or_else(|| BoardError::Format(out.to_path_buf()))?;
     let t = Instant::now();
-    let sheet =
-        draw::render(board).map_err(|why| BoardError::Draw { path: out.to_path_buf(), why })?;
-    let bytes = match format {
-        Format::Png => crate::imageio::png_bytes(sheet.width, sheet.height, &sheet.rgb)
-            .map_err(|why| BoardError::Draw { path: out.to_path_buf(), why })?,
+    let drawing = |why| BoardError::Draw { path: out.to_path_buf(), why };
+    let sheet = draw::render(board).map_err(drawing)?;
+    let schedule = draw::render_schedule(board).map_err(drawing)?;
+    let png = |s: &draw::Sheet| crate::imageio::png_bytes(s.width, s.height, &s.rgb);
+    let (bytes, own_sheet) = match format {
+        Format::Png => (
+            png(&sheet).map_err(drawing)?,
+            match &schedule {
+                Some(s) => Some((schedule_sheet_path(out), png(s).map_err(drawing)?)),
+                None => None,
+            },
+        ),
         Format::Pdf => {
-            pdf::pdf_bytes(&sheet, &format!("{} — lighting board", board.scene_name), &board.date)
+            let sheets: Vec<&draw::Sheet> = std::iter::once(&sheet).chain(&schedule).collect();
+            let title = format!("{} — lighting board", board.scene_name);
+            (pdf::pdf_bytes(&sheets, &title, &board.date), None)
         }
     };
     let sidecar = sidecar_path(out);
-    let mut json = serde_json::to_vec_pretty(&Sidecar::of(board, &sheet))
+    let mut figures = Sidecar::of(board, &sheet);
+    figures.schedule_sheet = match (&own_sheet, &schedule) {
+        (Some((p, _)), _) => p.file_name().map(|n| n.to_string_lossy().into_owned()),
+        (None, Some(_)) => Some("page 2".into()),
+        (None, None) => None,
+    };
+    let mut json = serde_json::to_vec_pretty(&figures)
         .map_err(|e| BoardError::Draw { path: sidecar.clone(), why: e.to_string() })?;
     json.push(b'\n');
     let mut staged = crate::output::Staged::files();
     staged.add(out, &bytes)?;
+    if let Some((p, b)) = &own_sheet {
+        staged.add(p, b)?;
+    }
     staged.add(&sidecar, &json)?;
     staged.commit()?;
     Ok(Written {
         board: out.to_path_buf(),
+        schedule_sheet: own_sheet.map(|(p, _)| p),
         sidecar,
         size_px: (sheet.width, sheet.height),
         draw_s: t.elapsed().as_secs_f64(),

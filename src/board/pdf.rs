@@ -1,4 +1,5 @@
-//! The board as PDF: one page the size of the sheet at 300 dpi (A3 landscape by default)
+//! The board as PDF: a page per sheet (the board, then the schedule where it has a sheet of
+//! its own), each the size of the sheet at 300 dpi (A3 landscape by default)
 //! holding the drawn sheet as a deflated RGB image, with every line of text again as
 //! invisible Helvetica over it, so the figures can be searched and copied.
 
@@ -47,57 +48,62 @@ fn pdf_date(date: &str) -> Option<Date> {
     )
 }
 
-/// The sheet as a one-page PDF.
-pub fn pdf_bytes(sheet: &Sheet, title: &str, date: &str) -> Vec<u8> {
+/// The sheets as a PDF of a page each, in order.
+pub fn pdf_bytes(sheets: &[&Sheet], title: &str, date: &str) -> Vec<u8> {
     let mut pdf = Pdf::new();
-    let (catalog, tree, page, image, font, content, info) =
-        (Ref::new(1), Ref::new(2), Ref::new(3), Ref::new(4), Ref::new(5), Ref::new(6), Ref::new(7));
-    let (w, h) = ((sheet.width as f64 * PT) as f32, (sheet.height as f64 * PT) as f32);
+    let (catalog, tree, font, info) = (Ref::new(1), Ref::new(2), Ref::new(3), Ref::new(4));
+    // Each page: its page, image and content objects.
+    let refs: Vec<(Ref, Ref, Ref)> = (0..sheets.len() as i32)
+        .map(|i| (Ref::new(5 + 3 * i), Ref::new(6 + 3 * i), Ref::new(7 + 3 * i)))
+        .collect();
     pdf.catalog(catalog).pages(tree);
-    pdf.pages(tree).kids([page]).count(1);
-    let mut p = pdf.page(page);
-    p.media_box(Rect::new(0.0, 0.0, w, h));
-    p.parent(tree);
-    p.contents(content);
-    let mut resources = p.resources();
-    resources.x_objects().pair(Name(b"Board"), image);
-    resources.fonts().pair(Name(b"F1"), font);
-    resources.finish();
-    p.finish();
-
-    let deflated = compress_to_vec_zlib(&sheet.rgb, CompressionLevel::DefaultLevel as u8);
-    let mut img = pdf.image_xobject(image, &deflated);
-    img.filter(Filter::FlateDecode);
-    img.width(sheet.width as i32);
-    img.height(sheet.height as i32);
-    img.color_space().device_rgb();
-    img.bits_per_component(8);
-    img.finish();
+    pdf.pages(tree).kids(refs.iter().map(|r| r.0)).count(sheets.len() as i32);
     pdf.type1_font(font)
         .base_font(Name(b"Helvetica"))
         .encoding_predefined(Name(b"WinAnsiEncoding"));
+    for (sheet, &(page, image, content)) in sheets.iter().zip(&refs) {
+        let (w, h) = ((sheet.width as f64 * PT) as f32, (sheet.height as f64 * PT) as f32);
+        let mut p = pdf.page(page);
+        p.media_box(Rect::new(0.0, 0.0, w, h));
+        p.parent(tree);
+        p.contents(content);
+        let mut resources = p.resources();
+        resources.x_objects().pair(Name(b"Board"), image);
+        resources.fonts().pair(Name(b"F1"), font);
+        resources.finish();
+        p.finish();
 
-    let mut c = Content::new();
-    c.save_state();
-    c.transform([w, 0.0, 0.0, h, 0.0, 0.0]);
-    c.x_object(Name(b"Board"));
-    c.restore_state();
-    c.begin_text();
-    c.set_text_rendering_mode(TextRenderingMode::Invisible);
-    for s in &sheet.spans {
-        let size = (s.size * PT) as f32;
-        let chars = s.text.chars().count().max(1) as f64;
-        let natural = chars * HELVETICA_ADVANCE * s.size;
-        let stretch =
-            if natural > 0.0 { (100.0 * s.width / natural).clamp(20.0, 500.0) } else { 100.0 };
-        c.set_font(Name(b"F1"), size);
-        c.set_horizontal_scaling(stretch as f32);
-        let (x, y) = ((s.x * PT) as f32, h - (s.baseline * PT) as f32);
-        c.set_text_matrix([1.0, 0.0, 0.0, 1.0, x, y]);
-        c.show(Str(&win_ansi(&s.text)));
+        let deflated = compress_to_vec_zlib(&sheet.rgb, CompressionLevel::DefaultLevel as u8);
+        let mut img = pdf.image_xobject(image, &deflated);
+        img.filter(Filter::FlateDecode);
+        img.width(sheet.width as i32);
+        img.height(sheet.height as i32);
+        img.color_space().device_rgb();
+        img.bits_per_component(8);
+        img.finish();
+
+        let mut c = Content::new();
+        c.save_state();
+        c.transform([w, 0.0, 0.0, h, 0.0, 0.0]);
+        c.x_object(Name(b"Board"));
+        c.restore_state();
+        c.begin_text();
+        c.set_text_rendering_mode(TextRenderingMode::Invisible);
+        for s in &sheet.spans {
+            let size = (s.size * PT) as f32;
+            let chars = s.text.chars().count().max(1) as f64;
+            let natural = chars * HELVETICA_ADVANCE * s.size;
+            let stretch =
+                if natural > 0.0 { (100.0 * s.width / natural).clamp(20.0, 500.0) } else { 100.0 };
+            c.set_font(Name(b"F1"), size);
+            c.set_horizontal_scaling(stretch as f32);
+            let (x, y) = ((s.x * PT) as f32, h - (s.baseline * PT) as f32);
+            c.set_text_matrix([1.0, 0.0, 0.0, 1.0, x, y]);
+            c.show(Str(&win_ansi(&s.text)));
+        }
+        c.end_text();
+        pdf.stream(content, &c.finish());
     }
-    c.end_text();
-    pdf.stream(content, &c.finish());
 
     let mut meta = pdf.document_info(info);
     meta.title(TextStr(title));

@@ -70,6 +70,13 @@ pub struct BoardArgs {
     /// RTI (.ptm, .rti, a Relight web folder) to relight instead of the one the scene names.
     #[arg(long, value_name = "ID|FILE")]
     artwork: Option<String>,
+    /// A panel per work and preset, for these works by id, comma-separated (a row each,
+    /// each relit from the RTI the scene names for it).
+    #[arg(long, value_delimiter = ',', value_name = "IDS", conflicts_with = "artwork")]
+    artworks: Vec<String>,
+    /// A panel per work and preset for every work of the scene.
+    #[arg(long, conflicts_with_all = ["artwork", "artworks"])]
+    every_artwork: bool,
     /// The illuminance (lux) that shows as the capture's level on every panel; default the
     /// median of the panels' centres.
     #[arg(long, value_name = "LUX", conflicts_with = "own_exposure", allow_negative_numbers = true, value_parser = args::lux)]
@@ -297,7 +304,9 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         (None, false) => BoardExposure::Common(None),
     };
     let sidecar = board::sidecar_path(&a.output);
-    crate::guard::outputs(&[&a.output, &sidecar], &[Input::new(&a.scene, "the scene")])?;
+    let schedule_sheet = board::schedule_sheet_path(&a.output);
+    let written_paths = [a.output.as_path(), sidecar.as_path(), schedule_sheet.as_path()];
+    crate::guard::outputs(&written_paths, &[Input::new(&a.scene, "the scene")])?;
     let page = a.page.unwrap_or(board::A3_300DPI);
     vitrine::limits::check(
         format!("--page {}x{}", page.0, page.1),
@@ -318,19 +327,54 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         }
     }
     let presets = board::resolve_presets(&scene, &a.presets, a.all)?;
-    let art_path = match (&art_file, &scene.artwork.rti) {
-        (Some(p), _) => p.clone(),
-        (None, Some(p)) => p.clone(),
-        (None, None) => bail!(
-            "{}: the scene names no RTI for its work ({}.rti): give --artwork FILE",
-            a.scene.display(),
-            scene.document.artwork_path(scene.selected)
-        ),
+    // The works shown, by index, with the capture each is relit from.
+    let mut shown: Vec<(usize, PathBuf)> = Vec::new();
+    let ids: Vec<String> = if a.every_artwork {
+        scene.artworks.iter().map(|w| w.id.clone()).collect()
+    } else {
+        a.artworks.clone()
     };
+    for id in &ids {
+        let i = scene.with_artwork(id)?.selected;
+        if shown.iter().any(|(j, _)| *j == i) {
+            bail!("--artworks: '{id}' is named twice: name each work once");
+        }
+        let Some(rti) = &scene.artworks[i].rti else {
+            bail!(
+                "{}: {}.rti: the work '{id}' names no RTI: give it one, or leave it off the board (--artworks)",
+                a.scene.display(),
+                scene.document.artwork_path(i)
+            );
+        };
+        shown.push((i, rti.clone()));
+    }
+    if shown.is_empty() {
+        shown.push(match (&art_file, &scene.artwork.rti) {
+            (Some(p), _) => (scene.selected, p.clone()),
+            (None, Some(p)) => (scene.selected, p.clone()),
+            (None, None) => bail!(
+                "{}: the scene names no RTI for its work ({}.rti): give --artwork FILE",
+                a.scene.display(),
+                scene.document.artwork_path(scene.selected)
+            ),
+        });
+    }
     let mut inputs = vitrine::output::scene_inputs(&scene);
-    inputs.extend(vitrine::output::rti_inputs(&art_path, "the artwork"));
-    crate::guard::outputs(&[&a.output, &sidecar], &inputs)?;
-    let file = RtiFile::load(&art_path)?;
+    for (_, p) in &shown {
+        inputs.extend(vitrine::output::rti_inputs(p, "the artwork"));
+    }
+    crate::guard::outputs(&written_paths, &inputs)?;
+    let files = shown.iter().map(|(_, p)| RtiFile::load(p)).collect::<Result<Vec<_>, _>>()?;
+    let names: Vec<String> = shown
+        .iter()
+        .map(|(_, p)| p.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned()))
+        .collect();
+    let works: Vec<board::WorkToShow> = shown
+        .iter()
+        .zip(&files)
+        .zip(&names)
+        .map(|(((index, _), art), name)| board::WorkToShow { index: *index, art, name })
+        .collect();
     let opts = BoardOptions {
         presets,
         exposure,
@@ -341,8 +385,7 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         ..BoardOptions::default()
     };
     let bar = bar(1, STEPS);
-    let name = art_path.file_name().map_or("artwork".into(), |n| n.to_string_lossy().into_owned());
-    let built = board::build(&scene, &file, &name, &opts, &|done, total, what| {
+    let built = board::build_works(&scene, &works, &opts, &|done, total, what| {
         bar.set_length(total as u64 + 1);
         bar.set_position(done as u64);
         bar.set_message(what.to_string());
@@ -361,12 +404,16 @@ pub fn board(a: &BoardArgs) -> Result<()> {
         built.build_s,
         written.draw_s
     );
+    if let Some(p) = &written.schedule_sheet {
+        eprintln!("wrote the luminaire schedule on a sheet of its own: {}", p.display());
+    }
     let u = a.units;
     let (lx, xh) = (u.lux_unit(), u.exposure_unit());
-    for p in &built.panels {
+    let labels: Vec<String> = built.panels.iter().map(|p| built.panel_label(p)).collect();
+    let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0).max(16);
+    for (p, label) in built.panels.iter().zip(&labels) {
         eprintln!(
-            "  {:<16} centre {:>7.1} {lx}  min {:>7.1} {lx}  max {:>7.1} {lx}  Emin/Eavg {:.2}  {:>9} {xh} a year  {}",
-            p.label(),
+            "  {label:<width$} centre {:>7.1} {lx}  min {:>7.1} {lx}  max {:>7.1} {lx}  Emin/Eavg {:.2}  {:>9} {xh} a year  {}",
             u.illuminance(p.lux.center_lux),
             u.illuminance(p.lux.min_lux),
             u.illuminance(p.lux.max_lux),
