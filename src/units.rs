@@ -86,6 +86,37 @@ impl Units {
         }
     }
 
+    /// The spacing of a plan's grid and its scale bar, metres: 1 m, or 2 ft.
+    pub fn grid_m(self) -> f64 {
+        match self {
+            Self::Metric => 1.0,
+            Self::Us => 2.0 * METRES_PER_FOOT,
+        }
+    }
+
+    /// [`Units::grid_m`] in words: "1 m", "2 ft".
+    pub fn grid_words(self) -> &'static str {
+        match self {
+            Self::Metric => "1 m",
+            Self::Us => "2 ft",
+        }
+    }
+
+    /// A length with its unit, two decimals: "2.45 m", "8.04 ft".
+    pub fn metres(self, metres: f64) -> String {
+        format!("{:.2} {}", self.length(metres), self.length_unit())
+    }
+
+    /// Grid lines from `lo` to `hi` (metres) at [`Units::grid_m`]'s multiples.
+    pub fn grid_lines(self, lo: f64, hi: f64) -> impl Iterator<Item = f64> {
+        let g = self.grid_m();
+        let first = (lo / g).ceil() as i64;
+        let last = (hi / g).floor() as i64;
+        // At most 10 000 lines: a runaway room draws no grid rather than hang.
+        let n = if last >= first && last - first < 10_000 { last - first + 1 } else { 0 };
+        (0..n).map(move |k| (first + k) as f64 * g)
+    }
+
     /// An illuminance with its unit at [`crate::scene::lux::figure`]'s precision, two
     /// decimals under 10 fc (a tenth of a lux kept): "38.4 lx", "3.57 fc".
     pub fn lux(self, lux: f64) -> String {

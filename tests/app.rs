@@ -555,6 +555,7 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
     assert_eq!(h.state().units, vitrine::units::Units::Us);
     let shown = format!("{centre_fc:.2} fc");
     assert!(h.query_all_by_label(&shown).next().is_some(), "the centre as {shown}");
+    assert!(h.query_by_label_contains("fc shows as captured").is_some(), "the exposure in fc");
     // A board of every work and preset, from the File menu's entry for it.
     h.get_by_label("File").click();
     h.step();

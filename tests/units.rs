@@ -149,4 +149,24 @@ fn a_board_in_us_units_shows_footcandles_and_keeps_its_figures_si() {
         let t = s.text.replace("(50 lx)", "").replace("(150 000 lx·h)", "");
         assert!(!t.contains("lx"), "a lux figure on the US sheet: {:?}", s.text);
     }
+    // The plans' grid and scale bar: 2 ft on the US sheet, 1 m on the metric one; no
+    // metre figure left on the US sheet.
+    assert!(us.spans.iter().any(|s| s.text == "Plan, 2 ft grid"));
+    assert!(us.spans.iter().any(|s| s.text == "2 ft"), "the scale bar");
+    assert!(metric.spans.iter().any(|s| s.text == "Plan, 1 m grid"));
+    assert!(metric.spans.iter().any(|s| s.text == "1 m"));
+    // "3.00 m", "0.79 m)": a number, a space, an m standing alone.
+    let has_metres = |text: &str| {
+        let t: Vec<char> = text.chars().collect();
+        (2..t.len()).any(|i| {
+            t[i] == 'm'
+                && t[i - 1] == ' '
+                && t[i - 2].is_ascii_digit()
+                && t.get(i + 1).is_none_or(|c| !c.is_alphanumeric())
+        })
+    };
+    assert!(metric.spans.iter().any(|s| has_metres(&s.text)), "the check finds metres");
+    for s in &us.spans {
+        assert!(!has_metres(&s.text), "a metre figure on the US sheet: {:?}", s.text);
+    }
 }

@@ -298,6 +298,13 @@ impl VitrineApp {
             }
         });
         let u = self.units;
+        if self.surface_units != u {
+            // The fields' isolux lines step in the units shown.
+            if let Some(f) = &self.frame {
+                self.surface_textures = super::state::surface_textures(ui.ctx(), f, u);
+            }
+            self.surface_units = u;
+        }
         let lx = u.lux_unit();
         let xh = u.exposure_unit();
         // An illuminance in the units shown, one more decimal for foot-candles: `e` as the
@@ -428,12 +435,12 @@ impl VitrineApp {
                         ));
                         ui.end_row();
                         if let Some(t) = self.surface_textures.get(n).and_then(|v| v.get(i)) {
-                            let step = crate::board::isolux::isolux_step(c.max_lux, 8.0);
+                            let step = crate::board::isolux::step_in(u, c.max_lux);
                             ui.label("");
                             ui.image((t.id(), t.size_vec2() * 0.5)).on_hover_text(format!(
-                                "false colour 0 … {} lx, isolux lines every {} lx; {}",
-                                figure(c.max_lux),
-                                figure(step),
+                                "false colour 0 … {} {lx}, isolux lines every {} {lx}; {}",
+                                u.number(c.max_lux),
+                                crate::board::isolux::level_words(u.illuminance(step)),
                                 crate::board::isolux::view_words(c)
                             ));
                             ui.end_row();
@@ -535,9 +542,15 @@ impl VitrineApp {
         );
         let mut events = Vec::new();
         let mut plan_ui = ui.new_child(egui::UiBuilder::new().max_rect(left).id_salt("plan"));
-        events.push(views::plan(&mut plan_ui, &mut self.editor, self.selected, &mut self.drawn));
+        events.push(views::plan(
+            &mut plan_ui,
+            &mut self.editor,
+            self.selected,
+            &mut self.drawn,
+            self.units,
+        ));
         let mut elev_ui = ui.new_child(egui::UiBuilder::new().max_rect(right).id_salt("elevation"));
-        events.push(views::elevation(&mut elev_ui, &mut self.editor, self.selected));
+        events.push(views::elevation(&mut elev_ui, &mut self.editor, self.selected, self.units));
         ui.allocate_rect(rest, egui::Sense::hover());
         for e in events {
             if e.selected.is_some() {

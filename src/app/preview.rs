@@ -97,12 +97,17 @@ impl VitrineApp {
         ui.horizontal_wrapped(|ui| {
             ui.label("Exposure");
             let lux_now = self.exposure_lux();
+            let u = self.units;
+            let lx = u.lux_unit();
             if self.exposure.locked {
+                // Kept in lux; shown and typed in the units chosen.
                 ui.add(
                     egui::DragValue::new(&mut self.exposure.lux)
                         .range(0.01..=1e6)
                         .speed(1.0)
-                        .suffix(" lx"),
+                        .custom_formatter(move |v, _| u.number(v))
+                        .custom_parser(move |t| t.trim().parse::<f64>().ok().map(|v| u.to_lux(v)))
+                        .suffix(format!(" {lx}")),
                 )
                 .on_hover_text("this illuminance shows at the capture's level for every preset");
             } else {
@@ -110,7 +115,7 @@ impl VitrineApp {
                     egui::Slider::new(&mut self.exposure.ev, -6.0..=6.0).step_by(0.1).text("EV"),
                 );
                 if let Some(l) = lux_now {
-                    ui.label(format!("({l:.1} lx shows as captured)"));
+                    ui.label(format!("({} {lx} shows as captured)", u.number(l)));
                 }
             }
             let mut locked = self.exposure.locked;
@@ -124,7 +129,12 @@ impl VitrineApp {
             ui.checkbox(&mut self.overlay, "lux false colour");
             if self.overlay {
                 if let Some(s) = self.frame.as_ref().and_then(|f| f.sides.first()) {
-                    ui.label(format!("scale 0–{:.0} lx, limit at yellow", overlay_scale(&s.lux)));
+                    let top = overlay_scale(&s.lux);
+                    ui.label(format!(
+                        "scale 0–{} {}, limit at yellow",
+                        u.number(top),
+                        u.lux_unit()
+                    ));
                 }
             }
             ui.separator();

@@ -133,6 +133,8 @@ pub struct VitrineApp {
     /// Each side's calculation surfaces in false colour with isolux lines, in the scene's
     /// order (the readouts draw them).
     pub(super) surface_textures: Vec<Vec<egui::TextureHandle>>,
+    /// The units `surface_textures`' isolux lines are stepped in.
+    pub(super) surface_units: crate::units::Units,
     /// The units the readouts show (and boards exported from the app): files stay SI.
     pub units: crate::units::Units,
     /// The last light preparation time of each method tried (ms), shown beside it.
@@ -219,6 +221,7 @@ impl VitrineApp {
             levels: None,
             map_texture: None,
             surface_textures: Vec::new(),
+            surface_units: crate::units::Units::Metric,
             units: crate::units::Units::Metric,
             method_ms: Vec::new(),
             status: String::new(),
@@ -527,26 +530,8 @@ impl VitrineApp {
                 }
             }
         }
-        self.surface_textures = f
-            .sides
-            .iter()
-            .enumerate()
-            .map(|(n, side)| {
-                side.surfaces
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| {
-                        let (w, h) = crate::board::isolux::field_size(s, SURFACE_PX);
-                        let (rgb, _) = crate::board::isolux::field_rgb(s, w, h, s.max_lux);
-                        ctx.load_texture(
-                            format!("surface-{n}-{i}"),
-                            egui::ColorImage::from_rgb([w, h], &rgb),
-                            egui::TextureOptions::LINEAR,
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
+        self.surface_textures = surface_textures(ctx, &f, self.units);
+        self.surface_units = self.units;
         if let Some(s) = f.sides.first() {
             let (w, h, rgb) = &s.map_plot;
             let image = egui::ColorImage::from_rgb([*w, *h], rgb);
@@ -570,4 +555,32 @@ impl VitrineApp {
         }
         self.frame = Some(f);
     }
+}
+
+/// Each side's calculation surfaces of `f` as false-colour textures, their isolux lines at
+/// round steps in `u`.
+pub(super) fn surface_textures(
+    ctx: &egui::Context,
+    f: &Frame,
+    u: crate::units::Units,
+) -> Vec<Vec<egui::TextureHandle>> {
+    f.sides
+        .iter()
+        .enumerate()
+        .map(|(n, side)| {
+            side.surfaces
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let (w, h) = crate::board::isolux::field_size(s, SURFACE_PX);
+                    let (rgb, _) = crate::board::isolux::field_rgb(s, w, h, s.max_lux, u);
+                    ctx.load_texture(
+                        format!("surface-{n}-{i}"),
+                        egui::ColorImage::from_rgb([w, h], &rgb),
+                        egui::TextureOptions::LINEAR,
+                    )
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -1,5 +1,5 @@
 //! The plan (top-down, world x and z) and the elevation of the artwork wall (along the
-//! artwork's right and world up), drawn to scale with a metre grid; fixtures are symbols to
+//! artwork's right and world up), drawn to scale with a metre grid (2 ft in US units); fixtures are symbols to
 //! select and drag, track lights have an aim handle, and the 30° aiming guide is drawn from
 //! the artwork's centre.
 
@@ -8,6 +8,7 @@ use glam::DVec3;
 
 use crate::scene::document::{AreaShape, LightFile, RoomFile};
 use crate::scene::edit::{on_wall_of, Editor};
+use crate::units::Units;
 
 /// A view's mapping from its two world axes (metres) to the screen.
 #[derive(Debug, Clone, Copy)]
@@ -99,17 +100,14 @@ fn room_bounds(ed: &Editor) -> (DVec3, DVec3) {
     (lo - 0.2, hi + 0.2)
 }
 
-fn metre_grid(painter: &egui::Painter, x: &Xform, min: (f64, f64), max: (f64, f64)) {
+/// The view's grid: a line every metre, or every 2 ft in US units.
+fn grid(painter: &egui::Painter, x: &Xform, min: (f64, f64), max: (f64, f64), u: Units) {
     let stroke = Stroke::new(1.0, GRID);
-    let mut a = min.0.ceil();
-    while a <= max.0 {
+    for a in u.grid_lines(min.0, max.0) {
         painter.line_segment([x.to_screen(a, min.1), x.to_screen(a, max.1)], stroke);
-        a += 1.0;
     }
-    let mut b = min.1.ceil();
-    while b <= max.1 {
+    for b in u.grid_lines(min.1, max.1) {
         painter.line_segment([x.to_screen(min.0, b), x.to_screen(max.0, b)], stroke);
-        b += 1.0;
     }
 }
 
@@ -152,6 +150,7 @@ pub fn plan(
     ed: &mut Editor,
     selected: Option<usize>,
     drawn: &mut Drawn,
+    u: Units,
 ) -> Events {
     let mut ev = Events::default();
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click());
@@ -160,7 +159,7 @@ pub fn plan(
     let (lo, hi) = room_bounds(ed);
     let (min, max) = ((lo.x, lo.z), (hi.x, hi.z));
     let x = Xform::fit(rect, min, max);
-    metre_grid(&painter, &x, min, max);
+    grid(&painter, &x, min, max, u);
     if let Some(RoomFile::Box { min: a, max: b, .. }) = &ed.doc.room {
         let r = Rect::from_two_pos(x.to_screen(a[0], a[2]), x.to_screen(b[0], b[2]));
         painter.rect_stroke(r, 0.0, Stroke::new(2.0, WALL), egui::StrokeKind::Middle);
@@ -211,14 +210,14 @@ pub fn plan(
     painter.text(
         x.to_screen(g1.x, g1.z),
         egui::Align2::LEFT_CENTER,
-        format!(" 30° at {:.2} m", d),
+        format!(" 30° at {}", u.metres(d)),
         egui::FontId::proportional(11.0),
         GUIDE,
     );
     painter.text(
         rect.left_top() + Vec2::new(6.0, 4.0),
         egui::Align2::LEFT_TOP,
-        "Plan (1 m grid)",
+        format!("Plan ({} grid)", u.grid_words()),
         egui::FontId::proportional(12.0),
         Color32::from_gray(200),
     );
@@ -278,8 +277,11 @@ pub fn plan(
             ed.set_position(i, p + DVec3::new(dx, 0.0, dz));
         }
         r.on_hover_text(format!(
-            "{} — x {:.2} m, z {:.2} m, {:.2} m high",
-            ed.doc.fixtures[i].name, p.x, p.z, p.y
+            "{} — x {}, z {}, {} high",
+            ed.doc.fixtures[i].name,
+            u.metres(p.x),
+            u.metres(p.z),
+            u.metres(p.y)
         ));
         drawn.fixtures.push((fid, sp));
     }
@@ -290,7 +292,7 @@ pub fn plan(
 }
 
 /// The elevation of the artwork wall: the artwork's right to the right, world up up.
-pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) -> Events {
+pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>, u: Units) -> Events {
     let mut ev = Events::default();
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::hover());
     let rect = response.rect;
@@ -306,7 +308,7 @@ pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) ->
     let a_max = along.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let (min, max) = ((a_min, -hi.y), (a_max, -lo.y.min(0.0)));
     let x = Xform::fit(rect, min, max);
-    metre_grid(&painter, &x, min, max);
+    grid(&painter, &x, min, max, u);
     painter.rect_stroke(
         Rect::from_two_pos(x.to_screen(a_min, -hi.y), x.to_screen(a_max, -lo.y.min(0.0))),
         0.0,
@@ -359,7 +361,7 @@ pub fn elevation(ui: &mut egui::Ui, ed: &mut Editor, selected: Option<usize>) ->
                 painter.text(
                     s30 + Vec2::new(12.0, 0.0),
                     egui::Align2::LEFT_CENTER,
-                    format!("30° at {y30:.2} m"),
+                    format!("30° at {}", u.metres(y30)),
                     egui::FontId::proportional(11.0),
                     GUIDE,
                 );

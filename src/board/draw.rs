@@ -291,7 +291,7 @@ fn surface_fields(b: &Board, top: i32, width: i32) -> Vec<(i32, f64, f64, Vec<R>
                 .filter_map(|p| p.surfaces.get(k).map(|s| s.max_lux))
                 .fold(0.0, f64::max);
             let u = b.units;
-            let step = u.to_lux(isolux::isolux_step(u.illuminance(scale), 8.0));
+            let step = isolux::step_in(u, scale);
             let fields = (0..n)
                 .map(|i| R {
                     x: MARGIN + i * (slot + GAP),
@@ -812,7 +812,7 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     pen.path(vec![(x, y), (right, y)], RULE.to_rgba(), 3)
 }
 
-fn plan(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
+fn plan(pen: &mut Pen, p: &Panel, u: Units, r: R) -> Result<(), String> {
     pen.rect(r, Some(RGBColor(248, 248, 250)), Some((RULE, 2)))?;
     let ((x0, z0), (x1, z1)) = p.plan.bounds;
     let m = 16.0;
@@ -824,15 +824,11 @@ fn plan(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
         ((ox + (x - x0) * s).round() as i32, (oz + (z - z0) * s).round() as i32)
     };
     let grid = RGBColor(226, 226, 232).to_rgba();
-    let mut a = x0.ceil();
-    while a <= x1 {
+    for a in u.grid_lines(x0, x1) {
         pen.path(vec![to((a, z0)), to((a, z1))], grid, 1)?;
-        a += 1.0;
     }
-    let mut b = z0.ceil();
-    while b <= z1 {
+    for b in u.grid_lines(z0, z1) {
         pen.path(vec![to((x0, b)), to((x1, b))], grid, 1)?;
-        b += 1.0;
     }
     for poly in &p.plan.room {
         let mut pts: Vec<(i32, i32)> = poly.iter().map(|q| to(*q)).collect();
@@ -904,11 +900,11 @@ fn plan(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
             pen.text(x, y, SMALL, &label, colour)?;
         }
     }
-    // A one-metre scale bar.
+    // A scale bar a grid step long (1 m, or 2 ft).
     let (bx, by) = (r.x + 20, r.y + r.h - 24);
-    let len = s.round() as i32;
+    let len = (s * u.grid_m()).round() as i32;
     pen.path(vec![(bx, by), (bx + len, by)], INK.to_rgba(), 4)?;
-    pen.text(bx + len + 10, by - (SMALL * 0.55) as i32, SMALL, "1 m", INK)?;
+    pen.text(bx + len + 10, by - (SMALL * 0.55) as i32, SMALL, u.grid_words(), INK)?;
     Ok(())
 }
 
@@ -1298,10 +1294,11 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             )?;
             dots(&mut pen, p, l.env)?;
             pen.rect(l.env, None, Some((RULE, 2)))?;
-            pen.text_fit(l.plan.x, l.caption_y, SMALL, "Plan, 1 m grid", GREY, l.plan.w)?;
+            let caption = format!("Plan, {} grid", b.units.grid_words());
+            pen.text_fit(l.plan.x, l.caption_y, SMALL, &caption, GREY, l.plan.w)?;
             let sub = area.clone().shrink((l.plan.x, l.plan.y), (l.plan.w as u32, l.plan.h as u32));
             let mut within = pen.within(&sub, l.plan);
-            plan(&mut within, p, R { x: 0, y: 0, w: l.plan.w, h: l.plan.h })?;
+            plan(&mut within, p, b.units, R { x: 0, y: 0, w: l.plan.w, h: l.plan.h })?;
             let spans = within.spans;
             pen.spans.extend(spans);
             figures(&mut pen, b, p, x, l.figures_y, w)?;

@@ -149,11 +149,17 @@ pub fn field_size(s: &SurfaceLux, long: usize) -> (usize, usize) {
     (side(across_m), side(down_m))
 }
 
-/// The surface as false colour with isolux lines, `w × h` RGB pixels, white at `top` lx
-/// (the grid's maximum, or a scale shared with other grids), and the isolux step used:
-/// the field alone (boards and the app place it).
-pub fn field_rgb(s: &SurfaceLux, w: usize, h: usize, top: f64) -> (Vec<u8>, f64) {
-    let step = isolux_step(top, 8.0);
+/// The isolux step, lux, of a field white at `top` lx: about eight levels at a round step
+/// in the units shown (5 lx, or 0.5 fc).
+pub fn step_in(u: Units, top: f64) -> f64 {
+    u.to_lux(isolux_step(u.illuminance(top), 8.0))
+}
+
+/// The surface as false colour with isolux lines at [`step_in`]'s step in `u`, `w × h` RGB
+/// pixels, white at `top` lx (the grid's maximum, or a scale shared with other grids),
+/// and the isolux step used, lux: the field alone (boards and the app place it).
+pub fn field_rgb(s: &SurfaceLux, w: usize, h: usize, top: f64, u: Units) -> (Vec<u8>, f64) {
+    let step = step_in(u, top);
     (field_rgb_stepped(s, w, h, top, step), step)
 }
 
@@ -196,8 +202,7 @@ pub fn plot(s: &SurfaceLux, title: &str, u: Units) -> Result<(usize, usize, Vec<
     let (w, h) = (LEFT + fw + BAR + RIGHT, TOP + fh + BOTTOM);
     let mut rgb = vec![255u8; w * h * 3];
     // The isolux lines at a round step in the units shown.
-    let step = u.to_lux(isolux_step(u.illuminance(s.max_lux), 8.0));
-    let field = field_rgb_stepped(s, fw, fh, s.max_lux, step);
+    let (field, step) = field_rgb(s, fw, fh, s.max_lux, u);
     let num = |v: f64| u.number(v);
     for y in 0..fh {
         let at = ((TOP + y) * w + LEFT) * 3;
