@@ -540,6 +540,15 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
             assert!((got.mean_lux - want.mean_lux).abs() <= 1e-9 * want.mean_lux.max(1.0));
         }
     }
+    // A work with no capture of its own says so when chosen.
+    h.state_mut().editor.doc.artworks[1].rti = None;
+    h.state_mut().select_artwork(1);
+    assert!(
+        h.state().status.contains("'centre' names no RTI: the preview shows gilded-icon.ptm"),
+        "{}",
+        h.state().status
+    );
+    h.state_mut().editor.doc.artworks[1].rti = Some("artworks/gilded-icon.ptm".into());
     h.state_mut().select_artwork(2);
     h.step();
     settle(&mut h);

@@ -82,8 +82,8 @@ impl VitrineApp {
             Ok(()) => format!("saved {}", self.editor.path.display()),
             Err(SceneError::Changed { file }) => format!(
                 "{}: not saved: the file changed on disk since it was opened; your edits are \
-                 kept: File ▸ Merge with the file on disk takes in the other changes (then \
-                 save), File ▸ Save scene as… writes yours to another file, File ▸ Reload \
+                 kept: File > Merge with the file on disk takes in the other changes (then \
+                 save), File > Save scene as… writes yours to another file, File > Reload \
                  scene reads the file as it is now (Ctrl+Z then brings your edits back)",
                 file.display()
             ),

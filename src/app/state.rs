@@ -261,9 +261,21 @@ impl VitrineApp {
     /// Light and preview work `i` of the scene: its RTI loaded where it names one.
     pub fn select_artwork(&mut self, i: usize) {
         self.editor.select_artwork(i);
-        if let Some(rti) = self.editor.artwork_file() {
-            if rti != self.artwork_path {
-                self.load_artwork(&rti);
+        match self.editor.artwork_file() {
+            Some(rti) if rti != self.artwork_path => self.load_artwork(&rti),
+            Some(_) => {}
+            None => {
+                // Lit and reported as the work chosen, but drawn from the capture loaded.
+                let doc = &self.editor.doc;
+                let id = doc.artwork_file(self.editor.artwork).and_then(|a| a.id.clone());
+                let id = id.unwrap_or_else(|| doc.artwork_path(self.editor.artwork));
+                self.status = format!(
+                    "the work '{id}' names no RTI: the preview shows {} lit as this work; File > Open RTI… gives it its own",
+                    self.artwork_path.file_name().map_or_else(
+                        || "the capture loaded".into(),
+                        |n| n.to_string_lossy().into_owned()
+                    )
+                );
             }
         }
     }
