@@ -7,8 +7,38 @@ use serde::Serialize;
 use crate::rti::capture::Capture;
 use crate::rti::{Rti, RtiError, RtiFile, Sidecar};
 
+/// Why a file could not be described.
+#[derive(Debug, thiserror::Error)]
+pub enum InfoError {
+    /// The file could not be read.
+    #[error(transparent)]
+    File(#[from] crate::fsutil::FileError),
+    /// An RTI, photograph, photometric or light-position file that does not read.
+    #[error(transparent)]
+    Rti(#[from] RtiError),
+    /// An environment map that does not read.
+    #[error(transparent)]
+    Map(#[from] crate::envmap::io::MapIoError),
+    /// A scene file that does not load.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::model::SceneError),
+    /// A LIGHTS.json that does not read.
+    #[error(transparent)]
+    Lights(#[from] crate::sampling::LightsError),
+    /// A JSON file that is none of those Vitrine reads.
+    #[error(
+        "{}: a JSON file Vitrine does not read: give a scene (*.scene.json, with fixtures) or a LIGHTS.json of `vitrine sample`",
+        path.display()
+    )]
+    Json {
+        /// The file.
+        path: std::path::PathBuf,
+    },
+}
+
 /// What `vitrine info` prints about a file, as text ([`std::fmt::Display`]) or as JSON
-/// tagged by `kind` (`ptm`, `hsh`, `web`, `photo`, `ies`, `ldt`, `light-positions`).
+/// tagged by `kind` (`ptm`, `hsh`, `web`, `photo`, `ies`, `ldt`, `light-positions`, `map`,
+/// `scene`, `lights`).
 #[derive(Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum FileInfo {
@@ -91,6 +121,69 @@ pub enum FileInfo {
     Ies(crate::scene::ies::IesSummary),
     /// A EULUMDAT photometric file (`.ldt`), with the keys of an IES file's.
     Ldt(crate::scene::ies::IesSummary),
+    /// A lat-long environment map (`.hdr`, `.exr`): its size, the normal its header names
+    /// (Vitrine's maps are made at an artwork) and the illuminance on it.
+    Map {
+        /// "hdr" or "exr".
+        format: &'static str,
+        /// Width in texels (twice the height).
+        width: usize,
+        /// Height in texels.
+        height: usize,
+        /// The artwork's normal the header gives (world, unit); `null` for a map without one.
+        artwork_normal: Option<[f64; 3]>,
+        /// The normal `illuminance_lux` is on: the artwork's, else straight up (+y).
+        illuminance_normal: [f64; 3],
+        /// `∫ L max(0, n·ω) dω` on that normal, Rec. 709 luminance: lux for maps from scenes.
+        illuminance_lux: f64,
+        /// The same, RGB.
+        illuminance_rgb: [f64; 3],
+        /// `∫ L dω` over the sphere, Rec. 709 luminance.
+        integral: f64,
+        /// The brightest texel's luminance (a sun's disc, a lamp).
+        peak_radiance: f64,
+        /// The capture light's angular width the header gives, degrees.
+        capture_width_deg: Option<f64>,
+    },
+    /// A scene file: what it holds.
+    Scene {
+        /// Its name.
+        name: String,
+        /// Its works' ids, in order.
+        artworks: Vec<String>,
+        /// Its fixtures' ids, in order.
+        fixtures: Vec<String>,
+        /// Its presets' names, in order.
+        presets: Vec<String>,
+        /// Its calculation surfaces' names.
+        calculation_surfaces: Vec<String>,
+        /// Whether it has a room that reflects (a box or glTF surfaces).
+        room: bool,
+        /// Whether it has a site (daylight and annual figures by the sun's path).
+        site: bool,
+        /// Electrical power of the fixtures on as saved, watts; `null` where one of them
+        /// states none.
+        power_w: Option<f64>,
+        /// What the scene's checks found (fixtures outside the room, works off their wall).
+        warnings: Vec<String>,
+    },
+    /// A LIGHTS.json of `vitrine sample`.
+    Lights {
+        /// The sampler that made them.
+        method: crate::sampling::Method,
+        /// Lights in the file (after the merge).
+        lights: usize,
+        /// Lights asked for, before the merge.
+        count_requested: usize,
+        /// The merge angle, degrees (0: none).
+        min_angle_deg: f64,
+        /// The plane's normal the illuminances are on.
+        normal: [f64; 3],
+        /// The map's illuminance on it, lux.
+        map_illuminance_lux: f64,
+        /// The lights' illuminance on it, lux: its gap to the map's is the sampling's error.
+        lights_illuminance_lux: f64,
+    },
     /// A capture's light-position file (`.lp`), checked against the images it names.
     LightPositions {
         /// Number of lights (photographs) listed.
@@ -127,9 +220,79 @@ fn header_of(path: &Path) -> Result<RtiFile, RtiError> {
 const PHOTO_RELIT_AS: &str =
     "a flat diffuse surface: albedo × cos θ (sRGB decoded to linear), as a 4-term HSH";
 
-/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`, `.ldt`, photographs).
-pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
+/// A map's description ([`FileInfo::Map`]).
+fn describe_map(path: &Path) -> Result<FileInfo, InfoError> {
+    use crate::envmap::io::MapFormat;
+    let map = crate::envmap::io::read_map(path)?;
+    let normal = map.meta.artwork_normal;
+    let on = normal.unwrap_or(glam::DVec3::Y);
+    let e = map.illuminance(on);
+    let mut peak = 0f64;
+    for j in 0..map.height() {
+        for t in map.row(j) {
+            peak = peak.max(crate::color::luminance(t.as_dvec3()));
+        }
+    }
+    Ok(FileInfo::Map {
+        format: if MapFormat::of(path) == Some(MapFormat::Exr) { "exr" } else { "hdr" },
+        width: map.width(),
+        height: map.height(),
+        artwork_normal: normal.map(|n| n.to_array()),
+        illuminance_normal: on.to_array(),
+        illuminance_lux: crate::color::luminance(e),
+        illuminance_rgb: e.to_array(),
+        integral: crate::color::luminance(map.integral()),
+        peak_radiance: peak,
+        capture_width_deg: map.meta.capture_width_rad.map(crate::envmap::io::capture_width_deg),
+    })
+}
+
+/// A JSON file's description: a scene ([`FileInfo::Scene`]) or a LIGHTS.json
+/// ([`FileInfo::Lights`]), told apart by their keys.
+fn describe_json(path: &Path) -> Result<FileInfo, InfoError> {
+    let bytes = crate::fsutil::read(path)?;
+    let keys: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
+    let named_scene = path.to_string_lossy().to_ascii_lowercase().ends_with(".scene.json");
+    if !named_scene && keys.get("count_requested").is_some() && keys.get("lights").is_some() {
+        let l = crate::sampling::LightSet::from_json(path, &bytes)?;
+        return Ok(FileInfo::Lights {
+            method: l.method,
+            lights: l.lights.len(),
+            count_requested: l.count_requested,
+            min_angle_deg: l.min_angle_deg,
+            normal: l.normal.to_array(),
+            map_illuminance_lux: l.map_illuminance_lux,
+            lights_illuminance_lux: l.lights_illuminance_lux,
+        });
+    }
+    if !named_scene && keys.get("fixtures").is_none() {
+        return Err(InfoError::Json { path: path.to_path_buf() });
+    }
+    let s = crate::scene::Scene::load(path)?;
+    let (power, known) = s.power_w();
+    Ok(FileInfo::Scene {
+        name: s.name.clone(),
+        artworks: s.artworks.iter().map(|a| a.id.clone()).collect(),
+        fixtures: s.document.fixtures.iter().map(|f| f.id.clone()).collect(),
+        presets: s.document.presets.iter().map(|p| p.name.clone()).collect(),
+        calculation_surfaces: s.surfaces.iter().map(|c| c.name.clone()).collect(),
+        room: !s.room.is_empty(),
+        site: s.site.is_some(),
+        power_w: known.then_some(power + 0.0),
+        warnings: s.warnings.clone(),
+    })
+}
+
+/// Describe `path` by its content (RTI files) or extension (`.lp`, `.ies`, `.ldt`,
+/// photographs, `.hdr`/`.exr` maps, scenes and LIGHTS.json).
+pub fn describe(path: &Path) -> Result<FileInfo, InfoError> {
     let has_ext = |x: &str| path.extension().is_some_and(|e| e.eq_ignore_ascii_case(x));
+    if crate::envmap::io::MapFormat::of(path).is_some() {
+        return describe_map(path);
+    }
+    if has_ext("json") && !path.is_dir() {
+        return describe_json(path);
+    }
     if has_ext("ies") || has_ext("ldt") {
         let bytes = crate::fsutil::read(path)?;
         let ies = crate::scene::ies::Ies::parse_file(path, &String::from_utf8_lossy(&bytes))
@@ -227,8 +390,7 @@ pub fn describe(path: &Path) -> Result<FileInfo, RtiError> {
 impl std::fmt::Display for FileInfo {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let enc = |s: &Sidecar, present: bool| {
-            format!("{:?}{}", s.encoding, if present { "" } else { " (no sidecar: assumed)" })
-                .to_lowercase()
+            format!("{}{}", s.encoding.words(), if present { "" } else { " (no sidecar: assumed)" })
         };
         match self {
             FileInfo::Ptm {
@@ -242,9 +404,14 @@ impl std::fmt::Display for FileInfo {
                 sidecar_present,
                 ..
             } => {
-                writeln!(f, "PTM {version:?} {}", format.name())?;
+                writeln!(f, "{} {}", version.name(), format.name())?;
                 writeln!(f, "size      {width} x {height}")?;
-                writeln!(f, "terms     6 per polynomial, {} polynomial(s)", format.polynomials())?;
+                let n = format.polynomials();
+                writeln!(
+                    f,
+                    "terms     6 per polynomial, {n} {}",
+                    if n == 1 { "polynomial" } else { "polynomials" }
+                )?;
                 writeln!(f, "scale     {scale:?}")?;
                 writeln!(f, "bias      {bias:?}")?;
                 write!(f, "encoding  {}", enc(sidecar, *sidecar_present))?;
@@ -300,13 +467,17 @@ impl std::fmt::Display for FileInfo {
                 write!(f, "encoding  {}{how}", crate::choice::Choice::label(sidecar.encoding))
             }
             FileInfo::Ies(s) | FileInfo::Ldt(s) => {
-                let angle = |a: Option<f64>| a.map_or("none".to_string(), |a| format!("{a:.1}°"));
+                let angle = |a: Option<f64>| match a {
+                    Some(a) => format!("{a:.1}°"),
+                    None if s.on_axis_cd > 0.0 => "no cut-off".to_string(),
+                    None => "none (no light on the axis)".to_string(),
+                };
                 writeln!(
                     f,
-                    "{}, photometric type {}, {:?} symmetry",
+                    "{}, photometric type {}, {}",
                     s.version.label(),
                     s.photometric_type,
-                    s.symmetry
+                    s.symmetry.words()
                 )?;
                 writeln!(f, "peak      {:.1} cd (on axis {:.1} cd)", s.peak_cd, s.on_axis_cd)?;
                 writeln!(f, "flux      {:.1} lm", s.flux_lm)?;
@@ -318,8 +489,107 @@ impl std::fmt::Display for FileInfo {
                 )?;
                 write!(
                     f,
-                    "table     {} vertical x {} horizontal angles; {} W",
-                    s.vertical_angles, s.horizontal_angles, s.input_watts
+                    "table     {} vertical x {} horizontal angles; {}",
+                    s.vertical_angles,
+                    s.horizontal_angles,
+                    if s.input_watts > 0.0 {
+                        format!("{} W", crate::scene::lux::figure(s.input_watts))
+                    } else {
+                        "power not stated".to_string()
+                    }
+                )
+            }
+            FileInfo::Map {
+                format,
+                width,
+                height,
+                artwork_normal,
+                illuminance_normal: n,
+                illuminance_lux,
+                integral,
+                peak_radiance,
+                capture_width_deg,
+                ..
+            } => {
+                let v = |n: &[f64; 3]| format!("({:.3}, {:.3}, {:.3})", n[0], n[1], n[2]);
+                writeln!(f, "environment map (.{format}), lat-long")?;
+                writeln!(f, "size      {width} x {height}")?;
+                match artwork_normal {
+                    Some(a) => writeln!(f, "normal    {} (the artwork's, from the header)", v(a))?,
+                    None => writeln!(f, "normal    none in the file; illuminance on +y (up)")?,
+                }
+                writeln!(
+                    f,
+                    "on it     {} lx (the luminance of ∫ L cos θ dω on {}{})",
+                    crate::scene::lux::figure(*illuminance_lux),
+                    v(n),
+                    if artwork_normal.is_some() { "" } else { "; a probe's units are its own" }
+                )?;
+                writeln!(f, "sphere    {} (∫ L dω)", crate::scene::lux::figure(*integral))?;
+                write!(
+                    f,
+                    "peak      {} (brightest texel)",
+                    crate::scene::lux::figure(*peak_radiance)
+                )?;
+                if let Some(w) = capture_width_deg {
+                    write!(f, "\ncapture   lights merged at {w:.1}°")?;
+                }
+                Ok(())
+            }
+            FileInfo::Scene {
+                name,
+                artworks,
+                fixtures,
+                presets,
+                calculation_surfaces,
+                room,
+                site,
+                power_w,
+                warnings,
+            } => {
+                let list = |v: &[String]| if v.is_empty() { "none".into() } else { v.join(", ") };
+                writeln!(f, "scene     {name}")?;
+                writeln!(f, "works     {}: {}", artworks.len(), list(artworks))?;
+                writeln!(f, "fixtures  {}: {}", fixtures.len(), list(fixtures))?;
+                writeln!(f, "presets   {}: {}", presets.len(), list(presets))?;
+                if !calculation_surfaces.is_empty() {
+                    writeln!(f, "surfaces  {}", list(calculation_surfaces))?;
+                }
+                writeln!(
+                    f,
+                    "room      {}{}",
+                    if *room { "reflects (one bounce)" } else { "none (direct light only)" },
+                    if *site { "; a site for daylight" } else { "" }
+                )?;
+                match power_w {
+                    Some(w) => write!(f, "power     {} W as saved", crate::scene::lux::figure(*w))?,
+                    None => write!(f, "power     not stated for every fixture on")?,
+                }
+                for w in warnings {
+                    write!(f, "\nwarning   {w}")?;
+                }
+                Ok(())
+            }
+            FileInfo::Lights {
+                method,
+                lights,
+                count_requested,
+                min_angle_deg,
+                map_illuminance_lux,
+                lights_illuminance_lux,
+                ..
+            } => {
+                writeln!(f, "LIGHTS.json of `vitrine sample`")?;
+                writeln!(
+                    f,
+                    "lights    {lights} by {} ({count_requested} asked, merged at {min_angle_deg:.1}°)",
+                    crate::choice::Choice::label(*method)
+                )?;
+                write!(
+                    f,
+                    "on plane  {} lx by the map, {} lx by the lights",
+                    fine(*map_illuminance_lux),
+                    fine(*lights_illuminance_lux)
                 )
             }
             FileInfo::LightPositions {
@@ -342,5 +612,16 @@ impl std::fmt::Display for FileInfo {
                 Ok(())
             }
         }
+    }
+}
+
+/// An illuminance where its last hundredth matters (the sampling's error): two decimals
+/// below 1 000, whole above.
+fn fine(v: f64) -> String {
+    let s = if v.abs() < 1000.0 { format!("{v:.2}") } else { format!("{v:.0}") };
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0".into()
+    } else {
+        s
     }
 }

@@ -335,11 +335,11 @@ impl VitrineApp {
                 ui.label("min / max");
                 ui.label(format!("{} / {} {lx}", e(r.min_lux), e(r.max_lux))).on_hover_text(
                     format!(
-                    "anywhere on the work; max at {:+.2} {m} right, {:+.2} {m} up of the centre",
-                    u.length(r.max_at.right_m),
-                    u.length(r.max_at.up_m),
-                    m = u.length_unit()
-                ),
+                        "anywhere on the work; max at {} {m} right, {} {m} up of the centre",
+                        crate::scene::lux::signed(u.length(r.max_at.right_m), 2),
+                        crate::scene::lux::signed(u.length(r.max_at.up_m), 2),
+                        m = u.length_unit()
+                    ),
                 );
                 ui.end_row();
                 ui.label("uniformity");
@@ -394,7 +394,12 @@ impl VitrineApp {
                     ui.end_row();
                 }
                 ui.label("fixtures");
-                ui.label(format!("{} on, {:.0} W", s.fixtures_on, s.power_w));
+                let power = match (s.power_known, s.power_w > 0.0) {
+                    (true, _) => format!("{} W", figure(s.power_w)),
+                    (false, true) => format!("{} W where stated", figure(s.power_w)),
+                    (false, false) => "power not stated".to_string(),
+                };
+                ui.label(format!("{} on, {power}", s.fixtures_on));
                 ui.end_row();
             });
             if !s.artworks_lux.is_empty() {

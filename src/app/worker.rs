@@ -157,6 +157,8 @@ pub struct Side {
     /// Electrical power of the fixtures on, dimmed, in watts (a 12 W LED spot at half
     /// dimming counts 6 W); fixtures that state no power count nothing.
     pub power_w: f64,
+    /// Whether every electric fixture on states its power.
+    pub power_known: bool,
     /// RGBA8 of the whole artwork, when the job asked for CPU images: at the artwork's
     /// resolution, or (a job with a view) at its pyramid's base level, [`Side::image_window`].
     pub image: Option<Arc<Vec<u8>>>,
@@ -579,6 +581,7 @@ pub fn light_levels(
             map_plot,
             fixtures_on: lit.fixtures_on,
             power_w: lit.power_w,
+            power_known: lit.power_known,
             image,
             image_window,
             detail,

@@ -389,12 +389,13 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
         ("Type", 0.07, |r, _| Some(r.kind.to_string())),
         ("Photometry", 0.14, |r, _| (!r.photometry.is_empty()).then(|| r.photometry.clone())),
         ("Beam / field", 0.07, |r, _| {
+            let spread = if r.cut_off { "—" } else { "no cut-off" };
             Some(format!(
                 "{} / {}",
-                r.beam_angle_deg.map_or("—".into(), |d| format!("{d:.0}°")),
-                r.field_angle_deg.map_or("—".into(), |d| format!("{d:.0}°"))
+                r.beam_angle_deg.map_or(spread.into(), |d| format!("{d:.0}°")),
+                r.field_angle_deg.map_or(spread.into(), |d| format!("{d:.0}°"))
             ))
-            .filter(|_| r.beam_angle_deg.is_some() || r.field_angle_deg.is_some())
+            .filter(|_| !r.cut_off || r.beam_angle_deg.is_some() || r.field_angle_deg.is_some())
         }),
         ("CCT", 0.05, |r, _| r.cct_k.map(|k| format!("{k:.0} K"))),
         ("Ra", 0.03, |r, _| r.cri_ra.map(|v| format!("{v:.0}"))),

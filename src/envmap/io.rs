@@ -246,13 +246,20 @@ pub fn hdr_bytes(map: &LatLong) -> Vec<u8> {
         );
     }
     if let Some(w) = map.meta.capture_width_rad {
-        out.extend_from_slice(format!("VITRINE_CAPTURE_WIDTH_DEG={}\n", w.to_degrees()).as_bytes());
+        let deg = capture_width_deg(w);
+        out.extend_from_slice(format!("VITRINE_CAPTURE_WIDTH_DEG={deg}\n").as_bytes());
     }
     out.extend_from_slice(format!("\n-Y {} +X {}\n", map.height(), map.width()).as_bytes());
     for t in map.texels() {
         out.extend_from_slice(&to_rgbe(*t));
     }
     out
+}
+
+/// A capture width kept in radians, in degrees as given: 3° stays 3, not the
+/// 3.0000000000000004 the round trip through radians leaves (to a nanodegree).
+pub fn capture_width_deg(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e9).round() / 1e9
 }
 
 /// Ward's RGBE: a shared exponent for the largest channel, 8-bit mantissas.

@@ -390,7 +390,7 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
     let _ = writeln!(s, "# Vitrine report: {}\n", report.artwork);
     let _ = writeln!(
         s,
-        "Artwork {}×{} px ({:?} encoding), errors measured on an evaluation grid of {}×{} px; \
+        "Artwork {}×{} px ({} encoding), errors measured on an evaluation grid of {}×{} px; \
          every method against `reference` (every texel of the map a light through `per-light`) \
          at one exposure (the reference's centre shown at the capture's level). Times: medians \
          on {}; frame time = light preparation + the per-pixel work scaled to the whole artwork; \
@@ -401,7 +401,7 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
          Report took {:.1} s.\n",
         report.artwork_size[0],
         report.artwork_size[1],
-        report.encoding,
+        report.encoding.words(),
         report.evaluated_size[0],
         report.evaluated_size[1],
         report.machine,
@@ -469,11 +469,11 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
             let x = &c.errors;
             let _ = writeln!(
                 s,
-                "| {} | {:.3} | {:+.2} | {:+.2} | {} |",
+                "| {} | {:.3} | {} | {} | {} |",
                 c.label,
                 x.brightness_ratio,
-                x.da,
-                x.db,
+                crate::scene::lux::signed(x.da, 2),
+                crate::scene::lux::signed(x.db, 2),
                 f2(x.de95)
             );
         }

@@ -36,6 +36,16 @@ pub enum PtmVersion {
     V1_2,
 }
 
+impl PtmVersion {
+    /// The version line's text: "PTM_1.1", "PTM_1.2".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::V1_1 => "PTM_1.1",
+            Self::V1_2 => "PTM_1.2",
+        }
+    }
+}
+
 /// The pixel formats Vitrine reads. `JpegLrgb` is read only; it is written as `Lrgb`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum PtmFormat {

@@ -21,6 +21,16 @@ pub enum Encoding {
     Linear,
 }
 
+impl Encoding {
+    /// In words, as sheets and reports print it: "sRGB", "linear".
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Srgb => "sRGB",
+            Self::Linear => "linear",
+        }
+    }
+}
+
 impl crate::choice::Choice for Encoding {
     const ALL: &'static [Self] = &[Self::Srgb, Self::Linear];
 

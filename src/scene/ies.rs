@@ -86,6 +86,18 @@ pub enum Symmetry {
     None,
 }
 
+impl Symmetry {
+    /// In words: "rotational symmetry", "no symmetry".
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Rotational => "rotational symmetry",
+            Self::Quadrant => "quadrant symmetry",
+            Self::Bilateral => "bilateral symmetry",
+            Self::None => "no symmetry",
+        }
+    }
+}
+
 /// A type C intensity distribution in candela, ready to sample, read from an IES LM-63
 /// file ([`Ies::parse`]) or a EULUMDAT file ([`crate::scene::ldt::parse`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -144,10 +156,17 @@ pub struct IesSummary {
     /// Total luminous flux: the bilinear distribution integrated over the sphere.
     pub flux_lm: f64,
     /// Full angle where the intensity falls to 50 % of the on-axis value (mean over
-    /// C-planes); `None` when the on-axis intensity is zero.
+    /// C-planes); `None` when the on-axis intensity is zero, or where the beam has no
+    /// cut-off (`beam_cut_off` false).
     pub beam_angle_deg: Option<f64>,
-    /// Full angle where it falls to 10 %.
+    /// Full angle where it falls to 10 %; `None` likewise (`field_cut_off`).
     pub field_angle_deg: Option<f64>,
+    /// Whether the intensity falls to 50 % within 90° of the axis (a cone the beam angle
+    /// measures). False for a lamp lighting as much sideways and back (a post top, a bare
+    /// bulb): a "beam angle" past 180° is no angle.
+    pub beam_cut_off: bool,
+    /// Whether it falls to 10 % within 90° of the axis.
+    pub field_cut_off: bool,
     /// Electrical input, watts, as the file states it.
     pub input_watts: f64,
     /// Number of lamps.
@@ -590,6 +609,12 @@ impl Ies {
         Some(2.0 * sum / self.candela.len() as f64)
     }
 
+    /// [`Ies::spread_angle_deg`] where it is a cone's, at most 180° (the intensity falls to
+    /// `fraction` within 90° of the axis); `None` for a spread with no cut-off.
+    pub fn cone_angle_deg(&self, fraction: f64) -> Option<f64> {
+        self.spread_angle_deg(fraction).filter(|a| *a <= 180.0)
+    }
+
     /// What `vitrine info FILE.ies` reports: peak, on-axis intensity, flux, beam and field
     /// angles, and the header's figures.
     pub fn summary(&self) -> IesSummary {
@@ -600,8 +625,10 @@ impl Ies {
             peak_cd: self.peak_cd(),
             on_axis_cd: self.on_axis_cd(),
             flux_lm: self.flux_lm(),
-            beam_angle_deg: self.spread_angle_deg(0.5),
-            field_angle_deg: self.spread_angle_deg(0.1),
+            beam_angle_deg: self.cone_angle_deg(0.5),
+            field_angle_deg: self.cone_angle_deg(0.1),
+            beam_cut_off: self.cone_angle_deg(0.5).is_some(),
+            field_cut_off: self.cone_angle_deg(0.1).is_some(),
             input_watts: self.input_watts,
             lamps: self.lamps,
             lumens_per_lamp: self.lumens_per_lamp,

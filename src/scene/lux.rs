@@ -920,6 +920,22 @@ fn quality_checks(
     (mix, uv_ok, cri_ok, flags)
 }
 
+/// `v` with its sign and `decimals` decimals ("+0.335", "-0.400"), a value that rounds to
+/// zero unsigned-negative: "+0.000", never "-0.000".
+pub fn signed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:+.decimals$}");
+    if s[1..].chars().all(|c| c == '0' || c == '.') {
+        format!("{:+.decimals$}", 0.0)
+    } else {
+        s
+    }
+}
+
+/// `v` with any −0.0 (a cross product's, an empty sum's) made 0.0, for files people read.
+pub fn signed_zero_dropped(v: DVec3) -> [f64; 3] {
+    (v + DVec3::ZERO).to_array()
+}
+
 /// A figure at the precision it is read at: whole above 100, one decimal below, no
 /// signed zero.
 pub fn figure(v: f64) -> String {
@@ -995,9 +1011,9 @@ impl LuxReport {
         let m = u.length_unit();
         let place = |p: &ArtworkPoint| {
             format!(
-                "{:+.3} {m} right, {:+.3} {m} up of the centre",
-                u.length(p.right_m),
-                u.length(p.up_m)
+                "{} {m} right, {} {m} up of the centre",
+                signed(u.length(p.right_m), 3),
+                signed(u.length(p.up_m), 3)
             )
         };
         writeln!(f, "max  {:.d$} {lx} at {}", e(self.max_lux), place(&self.max_at))?;
@@ -1157,10 +1173,10 @@ pub fn surface_lux(
         name: s.name.clone(),
         cols: s.cols,
         rows: s.rows,
-        corner_m: s.corner.to_array(),
-        edge_u_m: s.edge_u.to_array(),
-        edge_v_m: s.edge_v.to_array(),
-        normal: s.normal.to_array(),
+        corner_m: signed_zero_dropped(s.corner),
+        edge_u_m: signed_zero_dropped(s.edge_u),
+        edge_v_m: signed_zero_dropped(s.edge_v),
+        normal: signed_zero_dropped(s.normal),
         grid_lux: grid,
         direct_lux: direct,
         bounce: scene.room.iter().any(|r| r.reflectance > 0.0),

@@ -26,6 +26,10 @@ pub struct ScheduleRow {
     pub beam_angle_deg: Option<f64>,
     /// Full angle at 10 %, degrees.
     pub field_angle_deg: Option<f64>,
+    /// Whether the photometry's beam and field close within 90° of the axis ([`crate::scene::ies::IesSummary::beam_cut_off`]):
+    /// false for a file lighting sideways and back, whose angles are then `null` and the
+    /// sheet says "no cut-off".
+    pub cut_off: bool,
     /// Correlated colour temperature, kelvin, where the scene gives one (`color.cct_k`; a
     /// fixture without a colour is lit white and has none here).
     pub cct_k: Option<f64>,
@@ -106,16 +110,22 @@ pub fn schedule(scene: &Scene, presets: &[(Option<String>, &Scene)]) -> Vec<Sche
                 (Light::Skylight(_), _) => ("skylight", String::new(), None),
                 (Light::Distant { .. }, _) => ("distant light", String::new(), None),
             };
-            let (beam, field) = match place.map(|p| p.2) {
+            let (beam, field, cut_off) = match place.map(|p| p.2) {
                 Some(Photometry::Beam(b)) => (
                     Some(2.0 * b.beam_half_rad.to_degrees()),
                     Some(2.0 * b.field_half_rad.to_degrees()),
+                    true,
                 ),
                 Some(Photometry::Ies(t)) => {
                     let s = t.summary();
-                    (s.beam_angle_deg, s.field_angle_deg)
+                    let lit = s.on_axis_cd > 0.0;
+                    (
+                        s.beam_angle_deg,
+                        s.field_angle_deg,
+                        !lit || (s.beam_cut_off && s.field_cut_off),
+                    )
                 }
-                _ => (None, None),
+                _ => (None, None, true),
             };
             let to_centre = place.map(|(p, _, _)| (centre - p).normalize_or_zero());
             let surface = match &f.light {
@@ -138,6 +148,7 @@ pub fn schedule(scene: &Scene, presets: &[(Option<String>, &Scene)]) -> Vec<Sche
                 photometry,
                 beam_angle_deg: beam,
                 field_angle_deg: field,
+                cut_off,
                 cct_k,
                 cri_ra: f.quality.cri_ra,
                 uv_uw_per_lm: f.quality.uv_uw_per_lm,

@@ -454,7 +454,8 @@ impl Scene {
     pub fn power_w(&self) -> (f64, bool) {
         let on = self.fixtures.iter().filter(|f| f.output() > 0.0 && !f.light.is_daylight());
         let all_known = on.clone().all(|f| f.power_w.is_some());
-        (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum(), all_known)
+        // `+ 0.0`: an empty f64 sum is −0.0, which would print as "-0.0 W".
+        (on.filter_map(|f| f.power_w.map(|p| p * f.dimming)).sum::<f64>() + 0.0, all_known)
     }
 
     /// Write the scene document atomically (temporary file, fsync, rename, under the
