@@ -290,9 +290,6 @@ pub fn describe(path: &Path) -> Result<FileInfo, InfoError> {
     if crate::envmap::io::MapFormat::of(path).is_some() {
         return describe_map(path);
     }
-    if has_ext("json") && !path.is_dir() {
-        return describe_json(path);
-    }
     if has_ext("ies") || has_ext("ldt") {
         let bytes = crate::fsutil::read(path)?;
         let ies = crate::scene::ies::Ies::parse_file(path, &String::from_utf8_lossy(&bytes))
@@ -346,6 +343,9 @@ pub fn describe(path: &Path) -> Result<FileInfo, InfoError> {
             sidecar,
             sidecar_present,
         });
+    }
+    if has_ext("json") && !path.is_dir() {
+        return describe_json(path);
     }
     let sidecar_present = Sidecar::path_for(path).exists();
     let file = header_of(path)?;

@@ -139,8 +139,12 @@ fn every_real_ies_file_parses_and_matches_independent_figures() {
             "{name}: flux {} vs refined {fine}",
             s.flux_lm
         );
+        // A spread past 180° is no cone: no angle, and no cut-off said.
+        let cone = |a: Option<f64>| a.filter(|a| *a <= 180.0);
+        let (beam, field) = (cone(r.spread(0.5)), cone(r.spread(0.1)));
+        assert_eq!((s.beam_cut_off, s.field_cut_off), (beam.is_some(), field.is_some()), "{name}");
         for (got, want, what) in
-            [(s.beam_angle_deg, r.spread(0.5), "beam"), (s.field_angle_deg, r.spread(0.1), "field")]
+            [(s.beam_angle_deg, beam, "beam"), (s.field_angle_deg, field, "field")]
         {
             match (got, want) {
                 (Some(g), Some(w)) => assert!((g - w).abs() < 1e-9, "{name}: {what} {g} vs {w}"),

@@ -257,9 +257,10 @@ pub fn hdr_bytes(map: &LatLong) -> Vec<u8> {
 }
 
 /// A capture width kept in radians, in degrees as given: 3° stays 3, not the
-/// 3.0000000000000004 the round trip through radians leaves (to a nanodegree).
+/// 3.0000000000000004 the round trip through radians leaves (rounded to 1e-12°, far below
+/// any width's meaning and above the round trip's error).
 pub fn capture_width_deg(rad: f64) -> f64 {
-    (rad.to_degrees() * 1e9).round() / 1e9
+    (rad.to_degrees() * 1e12).round() / 1e12
 }
 
 /// Ward's RGBE: a shared exponent for the largest channel, 8-bit mantissas.
