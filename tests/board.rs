@@ -545,7 +545,7 @@ fn a_long_schedule_gets_a_sheet_of_its_own() {
             method: Some(Method::Moments),
             ..Default::default()
         },
-        page: (1600, 1131),
+        page: (3508, 2480), // A4 landscape
         date: "2026-12-22 08:00 UTC".into(),
         ..Default::default()
     };
@@ -568,6 +568,7 @@ fn a_long_schedule_gets_a_sheet_of_its_own() {
     }
     for s in &own.spans {
         assert!(s.x >= 0.0 && s.x + s.width <= own.width as f64, "{} inside the sheet", s.text);
+        assert!(!s.text.ends_with('…'), "cut: {}", s.text);
     }
     // Written: a second PNG beside the board, or a second page of the PDF.
     let dir = tempfile::tempdir().unwrap();
@@ -592,4 +593,64 @@ fn a_long_schedule_gets_a_sheet_of_its_own() {
     assert!(row_of(&sheet, board::draw::SCHEDULE_ROWS_ON_BOARD - 1).is_some());
     board::write(&short, &png).unwrap();
     assert!(sidecar(&dir.path().join("long.json"))["schedule_sheet"].is_null());
+}
+
+/// Boards of 1 to 8 panels: every panel keeps its 5 × 3 lux table, and every line of text
+/// fits the room it was given (measured span by span), shrunk where it must be, never cut.
+#[test]
+fn boards_of_one_to_eight_panels_keep_their_lux_tables_and_every_line_fits() {
+    let scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
+    let names: Vec<String> = scene.document.presets.iter().map(|p| p.name.clone()).collect();
+    let presets: Vec<Option<String>> =
+        (0..8).map(|i| Some(names[i % names.len()].clone())).collect();
+    let art = vitrine::rti::RtiFile::load(Path::new(SAMPLE_ARTWORK)).unwrap();
+    let opts = BoardOptions {
+        presets,
+        lighting: vitrine::relight::pipeline::Overrides {
+            map_height: Some(16),
+            method: Some(Method::Moments),
+            ..Default::default()
+        },
+        page: (3508, 2480), // A4 landscape: type is sized for paper, not a tenth of it
+        date: "2026-12-22 08:00 UTC".into(),
+        ..Default::default()
+    };
+    let all = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
+    for n in 1..=8 {
+        let mut b = all.clone();
+        b.panels.truncate(n);
+        for row in &mut b.schedule {
+            row.dimming.truncate(n);
+        }
+        let sheet = board::draw::render(&b).unwrap();
+        assert_eq!(sheet.panels.len(), n);
+        for (i, p) in sheet.panels.iter().enumerate() {
+            let t = p.lux_table.unwrap_or_else(|| panic!("{n} panels: panel {i} has no lux table"));
+            let cell = p.panel;
+            assert!(t[1] + t[3] <= cell[1] + cell[3], "{n} panels: the table inside panel {i}");
+        }
+        let tables = sheet.spans.iter().filter(|s| s.text.starts_with("Lux over the artwork"));
+        assert_eq!(tables.count(), n, "{n} panels: a table caption each");
+        let mut fitted = 0;
+        let cut: Vec<&str> =
+            sheet.spans.iter().filter(|s| s.text.ends_with('…')).map(|s| s.text.as_str()).collect();
+        assert!(cut.is_empty(), "{n} panels: cut: {cut:#?}");
+        for s in &sheet.spans {
+            if let Some(room) = s.room {
+                assert!(
+                    s.width <= room + 0.5,
+                    "{n} panels: {:?} is {} px in {room}",
+                    s.text,
+                    s.width
+                );
+                fitted += 1;
+            }
+            assert!(
+                s.x >= 0.0 && s.x + s.width <= sheet.width as f64,
+                "{:?} off the sheet",
+                s.text
+            );
+        }
+        assert!(fitted > 20 * n, "{n} panels: the lines measured ({fitted})");
+    }
 }

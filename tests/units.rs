@@ -151,9 +151,9 @@ fn a_board_in_us_units_shows_footcandles_and_keeps_its_figures_si() {
     }
     // The plans' grid and scale bar: 2 ft on the US sheet, 1 m on the metric one; no
     // metre figure left on the US sheet.
-    assert!(us.spans.iter().any(|s| s.text == "Plan, 2 ft grid"));
+    assert!(us.spans.iter().any(|s| s.text.ends_with("plan, 2 ft grid")));
     assert!(us.spans.iter().any(|s| s.text == "2 ft"), "the scale bar");
-    assert!(metric.spans.iter().any(|s| s.text == "Plan, 1 m grid"));
+    assert!(metric.spans.iter().any(|s| s.text.ends_with("plan, 1 m grid")));
     assert!(metric.spans.iter().any(|s| s.text == "1 m"));
     // "3.00 m", "0.79 m)": a number, a space, an m standing alone.
     let has_metres = |text: &str| {

@@ -77,6 +77,9 @@ pub struct Span {
     pub text: String,
     /// sRGB colour, 0..255 per channel.
     pub colour: [u8; 3],
+    /// The width it had to fit in, pixels, where its place has one (a panel's column, a
+    /// table's cell): `width` is never more.
+    pub room: Option<f64>,
 }
 
 /// Where one panel lies on the sheet.
@@ -86,6 +89,8 @@ pub struct PanelRects {
     pub panel: PxRect,
     /// The relit artwork within it.
     pub image: PxRect,
+    /// Its lux table (the 5 × 3 grid), where drawn.
+    pub lux_table: Option<PxRect>,
 }
 
 /// A drawn board: RGB8, rows top-down.
@@ -146,13 +151,18 @@ struct PanelLayout {
 /// Least height of a row of the lux grid table.
 const GRID_ROW: i32 = 60;
 
+/// The least a line of text is shrunk to fit its room before it is cut (of its size).
+const LEAST_SHRINK: f64 = 0.6;
+/// The smallest text a board prints, pixels: 7.5 pt at [`super::DPI`].
+const LEAST_TEXT: f64 = 7.5 / 72.0 * super::DPI;
+
 fn line(size: f64) -> i32 {
     (size * LEADING).round() as i32
 }
 
 /// Lay out a panel in `cell`: the artwork as large as fits, under it the map (square: the
 /// hemisphere in front of the artwork) and the plan side by side, then the figures, then
-/// the lux grid where there is room for it.
+/// the lux grid, whose room is kept whatever the panel count (the pictures give way).
 fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     let iw = (cell.w - 2 * PAD) as f64;
     let header = line(HEAD) + 12;
@@ -160,7 +170,8 @@ fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     let caption = line(SMALL);
     let gap = 24;
     let top = cell.y + PAD;
-    let room = (cell.h - 2 * PAD - header - figures) as f64;
+    let grid_room = gap + caption + 3 * GRID_ROW;
+    let room = (cell.h - 2 * PAD - header - figures - grid_room) as f64;
     let a = artwork_aspect.clamp(0.2, 5.0);
     let fixed = (caption + 2 * gap) as f64;
     // Artwork at full width over the map and plan at half width each, both scaled down
@@ -191,11 +202,11 @@ fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
 }
 
-/// The height of the title block: the title, four lines of body text, one per work on a
+/// The height of the title block: the title, five lines of body text, one per work on a
 /// board of several, and one per warning of the scene.
 fn title_height(b: &Board) -> i32 {
     let works = if b.works.len() > 1 { b.works.len() } else { 0 };
-    line(TITLE) + (4 + works as i32 + warnings(b).len() as i32) * line(BODY) + 40
+    line(TITLE) + (5 + works as i32 + warnings(b).len() as i32) * line(BODY) + 40
 }
 
 /// The most fixtures the schedule lists below the panels; a longer schedule goes on a
@@ -410,35 +421,70 @@ fn schedule_table(pen: &mut Pen, b: &Board, x: i32, top: i32, w: i32) -> Result<
                 .map(|d| format!("{d:.0}° ({:.0}°)", r.off_centre_deg.unwrap_or(0.0)))
         }),
     ];
-    let fixed: f64 = columns.iter().map(|c| c.1).sum();
     let presets: Vec<String> = preset_panels(b).map(|p| p.label()).collect();
-    let each = ((1.0 - fixed) / presets.len().max(1) as f64 * w as f64) as i32;
-    let mut xs = Vec::with_capacity(columns.len() + presets.len());
+    // Every cell's words first: the header row, then a row a fixture.
+    let header: Vec<String> =
+        columns.iter().map(|c| c.0.to_string()).chain(presets.iter().cloned()).collect();
+    let rows: Vec<Vec<String>> = b
+        .schedule
+        .iter()
+        .map(|row| {
+            columns
+                .iter()
+                .map(|c| or_dash(c.2(row, b.units)))
+                .chain(row.dimming.iter().map(|s| s.label()))
+                .take(header.len())
+                .collect()
+        })
+        .collect();
+    // Each column as wide as its widest words: the room left over spread by the shares
+    // above where they all fit; else the widest columns capped alike (a name or a
+    // photometry source shrinks, "100 %" keeps its room).
+    let gutter = 16;
+    let need: Vec<f64> = (0..header.len())
+        .map(|i| {
+            std::iter::once(&header[i])
+                .chain(rows.iter().filter_map(|r| r.get(i)))
+                .map(|t| pen.width(t, SMALL) + gutter)
+                .max()
+                .unwrap_or(gutter) as f64
+        })
+        .collect();
+    let share = |i: usize| columns.get(i).map_or(0.05, |c| c.1);
+    let total: f64 = need.iter().sum();
+    let widths: Vec<i32> = if total <= w as f64 {
+        let spare = w as f64 - total;
+        let shares: f64 = (0..need.len()).map(share).sum();
+        need.iter().enumerate().map(|(i, n)| (n + spare * share(i) / shares) as i32).collect()
+    } else {
+        // The cap c with Σ min(need, c) = w.
+        let mut sorted = need.clone();
+        sorted.sort_by(f64::total_cmp);
+        let (mut below, mut cap) = (0.0, w as f64 / need.len().max(1) as f64);
+        for (k, n) in sorted.iter().enumerate() {
+            let rest = (sorted.len() - k) as f64;
+            if below + n * rest >= w as f64 {
+                cap = (w as f64 - below) / rest;
+                break;
+            }
+            below += n;
+        }
+        need.iter().map(|n| n.min(cap) as i32).collect()
+    };
+    let mut xs = Vec::with_capacity(widths.len());
     let mut at = x;
-    for c in &columns {
-        let cw = (c.1 * w as f64) as i32;
+    for cw in widths {
         xs.push((at, cw));
         at += cw;
     }
-    for _ in &presets {
-        xs.push((at, each));
-        at += each;
-    }
-    let gutter = 16;
-    for (i, title) in
-        columns.iter().map(|c| c.0.to_string()).chain(presets.iter().cloned()).enumerate()
-    {
-        pen.text_fit(xs[i].0, y, SMALL, &title, GREY, xs[i].1 - gutter)?;
+    for (&(cx, cw), title) in xs.iter().zip(&header) {
+        pen.text_fit(cx, y, SMALL, title, GREY, cw - gutter)?;
     }
     y += line(SMALL);
     pen.rect(R { x, y: y - 6, w, h: 2 }, Some(RULE), None)?;
-    for row in &b.schedule {
-        let cells = columns
-            .iter()
-            .map(|c| or_dash(c.2(row, b.units)))
-            .chain(row.dimming.iter().map(|s| s.label()));
-        for (i, text) in cells.enumerate() {
-            pen.text_fit(xs[i].0, y, SMALL, &text, INK, xs[i].1 - gutter)?;
+    for cells in &rows {
+        for (&(cx, cw), text) in xs.iter().zip(cells) {
+            pen.text_fit(cx, y, SMALL, text, INK, cw - gutter)?;
         }
         y += line(SMALL);
     }
@@ -515,6 +561,7 @@ impl<'a, 'b> Pen<'a, 'b> {
             width: width as f64,
             text: s.to_string(),
             colour: [c.0, c.1, c.2],
+            room: None,
         });
         Ok(width)
     }
@@ -531,7 +578,9 @@ impl<'a, 'b> Pen<'a, 'b> {
         self.text(right - w, top, size, s, c).map(|_| ())
     }
 
-    /// Text cut with an ellipsis to fit `max` pixels.
+    /// Text in `max` pixels: at `size` where it fits, else smaller (down to
+    /// [`LEAST_SHRINK`] of it and never below [`LEAST_TEXT`], on the baseline it had), and
+    /// only past that cut with an ellipsis; the span records the room it had.
     fn text_fit(
         &mut self,
         x: i32,
@@ -541,14 +590,33 @@ impl<'a, 'b> Pen<'a, 'b> {
         c: RGBColor,
         max: i32,
     ) -> Result<(), String> {
-        if self.width(s, size) <= max {
-            return self.text(x, top, size, s, c).map(|_| ());
+        let natural = self.width(s, size);
+        let (size, top, t) = if natural <= max {
+            (size, top, s.to_string())
+        } else {
+            let least = (size * LEAST_SHRINK).max(LEAST_TEXT).min(size);
+            let k = max as f64 / natural as f64;
+            let mut small = ((size * k * 4.0).floor() / 4.0).clamp(least, size);
+            while small > least && self.width(s, small) > max {
+                small = (small - 0.25).max(least);
+            }
+            // On the line's baseline, as the text beside it.
+            let top = top + (self.font.ascent(size) - self.font.ascent(small)).round() as i32;
+            if self.width(s, small) <= max {
+                (small, top, s.to_string())
+            } else {
+                let mut t: String = s.to_string();
+                while !t.is_empty() && self.width(&format!("{t}…"), small) > max {
+                    t.pop();
+                }
+                (small, top, format!("{}…", t.trim_end()))
+            }
+        };
+        self.text(x, top, size, &t, c)?;
+        if let Some(span) = self.spans.last_mut() {
+            span.room = Some(max as f64);
         }
-        let mut t: String = s.to_string();
-        while !t.is_empty() && self.width(&format!("{t}…"), size) > max {
-            t.pop();
-        }
-        self.text(x, top, size, &format!("{}…", t.trim_end()), c).map(|_| ())
+        Ok(())
     }
 
     fn rect(
@@ -655,7 +723,9 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     let x = MARGIN;
     let right = width - MARGIN;
     let mut y = MARGIN;
-    pen.text(x, y, TITLE, &format!("{} — lighting board", b.scene_name), INK)?;
+    let date = pen.width(&b.date, HEAD) + 60;
+    let title = format!("{} — lighting board", b.scene_name);
+    pen.text_fit(x, y, TITLE, &title, INK, right - x - date)?;
     pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
     y += line(TITLE);
     let u = b.units;
@@ -761,12 +831,14 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         ),
         _ => "Exposure: each panel for its own centre (brightness differences hidden)".into(),
     };
+    pen.text_fit(x, y, BODY, &exposure, GREY, right - x)?;
+    y += line(BODY);
     pen.text_fit(
         x,
         y,
         BODY,
         &format!(
-            "{exposure} · maps: at the artwork's centre, each tone-mapped to its own mean, dots the {} strongest lights{}",
+            "Maps: the hemisphere in front of the artwork seen from its centre (normal in the middle, the rim 90° off), each tone-mapped to its own mean, dots the {} strongest lights{}",
             THUMBNAIL_LIGHTS,
             {
                 let widths: Vec<f64> = b.works.iter().filter_map(|w| w.capture_width_deg).collect();
@@ -943,13 +1015,12 @@ fn dots(pen: &mut Pen, p: &Panel, r: R) -> Result<(), String> {
         return Ok(());
     }
     for (l, y) in p.lights.iter().zip(&lum) {
-        let (u, v) = crate::envmap::latlong::uv_of(l.direction);
-        // The thumbnail is the front half, normal in the middle.
-        let u = (u - p.map_u_centre + 0.5).rem_euclid(1.0);
-        if !(0.25..0.75).contains(&u) {
-            continue;
-        }
-        let at = (r.x + ((u - 0.25) * 2.0 * r.w as f64) as i32, r.y + (v * r.h as f64) as i32);
+        // The thumbnail is the front hemisphere, the normal in the middle.
+        let Some((vx, vy)) = p.view.project(l.direction) else { continue };
+        let at = (
+            r.x + ((vx + 1.0) * 0.5 * r.w as f64) as i32,
+            r.y + ((1.0 - vy) * 0.5 * r.h as f64) as i32,
+        );
         let rad = 4 + (10.0 * (y / top).sqrt()).round() as i32;
         pen.disc(at, rad, RGBColor(230, 30, 30).to_rgba(), BLACK, 2)?;
     }
@@ -1285,18 +1356,13 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             let (x, w) = (c.x + PAD, c.w - 2 * PAD);
             header(&mut pen, p, &b.panel_label(p), x, l.header_y, w)?;
             pen.rect(l.artwork, None, Some((RULE, 2)))?;
-            pen.text_fit(
-                l.env.x,
-                l.caption_y,
-                SMALL,
-                "From the centre, front half",
-                GREY,
-                l.env.w,
-            )?;
+            // One caption for the pair, from the view's left edge to the panel's: the
+            // thumbnails may be narrower than their words.
+            let caption = format!("Seen from the centre · plan, {} grid", b.units.grid_words());
+            let room = c.x + c.w - PAD - l.env.x;
+            pen.text_fit(l.env.x, l.caption_y, SMALL, &caption, GREY, room)?;
             dots(&mut pen, p, l.env)?;
             pen.rect(l.env, None, Some((RULE, 2)))?;
-            let caption = format!("Plan, {} grid", b.units.grid_words());
-            pen.text_fit(l.plan.x, l.caption_y, SMALL, &caption, GREY, l.plan.w)?;
             let sub = area.clone().shrink((l.plan.x, l.plan.y), (l.plan.w as u32, l.plan.h as u32));
             let mut within = pen.within(&sub, l.plan);
             plan(&mut within, p, b.units, R { x: 0, y: 0, w: l.plan.w, h: l.plan.h })?;
@@ -1310,8 +1376,14 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
         area.present().map_err(err)?;
         pen.spans
     };
-    let panels =
-        layouts.iter().map(|l| PanelRects { panel: l.cell.px(), image: l.artwork.px() }).collect();
+    let panels = layouts
+        .iter()
+        .map(|l| PanelRects {
+            panel: l.cell.px(),
+            image: l.artwork.px(),
+            lux_table: l.lux_grid.map(R::px),
+        })
+        .collect();
     for s in &spans {
         font.draw(&mut rgb, wu, hu, s.x, s.baseline, s.size, &s.text, s.colour);
     }
@@ -1337,7 +1409,9 @@ pub fn render_schedule(b: &Board) -> Result<Option<Sheet>, String> {
         let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
         let (x, right) = (MARGIN, width - MARGIN);
         let mut y = MARGIN;
-        pen.text(x, y, TITLE, &format!("{} — luminaire schedule", b.scene_name), INK)?;
+        let date = pen.width(&b.date, HEAD) + 60;
+        let title = format!("{} — luminaire schedule", b.scene_name);
+        pen.text_fit(x, y, TITLE, &title, INK, right - x - date)?;
         pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
         y += line(TITLE);
         let presets: Vec<String> = preset_panels(b).map(|p| p.label()).collect();

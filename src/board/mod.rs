@@ -318,11 +318,11 @@ pub struct Panel {
     pub centre_map_lux: f64,
     /// The relit artwork (linear, before exposure), at the board's `artwork_level`.
     pub relit: relight::Relit,
-    /// The centre map tone-mapped, turned about the vertical so that the artwork's normal
-    /// is in the middle, and cut to the hemisphere in front of it (RGB8, square).
+    /// The centre map tone-mapped and seen out of the artwork: the whole hemisphere in
+    /// front of it, its normal in the middle ([`FrontView`]; RGB8, square).
     pub map_plot: (usize, usize, Vec<u8>),
-    /// The lat-long `u` at the middle of `map_plot`.
-    pub map_u_centre: f64,
+    /// The view's axes (for the dots of the lights).
+    pub view: FrontView,
     /// [`THUMBNAIL_LIGHTS`] sampled lights, drawn as dots on the map.
     pub lights: Vec<DirLight>,
     /// The method against `reference` on the centre map ([`crate::report::method_error`]).
@@ -484,26 +484,89 @@ impl Board {
     }
 }
 
-/// A lat-long image turned so that column `u_centre` (0..1) is in the middle.
-fn rolled((w, h, rgb): (usize, usize, Vec<u8>), u_centre: f64) -> (usize, usize, Vec<u8>) {
-    let shift = ((u_centre - 0.5) * w as f64).round().rem_euclid(w.max(1) as f64) as usize;
-    let mut out = vec![0u8; rgb.len()];
-    for y in 0..h {
-        for x in 0..w {
-            let from = (y * w + (x + shift) % w) * 3;
-            out[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&rgb[from..from + 3]);
-        }
-    }
-    (w, h, out)
+/// The axes of the view out of an artwork (the hemisphere it faces): its normal, the
+/// view's right and its up. Up is the world's up made square to the normal, or for a work
+/// lying flat (facing up or down) its capture's top; right is `normal × up`, as a viewer
+/// standing at the work and looking out sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct FrontView {
+    /// The middle of the view.
+    pub normal: DVec3,
+    /// The view's +x.
+    pub right: DVec3,
+    /// The view's +y (up on the sheet).
+    pub up: DVec3,
 }
 
-/// The middle half of a lat-long image's columns: the hemisphere in front of the artwork
-/// once [`rolled`] puts its normal in the middle.
-fn front_half((w, h, rgb): (usize, usize, Vec<u8>)) -> (usize, usize, Vec<u8>) {
-    let (x0, x1) = (w / 4, w - w / 4);
-    let out = (0..h).flat_map(|y| rgb[(y * w + x0) * 3..(y * w + x1) * 3].to_vec()).collect();
-    (x1 - x0, h, out)
+impl FrontView {
+    /// The view out of an artwork of frame `f`.
+    pub fn of(f: &ArtworkFrame) -> Self {
+        let n = f.normal.normalize_or(DVec3::Z);
+        let world = DVec3::Y - n * n.dot(DVec3::Y);
+        let up = if world.length() > 0.3 { world } else { f.up - n * n.dot(f.up) };
+        let up = up.normalize_or(n.any_orthonormal_vector());
+        Self { normal: n, right: n.cross(up), up }
+    }
+
+    /// Where direction `d` lies in the view, each axis −1..1 (+y up): the azimuthal
+    /// equidistant projection about the normal (the rim is 90° from it); `None` behind.
+    pub fn project(&self, d: DVec3) -> Option<(f64, f64)> {
+        let d = d.normalize_or_zero();
+        let c = d.dot(self.normal);
+        if c < 0.0 || d == DVec3::ZERO {
+            return None;
+        }
+        let (x, y) = (d.dot(self.right), d.dot(self.up));
+        let s = (x * x + y * y).sqrt();
+        if s < 1e-12 {
+            return Some((0.0, 0.0));
+        }
+        let r = s.atan2(c) / std::f64::consts::FRAC_PI_2;
+        Some((r * x / s, r * y / s))
+    }
+
+    /// The direction at view point `(x, y)` (each −1..1, +y up); `None` outside the rim.
+    pub fn direction(&self, x: f64, y: f64) -> Option<DVec3> {
+        let r = (x * x + y * y).sqrt();
+        if r > 1.0 {
+            return None;
+        }
+        let theta = r * std::f64::consts::FRAC_PI_2;
+        let (sx, sy) = if r > 0.0 { (x / r, y / r) } else { (0.0, 0.0) };
+        Some(self.normal * theta.cos() + (self.right * sx + self.up * sy) * theta.sin())
+    }
+
+    /// The lat-long image `(w, h, rgb)` (the tone-mapped map) seen in this view, `side`
+    /// pixels square, bilinear; the corners outside the hemisphere the sheet's grey.
+    pub fn render(&self, (w, h, rgb): &(usize, usize, Vec<u8>), side: usize) -> Vec<u8> {
+        let mut out = vec![244u8; side * side * 3];
+        if *w == 0 || *h == 0 || rgb.len() < w * h * 3 {
+            return out;
+        }
+        let texel = |i: usize, j: usize, c: usize| rgb[(j.min(h - 1) * w + i % w) * 3 + c] as f64;
+        for py in 0..side {
+            for px in 0..side {
+                let x = 2.0 * (px as f64 + 0.5) / side as f64 - 1.0;
+                let y = 1.0 - 2.0 * (py as f64 + 0.5) / side as f64;
+                let Some(d) = self.direction(x, y) else { continue };
+                let (u, v) = crate::envmap::latlong::uv_of(d);
+                let (fx, fy) = (u * *w as f64 - 0.5, (v * *h as f64 - 0.5).max(0.0));
+                let (i0, j0) = (fx.floor(), fy.floor());
+                let (tx, ty) = (fx - i0, fy - j0);
+                let (i, j) = ((i0 as i64).rem_euclid(*w as i64) as usize, j0 as usize);
+                for c in 0..3 {
+                    let top = texel(i, j, c) * (1.0 - tx) + texel(i + 1, j, c) * tx;
+                    let bottom = texel(i, j + 1, c) * (1.0 - tx) + texel(i + 1, j + 1, c) * tx;
+                    out[(py * side + px) * 3 + c] = (top * (1.0 - ty) + bottom * ty).round() as u8;
+                }
+            }
+        }
+        out
+    }
 }
+
+/// Pixels a side of each panel's view of the front hemisphere.
+const FRONT_VIEW_PX: usize = 256;
 
 /// The median of the panels' centre illuminances (by their maps), dark and non-finite
 /// ones left out; `None` where none is left.
@@ -643,9 +706,10 @@ pub fn build_works(
                 );
             };
             let error = crate::report::method_error(rti, map, &frame, &ropts, ERROR_SIDE)?;
-            let map_u_centre = crate::envmap::latlong::uv_of(frame.normal).0;
+            let view = FrontView::of(&frame);
+            let side = FRONT_VIEW_PX;
             let map_plot =
-                front_half(rolled(crate::sampling::plot::plot_rgb(map, &[]), map_u_centre));
+                (side, side, view.render(&crate::sampling::plot::plot_rgb(map, &[]), side));
             step(&format!("{label}: error against reference"));
             let Some(relit) = lit.relit.clone().map(|r| r.hung(hang)) else {
                 return Err(
@@ -675,7 +739,7 @@ pub fn build_works(
                 centre_map_lux: lit.centre_map_lux,
                 relit,
                 map_plot,
-                map_u_centre,
+                view,
                 lights: lit.centre_lights,
                 error,
                 exposure_lux: 1.0,
@@ -835,6 +899,8 @@ pub struct PanelFigures {
     pub panel_rect: PxRect,
     /// Where its relit artwork lies on the sheet, pixels.
     pub image_rect: PxRect,
+    /// Where its lux table lies on the sheet, pixels (every panel has one).
+    pub lux_table_rect: Option<PxRect>,
 }
 
 /// One work's figures in a panel of `BOARD.json` (a scene of several works).
@@ -1027,6 +1093,7 @@ impl Sidecar {
                         .collect(),
                     panel_rect: r.panel,
                     image_rect: r.image,
+                    lux_table_rect: r.lux_table,
                 }
             })
             .collect();
@@ -1186,14 +1253,27 @@ mod tests {
     }
 
     #[test]
-    fn a_rolled_map_puts_the_asked_column_in_the_middle() {
-        let (w, h) = (8, 2);
-        let rgb: Vec<u8> = (0..w * h).flat_map(|i| [(i % w) as u8; 3]).collect();
-        // Column 1 (u = 1.5 / 8) to the middle (column 4).
-        let (_, _, out) = rolled((w, h, rgb), 1.5 / 8.0);
-        assert_eq!(out[4 * 3], 1);
-        assert_eq!(out[(w + 4) * 3], 1);
-        assert_eq!(out[0], 5);
+    fn the_front_view_centres_the_normal_whatever_the_work_faces() {
+        use crate::relight::frame::ArtworkFrame;
+        let wall = FrontView::of(&ArtworkFrame { right: DVec3::X, up: DVec3::Y, normal: DVec3::Z });
+        assert_eq!(wall.project(DVec3::Z), Some((0.0, 0.0)));
+        // Up is up; looking out of the work, its right (+x) is on the view's left.
+        let (x, y) = wall.project(DVec3::new(0.0, 1.0, 1.0)).unwrap();
+        assert!(x.abs() < 1e-12 && (y - 0.5).abs() < 1e-12);
+        assert!(wall.project(DVec3::X).unwrap().0 < -0.99);
+        assert_eq!(wall.project(-DVec3::Z), None, "behind the work");
+        // A table: facing up, the capture's top at the view's top; all of the sky shown.
+        let table =
+            FrontView::of(&ArtworkFrame { right: DVec3::X, up: DVec3::NEG_Z, normal: DVec3::Y });
+        assert_eq!(table.project(DVec3::Y), Some((0.0, 0.0)));
+        let (_, y) = table.project(DVec3::NEG_Z).unwrap();
+        assert!((y - 1.0).abs() < 1e-12);
+        for (x, y) in [(0.3, -0.4), (-0.9, 0.1), (0.0, 0.99)] {
+            let d = table.direction(x, y).unwrap();
+            let (bx, by) = table.project(d).unwrap();
+            assert!((bx - x).abs() < 1e-12 && (by - y).abs() < 1e-12, "round trip at {x}, {y}");
+        }
+        assert_eq!(table.direction(0.9, 0.9), None, "outside the rim");
     }
 
     #[test]
