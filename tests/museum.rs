@@ -578,7 +578,9 @@ fn a_board_lights_a_large_capture_at_the_level_its_panels_draw() {
         }
     };
     assert_dark(&b);
-    let small = board::build(&scene, &icon, "icon", &opts, &|_, _, _| {}).unwrap();
+    // The 402 × 395 icon on an A3 sheet's panels, larger than it.
+    let a3 = BoardOptions { page: board::A3_300DPI, ..opts.clone() };
+    let small = board::build(&scene, &icon, "icon", &a3, &|_, _, _| {}).unwrap();
     assert_eq!(small.works[0].level, 0);
     assert_dark(&small);
     let small_sheet = board::draw::render(&small).unwrap();

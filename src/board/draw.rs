@@ -143,6 +143,9 @@ struct PanelLayout {
     caption_y: i32,
     env: R,
     plan: R,
+    /// Where the figures' column starts, and its width.
+    figures_x: i32,
+    figures_w: i32,
     figures_y: i32,
     /// The lux grid table, where the cell has room for it.
     lux_grid: Option<R>,
@@ -150,6 +153,10 @@ struct PanelLayout {
 
 /// Least height of a row of the lux grid table.
 const GRID_ROW: i32 = 60;
+
+/// The inner width from which a panel sets its figures beside its pictures, not under
+/// them (a board of one or two panels on A3).
+const SIDE_BY_SIDE: i32 = 1900;
 
 /// The least a line of text is shrunk to fit its room before it is cut (of its size).
 const LEAST_SHRINK: f64 = 0.6;
@@ -162,16 +169,27 @@ fn line(size: f64) -> i32 {
 
 /// Lay out a panel in `cell`: the artwork as large as fits, under it the map (square: the
 /// hemisphere in front of the artwork) and the plan side by side, then the figures, then
-/// the lux grid, whose room is kept whatever the panel count (the pictures give way).
+/// the lux grid, whose room is kept whatever the panel count (the pictures give way). A
+/// panel wider than [`SIDE_BY_SIDE`] puts the figures and the grid in a column right of the
+/// pictures instead, so that the pictures take the panel's height.
 fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
-    let iw = (cell.w - 2 * PAD) as f64;
     let header = line(HEAD) + 12;
     let figures = rows as i32 * line(BODY) + 8;
     let caption = line(SMALL);
     let gap = 24;
     let top = cell.y + PAD;
     let grid_room = gap + caption + 3 * GRID_ROW;
-    let room = (cell.h - 2 * PAD - header - figures - grid_room) as f64;
+    let inner = cell.w - 2 * PAD;
+    let side_by_side = inner >= SIDE_BY_SIDE;
+    // The pictures' column and the height they may take.
+    let (pic_x, pic_w, room) = if side_by_side {
+        let w = (inner - GAP) / 2;
+        (cell.x + PAD, w, cell.h - 2 * PAD - header)
+    } else {
+        (cell.x + PAD, inner, cell.h - 2 * PAD - header - figures - grid_room)
+    };
+    let iw = pic_w as f64;
+    let room = room as f64;
     let a = artwork_aspect.clamp(0.2, 5.0);
     let fixed = (caption + 2 * gap) as f64;
     // Artwork at full width over the map and plan at half width each, both scaled down
@@ -180,26 +198,37 @@ fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     let s = ((room - fixed).max(0.0) / (iw * a + half_full)).min(1.0);
     let (w, half) = (iw * s, (half_full * s).floor());
     let ah = (w * a).round() as i32;
-    let art = R {
-        x: cell.x + PAD + ((iw - w) / 2.0).round() as i32,
-        y: top + header,
-        w: w as i32,
-        h: ah,
-    };
+    let art = R { x: pic_x + ((iw - w) / 2.0).round() as i32, y: top + header, w: w as i32, h: ah };
     let caption_y = art.y + ah + gap;
-    let row_x = cell.x + PAD + ((iw - 2.0 * half - gap as f64) / 2.0).round() as i32;
+    let row_x = pic_x + ((iw - 2.0 * half - gap as f64) / 2.0).round() as i32;
     let env = R { x: row_x, y: caption_y + caption, w: half as i32, h: half as i32 };
     let plan = R { x: env.x + half as i32 + gap, ..env };
-    let figures_y = env.y + env.h + gap;
+    let (figures_x, figures_w, figures_y) = if side_by_side {
+        let x = pic_x + pic_w + GAP;
+        (x, cell.x + cell.w - PAD - x, top + header)
+    } else {
+        (cell.x + PAD, inner, env.y + env.h + gap)
+    };
     let grid_y = figures_y + figures + gap;
     let grid_h = cell.y + cell.h - PAD - grid_y;
     let lux_grid = (grid_h >= caption + 3 * GRID_ROW).then_some(R {
-        x: cell.x + PAD,
+        x: figures_x,
         y: grid_y,
-        w: iw as i32,
+        w: figures_w,
         h: grid_h.min(caption + 4 * GRID_ROW),
     });
-    PanelLayout { cell, header_y: top, artwork: art, caption_y, env, plan, figures_y, lux_grid }
+    PanelLayout {
+        cell,
+        header_y: top,
+        artwork: art,
+        caption_y,
+        env,
+        plan,
+        figures_x,
+        figures_w,
+        figures_y,
+        lux_grid,
+    }
 }
 
 /// The height of the title block: the title, five lines of body text, one per work on a
@@ -912,7 +941,12 @@ fn plan(pen: &mut Pen, p: &Panel, u: Units, r: R) -> Result<(), String> {
         pen.path(vec![to(*l), to(*r)], GOLD.mix(0.35), 8)?;
     }
     pen.path(vec![to(p.plan.artwork.0), to(p.plan.artwork.1)], GOLD.to_rgba(), 10)?;
-    // Labels keep clear of every symbol and of each other.
+    // Labels keep clear of every symbol (the lamps, the works' bars) and of each other.
+    let bar = |(a, b): ((f64, f64), (f64, f64))| {
+        let (a, b) = (to(a), to(b));
+        let (x, y) = (a.0.min(b.0) - 8, a.1.min(b.1) - 8);
+        R { x, y, w: (a.0 - b.0).abs() + 16, h: (a.1 - b.1).abs() + 16 }
+    };
     let mut placed: Vec<R> = p
         .plan
         .fixtures
@@ -924,6 +958,8 @@ fn plan(pen: &mut Pen, p: &Panel, u: Units, r: R) -> Result<(), String> {
             }
             _ => None,
         })
+        .chain(std::iter::once(bar(p.plan.artwork)))
+        .chain(p.plan.others.iter().map(|(_, f)| bar(*f)))
         .collect();
     for f in &p.plan.fixtures {
         let on = f.output > 0.0;
@@ -968,8 +1004,15 @@ fn plan(pen: &mut Pen, p: &Panel, u: Units, r: R) -> Result<(), String> {
         };
         if let Some(at) = at {
             let w = pen.width(&label, SMALL);
-            let (x, y) = place_label(at, (w, line(SMALL)), r, &placed);
-            placed.push(R { x, y, w, h: line(SMALL) });
+            let h = line(SMALL);
+            let (x, y) = place_label(at, (w, h), r, &placed);
+            let b = R { x, y, w, h };
+            // Away from its lamp (crowded): a leader line from the lamp to the label.
+            let near = (at.0.clamp(b.x, b.x + b.w), at.1.clamp(b.y, b.y + b.h));
+            if (near.0 - at.0).pow(2) + (near.1 - at.1).pow(2) > 40 * 40 {
+                pen.path(vec![at, near], GREY.mix(0.8), 2)?;
+            }
+            placed.push(b);
             pen.text(x, y, SMALL, &label, colour)?;
         }
     }
@@ -985,18 +1028,26 @@ fn overlaps(a: R, b: R) -> bool {
     a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h
 }
 
-/// Where a fixture's label of `size` goes: beside its symbol at `at`, clear of the labels
-/// already placed and inside the plan `r` where it can be (first of right, left, then
-/// rows further above and below).
+/// Where a fixture's label of `size` goes: beside its symbol at `at`, clear of what is
+/// placed (symbols, the labels before it) and inside the plan `r` where it can be (first of
+/// right, left, above, below, then further out; [`plan`] draws a leader to a far one).
 fn place_label(at: (i32, i32), size: (i32, i32), r: R, placed: &[R]) -> (i32, i32) {
     let (w, h) = size;
     let (x, y) = at;
-    let mut candidates = vec![(x + 22, y - h / 2), (x - 22 - w, y - h / 2)];
+    // Beside, then above and below, then stepping further out: the nearest free place.
+    let mut candidates = vec![
+        (x + 22, y - h / 2),
+        (x - 22 - w, y - h / 2),
+        (x - w / 2, y - 18 - h),
+        (x - w / 2, y + 18),
+    ];
     for k in 1..8 {
         for dy in [-(k * h), k * h] {
             candidates.push((x + 22, y - h / 2 + dy));
             candidates.push((x - 22 - w, y - h / 2 + dy));
         }
+        candidates.push((x - w / 2, y - 18 - (k + 1) * h));
+        candidates.push((x - w / 2, y + 18 + k * h));
     }
     let inside =
         |c: &(i32, i32)| c.0 >= r.x && c.0 + w <= r.x + r.w && c.1 >= r.y && c.1 + h <= r.y + r.h;
@@ -1368,7 +1419,7 @@ pub fn render(b: &Board) -> Result<Sheet, String> {
             plan(&mut within, p, b.units, R { x: 0, y: 0, w: l.plan.w, h: l.plan.h })?;
             let spans = within.spans;
             pen.spans.extend(spans);
-            figures(&mut pen, b, p, x, l.figures_y, w)?;
+            figures(&mut pen, b, p, l.figures_x, l.figures_y, l.figures_w)?;
             if let Some(g) = l.lux_grid {
                 lux_grid(&mut pen, p, b.work(p).hang, b.units, g)?;
             }
@@ -1438,6 +1489,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_label_goes_beside_its_lamp_and_clear_of_every_symbol() {
+        let plan = R { x: 0, y: 0, w: 600, h: 400 };
+        let (w, h) = (120, 40);
+        // Free: just right of the lamp.
+        assert_eq!(place_label((100, 200), (w, h), plan, &[]), (122, 180));
+        // Against the right edge: to its left.
+        assert_eq!(place_label((560, 200), (w, h), plan, &[]), (560 - 22 - w, 180));
+        // A work's bar right of the lamp and a label left of it: above, clear of both.
+        let bar = R { x: 110, y: 150, w: 300, h: 100 };
+        let left = R { x: 0, y: 170, w: 90, h: 60 };
+        let (x, y) = place_label((100, 200), (w, h), plan, &[bar, left]);
+        let got = R { x, y, w, h };
+        assert!(!overlaps(got, bar) && !overlaps(got, left), "{x}, {y}");
+        assert!((x + w / 2 - 100).abs() <= 1 && y + h <= 200 - 18, "above the lamp: {x}, {y}");
+    }
+
+    #[test]
     fn columns_fill_rows_evenly() {
         assert_eq!(columns_for(1, None), 1);
         assert_eq!(columns_for(4, None), 4);
@@ -1455,6 +1523,7 @@ mod tests {
             R { x: 50, y: 80, w: 2300, h: 2900 },
             R { x: 0, y: 0, w: 1100, h: 1500 },
             R { x: 0, y: 0, w: 900, h: 1500 },
+            R { x: 120, y: 600, w: 4721, h: 2500 }, // one panel on A3: figures beside
         ];
         for cell in cells {
             for a in [0.5, 1.0, 1.6] {
@@ -1469,6 +1538,16 @@ mod tests {
                     );
                 }
                 assert!(!overlaps(l.env, l.plan) && !overlaps(l.artwork, l.env));
+                assert!(l.lux_grid.is_some(), "{cell:?} {a}: the lux table kept");
+                let figures = R {
+                    x: l.figures_x,
+                    y: l.figures_y,
+                    w: l.figures_w,
+                    h: (FIGURE_ROWS + 2) as i32 * line(BODY),
+                };
+                for r in [l.artwork, l.env, l.plan] {
+                    assert!(!overlaps(r, figures), "{cell:?} {a}: a picture under the figures");
+                }
                 let bottom = l.figures_y + (FIGURE_ROWS + 2) as i32 * line(BODY);
                 assert!(bottom <= cell.y + cell.h, "{cell:?} {a}: figures end at {bottom}");
             }
