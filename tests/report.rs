@@ -265,6 +265,17 @@ fn a_report_writes_its_tables_plots_and_summary() {
     assert!(coloured > 1000, "{coloured}");
     let svg = std::fs::read_to_string(dir.path().join("plots/gallery.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("moments"));
+    // The ΔE95 plot beside it, with the threshold and the live budget marked, and every
+    // point labelled with its setting.
+    let de = std::fs::read_to_string(dir.path().join("plots/gallery-de95.svg")).unwrap();
+    assert!(de.contains("invisible below") && de.contains("live budget 33 ms"));
+    assert!(svg.contains("live budget 33 ms") && !svg.contains("invisible below"));
+    for r in &rep.environments[1].rows {
+        assert!(de.contains(&r.setting.replace('&', "&amp;")), "{} labelled", r.setting);
+    }
+    assert!(image::open(dir.path().join("plots/sky-de95.png")).is_ok());
+    let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(summary.contains("(plots/sky-de95.png)"), "{summary}");
     // The adaptive light count: one row per budget under every environment, its count the
     // choice's, its preparation the choice's time at least; the summary sets it beside the
     // fixed counts.

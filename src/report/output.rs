@@ -1,6 +1,6 @@
 //! Writing a [`Report`]: `report.json`, `rows.csv` (one row per environment × method ×
 //! setting), `stiff.csv`, one log-log plot of error against frame time per environment
-//! (`plots/NAME.png` and `.svg`, plotters) and `summary.md`. The folder gains every file or
+//! (`plots/NAME.png` and `.svg`, plotters; `plots/NAME-de95.*` for ΔE95) and `summary.md`. The folder gains every file or
 //! none.
 
 use std::fmt::Write as _;
@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::{EnvReport, Report, Row, INVISIBLE_DE};
+use super::{EnvReport, Report, Row, INVISIBLE_DE, LIVE_FRAME_MS};
 use crate::fsutil::FileError;
 
 /// What can go wrong writing a report.
@@ -117,71 +117,168 @@ fn register_font() {
     });
 }
 
-/// Curves of one environment: `(label, points (frame ms, rel RMSE))`, points by time.
-fn curves(rows: &[Row]) -> Vec<(String, Vec<(f64, f64)>)> {
-    let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+/// What a plot's y axis shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Measure {
+    /// Relative RMSE against reference, linear light.
+    RelRmse,
+    /// ΔE95 of the display images (invisible below [`INVISIBLE_DE`]).
+    De95,
+}
+
+impl Measure {
+    fn of(self, r: &Row) -> f64 {
+        match self {
+            Self::RelRmse => r.errors.rel_rmse.max(1e-7),
+            Self::De95 => r.errors.de95.max(1e-3),
+        }
+    }
+}
+
+/// One plotted setting: frame time (ms), its error, its setting's words.
+#[derive(Debug, Clone)]
+struct Point {
+    ms: f64,
+    err: f64,
+    setting: String,
+}
+
+/// Curves of one environment: `(label, points)`, the points sorted by time.
+fn curves(rows: &[Row], m: Measure) -> Vec<(String, Vec<Point>)> {
+    let mut out: Vec<(String, Vec<Point>)> = Vec::new();
     for r in rows {
         let label = if r.model.ends_with("-twin") {
             format!("{} (twin)", r.curve)
         } else {
             r.curve.clone()
         };
-        let p = (r.frame_ms.max(1e-4), r.errors.rel_rmse.max(1e-7));
+        let p = Point { ms: r.frame_ms.max(1e-4), err: m.of(r), setting: r.setting.clone() };
         match out.iter_mut().find(|c| c.0 == label) {
             Some(c) => c.1.push(p),
             None => out.push((label, vec![p])),
         }
     }
     for c in &mut out {
-        c.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+        c.1.sort_by(|a, b| a.ms.total_cmp(&b.ms).then(a.err.total_cmp(&b.err)));
     }
     out
+}
+
+/// Which of `points` (time, error), sorted by time, lie on the Pareto front: no point at
+/// most as slow has an error as low. The front, in time order, only ever falls.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
+    let mut best = f64::INFINITY;
+    points
+        .iter()
+        .map(|&(_, e)| {
+            let on = e < best;
+            best = best.min(e);
+            on
+        })
+        .collect()
 }
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     env: &EnvReport,
+    m: Measure,
 ) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let cs = curves(&env.rows);
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let cs = curves(&env.rows, m);
     let all = cs.iter().flat_map(|c| c.1.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in all {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
+    for p in all {
+        x0 = x0.min(p.ms);
+        x1 = x1.max(p.ms);
+        y0 = y0.min(p.err);
+        y1 = y1.max(p.err);
     }
     if x0 > x1 {
         (x0, x1, y0, y1) = (1e-3, 1.0, 1e-6, 1.0);
     }
+    // The marks stay in view: the live budget, and ΔE95 = 1 on the ΔE plot.
+    x0 = x0.min(LIVE_FRAME_MS);
+    x1 = x1.max(LIVE_FRAME_MS);
+    if m == Measure::De95 {
+        y0 = y0.min(INVISIBLE_DE);
+        y1 = y1.max(INVISIBLE_DE);
+    }
+    let (title, y_desc) = match m {
+        Measure::RelRmse => ("relative RMSE", "relative RMSE against reference (linear light)"),
+        Measure::De95 => ("ΔE95", "ΔE95 against reference (display images; invisible below 1)"),
+    };
+    let (xr, yr) = (x0 / 1.5..x1 * 1.5, y0 / 2.0..y1 * 2.0);
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{}: error against frame time", env.name), (FONT, 26))
+        .caption(format!("{}: {title} against frame time", env.name), (FONT, 26))
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(xr.clone().log_scale(), yr.clone().log_scale())
+        .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("frame time, ms (light preparation + per-pixel work over the whole artwork)")
-        .y_desc("relative RMSE against reference")
+        .y_desc(y_desc)
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(e)?;
+    let mark = RGBColor(120, 120, 128);
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(LIVE_FRAME_MS, yr.start), (LIVE_FRAME_MS, yr.end)],
+            mark.stroke_width(2),
+        )))
+        .map_err(e)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("live budget {LIVE_FRAME_MS:.0} ms"),
+            (LIVE_FRAME_MS * 1.05, yr.end / 1.3),
+            (FONT, 14).into_font().color(&mark),
+        )))
+        .map_err(e)?;
+    if m == Measure::De95 {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(xr.start, INVISIBLE_DE), (xr.end, INVISIBLE_DE)],
+                mark.stroke_width(2),
+            )))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "ΔE95 = 1: invisible below",
+                (xr.start * 1.1, INVISIBLE_DE / 1.25),
+                (FONT, 14).into_font().color(&mark),
+            )))
+            .map_err(e)?;
+    }
     for (k, (label, pts)) in cs.iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
+        let front = pareto_front(&pts.iter().map(|p| (p.ms, p.err)).collect::<Vec<_>>());
+        // The front as the curve; dominated settings (slower and no better) faint.
+        let on: Vec<(f64, f64)> =
+            pts.iter().zip(&front).filter(|(_, f)| **f).map(|(p, _)| (p.ms, p.err)).collect();
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(on.iter().copied(), color.stroke_width(2)))
+            .map_err(e)?
             .label(label.as_str())
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
             });
-        chart
-            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
-            .map_err(|e| e.to_string())?;
+        for (p, f) in pts.iter().zip(&front) {
+            let c = if *f { color } else { color.mix(0.3) };
+            chart
+                .draw_series(std::iter::once(Circle::new((p.ms, p.err), 4, c.filled())))
+                .map_err(e)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    p.setting.clone(),
+                    (p.ms * 1.04, p.err * 1.04),
+                    (FONT, 11).into_font().color(&c),
+                )))
+                .map_err(e)?;
+        }
     }
     chart
         .configure_series_labels()
@@ -190,20 +287,27 @@ fn draw<DB: DrawingBackend>(
         .label_font((FONT, 15))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .map_err(e)?;
+    root.present().map_err(e)
 }
 
-/// The plot of one environment as PNG bytes (RGB) and SVG text.
-pub fn plot(env: &EnvReport) -> Result<(Vec<u8>, String), String> {
+/// A plot of one environment, `m` against frame time, as PNG bytes (RGB) and SVG text:
+/// each method's Pareto front (dominated settings faint), every point labelled with its
+/// setting, the live budget marked (and ΔE95 = 1 on the ΔE plot).
+pub fn plot_of(env: &EnvReport, m: Measure) -> Result<(Vec<u8>, String), String> {
     register_font();
     let (w, h) = (1400u32, 900u32);
     let mut rgb = vec![0u8; (w * h * 3) as usize];
-    draw(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(), env)?;
+    draw(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(), env, m)?;
     let mut svg = String::new();
-    draw(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), env)?;
+    draw(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), env, m)?;
     let png = crate::imageio::png_bytes(w as usize, h as usize, &rgb).map_err(|e| e.to_string())?;
     Ok((png, svg))
+}
+
+/// The plot of one environment's relative RMSE against frame time ([`plot_of`]).
+pub fn plot(env: &EnvReport) -> Result<(Vec<u8>, String), String> {
+    plot_of(env, Measure::RelRmse)
 }
 
 fn f2(x: f64) -> String {
@@ -563,14 +667,17 @@ pub fn summary(report: &Report, plots: &[(String, String)]) -> String {
 }
 
 /// The files [`write()`] puts in its folder for environments of these names, relative to
-/// it: `report.json`, `rows.csv`, `stiff.csv`, `summary.md` and `plots/NAME.png`, `.svg`.
+/// it: `report.json`, `rows.csv`, `stiff.csv`, `summary.md` and `plots/NAME.png`, `.svg`
+/// (relative RMSE) and `plots/NAME-de95.png`, `.svg` (ΔE95).
 pub fn file_names<'a>(environments: impl IntoIterator<Item = &'a str>) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> =
         ["report.json", "rows.csv", "stiff.csv", "summary.md"].iter().map(PathBuf::from).collect();
     for e in environments {
-        let base = format!("plots/{}", slug(e));
-        v.push(PathBuf::from(format!("{base}.png")));
-        v.push(PathBuf::from(format!("{base}.svg")));
+        for suffix in ["", "-de95"] {
+            let base = format!("plots/{}{suffix}", slug(e));
+            v.push(PathBuf::from(format!("{base}.png")));
+            v.push(PathBuf::from(format!("{base}.svg")));
+        }
     }
     v
 }
@@ -601,14 +708,32 @@ pub fn write_guarded(
     put("stiff.csv", stiff_csv(report).as_bytes())?;
     let mut plots = Vec::new();
     for e in &report.environments {
-        let base = format!("plots/{}", slug(&e.name));
-        let (png, svg) = plot(e)
-            .map_err(|why| OutputError::Plot { path: dir.join(format!("{base}.png")), why })?;
-        put(&format!("{base}.png"), &png)?;
-        put(&format!("{base}.svg"), svg.as_bytes())?;
-        plots.push((e.name.clone(), format!("{base}.png")));
+        for (m, suffix, what) in
+            [(Measure::RelRmse, "", "relative RMSE"), (Measure::De95, "-de95", "ΔE95")]
+        {
+            let base = format!("plots/{}{suffix}", slug(&e.name));
+            let (png, svg) = plot_of(e, m)
+                .map_err(|why| OutputError::Plot { path: dir.join(format!("{base}.png")), why })?;
+            put(&format!("{base}.png"), &png)?;
+            put(&format!("{base}.svg"), svg.as_bytes())?;
+            plots.push((format!("{}, {what}", e.name), format!("{base}.png")));
+        }
     }
     put("summary.md", summary(report, &plots).as_bytes())?;
     staged.commit()?;
     Ok(written)
+}
+
+#[cfg(test)]
+mod plot_tests {
+    use super::pareto_front;
+
+    #[test]
+    fn the_front_keeps_each_setting_no_faster_one_beats() {
+        // By time: 1 ms at 0.5, 2 ms at 0.6 (dominated), 3 ms at 0.2, 4 ms at 0.2 (ties are
+        // no better), 5 ms at 0.1.
+        let pts = [(1.0, 0.5), (2.0, 0.6), (3.0, 0.2), (4.0, 0.2), (5.0, 0.1)];
+        assert_eq!(pareto_front(&pts), [true, false, true, false, true]);
+        assert!(pareto_front(&[]).is_empty());
+    }
 }

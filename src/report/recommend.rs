@@ -72,9 +72,12 @@ pub(super) fn recommend(
                 k,
                 v,
                 format!(
-                    "of the {} settings within {budget:.0} ms a frame {device} under all {n} environments, {} are invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    "of the {} settings within {budget:.0} ms a frame {device} under all {n} environments, {} invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
                     within.len(),
-                    invisible.len(),
+                    match invisible.len() {
+                        1 => "1 is".to_string(),
+                        k => format!("{k} are"),
+                    },
                     v.3 / n as f64,
                     v.0,
                     v.1
