@@ -184,6 +184,49 @@ fn beams_without_a_cut_off_are_said_so() {
     assert!(info_text(&unpowered).contains("power not stated"), "{}", info_text(&unpowered));
 }
 
+/// No signed zero in a board's figures: `BOARD.json` of every preset of every bundled
+/// scene (a daylight-only panel used to say `"power_w": -0.0`), and the sheet's text.
+#[test]
+fn no_board_prints_a_signed_zero() {
+    use vitrine::board::{self, BoardOptions};
+    let art = vitrine::rti::RtiFile::load(&scenes_dir().join("artworks/gilded-icon.ptm")).unwrap();
+    for entry in std::fs::read_dir(scenes_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if !path.to_string_lossy().ends_with(".scene.json") {
+            continue;
+        }
+        let scene = vitrine::scene::Scene::load(&path).unwrap();
+        let opts = BoardOptions {
+            presets: board::resolve_presets(&scene, &[], true).unwrap(),
+            lighting: vitrine::relight::pipeline::Overrides {
+                map_height: Some(16),
+                method: Some(vitrine::relight::Method::Moments),
+                ..Default::default()
+            },
+            page: (1600, 1131),
+            date: "2026-12-22 15:00 UTC".into(),
+            ..Default::default()
+        };
+        let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
+        let sheet = board::draw::render(&b).unwrap();
+        let json = serde_json::to_string(&board::Sidecar::of(&b, &sheet)).unwrap();
+        assert!(
+            signed_zero(&json).is_none(),
+            "{}: {:?} in BOARD.json",
+            path.display(),
+            signed_zero(&json)
+        );
+        for s in &sheet.spans {
+            assert!(
+                signed_zero(&s.text).is_none(),
+                "{}: {:?} on the sheet",
+                path.display(),
+                s.text
+            );
+        }
+    }
+}
+
 /// No signed zero in what people read: `vitrine lux` (text and JSON) of every preset of
 /// every bundled scene.
 #[test]
