@@ -66,13 +66,7 @@ fn lux_json_gives_cie_157_limits_for_each_category() {
     {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.scene.json");
-        std::fs::copy(common::scenes_dir().join("fixtures.json"), dir.path().join("fixtures.json"))
-            .unwrap();
-        std::fs::create_dir(dir.path().join("ies")).unwrap();
-        for f in std::fs::read_dir(common::scenes_dir().join("ies")).unwrap() {
-            let f = f.unwrap().path();
-            std::fs::copy(&f, dir.path().join("ies").join(f.file_name().unwrap())).unwrap();
-        }
+        common::copy_fixture_library(dir.path());
         let mut doc: Value = serde_json::from_slice(
             &std::fs::read(common::scenes_dir().join("a-small-gallery.scene.json")).unwrap(),
         )

@@ -566,13 +566,7 @@ fn a_board_of_every_work_has_a_panel_per_work_and_preset() {
     let scene_path = dir.path().join("wall.scene.json");
     std::fs::write(&scene_path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
     // The fixture library beside it, its photometry where the library says.
-    std::fs::copy(common::scenes_dir().join("fixtures.json"), dir.path().join("fixtures.json"))
-        .unwrap();
-    std::fs::create_dir(dir.path().join("ies")).unwrap();
-    for f in std::fs::read_dir(common::scenes_dir().join("ies")).unwrap() {
-        let f = f.unwrap().path();
-        std::fs::copy(&f, dir.path().join("ies").join(f.file_name().unwrap())).unwrap();
-    }
+    common::copy_fixture_library(dir.path());
     let out = dir.path().join("works.png");
     let presets = ["exhibition", "centre only"];
     let (code, _, err) = common::run_vitrine(&[

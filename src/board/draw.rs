@@ -748,14 +748,19 @@ fn verdict_colour(v: Verdict) -> RGBColor {
     }
 }
 
+/// A sheet's title at the top margin from `x`, fitted beside `date`, which is set right at
+/// `right`.
+fn title_line(pen: &mut Pen, title: &str, date: &str, x: i32, right: i32) -> Result<(), String> {
+    let room = right - x - pen.width(date, HEAD) - 60;
+    pen.text_fit(x, MARGIN, TITLE, title, INK, room)?;
+    pen.text_right(right, MARGIN + (TITLE - HEAD) as i32 / 2, HEAD, date, GREY)
+}
+
 fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     let x = MARGIN;
     let right = width - MARGIN;
     let mut y = MARGIN;
-    let date = pen.width(&b.date, HEAD) + 60;
-    let title = format!("{} — lighting board", b.scene_name);
-    pen.text_fit(x, y, TITLE, &title, INK, right - x - date)?;
-    pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
+    title_line(pen, &format!("{} — lighting board", b.scene_name), &b.date, x, right)?;
     y += line(TITLE);
     let u = b.units;
     let first = &b.panels[0].lux;
@@ -1460,10 +1465,7 @@ pub fn render_schedule(b: &Board) -> Result<Option<Sheet>, String> {
         let mut pen = Pen { area: &area, offset: (0, 0), font: &font, spans: Vec::new() };
         let (x, right) = (MARGIN, width - MARGIN);
         let mut y = MARGIN;
-        let date = pen.width(&b.date, HEAD) + 60;
-        let title = format!("{} — luminaire schedule", b.scene_name);
-        pen.text_fit(x, y, TITLE, &title, INK, right - x - date)?;
-        pen.text_right(right, y + (TITLE - HEAD) as i32 / 2, HEAD, &b.date, GREY)?;
+        title_line(&mut pen, &format!("{} — luminaire schedule", b.scene_name), &b.date, x, right)?;
         y += line(TITLE);
         let presets: Vec<String> = preset_panels(b).map(|p| p.label()).collect();
         let words = format!(

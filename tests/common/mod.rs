@@ -94,6 +94,18 @@ pub fn default_scene_copy(dir: &std::path::Path) -> PathBuf {
     dir.join("a-small-gallery.scene.json")
 }
 
+/// The bundled fixture library and the IES files it names copied into `dir`, so that a
+/// scene written there finds its library types.
+pub fn copy_fixture_library(dir: &std::path::Path) {
+    let root = scenes_dir();
+    std::fs::copy(root.join("fixtures.json"), dir.join("fixtures.json")).unwrap();
+    std::fs::create_dir_all(dir.join("ies")).unwrap();
+    for f in std::fs::read_dir(root.join("ies")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, dir.join("ies").join(f.file_name().unwrap())).unwrap();
+    }
+}
+
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
