@@ -8,7 +8,7 @@
 // (src/relight/render.rs): per channel c the byte-scale sum
 //   t_c = (c0_c + Σ_i byte_i · u_ci) / W_c,   times the colour byte / 255 for LRGB,
 // decoded W_c · srgb⁻¹(t_c / 255) for sRGB files (t_c / 255 for linear ones), times the
-// exposure, through the filmic curve and the sRGB transfer. The node weights `u` and `c0`
+// chromatic adaptation and the exposure, through the filmic curve and the sRGB transfer. The node weights `u` and `c0`
 // are unnormalised (linear in the sums), so blending them bilinearly between nodes and then
 // dividing by the blended W is the CPU's blend of the sums. Bytes arrive packed four to a
 // u32, little-endian.
@@ -55,6 +55,9 @@ struct View {
     // [0] a level whole, [1] a window of a finer level over the view (w = 0: none), in
     // the same buffers after region 0's bytes. A fragment takes the finer where it falls.
     regions: array<Region, 2>,
+    // Chromatic adaptation of side A and B on linear RGB, before the exposure (twin:
+    // `color::adapt::Cat`; the identity for none).
+    adapt: array<mat3x3<f32>, 2>,
 }
 
 struct Region {
@@ -477,7 +480,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         } else {
             lin = relit(r, x, y, s);
         }
-        lin = lin * view.exposure[s];
+        lin = (view.adapt[s] * lin) * view.exposure[s];
         out = vec3<f32>(linear_to_srgb(filmic(lin.x)), linear_to_srgb(filmic(lin.y)), linear_to_srgb(filmic(lin.z)));
         if (view.overlay == 1u) {
             let grey = dot(out, vec3<f32>(0.2126, 0.7152, 0.0722));

@@ -43,5 +43,6 @@ mod tests {
         names_are_unique_and_round_trip::<crate::rti::Encoding>();
         names_are_unique_and_round_trip::<crate::rti::eval::Decode>();
         names_are_unique_and_round_trip::<crate::units::Units>();
+        names_are_unique_and_round_trip::<crate::color::adapt::Adaptation>();
     }
 }

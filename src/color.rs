@@ -7,6 +7,8 @@
 
 use glam::DVec3;
 
+pub mod adapt;
+
 /// Rec. 709 luminance weights (linear R, G, B → Y): ITU-R BT.709-6, item 3.2 (the
 /// weights of the D65 white's primaries; IEC 61966-2-1 uses the same for sRGB).
 pub const LUMA: DVec3 = DVec3::new(0.2126, 0.7152, 0.0722);

@@ -599,3 +599,50 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
     assert_eq!(json["works"].as_array().unwrap().len(), 3);
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }
+
+/// The preview's colour choice: under the default scene's 3 000 K spots a white
+/// photograph shows warm with no adaptation and neutral fully adapted, on the CPU's images
+/// (per-light on a software adapter) and on the GPU preview's shader (moments), and the
+/// bar says what it adapted to.
+#[test]
+fn the_preview_shows_a_white_surface_as_a_visitor_sees_it() {
+    use vitrine::color::adapt::Adaptation;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::default_scene_copy(dir.path());
+    image::RgbImage::from_pixel(40, 40, image::Rgb([200, 200, 200]))
+        .save(dir.path().join("white.png"))
+        .unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
+    doc["artwork"]["rti"] = serde_json::json!("white.png");
+    doc["artwork"]["height_m"] = serde_json::json!(0.8);
+    std::fs::write(&scene, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    let mut h = harness(scene);
+    settle(&mut h);
+    assert_eq!(h.state().adaptation, Adaptation::Visitor, "a visitor's view to start");
+    assert!(h.query_by_label_contains(" K, D 0.8").is_some(), "the bar says the degree");
+    // R − B and G of the preview's lit pixels.
+    let warmth = |h: &mut Harness<'_, VitrineApp>| -> (f64, f64) {
+        let p = preview_pixels(h);
+        let lit: Vec<&[u8]> = p.chunks_exact(4).filter(|c| c[1] > 40).collect();
+        assert!(lit.len() > p.len() / 8, "the white is drawn");
+        let mean = |c: usize| lit.iter().map(|px| px[c] as f64).sum::<f64>() / lit.len() as f64;
+        (mean(0) - mean(2), mean(1))
+    };
+    for method in [vitrine::relight::Method::PerLight, vitrine::relight::Method::Moments] {
+        h.state_mut().settings.method = method;
+        let mut seen = Vec::new();
+        for a in [Adaptation::None, Adaptation::Visitor, Adaptation::Full] {
+            h.state_mut().adaptation = a;
+            h.step();
+            settle(&mut h);
+            seen.push(warmth(&mut h));
+        }
+        let [(none, g), (visitor, _), (full, _)] = seen[..] else { unreachable!() };
+        assert!(none > 0.25 * g, "{method:?}: a daylight camera's orange: R − B {none}, G {g}");
+        assert!(full.abs() < 3.0, "{method:?}: fully adapted white is neutral: R − B {full}");
+        assert!(visitor > full && visitor < 0.4 * none, "{method:?}: {none} {visitor} {full}");
+    }
+    assert!(h.query_by_label_contains("adapted to 30").is_some(), "the bar names the light");
+    assert!(errors().is_empty(), "errors were logged: {:?}", errors());
+}

@@ -476,6 +476,7 @@ fn the_lighting_thread_answers_a_dimming_step_reweighted_then_sampled_afresh_at_
             sides: vec![None],
             settings: Settings { map_height: 16, ..Settings::default() },
             exposure: vitrine::relight::Exposure::Auto { ev: 0.0 },
+            adaptation: Default::default(),
             cpu_image: false,
             export: None,
             view: None,

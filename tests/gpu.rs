@@ -205,6 +205,7 @@ fn preview_layouts_match_naga() {
         ("colour_inline", 104),
         ("hang", 108),
         ("regions", 112),
+        ("adapt", 176),
     ];
     assert_eq!(members, expect.map(|(n, o)| (n.to_string(), o)));
     let (stride, members) = span_of("nodes");
@@ -230,8 +231,9 @@ fn icon_in_the_default_scene() -> (Rti, Vec<vitrine::relight::Environment>, Artw
 /// `display_from_linear`), one fragment per texel, for every byte layout it reads.
 #[test]
 fn gpu_preview_equals_the_cpu_relight() {
+    use vitrine::color::adapt::{Adaptation, Cat};
     use vitrine::gpu::preview::{Lighting, NodeGpu, PreviewRenderer, ViewGpu};
-    use vitrine::relight::display::display_from_linear;
+    use vitrine::relight::display::display_adapted;
     use vitrine::relight::grid::{linear_image, SumGrid};
     use vitrine::rti::hsh::Hsh;
     let Some(ctx) = context() else { return };
@@ -302,25 +304,38 @@ fn gpu_preview_equals_the_cpu_relight() {
         let exposure = 1.0 / grid.nodes[4].illuminance_ratio();
         let view = ViewGpu { exposure: [exposure as f32; 2], ..ViewGpu::default() };
         let (rw, rh) = (rti.width(), rti.height());
-        let gpu = r.render_offscreen(&ctx.device, &ctx.queue, &view, rw as u32, rh as u32).unwrap();
-        let cpu = display_from_linear(&linear_image(&rti, &grid, encoding), exposure);
-        assert_eq!(gpu.len(), cpu.len());
-        let mut worst = 0;
-        let mut off = 0usize;
-        let mut lit = 0usize;
-        for (k, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
-            if k % 4 == 3 {
-                continue;
+        let linear = linear_image(&rti, &grid, encoding);
+        // As a camera sees it, then adapted wholly to the centre's 3000 K light (a matrix
+        // far from the identity): the shader's `adapt` is the CPU's `Cat`.
+        let warm = grid.nodes[4].illuminance;
+        let adapted = Cat::new(Adaptation::Full, warm, 200.0);
+        assert!(warm.x > 1.5 * warm.z && !adapted.is_identity(), "{warm}");
+        for (how, cat) in [("", Cat::IDENTITY), (", adapted", adapted)] {
+            let view = ViewGpu { adapt: [cat.columns(); 2], ..view };
+            let gpu =
+                r.render_offscreen(&ctx.device, &ctx.queue, &view, rw as u32, rh as u32).unwrap();
+            let cpu = display_adapted(&linear, exposure, &cat);
+            assert_eq!(gpu.len(), cpu.len());
+            let mut worst = 0;
+            let mut off = 0usize;
+            let mut lit = 0usize;
+            for (k, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+                if k % 4 == 3 {
+                    continue;
+                }
+                let d = (*g as i32 - *c as i32).abs();
+                worst = worst.max(d);
+                off += (d > 1) as usize;
+                lit += (*c > 10 && *c < 245) as usize;
             }
-            let d = (*g as i32 - *c as i32).abs();
-            worst = worst.max(d);
-            off += (d > 1) as usize;
-            lit += (*c > 10 && *c < 245) as usize;
+            let channels = rw * rh * 3;
+            eprintln!("{name}{how}: worst {worst} levels, {off} of {channels} channels off by more than 1");
+            assert!(
+                lit * 2 > channels,
+                "{name}{how}: most of the image is neither black nor white"
+            );
+            assert!(worst <= 1, "{name}{how}: worst {worst} levels, {off} channels > 1 level");
         }
-        let channels = rw * rh * 3;
-        eprintln!("{name}: worst {worst} levels, {off} of {channels} channels off by more than 1");
-        assert!(lit * 2 > channels, "{name}: most of the image is neither black nor white");
-        assert!(worst <= 1, "{name}: worst {worst} levels, {off} channels > 1 level");
     }
 }
 
@@ -805,6 +820,7 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
             ..AppSettings::default()
         },
         exposure: Exposure::Lux(150.0),
+        adaptation: Default::default(),
         cpu_image,
         export,
         view: None,
@@ -841,7 +857,12 @@ fn the_lighting_thread_sends_per_light_lights_to_the_preview() {
     for side in 0..2 {
         // Side B alone: the split at the left edge (its line is off the image).
         let split = if side == 0 { 2.0 } else { -1.0 };
-        let view = ViewGpu { exposure: [e; 2], split, ..ViewGpu::default() };
+        // Each side adapted to its own light, as the app's preview passes it (the CPU
+        // images are, by the default adaptation).
+        let adapt = std::array::from_fn(|n| {
+            gpu.sides[n].cat(Default::default(), gpu.capture_lux).columns()
+        });
+        let view = ViewGpu { exposure: [e; 2], split, adapt, ..ViewGpu::default() };
         let frame = r.render_offscreen(&ctx.device, &ctx.queue, &view, w, h).unwrap();
         let (worst, lit) = compare(&frame, cpu.sides[side].image.as_ref().unwrap());
         eprintln!("lighting thread, side {side}: worst {worst} levels, {lit:.2} lit");

@@ -37,7 +37,7 @@ fn as_captured(scene: &Path) -> (usize, usize, Vec<u8>, Vec<f32>) {
     let want = Want { image: true, ..Want::default() };
     let lit = pipeline::light_preset(&scene, None, &art.rti, &st, &want).unwrap();
     let relit = lit.relit.unwrap();
-    let rgba = relit.display(Exposure::Auto { ev: 0.0 }, st.capture_lux);
+    let rgba = relit.display(Exposure::Auto { ev: 0.0 }, st.capture_lux, st.adaptation);
     (relit.width, relit.height, rgba, relit.linear)
 }
 

@@ -137,7 +137,7 @@ fn bands_of_rows_relight_as_the_whole_image() {
             let mut stitched = Vec::new();
             for y0 in (0..rti.height()).step_by(17) {
                 let band = p.relit(&rti.rows(y0, y0 + 17), &opts);
-                assert_eq!(band.centre_ratio, whole.centre_ratio);
+                assert_eq!(band.centre_rgb, whole.centre_rgb);
                 stitched.extend(band.linear);
             }
             assert_eq!(stitched.len(), rti.height() * w3);
@@ -178,7 +178,7 @@ fn relight_png_in_bands_is_the_whole_image_displayed() {
         width: w,
         height: h,
         linear,
-        centre_ratio: 0.0,
+        centre_rgb: glam::DVec3::ZERO,
         lights_per_node: 64,
         method: vitrine::relight::Method::PerLight,
     };
@@ -203,8 +203,13 @@ fn relight_png_in_bands_is_the_whole_image_displayed() {
         &opts,
     )
     .unwrap();
-    let relit = vitrine::relight::Relit { centre_ratio: whole.centre_ratio, ..relit };
-    let want = relit.display(vitrine::relight::Exposure::Auto { ev: 0.0 }, 1.0);
+    let relit = vitrine::relight::Relit { centre_rgb: whole.centre_rgb, ..relit };
+    // The PNG's colours as a visitor sees them (the default), adapted to the same light.
+    let want = relit.display(
+        vitrine::relight::Exposure::Auto { ev: 0.0 },
+        1.0,
+        vitrine::color::adapt::Adaptation::Visitor,
+    );
     let mut worst = 0i32;
     for (a, b) in shown.as_raw().chunks_exact(3).zip(want.chunks_exact(4)) {
         for c in 0..3 {
@@ -442,6 +447,7 @@ fn the_lighting_threads_view_window_is_that_part_of_the_whole_image() {
                 ..AppSettings::default()
             },
             exposure: Exposure::Lux(150.0),
+            adaptation: Default::default(),
             cpu_image: true,
             export: None,
             view,

@@ -96,6 +96,7 @@ fn cli_board_and_app_light_a_preset_to_the_same_pixels() {
                 ..AppSettings::default()
             },
             exposure: Exposure::Lux(EXPOSURE_LUX),
+            adaptation: Default::default(),
             cpu_image: true,
             export: None,
             view: None,

@@ -386,7 +386,11 @@ fn edge_cases_give_finite_images() {
                             // decode: nothing negative or non-finite comes out.
                             let bad = r.linear.iter().find(|v| !(v.is_finite() && **v >= 0.0));
                             assert!(bad.is_none(), "{method:?} {encoding:?}: {bad:?}");
-                            let png = r.display(vitrine::relight::Exposure::Auto { ev: 0.0 }, 1.0);
+                            let png = r.display(
+                                vitrine::relight::Exposure::Auto { ev: 0.0 },
+                                1.0,
+                                vitrine::color::adapt::Adaptation::Full,
+                            );
                             assert_eq!(png.len(), 9 * 4);
                         }
                     }

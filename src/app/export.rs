@@ -46,6 +46,7 @@ impl VitrineApp {
         let st = self.settings.clone();
         let exposure = BoardExposure::Common(self.exposure.locked.then_some(self.exposure.lux));
         let units = self.units;
+        let adaptation = self.adaptation;
         let name = self
             .artwork_path
             .file_name()
@@ -102,7 +103,11 @@ impl VitrineApp {
                 let opts = BoardOptions {
                     presets: board::resolve_presets(&scene, &[], true).map_err(|e| s(&e))?,
                     exposure,
-                    lighting: st.overrides(&art.rti, crate::relight::Exposure::Auto { ev: 0.0 }),
+                    lighting: st.overrides(
+                        &art.rti,
+                        crate::relight::Exposure::Auto { ev: 0.0 },
+                        adaptation,
+                    ),
                     units,
                     nearest_method: true,
                     ..BoardOptions::default()

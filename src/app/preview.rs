@@ -91,6 +91,29 @@ impl VitrineApp {
         }
     }
 
+    /// The colour choice above the preview (none, as a visitor sees it, fully adapted) and
+    /// what side A is adapted to ("adapted to 2990 K light, D 0.84").
+    fn colour_choice(&mut self, ui: &mut egui::Ui) {
+        use crate::choice::Choice;
+        use crate::color::adapt::Adaptation;
+        ui.label("Colour");
+        egui::ComboBox::from_id_salt("adaptation")
+            .selected_text(self.adaptation.words())
+            .show_ui(ui, |ui| {
+                for a in Adaptation::ALL {
+                    ui.selectable_value(&mut self.adaptation, *a, a.words())
+                        .on_hover_text(a.about());
+                }
+            })
+            .response
+            .on_hover_text(self.adaptation.about());
+        if let Some(f) = &self.frame {
+            if let Some(s) = f.sides.first() {
+                ui.label(format!("({})", s.cat(self.adaptation, f.capture_lux).brief()));
+            }
+        }
+    }
+
     /// The exposure, overlay and zoom bar, then the artwork: through the GPU preview's paint
     /// callback where it can draw the method, else the lighting thread's CPU images.
     pub(super) fn preview(&mut self, ui: &mut egui::Ui) {
@@ -125,6 +148,8 @@ impl VitrineApp {
                 }
                 self.exposure.locked = locked;
             }
+            ui.separator();
+            self.colour_choice(ui);
             ui.separator();
             ui.checkbox(&mut self.overlay, "lux false colour");
             if self.overlay {
@@ -199,8 +224,8 @@ impl VitrineApp {
             match self.exposure_lux() {
                 Some(l) if l > 0.0 => (f.capture_lux / l) as f32,
                 _ => f.sides.get(n).map_or(1.0, |s| {
-                    if s.centre_ratio > 0.0 {
-                        (1.0 / s.centre_ratio) as f32
+                    if s.centre_ratio() > 0.0 {
+                        (1.0 / s.centre_ratio()) as f32
                     } else {
                         1.0
                     }
@@ -217,6 +242,14 @@ impl VitrineApp {
                 ],
                 scale: [rect.width() / size.x, rect.height() / size.y],
                 exposure: [e, e],
+                // Each side adapted to the light on its work, as the CPU images are.
+                adapt: std::array::from_fn(|n| {
+                    let side = frame.and_then(|f| f.sides.get(n).or(f.sides.first()));
+                    side.zip(frame)
+                        .map_or(crate::color::adapt::Cat::IDENTITY.columns(), |(s, f)| {
+                            s.cat(self.adaptation, f.capture_lux).columns()
+                        })
+                }),
                 split: if split_on { self.split } else { 2.0 },
                 overlay: if self.overlay {
                     frame.and_then(|f| f.sides.first()).map(|s| overlay_scale(&s.lux) as f32)

@@ -48,9 +48,9 @@ pub(super) struct JobKey {
     sides: Vec<Option<String>>,
     /// The preview's lighting settings.
     settings: Settings,
-    /// The exposure as (locked, lux bits, EV bits), only where the image is made on the
-    /// CPU (the GPU preview applies the exposure itself, without a job).
-    exposure: Option<(bool, u64, u64)>,
+    /// The exposure as (locked, lux bits, EV bits) and the adaptation, only where the
+    /// image is made on the CPU (the GPU preview applies both itself, without a job).
+    exposure: Option<(bool, u64, u64, crate::color::adapt::Adaptation)>,
     /// The pyramid window the CPU images are relit for, only where they are.
     view: Option<Window>,
 }
@@ -80,6 +80,9 @@ pub struct VitrineApp {
     pub settings: Settings,
     /// The exposure controls above the preview.
     pub(super) exposure: ExposureUi,
+    /// How the preview's colours are adapted to the light on the work (as a visitor sees
+    /// it, to start); exports and boards take it too.
+    pub adaptation: crate::color::adapt::Adaptation,
     /// The lux false-colour overlay is on (GPU preview only).
     pub overlay: bool,
     /// The B side of the split view: `None` no split, `Some(None)` the scene as saved,
@@ -199,6 +202,7 @@ impl VitrineApp {
             selected: None,
             settings: Settings::default(),
             exposure: ExposureUi { locked: false, lux: 150.0, ev: 0.0 },
+            adaptation: crate::color::adapt::Adaptation::default(),
             overlay: false,
             compare: None,
             split: 0.5,
@@ -349,7 +353,7 @@ impl VitrineApp {
             settings: self.settings.clone(),
             exposure: self.cpu_image().then(|| {
                 let e = self.exposure;
-                (e.locked, e.lux.to_bits(), e.ev.to_bits())
+                (e.locked, e.lux.to_bits(), e.ev.to_bits(), self.adaptation)
             }),
             // Where the frame is drawn from CPU images (asked for, or per-light lights past
             // what the GPU preview binds), the view's window is part of the job.
@@ -370,7 +374,7 @@ impl VitrineApp {
             return Some(self.exposure.lux);
         }
         let f = self.frame.as_ref()?;
-        let c = f.sides.first()?.centre_ratio * f.capture_lux;
+        let c = f.sides.first()?.centre_ratio() * f.capture_lux;
         (c > 0.0).then(|| c * 2f64.powf(-self.exposure.ev))
     }
 
@@ -397,6 +401,7 @@ impl VitrineApp {
             sides: key.sides.clone(),
             settings: self.settings.clone(),
             exposure,
+            adaptation: self.adaptation,
             cpu_image: self.cpu_image(),
             export: self.export_next.take(),
             view: self.view_window,

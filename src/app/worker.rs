@@ -10,6 +10,7 @@ use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::color::adapt::{Adaptation, Cat};
 use crate::gpu::per_light::{PackedLights, PREVIEW_LIGHTS_MAX_BYTES};
 use crate::gpu::preview::{Layout, Lighting, NodeGpu, PerLightLighting, PreviewLighting};
 use crate::relight::{pipeline, Exposure, Method, NodeLights, Prepared};
@@ -71,7 +72,12 @@ impl Settings {
     /// These settings as the pipeline's overrides, for `rti` (a method it cannot take
     /// becomes the exact one it can; `reference` takes one environment, every other method
     /// the grid).
-    pub fn overrides(&self, rti: &crate::rti::Rti, exposure: Exposure) -> pipeline::Overrides {
+    pub fn overrides(
+        &self,
+        rti: &crate::rti::Rti,
+        exposure: Exposure,
+        adaptation: Adaptation,
+    ) -> pipeline::Overrides {
         let method = self.method.applicable(rti);
         pipeline::Overrides {
             method: Some(method),
@@ -83,6 +89,7 @@ impl Settings {
             auto_de95: Some(self.auto.then_some(pipeline::DEFAULT_BUDGET_DE95)),
             sampler: Some(self.sampler),
             exposure: Some(exposure),
+            adaptation: Some(adaptation),
             ..pipeline::Overrides::default()
         }
     }
@@ -106,6 +113,9 @@ pub struct Job {
     /// For the CPU image (no GPU preview, or lights past what it binds): the display
     /// exposure.
     pub exposure: Exposure,
+    /// For the CPU image and the export: the display's chromatic adaptation (each side to
+    /// the light on its work).
+    pub adaptation: Adaptation,
     /// Make display images on the CPU (the GPU preview is unavailable); otherwise the
     /// frame carries the GPU preview's lighting: sums, or for `per-light` every node's
     /// lights.
@@ -146,8 +156,9 @@ pub struct Side {
     pub artworks_lux: Vec<crate::scene::lux::ArtworkLux>,
     /// Each calculation surface's figures.
     pub surfaces: Vec<crate::scene::lux::SurfaceLux>,
-    /// The artwork centre's illuminance over `E_c` by the environment (for auto exposure).
-    pub centre_ratio: f64,
+    /// The artwork centre's illuminance over `E_c` by the environment, linear RGB (its
+    /// luminance for auto exposure, its colour for the chromatic adaptation).
+    pub centre_rgb: glam::DVec3,
     /// The centre node's sampled lights (empty for methods that sample none).
     pub lights: Vec<DirLight>,
     /// The centre node's map tone-mapped with the lights as dots: width, height, RGB.
@@ -166,6 +177,19 @@ pub struct Side {
     pub image_window: Option<Window>,
     /// The view's window relit at its finer level (a job with a view finer than the base).
     pub detail: Option<(Window, Arc<Vec<u8>>)>,
+}
+
+impl Side {
+    /// The artwork centre's illuminance over `E_c` (luminance), for auto exposure.
+    pub fn centre_ratio(&self) -> f64 {
+        crate::color::luminance(self.centre_rgb)
+    }
+
+    /// The chromatic adaptation `adaptation` asks for this side's picture: to the light
+    /// on its work ([`crate::relight::Relit::cat`], from the same figures).
+    pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
+        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+    }
 }
 
 /// Where a frame's time went on the lighting thread, in milliseconds.
@@ -469,7 +493,7 @@ pub fn light_levels(
         &base,
         rti,
         art.sidecar.encoding,
-        &st.overrides(rti, job.exposure),
+        &st.overrides(rti, job.exposure, job.adaptation),
     )
     .map_err(|e| e.to_string())?;
     let method = settings.method;
@@ -482,7 +506,7 @@ pub fn light_levels(
     let mut sides = Vec::new();
     let mut nodes = Vec::new();
     let mut node_lights = Vec::new();
-    let mut centre_ratios = Vec::new();
+    let mut centre_rgbs = Vec::new();
     let mut lux = Vec::new();
     let mut k_used = 1;
     let mut lights_reweighted = false;
@@ -527,7 +551,14 @@ pub fn light_levels(
                     &crate::relight::frame::ArtworkFrame::of(&lit.scene.artwork),
                 );
                 let r = prepared
-                    .write_png(path, rti, &settings.relight_options(), settings.exposure, hang)
+                    .write_png(
+                        path,
+                        rti,
+                        &settings.relight_options(),
+                        settings.exposure,
+                        settings.adaptation,
+                        hang,
+                    )
                     .map_err(|e| e.to_string())?;
                 let (w, h) = (r.width, r.height);
                 let how = if hang.is_upright() {
@@ -552,7 +583,7 @@ pub fn light_levels(
             None
         };
         if gpu_lights {
-            centre_ratios.push(lit.centre_ratio);
+            centre_rgbs.push(lit.centre_rgb);
             node_lights.extend(std::mem::take(&mut lit.node_lights));
         }
         let (image, image_window, detail) = match images {
@@ -576,7 +607,7 @@ pub fn light_levels(
             lux: lit.lux,
             artworks_lux: if lit.artworks_lux.len() > 1 { lit.artworks_lux } else { Vec::new() },
             surfaces: lit.surfaces,
-            centre_ratio: lit.centre_ratio,
+            centre_rgb: lit.centre_rgb,
             lights: lit.centre_lights,
             map_plot,
             fixtures_on: lit.fixtures_on,
@@ -604,11 +635,11 @@ pub fn light_levels(
             let t = Instant::now();
             let per_side = k_used * k_used;
             for ((s, nodes), ratio) in
-                sides.iter_mut().zip(node_lights.chunks(per_side)).zip(&centre_ratios)
+                sides.iter_mut().zip(node_lights.chunks(per_side)).zip(&centre_rgbs)
             {
                 let prepared = Prepared::PerLight(NodeLights {
                     nodes: nodes.to_vec(),
-                    centre_ratio: *ratio,
+                    centre_rgb: *ratio,
                     ..NodeLights::default()
                 });
                 let draft = usize::from(lights_reweighted);
@@ -660,7 +691,7 @@ struct ViewImages {
 
 /// The CPU images of one side for `view` (`None`: the whole artwork at level 0), each
 /// relit from `prepared` (the nodes' sums or lights) by [`Prepared::relit_at`] and
-/// displayed at the settings' exposure: the base level ([`BASE_PIXELS`]) whole, and the
+/// displayed at the settings' exposure and adaptation: the base level ([`BASE_PIXELS`]) whole, and the
 /// view's window cut from its level (`coarser` levels up, for a draft) where that level is
 /// finer. Their cost follows the view, not the capture.
 fn view_images(
@@ -673,7 +704,11 @@ fn view_images(
 ) -> ViewImages {
     let opts = settings.relight_options();
     let relit = |r: &Rti, at: &Window| -> Vec<u8> {
-        prepared.relit_at(r, at, &opts).display(settings.exposure, settings.capture_lux)
+        prepared.relit_at(r, at, &opts).display(
+            settings.exposure,
+            settings.capture_lux,
+            settings.adaptation,
+        )
     };
     let Some(view) = view else {
         let whole = Window::whole(rti, 0);

@@ -15,6 +15,7 @@ use super::text::Type;
 use super::{
     Board, BoardExposure, LuxReport, Panel, PlanShape, PxRect, ERROR_SIDE, THUMBNAIL_LIGHTS,
 };
+use crate::color::adapt::Adaptation;
 use crate::relight::frame::Hang;
 use crate::relight::Method;
 use crate::scene::lux::{thousands, Verdict};
@@ -231,11 +232,11 @@ fn layout_panel(cell: R, artwork_aspect: f64, rows: usize) -> PanelLayout {
     }
 }
 
-/// The height of the title block: the title, five lines of body text, one per work on a
+/// The height of the title block: the title, six lines of body text, one per work on a
 /// board of several, and one per warning of the scene.
 fn title_height(b: &Board) -> i32 {
     let works = if b.works.len() > 1 { b.works.len() } else { 0 };
-    line(TITLE) + (5 + works as i32 + warnings(b).len() as i32) * line(BODY) + 40
+    line(TITLE) + (6 + works as i32 + warnings(b).len() as i32) * line(BODY) + 40
 }
 
 /// The most fixtures the schedule lists below the panels; a longer schedule goes on a
@@ -756,6 +757,15 @@ fn title_line(pen: &mut Pen, title: &str, date: &str, x: i32, right: i32) -> Res
     pen.text_right(right, MARGIN + (TITLE - HEAD) as i32 / 2, HEAD, date, GREY)
 }
 
+/// The title block's line on how the panels' colours are shown.
+pub(super) fn colour_words(a: Adaptation) -> String {
+    match a {
+        Adaptation::Visitor => "Colour: as a visitor sees it, each panel adapted to the light on its work as far as the eye adapts at that level (von Kries in CAT02, CIECAM02's degree of adaptation D)".into(),
+        Adaptation::Full => "Colour: each panel fully adapted to the light on its work, its white shown white (von Kries in CAT02)".into(),
+        Adaptation::None => "Colour: as a camera balanced for daylight (D65) records it, not adapted to the light (warm light shows warm)".into(),
+    }
+}
+
 fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
     let x = MARGIN;
     let right = width - MARGIN;
@@ -866,6 +876,8 @@ fn title_block(pen: &mut Pen, b: &Board, width: i32) -> Result<(), String> {
         _ => "Exposure: each panel for its own centre (brightness differences hidden)".into(),
     };
     pen.text_fit(x, y, BODY, &exposure, GREY, right - x)?;
+    y += line(BODY);
+    pen.text_fit(x, y, BODY, &colour_words(b.adaptation), GREY, right - x)?;
     y += line(BODY);
     pen.text_fit(
         x,
@@ -1182,7 +1194,13 @@ fn figures(pen: &mut Pen, b: &Board, p: &Panel, x: i32, mut y: i32, w: i32) -> R
         ),
         (
             "Shown at",
-            format!("{} {lx} exposure · {}×{} grid", lux(u, p.exposure_lux), p.grid, p.grid),
+            format!(
+                "{} {lx} · {}×{} grid · {}",
+                lux(u, p.exposure_lux),
+                p.grid,
+                p.grid,
+                p.cat.brief()
+            ),
             GREY,
         ),
     ];

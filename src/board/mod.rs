@@ -27,6 +27,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::color::adapt::{Adaptation, Cat};
 use crate::fsutil::FileError;
 use crate::relight::frame::{ArtworkFrame, Hang};
 use crate::relight::pipeline::{self, PipelineError};
@@ -331,6 +332,9 @@ pub struct Panel {
     pub plan: Plan,
     /// The exposure this panel is displayed at (lux shown as the capture's level).
     pub exposure_lux: f64,
+    /// Its chromatic adaptation: to the light on its work in its preset
+    /// ([`crate::relight::pipeline::Lit::cat`]).
+    pub cat: Cat,
 }
 
 impl Panel {
@@ -339,16 +343,19 @@ impl Panel {
         self.preset.clone().unwrap_or_else(|| "as saved".into())
     }
 
-    /// The relit artwork as RGB8 at the level it was lit at, at the panel's exposure.
+    /// The relit artwork as RGB8 at the level it was lit at, at the panel's exposure and
+    /// chromatic adaptation.
     pub fn image_rgb(&self, capture_lux: f64) -> Vec<u8> {
-        let rgba = self.relit.display(Exposure::Lux(self.exposure_lux), capture_lux);
+        let f = self.relit.exposure_factor(Exposure::Lux(self.exposure_lux), capture_lux);
+        let rgba = relight::display::display_adapted(&self.relit.linear, f, &self.cat);
         rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
     }
 
     /// The relit artwork drawn `width × height`: resampled in linear light, before the
     /// display curve (light averages as light, not as encoded bytes: a gilded edge keeps
     /// its brightness drawn small), by a tent filter the footprint's width (Catmull–Rom
-    /// where the panel is larger than the image), then as RGB8 at the panel's exposure.
+    /// where the panel is larger than the image), then as RGB8 at the panel's exposure and
+    /// adaptation.
     pub fn image_rgb_sized(&self, capture_lux: f64, width: usize, height: usize) -> Vec<u8> {
         use image::imageops::{resize, FilterType};
         let r = &self.relit;
@@ -382,7 +389,7 @@ impl Panel {
         // Catmull–Rom rings below zero at edges; light does not.
         let linear: Vec<f32> = scaled.into_raw().into_iter().map(|v| (v * peak).max(0.0)).collect();
         let f = r.exposure_factor(Exposure::Lux(self.exposure_lux), capture_lux);
-        let rgba = relight::display::display_from_linear(&linear, f);
+        let rgba = relight::display::display_adapted(&linear, f, &self.cat);
         rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
     }
 }
@@ -453,6 +460,9 @@ pub struct Board {
     pub bounce: bool,
     /// The exposure the panels share, with the median resolved to its value.
     pub exposure: BoardExposure,
+    /// How the panels' colours are adapted (each panel to the light on its work:
+    /// [`Panel::cat`]).
+    pub adaptation: Adaptation,
     /// The units the sheet shows figures in.
     pub units: crate::units::Units,
     /// Panels per row, if the caller fixed it (a board of several works and presets: one
@@ -667,6 +677,7 @@ pub fn build_works(
     let mut panels = Vec::with_capacity(n_panels);
     let mut states = Vec::with_capacity(opts.presets.len());
     let mut maps = (0, false);
+    let mut adaptation = Adaptation::default();
     let mut first_scene = None;
     for (wi, w) in works.iter().enumerate() {
         let scene = &scene.with_artwork_index(w.index);
@@ -678,6 +689,7 @@ pub fn build_works(
         let settings = pipeline::Settings::resolve(scene, rti, w.art.sidecar.encoding, &lighting)?;
         if wi == 0 {
             maps = (settings.map_height, settings.bounce);
+            adaptation = settings.adaptation;
             first_scene = Some(scene.clone());
         }
         let ropts = settings.relight_options();
@@ -720,6 +732,7 @@ pub fn build_works(
                 // The fixtures' states do not depend on the work shown.
                 states.push((preset.clone(), lit.scene.clone()));
             }
+            let cat = lit.cat(settings.adaptation, settings.capture_lux);
             panels.push(Panel {
                 preset: preset.clone(),
                 work: wi,
@@ -743,6 +756,7 @@ pub fn build_works(
                 lights: lit.centre_lights,
                 error,
                 exposure_lux: 1.0,
+                cat,
             });
         }
         shown.push(Work {
@@ -803,6 +817,7 @@ pub fn build_works(
         map_height: maps.0,
         bounce: maps.1,
         exposure,
+        adaptation,
         units: opts.units,
         columns,
         page: opts.page,
@@ -824,6 +839,32 @@ pub struct ErrorFigures {
     pub rel_rmse: f64,
     /// Mean luminance of the method's image over the reference's (1: as bright).
     pub brightness_ratio: f64,
+}
+
+/// A panel's chromatic adaptation in `BOARD.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct AdaptationFigures {
+    /// The light on the work's centre, linear sRGB at unit luminance: the white adapted
+    /// from (zeros where no light reaches it).
+    pub white_rgb: [f64; 3],
+    /// Its correlated colour temperature (`color::adapt::cct_of_xy`), kelvin; `null` far
+    /// from the Planckian locus (a coloured light) or with no light.
+    pub white_cct_k: Option<f64>,
+    /// The degree of adaptation applied: 0 none, CIECAM02's D for a visitor, 1 full.
+    pub degree: f64,
+    /// The 3 × 3 matrix on linear sRGB, rows, applied before the exposure.
+    pub matrix: [[f32; 3]; 3],
+}
+
+impl AdaptationFigures {
+    fn of(cat: &Cat) -> Self {
+        Self {
+            white_rgb: cat.white.to_array(),
+            white_cct_k: cat.white_cct_k(),
+            degree: cat.degree,
+            matrix: cat.rows,
+        }
+    }
 }
 
 /// One panel's figures in `BOARD.json`.
@@ -885,6 +926,8 @@ pub struct PanelFigures {
     pub grid: usize,
     /// The lux shown as the capture's level on this panel.
     pub exposure_lux: f64,
+    /// How its picture's colours are adapted to the light on its work.
+    pub adaptation: AdaptationFigures,
     /// The method's error against `reference` at the centre.
     pub method_error: ErrorFigures,
     /// Every work's figures in this preset, where the scene has several (the shown one's
@@ -992,6 +1035,9 @@ pub struct Sidecar {
     /// The common exposure (lux shown as the capture's level); `null` when each panel is
     /// exposed for its own centre.
     pub exposure_lux: Option<f64>,
+    /// How the panels' colours are adapted: "visitor" (each to the light on its work by
+    /// CIECAM02's degree of adaptation), "full" or "none" (`panels[].adaptation`).
+    pub adaptation: &'static str,
     /// The sheet's size in pixels, width then height (A3 at 300 dpi: 4961 × 3508).
     pub page_px: (usize, usize),
     /// The pyramid level the panels were lit at (0: the artwork's own resolution).
@@ -1059,6 +1105,7 @@ impl Sidecar {
                     power_known: p.power_known,
                     grid: p.grid,
                     exposure_lux: p.exposure_lux,
+                    adaptation: AdaptationFigures::of(&p.cat),
                     method_error: ErrorFigures {
                         de95: p.error.de95,
                         rel_rmse: p.error.rel_rmse,
@@ -1127,6 +1174,7 @@ impl Sidecar {
                 BoardExposure::Common(l) => l,
                 BoardExposure::PerPanel => None,
             },
+            adaptation: crate::choice::Choice::label(board.adaptation),
             page_px: (sheet.width, sheet.height),
             artwork_level: first.level,
             artwork_relit_px: board

@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 use super::per_light::PackedLights;
 use super::relight::words;
 use super::GpuError;
+use crate::color::adapt::Cat;
 use crate::relight::sums::Sums;
 use crate::relight::weights::Weights;
 use crate::rti::pyramid::{Pyramid, Window};
@@ -192,7 +193,7 @@ pub(crate) fn web_plane(m: &WebModel, c: usize, i: usize) -> usize {
     }
 }
 
-/// Per-frame settings of the preview: the shader's `View` uniform (96 bytes).
+/// Per-frame settings of the preview, in the shader's `View` uniform.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ViewGpu {
     /// Artwork uv (0..1, rows from the top) at the panel's top-left, and per unit of panel.
@@ -201,6 +202,9 @@ pub struct ViewGpu {
     pub scale: [f32; 2],
     /// Exposure factor on the linear image per side.
     pub exposure: [f32; 2],
+    /// Chromatic adaptation per side, before the exposure: [`Cat::columns`] (the identity
+    /// for none).
+    pub adapt: [[[f32; 4]; 3]; 2],
     /// Panel x (0..1) where side B begins.
     pub split: f32,
     /// False-colour lux overlay, full scale in lux (the limit shows at half scale).
@@ -216,6 +220,7 @@ impl Default for ViewGpu {
             offset: [0.0; 2],
             scale: [1.0; 2],
             exposure: [1.0; 2],
+            adapt: [Cat::IDENTITY.columns(); 2],
             split: 2.0,
             overlay: None,
             hang: 0,
@@ -224,7 +229,7 @@ impl Default for ViewGpu {
 }
 
 /// Size of the WGSL `View` uniform, bytes, as [`PreviewRenderer`] writes it.
-pub const VIEW_SIZE: usize = 176;
+pub const VIEW_SIZE: usize = 272;
 
 /// The preview's residency budget: at most this many bytes of one byte array of the
 /// artwork's pyramid (coefficients, colours) are held on the GPU at once, in one buffer,
@@ -333,6 +338,11 @@ pub(crate) fn view_block(a: &Layout, st: &ViewState, v: &ViewGpu) -> Vec<u8> {
     for r in &st.regions {
         for x in [r.coeff_start, r.colour_start, r.x0, r.y0, r.w, r.h, r.lw, r.lh] {
             u(&mut out, x);
+        }
+    }
+    for column in v.adapt.iter().flatten() {
+        for x in column {
+            f(&mut out, *x);
         }
     }
     debug_assert_eq!(out.len(), VIEW_SIZE);

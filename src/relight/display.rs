@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use super::fast::{LrgbKernel, LrgbPlanes};
 use super::tone::linear_lut;
 use super::weights::{for_each_sum, Weights};
+use crate::color::adapt::Cat;
 use crate::rti::Rti;
 
 /// The display image (RGBA8, rows top-down) for one set of weights: the sum, the linear
@@ -40,9 +41,17 @@ pub fn display_image_into(rti: &Rti, wt: &Weights, exposure: f64, out: &mut [u8]
     });
 }
 
-/// Linear floats (RGB) to display RGBA8 with `exposure`, the tone curve and sRGB.
+/// Linear floats (RGB) to display RGBA8 with `exposure`, the tone curve and sRGB, with no
+/// chromatic adaptation ([`display_adapted`] with [`Cat::IDENTITY`]).
 pub fn display_from_linear(linear: &[f32], exposure: f64) -> Vec<u8> {
+    display_adapted(linear, exposure, &Cat::IDENTITY)
+}
+
+/// Linear floats (RGB) to display RGBA8: adapted by `cat`, then `exposure`, the tone curve
+/// and sRGB (the GPU preview's twin: `view.adapt[s] * lin * view.exposure[s]`).
+pub fn display_adapted(linear: &[f32], exposure: f64, cat: &Cat) -> Vec<u8> {
     let lut = linear_lut(exposure);
+    let adapt = !cat.is_identity();
     let n = linear.len() / 3;
     let mut out = vec![0u8; n * 4];
     // In parallel blocks of pixels (a still of megapixels is several milliseconds alone).
@@ -50,6 +59,8 @@ pub fn display_from_linear(linear: &[f32], exposure: f64) -> Vec<u8> {
     out.par_chunks_mut(4 * BLOCK).zip(linear[..n * 3].par_chunks(3 * BLOCK)).for_each(
         |(dst, src)| {
             for (d, px) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
+                let px =
+                    if adapt { cat.apply([px[0], px[1], px[2]]) } else { [px[0], px[1], px[2]] };
                 d.copy_from_slice(&[lut.get(px[0]), lut.get(px[1]), lut.get(px[2]), 255]);
             }
         },

@@ -26,6 +26,7 @@ pub mod weights;
 use glam::{DMat3, DVec3};
 use serde::Serialize;
 
+use crate::color::adapt::{Adaptation, Cat};
 use crate::color::luminance;
 use crate::envmap::{sh, LatLong};
 use crate::rti::pyramid::Window;
@@ -197,8 +198,9 @@ pub struct Relit {
     pub height: usize,
     /// Linear RGB, rows top-down, 1.0 = full scale under `E_c`.
     pub linear: Vec<f32>,
-    /// The artwork centre's illuminance over `E_c` (luminance).
-    pub centre_ratio: f64,
+    /// The artwork centre's illuminance over `E_c`, linear RGB (its luminance:
+    /// [`Relit::centre_ratio`]; its colour: the white [`Cat`] adapts from).
+    pub centre_rgb: DVec3,
     /// Lights used per grid node (0 for methods that sample none).
     pub lights_per_node: usize,
     /// The method that made it (the options' method).
@@ -206,11 +208,17 @@ pub struct Relit {
 }
 
 impl Relit {
+    /// The artwork centre's illuminance over `E_c` (luminance).
+    pub fn centre_ratio(&self) -> f64 {
+        luminance(self.centre_rgb)
+    }
+
     /// The multiplier the exposure applies to the linear image.
     pub fn exposure_factor(&self, exposure: Exposure, capture_lux: f64) -> f64 {
         let f = match exposure {
             Exposure::Auto { ev } => {
-                let base = if self.centre_ratio > 0.0 { 1.0 / self.centre_ratio } else { 1.0 };
+                let ratio = self.centre_ratio();
+                let base = if ratio > 0.0 { 1.0 / ratio } else { 1.0 };
                 base * 2f64.powf(ev)
             }
             Exposure::Lux(lux) => capture_lux / lux,
@@ -222,9 +230,19 @@ impl Relit {
         }
     }
 
-    /// RGBA8 for display.
-    pub fn display(&self, exposure: Exposure, capture_lux: f64) -> Vec<u8> {
-        display::display_from_linear(&self.linear, self.exposure_factor(exposure, capture_lux))
+    /// The chromatic adaptation `adaptation` asks for this image: to the light on the
+    /// artwork's centre, at its illuminance (`E_c` = `capture_lux`).
+    pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
+        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+    }
+
+    /// RGBA8 for display: adapted ([`Relit::cat`]), exposed, tone-mapped, sRGB.
+    pub fn display(&self, exposure: Exposure, capture_lux: f64, adaptation: Adaptation) -> Vec<u8> {
+        display::display_adapted(
+            &self.linear,
+            self.exposure_factor(exposure, capture_lux),
+            &self.cat(adaptation, capture_lux),
+        )
     }
 
     /// The image as the artwork hangs ([`Hang`]): turned and mirrored, width and height
@@ -494,7 +512,7 @@ impl Prepared {
                 width: rti.width(),
                 height: rti.height(),
                 linear: grid::linear_image_at(rti, at, grid, opts.encoding),
-                centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
+                centre_rgb: centre_rgb_of(&grid.nodes, grid.k),
                 lights_per_node: *count,
                 method: opts.method,
             },
@@ -520,7 +538,7 @@ impl Prepared {
 
     /// `rti` relit from these sums or lights (any K × K grid: each band is placed on the
     /// artwork, [`Prepared::relit_at`]), shown as it hangs (`hang`), displayed at
-    /// `exposure` and encoded into the PNG at `output` a band of [`BAND_PIXELS`] at a
+    /// `exposure` with `adaptation` ([`Relit::display`]) and encoded into the PNG at `output` a band of [`BAND_PIXELS`] at a
     /// time, so that the peak memory is the artwork's coefficients and one band, whatever
     /// the artwork's size (atomic, as [`crate::imageio::write_png`]). The `Relit` returned
     /// has the figures and the hung size, and no pixels.
@@ -530,6 +548,7 @@ impl Prepared {
         rti: &Rti,
         opts: &Options,
         exposure: Exposure,
+        adaptation: Adaptation,
         hang: Hang,
     ) -> Result<Relit, crate::imageio::ImageWriteError> {
         let (w, h) = (rti.width(), rti.height());
@@ -539,7 +558,7 @@ impl Prepared {
         crate::imageio::write_png_bands(output, hw, hh, |v0| {
             let n = rows.min(hh - v0);
             let band = self.hung_band(rti, hang, v0, n, opts);
-            let rgba = band.display(exposure, opts.capture_lux);
+            let rgba = band.display(exposure, opts.capture_lux, adaptation);
             let rgba = if hang.is_upright() { rgba } else { hang.band(&rgba, 4, v0, n, w, h) };
             let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
             summary.get_or_insert(Relit { linear: Vec::new(), width: hw, height: hh, ..band });
@@ -551,7 +570,8 @@ impl Prepared {
         })
     }
 
-    /// [`Prepared::write_png`] to a 32-bit float OpenEXR of linear light (no exposure),
+    /// [`Prepared::write_png`] to a 32-bit float OpenEXR of linear light (no exposure, no
+    /// chromatic adaptation: the light as lit),
     /// a band of [`BAND_PIXELS`] at a time ([`crate::imageio::write_exr_bands`]).
     pub fn write_exr(
         &self,
@@ -582,9 +602,9 @@ pub struct NodeLights {
     /// Per node (K × K, rows from the top) its lights: `(direction in the artwork frame,
     /// rgb / E_c)` ([`per_light::per_light_grid`]'s input).
     pub nodes: Vec<Vec<(DVec3, DVec3)>>,
-    /// The artwork centre's illuminance over `E_c`: the centre node's for odd K, the mean
-    /// of the nodes for even K.
-    pub centre_ratio: f64,
+    /// The artwork centre's illuminance over `E_c`, linear RGB: the centre node's for odd
+    /// K, the mean of the nodes for even K.
+    pub centre_rgb: DVec3,
     /// Lights of the last node (sampled, merged), as [`Relit::lights_per_node`] counts.
     pub lights_per_node: usize,
     /// The lights of the grid's centre node (`pipeline::centre_index`) in world
@@ -600,7 +620,7 @@ impl NodeLights {
             width: rti.width(),
             height: rti.height(),
             linear,
-            centre_ratio: self.centre_ratio,
+            centre_rgb: self.centre_rgb,
             lights_per_node: self.lights_per_node,
             method,
         }
@@ -699,27 +719,27 @@ pub fn per_light_nodes_with(
             .iter()
             .map(|l| (rframe.to_artwork(l.direction), l.rgb / opts.capture_lux))
             .collect();
-        ratios.push(luminance(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum()));
+        ratios.push(in_art.iter().map(|(d, rgb)| *rgb * d.z.max(0.0)).sum::<DVec3>());
         nodes.push(in_art);
         if i == centre {
             centre_lights = lights;
         }
     }
-    let centre_ratio = if k % 2 == 1 {
-        ratios.get(centre).copied().unwrap_or(0.0)
+    let centre_rgb = if k % 2 == 1 {
+        ratios.get(centre).copied().unwrap_or(DVec3::ZERO)
     } else {
-        ratios.iter().sum::<f64>() / ratios.len().max(1) as f64
+        ratios.iter().sum::<DVec3>() / ratios.len().max(1) as f64
     };
-    Ok((NodeLights { nodes, centre_ratio, lights_per_node: count, centre_lights }, partitions))
+    Ok((NodeLights { nodes, centre_rgb, lights_per_node: count, centre_lights }, partitions))
 }
 
-/// The artwork centre's illuminance over `E_c` of a K × K grid of sums: the centre node's
-/// for odd K, the mean of the nodes for even K.
-pub fn centre_ratio_of(nodes: &[Sums], k: usize) -> f64 {
+/// The artwork centre's illuminance over `E_c` (linear RGB) of a K × K grid of sums: the
+/// centre node's for odd K, the mean of the nodes for even K.
+pub fn centre_rgb_of(nodes: &[Sums], k: usize) -> DVec3 {
     if k % 2 == 1 {
-        nodes[pipeline::centre_index(k)].illuminance_ratio()
+        nodes[pipeline::centre_index(k)].illuminance
     } else {
-        nodes.iter().map(Sums::illuminance_ratio).sum::<f64>() / nodes.len().max(1) as f64
+        nodes.iter().map(|s| s.illuminance).sum::<DVec3>() / nodes.len().max(1) as f64
     }
 }
 
@@ -730,7 +750,7 @@ pub fn relit_from_grid(rti: &Rti, grid: &SumGrid, lights_per_node: usize, opts: 
         width: rti.width(),
         height: rti.height(),
         linear: grid::linear_image(rti, grid, opts.encoding),
-        centre_ratio: centre_ratio_of(&grid.nodes, grid.k),
+        centre_rgb: centre_rgb_of(&grid.nodes, grid.k),
         lights_per_node,
         method: opts.method,
     }

@@ -17,6 +17,7 @@ use glam::DVec3;
 use super::grid::SumGrid;
 use super::sums::Sums;
 use super::{frame::ArtworkFrame, Environment, Exposure, Method, Options, RelightError, Relit};
+use crate::color::adapt::{Adaptation, Cat};
 use crate::envmap::shares::{KeptPartitions, LightKey, RoomKey};
 use crate::envmap::{luminance, LatLong, RasterCache, RasterOptions};
 use crate::rti::{Encoding, Rti};
@@ -97,6 +98,8 @@ pub struct Overrides {
     pub capture_lux: Option<f64>,
     /// The display exposure (default: each image exposed for its own centre).
     pub exposure: Option<Exposure>,
+    /// The display's chromatic adaptation (default: [`Adaptation::Visitor`]).
+    pub adaptation: Option<Adaptation>,
 }
 
 /// Settings resolved for one scene and artwork: what every caller lights with.
@@ -129,6 +132,8 @@ pub struct Settings {
     pub capture_lux_known: bool,
     /// The display exposure.
     pub exposure: Exposure,
+    /// The display's chromatic adaptation (images only: figures and EXR are as lit).
+    pub adaptation: Adaptation,
 }
 
 /// The method stills, boards and `relight` use unless told otherwise: `per-light` with its
@@ -291,6 +296,7 @@ impl Settings {
             capture_lux_known: ov.capture_lux.is_some()
                 || scene.artwork.capture_illuminance_lux.is_some(),
             exposure,
+            adaptation: ov.adaptation.unwrap_or_default(),
         })
     }
 
@@ -402,8 +408,9 @@ pub struct Lit {
     /// Each node's lights, when asked and the method evaluates lights per pixel
     /// ([`Want::nodes`]; [`super::per_light_nodes`]): what the GPU paths draw.
     pub node_lights: Vec<Vec<(DVec3, DVec3)>>,
-    /// The artwork centre's illuminance by its environment over `E_c` (luminance).
-    pub centre_ratio: f64,
+    /// The artwork centre's illuminance by its environment over `E_c`, linear RGB
+    /// ([`Lit::centre_ratio`]: its luminance).
+    pub centre_rgb: DVec3,
     /// Lights sampled per node (the last node's; 0 for the methods that sample none).
     pub lights_per_node: usize,
     /// Lights sampled at the centre node ([`Want::centre_lights`]).
@@ -433,6 +440,17 @@ pub struct Lit {
 }
 
 impl Lit {
+    /// The artwork centre's illuminance by its environment over `E_c` (luminance).
+    pub fn centre_ratio(&self) -> f64 {
+        luminance(self.centre_rgb)
+    }
+
+    /// The chromatic adaptation `adaptation` asks for this preset's images: to the light
+    /// on the artwork's centre at its illuminance ([`Relit::cat`]'s, from the figures).
+    pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
+        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+    }
+
     /// The nodes' sums or lights ([`Want::nodes`]) taken out as what
     /// [`super::Prepared::relit_at`] relights any window or band of rows from: for the
     /// pixels of an image not made whole.
@@ -440,7 +458,7 @@ impl Lit {
         if method.is_per_light() {
             super::Prepared::PerLight(super::NodeLights {
                 nodes: std::mem::take(&mut self.node_lights),
-                centre_ratio: self.centre_ratio,
+                centre_rgb: self.centre_rgb,
                 lights_per_node: self.lights_per_node,
                 centre_lights: Vec::new(),
             })
@@ -574,7 +592,7 @@ pub fn light_preset_with(
     };
     let mut node_lights = Vec::new();
     let mut lights_reweighted = false;
-    let (relit, centre_ratio, nodes, lights_per_node) = if settings.method.is_per_light() {
+    let (relit, centre_rgb, nodes, lights_per_node) = if settings.method.is_per_light() {
         // The fixtures' weights and the grid's key, for partitions kept between calls.
         let weights: Vec<(u64, f64)> = scene
             .fixtures
@@ -621,7 +639,7 @@ pub fn light_preset_with(
                 opts.method,
             )
         });
-        let ratio = nl.centre_ratio;
+        let ratio = nl.centre_rgb;
         let count = nl.lights_per_node;
         if want.nodes {
             node_lights = nl.nodes;
@@ -637,7 +655,7 @@ pub fn light_preset_with(
         }
         let grid = SumGrid { k, nodes };
         let relit = want.image.then(|| super::relit_from_grid(rti, &grid, lights_per_node, &opts));
-        let ratio = super::centre_ratio_of(&grid.nodes, k);
+        let ratio = super::centre_rgb_of(&grid.nodes, k);
         (relit, ratio, if want.nodes { grid.nodes } else { Vec::new() }, lights_per_node)
     };
     let relight_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -672,7 +690,7 @@ pub fn light_preset_with(
         relit,
         nodes,
         node_lights,
-        centre_ratio,
+        centre_rgb,
         lights_per_node,
         centre_lights,
         centre_map_lux,

@@ -59,30 +59,11 @@ impl BeamModel {
 
 /// Linear Rec. 709 RGB of a blackbody-like source of correlated colour temperature `cct_k`,
 /// scaled to unit luminance (Y = 1). CIE xy on the Planckian locus from the cubic
-/// approximation of Kim et al. (2002), valid 1 667–25 000 K.
+/// approximation of Kim et al. (2002), valid 1 667–25 000 K
+/// ([`crate::color::adapt::planckian_xy`]).
 pub fn cct_to_rgb(cct_k: f64) -> DVec3 {
-    let t = cct_k.clamp(1667.0, 25_000.0);
-    let (t2, t3) = (t * t, t * t * t);
-    let x = if t <= 4000.0 {
-        -0.266_123_9e9 / t3 - 0.234_358_9e6 / t2 + 0.877_695_6e3 / t + 0.179_910
-    } else {
-        -3.025_846_9e9 / t3 + 2.107_037_9e6 / t2 + 0.222_634_7e3 / t + 0.240_390
-    };
-    let (x2, x3) = (x * x, x * x * x);
-    let y = if t <= 2222.0 {
-        -1.106_381_4 * x3 - 1.348_110_20 * x2 + 2.185_558_32 * x - 0.202_196_83
-    } else if t <= 4000.0 {
-        -0.954_947_6 * x3 - 1.374_185_93 * x2 + 2.091_370_15 * x - 0.167_488_67
-    } else {
-        3.081_758_0 * x3 - 5.873_386_70 * x2 + 3.751_129_97 * x - 0.370_014_83
-    };
-    let (xx, zz) = (x / y, (1.0 - x - y) / y);
-    // XYZ (Y = 1) to linear sRGB (IEC 61966-2-1).
-    DVec3::new(
-        3.240_454_2 * xx - 1.537_138_5 - 0.498_531_4 * zz,
-        -0.969_266_0 * xx + 1.876_010_8 + 0.041_556_0 * zz,
-        0.055_643_4 * xx - 0.204_025_9 + 1.057_225_2 * zz,
-    )
+    let (x, y) = crate::color::adapt::planckian_xy(cct_k);
+    crate::color::adapt::xy_to_rgb(x, y)
 }
 
 /// The part of a planar polygon on the positive side of the plane through `p` with

@@ -293,6 +293,12 @@ pub struct LightingArgs {
     /// file's sidecar.
     #[arg(long, value_parser = choice::<Encoding>())]
     pub encoding: Option<Encoding>,
+    /// How the PNG's colours are adapted to the light on the work [default: visitor]:
+    /// visitor (as the eye adapts at that light's level: CIECAM02's degree, von Kries in
+    /// CAT02), full (its white shown white) or none (as a daylight-balanced camera records
+    /// it). EXR and every figure stay as lit.
+    #[arg(long, value_name = "HOW", value_parser = choice::<vitrine::color::adapt::Adaptation>())]
+    pub adapt: Option<vitrine::color::adapt::Adaptation>,
 }
 
 impl LightingArgs {
@@ -343,6 +349,7 @@ impl LightingArgs {
                 (_, b) => Some(b),
             },
             sampler: Some(self.sampler),
+            adaptation: self.adapt,
             ..Overrides::default()
         }
     }

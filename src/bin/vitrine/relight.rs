@@ -142,7 +142,7 @@ fn relight_on_gpu(
             let lit = pipeline::light_preset(scene, preset, &file.rti, settings, &want)?;
             let grid = relight::NodeLights {
                 nodes: lit.node_lights,
-                centre_ratio: lit.centre_ratio,
+                centre_rgb: lit.centre_rgb,
                 lights_per_node: 0,
                 centre_lights: Vec::new(),
             };
@@ -287,7 +287,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
         write(&relit, out, a, exposure, capture_lux)?;
     }
     eprintln!(
-        "wrote {} ({w}x{h}{}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display",
+        "wrote {} ({w}x{h}{}, {}, {k}x{k} grid{}{}): the artwork's centre gets {} lx, against {} lx of the capture's light{}; the image is scaled ×{} for display{}",
         a.output.display(),
         if hang.is_upright() { String::new() } else { format!(" as it hangs, {}", hang.describe()) },
         relit.method.name(),
@@ -303,10 +303,17 @@ pub fn run(a: &RelightArgs) -> Result<()> {
             String::new()
         },
         adapter.map_or(String::new(), |n| format!(", on the GPU: {n}")),
-        vitrine::scene::lux::figure(relit.centre_ratio * capture_lux),
+        vitrine::scene::lux::figure(relit.centre_ratio() * capture_lux),
         vitrine::scene::lux::figure(capture_lux),
         if capture_known { "" } else { " (assumed: set capture.illuminance_lux or --capture-lux)" },
-        sig(relit.exposure_factor(exposure, capture_lux))
+        sig(relit.exposure_factor(exposure, capture_lux)),
+        match out {
+            Out::Png => format!(
+                "; colours {}",
+                relit.cat(a.lighting.adapt.unwrap_or_default(), capture_lux).describe()
+            ),
+            Out::Exr => String::new(),
+        }
     );
     Ok(())
 }
@@ -325,7 +332,7 @@ fn write(relit: &Relit, out: Out, a: &RelightArgs, exposure: Exposure, e_c: f64)
     match out {
         Out::Exr => imageio::write_exr(&a.output, w, h, &relit.linear)?,
         Out::Png => {
-            let rgba = relit.display(exposure, e_c);
+            let rgba = relit.display(exposure, e_c, a.lighting.adapt.unwrap_or_default());
             let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
             imageio::write_png(&a.output, w, h, &rgb)?;
         }
@@ -363,7 +370,14 @@ fn write_bands(
     hang: Hang,
 ) -> Result<Relit> {
     Ok(match out {
-        Out::Png => prepared.write_png(&a.output, rti, opts, exposure, hang)?,
+        Out::Png => prepared.write_png(
+            &a.output,
+            rti,
+            opts,
+            exposure,
+            a.lighting.adapt.unwrap_or_default(),
+            hang,
+        )?,
         Out::Exr => prepared.write_exr(&a.output, rti, opts, hang)?,
     })
 }
