@@ -19,7 +19,7 @@ pub enum Adaptation {
     /// None: as a camera balanced for daylight (D65) records it.
     None,
     /// As a visitor sees it: adapted to the light on the work by CIECAM02's degree of
-    /// adaptation at its level (about 0.83 at 50 lx, 0.85 at 200 lx, 0.98 at 5 000 lx).
+    /// adaptation at its level (0.83 at 50 lx, 0.85 at 200 lx, 0.99 at 5 000 lx).
     #[default]
     Visitor,
     /// Fully adapted to the light on the work: its white shows white.
