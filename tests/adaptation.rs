@@ -130,7 +130,7 @@ fn a_white_surface_under_3000_k_shows_neutral_adapted_and_warm_not() {
         .unwrap_or_else(|| panic!("no light temperature in: {said}"));
     assert!((kelvin - 3000.0).abs() <= 10.0, "the 3000 K spots read as {kelvin} K");
     assert!(said_none.contains("not adapted"), "{said_none}");
-    assert!(said_full.contains("fully adapted: adapted to"), "{said_full}");
+    assert!(said_full.contains("colours fully adapted to 3000 K"), "{said_full}");
     // EXR stays as lit whatever is asked: the same floats.
     let exr = |adapt: &str| {
         let out = dir.path().join(format!("lit-{adapt}.exr"));

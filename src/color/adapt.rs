@@ -275,10 +275,14 @@ impl Cat {
         }
     }
 
-    /// The adaptation in words, for messages: "as a visitor sees it: adapted to 2990 K,
-    /// D 0.84".
+    /// The adaptation in words, for messages: "as a visitor sees it, adapted to 2990 K,
+    /// D 0.84", "fully adapted to 2990 K", "as a daylight camera sees it, 2990 K, not
+    /// adapted".
     pub fn describe(&self) -> String {
-        format!("{}: {}", self.adaptation.words(), self.brief())
+        match self.adaptation {
+            Adaptation::Full if self.degree > 0.0 => format!("fully {}", self.brief()),
+            a => format!("{}, {}", a.words(), self.brief()),
+        }
     }
 }
 
@@ -403,10 +407,12 @@ mod tests {
     fn describe_names_the_light_and_the_degree() {
         let cat = Cat::new(Adaptation::Visitor, cct_to_rgb(3000.0), 200.0);
         let words = cat.describe();
-        assert!(words.starts_with("as a visitor sees it: adapted to 30"), "{words}");
+        assert!(words.starts_with("as a visitor sees it, adapted to 30"), "{words}");
         assert!(words.ends_with(" K, D 0.85"), "{words}");
         let none = Cat::new(Adaptation::None, cct_to_rgb(3000.0), 200.0).describe();
-        assert!(none.starts_with("as a daylight camera sees it: 30"), "{none}");
+        assert!(none.starts_with("as a daylight camera sees it, 30"), "{none}");
+        let full = Cat::new(Adaptation::Full, cct_to_rgb(3000.0), 200.0).describe();
+        assert_eq!(full, "fully adapted to 3000 K");
         assert!(none.ends_with(" K, not adapted"), "{none}");
         let full = Cat::new(Adaptation::Full, cct_to_rgb(4000.0), 200.0).brief();
         assert!(full.starts_with("adapted to 40") && full.ends_with("0 K"), "{full}");

@@ -152,14 +152,15 @@ pub const DEFAULT_BUDGET_DE95: f64 = super::adaptive::DEFAULT_BUDGET_DE95;
 /// The most lights the default count may reach in a still (broad probes need 512–1024
 /// for [`DEFAULT_BUDGET_DE95`]).
 pub const STILL_MAX_COUNT: usize = super::adaptive::DEFAULT_MAX_COUNT;
-/// The lights of the app's live preview (`per-light`, a fixed count: the report's live
-/// pick). `vitrine report` over the five probes and every bundled preset measured 512
-/// median-cut lights at worst ΔE95 0.76 and at most 30.7 ms a frame for the bundled
-/// 0.16-megapixel icon on the 2-core CPU of this project, within the 33 ms of a live
-/// frame; 256 lights, at about half the time, reached ΔE95 1.82 under a probe turned
-/// where the report never looked (`tests/adaptive.rs`). A fixed count and not the
-/// adaptive choice: choosing costs 5–20 ms a lighting change, which a drag pays every
-/// frame.
+/// The lights of the app's live preview (`per-light`, a fixed count). `vitrine report`
+/// over the five probes and every bundled preset measured 512 median-cut lights at worst
+/// ΔE95 0.76 and at most 30.7 ms a frame for the bundled 0.16-megapixel icon on the
+/// project's 2-core Xeon, within the 33 ms of a live frame (its live pick); on the AMD
+/// EPYC of a later run, where the kernel is 2.5 times slower, 57 ms, and the report picks
+/// 256 (worst 0.84, 32.5 ms). 512 is kept: 256 lights reached ΔE95 1.82 under a probe
+/// turned where the report never looked (`tests/adaptive.rs`), and a drag is drawn from
+/// re-weighted lights a level coarser. A fixed count and not the adaptive choice:
+/// choosing costs 5–20 ms a lighting change, which a drag pays every frame.
 pub const LIVE_COUNT: usize = 512;
 
 /// The encoding an artwork is lit with: what the scene's capture settings state
