@@ -4,13 +4,14 @@
 // lighting states and a false-colour overlay of lux. `cs_per_light` is the per-light
 // relight as a compute pass writing linear RGB (stills: `gpu::per_light`).
 //
-// Twin of `relight::render::linear_image` followed by `display_from_linear`
-// (src/relight/render.rs): per channel c the byte-scale sum
+// Twin of `relight::grid::linear_image` followed by `relight::display::display_adapted`
+// (src/relight/grid.rs, display.rs): per channel c the byte-scale sum
 //   t_c = (c0_c + Σ_i byte_i · u_ci) / W_c,   times the colour byte / 255 for LRGB,
-// decoded W_c · srgb⁻¹(t_c / 255) for sRGB files (t_c / 255 for linear ones), times the
-// chromatic adaptation and the exposure, through the filmic curve and the sRGB transfer. The node weights `u` and `c0`
-// are unnormalised (linear in the sums), so blending them bilinearly between nodes and then
-// dividing by the blended W is the CPU's blend of the sums. Bytes arrive packed four to a
+// decoded W_c · srgb⁻¹(t_c / 255) for sRGB files (t_c / 255 for linear ones), adapted by
+// the side's matrix (`adapt`), times the exposure, through the filmic curve and the sRGB
+// transfer. The node weights `u` and `c0` are unnormalised (linear in the sums), so
+// blending them bilinearly between nodes and then dividing by the blended W is the CPU's
+// blend of the sums. Bytes arrive packed four to a
 // u32, little-endian.
 
 struct View {

@@ -3,6 +3,11 @@
 //! read converts: scene files, `--json` output and `BOARD.json` stay SI, and limits set in
 //! lux (CIE 157's 50 and 200 lx) are said in both.
 
+/// A count with its noun: "1 light", "3 lights" (`one` for one, `many` otherwise).
+pub fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Lux in one foot-candle (one lumen per square foot: 1 / 0.3048² lx).
 pub const LUX_PER_FOOTCANDLE: f64 = 1.0 / (METRES_PER_FOOT * METRES_PER_FOOT);
 

@@ -7,28 +7,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::Value;
-
-/// The default scene copied into `dir` with a plain white-grey photograph (sRGB 200,
-/// neutral) as its artwork; every fixture is a 3 000 K spot and the room is grey.
-fn white_in_the_default_scene(dir: &Path) -> PathBuf {
-    let scene = common::default_scene_copy(dir);
-    let white = dir.join("white.png");
-    image::RgbImage::from_pixel(40, 40, image::Rgb([200, 200, 200])).save(&white).unwrap();
-    let mut doc: Value = serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
-    doc["artwork"]["rti"] = Value::from("white.png");
-    doc["artwork"]["height_m"] = Value::from(0.8);
-    for f in doc["fixtures"].as_array_mut().unwrap() {
-        assert_eq!(f["color"]["cct_k"], 3000.0, "the default scene's spots are 3000 K");
-    }
-    for wall in ["wall_reflectance", "floor_reflectance", "ceiling_reflectance"] {
-        assert!(doc["room"]["box"][wall].is_f64(), "a grey room: one reflectance per surface");
-    }
-    std::fs::write(&scene, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
-    scene
-}
 
 /// Mean sRGB bytes of the middle fifth of an RGB image.
 fn middle(img: &image::RgbImage) -> [f64; 3] {
@@ -57,7 +38,7 @@ fn ciecam02_degree(lux: f64) -> f64 {
 #[test]
 fn a_white_surface_under_3000_k_shows_neutral_adapted_and_warm_not() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = white_in_the_default_scene(dir.path());
+    let scene = common::white_in_the_default_scene(dir.path());
     let white = dir.path().join("white.png");
     let relight = |adapt: Option<&str>| -> (image::RgbImage, String) {
         let name = format!("out-{}.png", adapt.unwrap_or("default"));
@@ -171,7 +152,7 @@ fn a_white_surface_under_3000_k_shows_neutral_adapted_and_warm_not() {
 #[test]
 fn a_board_states_its_adaptation_and_each_panel_is_adapted_to_its_own_light() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = white_in_the_default_scene(dir.path());
+    let scene = common::white_in_the_default_scene(dir.path());
     let board = |adapt: &str| -> (image::RgbImage, Value) {
         let out = dir.path().join(format!("board-{adapt}.png"));
         let (code, _, err) = common::run_vitrine(&[

@@ -608,16 +608,7 @@ fn the_wall_of_three_shows_every_work_and_its_surfaces() {
 fn the_preview_shows_a_white_surface_as_a_visitor_sees_it() {
     use vitrine::color::adapt::Adaptation;
     let dir = tempfile::tempdir().unwrap();
-    let scene = common::default_scene_copy(dir.path());
-    image::RgbImage::from_pixel(40, 40, image::Rgb([200, 200, 200]))
-        .save(dir.path().join("white.png"))
-        .unwrap();
-    let mut doc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
-    doc["artwork"]["rti"] = serde_json::json!("white.png");
-    doc["artwork"]["height_m"] = serde_json::json!(0.8);
-    std::fs::write(&scene, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
-    let mut h = harness(scene);
+    let mut h = harness(common::white_in_the_default_scene(dir.path()));
     settle(&mut h);
     assert_eq!(h.state().adaptation, Adaptation::Visitor, "a visitor's view to start");
     assert!(h.query_by_label_contains(" K, D 0.8").is_some(), "the bar says the degree");

@@ -654,3 +654,110 @@ fn boards_of_one_to_eight_panels_keep_their_lux_tables_and_every_line_fits() {
         assert!(fitted > 20 * n, "{n} panels: the lines measured ({fitted})");
     }
 }
+
+/// A work lying face up on a table (the glTF rooms' case): its board's map is the whole
+/// hemisphere above it with every lamp inside the disc and the lit room around them, not
+/// the black lat-long strip of old; its lights' dots are in front of it; the panel is lit
+/// and its figures those of `vitrine lux`.
+#[test]
+fn a_board_of_a_work_lying_face_up_shows_the_room_above_it() {
+    let scene = Scene::load(Path::new(DEFAULT_SCENE)).unwrap();
+    let art = vitrine::rti::RtiFile::load(scene.artwork.rti.as_ref().unwrap()).unwrap();
+    let mut doc = scene.document.clone();
+    let table = [0.0, 0.9, 2.5];
+    {
+        let a = doc.artwork.as_mut().unwrap();
+        a.center = table;
+        a.normal = [0.0, 1.0, 0.0];
+        a.up = [0.0, 0.0, -1.0];
+    }
+    for f in &mut doc.fixtures {
+        if let vitrine::scene::document::LightFile::Track(t) = &mut f.light {
+            t.position[2] = 2.5 + (t.position[0] - 0.0) * 0.5;
+            t.aim = vitrine::scene::document::AimFile::Point(table);
+        }
+    }
+    let scene = Scene::from_document(&scene.path, doc).unwrap();
+    let opts = BoardOptions {
+        presets: vec![Some("full".into())],
+        lighting: vitrine::relight::pipeline::Overrides {
+            map_height: Some(32),
+            count: Some(32),
+            auto_de95: Some(None),
+            ..Default::default()
+        },
+        page: (1600, 1131),
+        ..Default::default()
+    };
+    let b = board::build(&scene, &art, "gilded-icon.ptm", &opts, &|_, _, _| {}).unwrap();
+    let p = &b.panels[0];
+    // Every lamp is above the table, inside the view's disc (none clipped at an edge, as
+    // the lat-long strip of old clipped two of three); each one lit shows there as a bright
+    // spot of the map, and every dot of the sampled lights is in front of the work.
+    let lux = vitrine::scene::lux::lux_report(
+        &scene.with_preset("full").unwrap(),
+        Some("full"),
+        board::LUX_GRID.0,
+        board::LUX_GRID.1,
+    );
+    let (side, _, rgb) = &p.map_plot;
+    let mut lit = 0;
+    for (f, share) in scene.fixtures.iter().zip(&lux.per_fixture) {
+        let vitrine::scene::model::Light::Track { position, .. } = &f.light else { continue };
+        let d = (*position - scene.artwork.center).normalize();
+        let (x, y) = p.view.project(d).expect("a lamp above a face-up work is in front of it");
+        assert!(x.hypot(y) < 0.5, "{}: at ({x:.2}, {y:.2}), well inside the rim", f.id);
+        if !share.lit {
+            continue;
+        }
+        lit += 1;
+        let (ci, cj) = ((x + 1.0) / 2.0 * *side as f64, (1.0 - y) / 2.0 * *side as f64);
+        let mut peak = 0u8;
+        for j in (cj as usize).saturating_sub(6)..(cj as usize + 7).min(*side) {
+            for i in (ci as usize).saturating_sub(6)..(ci as usize + 7).min(*side) {
+                peak = peak.max(rgb[(j * side + i) * 3..][..3].iter().copied().max().unwrap());
+            }
+        }
+        assert!(peak > 150, "{}: its lamp is not seen where it is ({peak})", f.id);
+    }
+    assert_eq!(lit, 2, "'full' lights the two 24° spots");
+    assert!(!p.lights.is_empty());
+    for l in &p.lights {
+        assert!(p.view.project(l.direction).is_some(), "a dot behind the work");
+    }
+    // The walls around the table, lit by the spots' spill, ring the disc near its rim
+    // (the ceiling above is dark: the spots send it nothing, one bounce brings it little);
+    // outside the disc the sheet's grey.
+    let (mut ring, mut ring_lit) = (0, 0);
+    for j in 0..*side {
+        for i in 0..*side {
+            let x = (i as f64 + 0.5) / *side as f64 * 2.0 - 1.0;
+            let y = 1.0 - (j as f64 + 0.5) / *side as f64 * 2.0;
+            let px = &rgb[(j * side + i) * 3..][..3];
+            if (0.8..0.95).contains(&x.hypot(y)) {
+                ring += 1;
+                ring_lit += usize::from(px.iter().any(|c| *c > 60));
+            }
+        }
+    }
+    assert!(ring_lit * 2 > ring, "{ring_lit} of {ring} pixels near the horizon lit");
+    let corner = &rgb[..3];
+    assert!(
+        corner.iter().all(|c| *c > 150) && corner[0] == corner[2],
+        "the sheet's grey: {corner:?}"
+    );
+    // Lit, and the figures are `vitrine lux`'s for the preset.
+    assert!(
+        (p.lux.center_lux - lux.center_lux).abs() < 1e-9 * lux.center_lux.max(1.0),
+        "{} against {}",
+        p.lux.center_lux,
+        lux.center_lux
+    );
+    assert!(lux.center_lux > 100.0, "{}", lux.center_lux);
+    let shown = p.image_rgb(b.works[0].capture_lux);
+    let mean = shown.iter().map(|v| *v as f64).sum::<f64>() / shown.len() as f64;
+    assert!(mean > 30.0, "the panel is lit: mean {mean}");
+    // Drawn, with every line inside the sheet.
+    let sheet = board::draw::render(&b).unwrap();
+    assert!(sheet.spans.iter().all(|s| s.x >= 0.0 && s.x + s.width <= sheet.width as f64));
+}

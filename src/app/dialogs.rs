@@ -99,8 +99,9 @@ impl VitrineApp {
                 self.compare = None;
                 self.last_key = None;
                 Ok(format!(
-                    "imported {} ({n} fixtures{}); save to write {}",
+                    "imported {} ({}{}); save to write {}",
                     path.display(),
+                    crate::units::plural(n, "fixture", "fixtures"),
                     if imported.notes.is_empty() {
                         String::new()
                     } else {

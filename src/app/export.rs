@@ -123,10 +123,10 @@ impl VitrineApp {
                 }
                 let w = board::write(&b, &out).map_err(|e| s(&e))?;
                 Ok(format!(
-                    "wrote {} and {} ({} panels, {:.1} s)",
+                    "wrote {} and {} ({}, {:.1} s)",
                     w.board.display(),
                     w.sidecar.display(),
-                    b.panels.len(),
+                    crate::units::plural(b.panels.len(), "panel", "panels"),
                     b.build_s + w.draw_s
                 ))
             })();

@@ -92,7 +92,7 @@ impl VitrineApp {
     }
 
     /// The colour choice above the preview (none, as a visitor sees it, fully adapted) and
-    /// what side A is adapted to ("adapted to 2990 K light, D 0.84").
+    /// what side A is adapted to ("adapted to 2990 K, D 0.84").
     fn colour_choice(&mut self, ui: &mut egui::Ui) {
         use crate::choice::Choice;
         use crate::color::adapt::Adaptation;

@@ -188,7 +188,7 @@ impl Side {
     /// The chromatic adaptation `adaptation` asks for this side's picture: to the light
     /// on its work ([`crate::relight::Relit::cat`], from the same figures).
     pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
-        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+        Cat::at_centre(adaptation, self.centre_rgb, capture_lux)
     }
 }
 

@@ -234,6 +234,13 @@ impl Cat {
         Cat { adaptation, rows: [row(0), row(1), row(2)], degree, white }
     }
 
+    /// The adaptation `adaptation` asks for an image whose artwork centre receives
+    /// `centre_rgb` times `capture_lux` (its illuminance over the capture's, linear RGB, as
+    /// `Relit`, `Lit` and the app's sides carry it): to that light, at its level.
+    pub fn at_centre(adaptation: Adaptation, centre_rgb: DVec3, capture_lux: f64) -> Cat {
+        Cat::new(adaptation, centre_rgb, crate::color::luminance(centre_rgb) * capture_lux)
+    }
+
     /// Whether the matrix is the identity (nothing to apply).
     pub fn is_identity(&self) -> bool {
         self.rows == Cat::IDENTITY.rows

@@ -233,7 +233,7 @@ impl Relit {
     /// The chromatic adaptation `adaptation` asks for this image: to the light on the
     /// artwork's centre, at its illuminance (`E_c` = `capture_lux`).
     pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
-        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+        Cat::at_centre(adaptation, self.centre_rgb, capture_lux)
     }
 
     /// RGBA8 for display: adapted ([`Relit::cat`]), exposed, tone-mapped, sRGB.

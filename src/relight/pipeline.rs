@@ -449,7 +449,7 @@ impl Lit {
     /// The chromatic adaptation `adaptation` asks for this preset's images: to the light
     /// on the artwork's centre at its illuminance ([`Relit::cat`]'s, from the figures).
     pub fn cat(&self, adaptation: Adaptation, capture_lux: f64) -> Cat {
-        Cat::new(adaptation, self.centre_rgb, self.centre_ratio() * capture_lux)
+        Cat::at_centre(adaptation, self.centre_rgb, capture_lux)
     }
 
     /// The nodes' sums or lights ([`Want::nodes`]) taken out as what

@@ -10,6 +10,15 @@ pub(super) fn candidates<'a>(rows: &'a [Row], artwork: &'a str) -> impl Iterator
     rows.iter().filter(move |r| r.model == artwork && !r.curve.starts_with("grid"))
 }
 
+/// "under all 25 environments", or "under its one environment".
+fn under_all(n: usize) -> String {
+    if n == 1 {
+        "under its one environment".into()
+    } else {
+        format!("under all {n} environments")
+    }
+}
+
 /// The setting to choose. Without a budget: the fastest with ΔE95 < 1 under every
 /// environment (else the one with the smallest worst ΔE95). With `max_frame_ms`: among the
 /// settings within it under every environment, those invisible under every one (worst
@@ -72,8 +81,9 @@ pub(super) fn recommend(
                 k,
                 v,
                 format!(
-                    "of the {} settings within {budget:.0} ms a frame {device} under all {n} environments, {} invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
-                    within.len(),
+                    "of the {} within {budget:.0} ms a frame {device} {}, {} invisible under every one (worst ΔE95 < {INVISIBLE_DE}); this is the least visible of those on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    crate::units::plural(within.len(), "setting", "settings"),
+                    under_all(n),
                     match invisible.len() {
                         1 => "1 is".to_string(),
                         k => format!("{k} are"),
@@ -87,8 +97,9 @@ pub(super) fn recommend(
                 k,
                 v,
                 format!(
-                    "none of the {} settings within {budget:.0} ms a frame {device} is invisible under all {n} environments; this is the least visible on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
-                    within.len(),
+                    "none of the {} within {budget:.0} ms a frame {device} is invisible {}; this is the least visible on average (mean ΔE95 {:.2}, worst {:.2}, at most {:.1} ms)",
+                    crate::units::plural(within.len(), "setting", "settings"),
+                    under_all(n),
                     v.3 / n as f64,
                     v.0,
                     v.1
@@ -104,8 +115,10 @@ pub(super) fn recommend(
             k,
             v,
             format!(
-                "the fastest setting whose ΔE95 stays below {INVISIBLE_DE} under all {n} environments (worst {:.2}, at most {:.1} ms a frame on this machine)",
-                v.0, v.1
+                "the fastest setting whose ΔE95 stays below {INVISIBLE_DE} {} (worst {:.2}, at most {:.1} ms a frame on this machine)",
+                under_all(n),
+                v.0,
+                v.1
             ),
         ),
         None => match all.iter().min_by(|a, b| a.1 .0.total_cmp(&b.1 .0)) {

@@ -84,7 +84,8 @@ pub fn parse_lp(text: &str) -> Result<Vec<LightEntry>, ParseError> {
         return Err(ParseError::new(
             format!("line {}", n0 + 1),
             format!(
-                "the file says {count} lights but lists {}{} (fix the count or the list)",
+                "the file says {} but lists {}{} (fix the count or the list)",
+                crate::units::plural(count, "light", "lights"),
                 entries.len(),
                 if entries.len() > count { " or more" } else { "" }
             ),

@@ -94,6 +94,26 @@ pub fn default_scene_copy(dir: &std::path::Path) -> PathBuf {
     dir.join("a-small-gallery.scene.json")
 }
 
+/// The default scene copied into `dir` with a plain white-grey photograph (sRGB 200,
+/// neutral) as its artwork; every fixture is a 3 000 K spot and the room is grey.
+pub fn white_in_the_default_scene(dir: &std::path::Path) -> PathBuf {
+    let scene = default_scene_copy(dir);
+    let white = dir.join("white.png");
+    image::RgbImage::from_pixel(40, 40, image::Rgb([200, 200, 200])).save(&white).unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&scene).unwrap()).unwrap();
+    doc["artwork"]["rti"] = serde_json::Value::from("white.png");
+    doc["artwork"]["height_m"] = serde_json::Value::from(0.8);
+    for f in doc["fixtures"].as_array_mut().unwrap() {
+        assert_eq!(f["color"]["cct_k"], 3000.0, "the default scene's spots are 3000 K");
+    }
+    for wall in ["wall_reflectance", "floor_reflectance", "ceiling_reflectance"] {
+        assert!(doc["room"]["box"][wall].is_f64(), "a grey room: one reflectance per surface");
+    }
+    std::fs::write(&scene, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    scene
+}
+
 /// The bundled fixture library and the IES files it names copied into `dir`, so that a
 /// scene written there finds its library types.
 pub fn copy_fixture_library(dir: &std::path::Path) {

@@ -298,7 +298,7 @@ pub fn run(a: &RelightArgs) -> Result<()> {
                 }
                 _ => String::new(),
             };
-            format!(", {} lights{auto}", relit.lights_per_node)
+            format!(", {}{auto}", vitrine::units::plural(relit.lights_per_node, "light", "lights"))
         } else {
             String::new()
         },

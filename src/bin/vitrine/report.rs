@@ -226,11 +226,11 @@ pub fn report(a: &ReportArgs) -> Result<()> {
     let failed: Vec<&str> =
         report.stiff.iter().filter(|c| !c.holds()).map(|c| c.name.as_str()).collect();
     eprintln!(
-        "wrote {} files to {} in {:.1} s ({} environments); live preview: {}; stills: {}",
-        written.len(),
+        "wrote {} to {} in {:.1} s ({}); live preview: {}; stills: {}",
+        vitrine::units::plural(written.len(), "file", "files"),
         a.output.display(),
         report.total_s,
-        report.environments.len(),
+        vitrine::units::plural(report.environments.len(), "environment", "environments"),
         report.live.setting.as_deref().unwrap_or("none"),
         report.recommendation.setting.as_deref().unwrap_or("none")
     );

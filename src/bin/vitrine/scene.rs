@@ -9,6 +9,7 @@ use vitrine::envmap::LatLong;
 use vitrine::output::Input;
 use vitrine::scene::model::PresetChange;
 use vitrine::scene::Scene;
+use vitrine::units::plural;
 
 use crate::args::{self, MapArgs};
 
@@ -82,11 +83,6 @@ pub struct EnvmapArgs {
     /// Output map: .exr (32-bit float) or .hdr (Radiance RGBE).
     #[arg(short, long)]
     output: PathBuf,
-}
-
-/// "1 area", "3 areas".
-fn plural(n: usize, one: &str, many: &str) -> String {
-    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// `vitrine sample`.
@@ -230,8 +226,8 @@ pub fn lux(a: &LuxArgs) -> Result<()> {
         format!("--grid {cols}x{rows}"),
         vitrine::limits::lux_grid_bytes(cols, rows, scene.fixtures.len()),
         format!(
-            "give at most {side}x{side} points for this scene's {} fixtures",
-            scene.fixtures.len()
+            "give at most {side}x{side} points for this scene's {}",
+            plural(scene.fixtures.len(), "fixture", "fixtures")
         ),
     )?;
     let lux = vitrine::scene::lux::scene_lux_with(
@@ -325,7 +321,11 @@ pub fn import(a: &ImportArgs) -> Result<()> {
         );
     }
     Scene::save_document(&imported.document, &a.output)?;
-    eprintln!("wrote {} ({} fixtures)", a.output.display(), imported.document.fixtures.len());
+    eprintln!(
+        "wrote {} ({})",
+        a.output.display(),
+        plural(imported.document.fixtures.len(), "fixture", "fixtures")
+    );
     Ok(())
 }
 
@@ -427,8 +427,8 @@ pub fn sample(a: &SampleArgs) -> Result<()> {
         eprintln!("wrote the plot to {}", plot.display());
     }
     eprintln!(
-        "wrote {} lights to {} ({}, {} asked, merged at {:.2}°): {:.2} lx from the lights, {:.2} lx from the map",
-        set.lights.len(),
+        "wrote {} to {} ({}, {} asked, merged at {:.2}°): {:.2} lx from the lights, {:.2} lx from the map",
+        plural(set.lights.len(), "light", "lights"),
         a.output.display(),
         a.sampler.name(),
         a.count,
