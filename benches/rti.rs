@@ -34,5 +34,23 @@ fn bench_relight(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_fit, bench_relight);
+/// A linear image to display bytes: as lit, and adapted to 3000 K light (the 3 × 3 matrix
+/// per pixel every adapted still, board panel and CPU preview pays).
+fn bench_display(c: &mut Criterion) {
+    use vitrine::color::adapt::{Adaptation, Cat};
+    use vitrine::relight::display::display_adapted;
+    let (w, h) = (2048, 2048);
+    let linear: Vec<f32> = (0..w * h * 3).map(|i| ((i * 7919) % 1000) as f32 / 700.0).collect();
+    let warm = vitrine::scene::photometry::cct_to_rgb(3000.0);
+    let mut group = c.benchmark_group("display-2048");
+    group.sample_size(10).throughput(Throughput::Elements((w * h) as u64));
+    for (name, cat) in
+        [("none", Cat::IDENTITY), ("visitor-3000k", Cat::new(Adaptation::Visitor, warm, 200.0))]
+    {
+        group.bench_function(name, |b| b.iter(|| display_adapted(&linear, 1.0, &cat)));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_fit, bench_relight, bench_display);
 criterion_main!(benches);
