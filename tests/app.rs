@@ -635,5 +635,14 @@ fn the_preview_shows_a_white_surface_as_a_visitor_sees_it() {
         assert!(visitor > full && visitor < 0.4 * none, "{method:?}: {none} {visitor} {full}");
     }
     assert!(h.query_by_label_contains("adapted to 30").is_some(), "the bar names the light");
+    // Chosen as a user would: open the Colour list, pick "as a daylight camera sees it".
+    h.get_by_label("Colour").click();
+    h.step();
+    h.step();
+    h.get_by_label(Adaptation::None.words()).click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().adaptation, Adaptation::None);
+    assert!(h.query_by_label_contains("K, not adapted").is_some(), "the bar says so");
     assert!(errors().is_empty(), "errors were logged: {:?}", errors());
 }

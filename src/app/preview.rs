@@ -96,8 +96,7 @@ impl VitrineApp {
     fn colour_choice(&mut self, ui: &mut egui::Ui) {
         use crate::choice::Choice;
         use crate::color::adapt::Adaptation;
-        ui.label("Colour");
-        egui::ComboBox::from_id_salt("adaptation")
+        egui::ComboBox::from_label("Colour")
             .selected_text(self.adaptation.words())
             .show_ui(ui, |ui| {
                 for a in Adaptation::ALL {
