@@ -73,6 +73,14 @@ const RGB_TO_XYZ: DMat3 = DMat3::from_cols(
     DVec3::new(0.180_437_5, 0.072_175_0, 0.950_304_1),
 );
 
+/// CIE XYZ to linear sRGB (D65), IEC 61966-2-1's published inverse of [`RGB_TO_XYZ`], as
+/// columns.
+const XYZ_TO_RGB: DMat3 = DMat3::from_cols(
+    DVec3::new(3.240_454_2, -0.969_266_0, 0.055_643_4),
+    DVec3::new(-1.537_138_5, 1.876_010_8, -0.204_025_9),
+    DVec3::new(-0.498_531_4, 0.041_556_0, 1.057_225_2),
+);
+
 /// CIECAM02's CAT02: XYZ to its sharpened cone responses (CIE 159:2004), as columns.
 const CAT02: DMat3 = DMat3::from_cols(
     DVec3::new(0.7328, -0.7036, 0.0030),
@@ -128,7 +136,7 @@ pub fn planckian_xy(cct_k: f64) -> (f64, f64) {
 
 /// Linear sRGB of chromaticity `xy` at Y = 1 (IEC 61966-2-1's XYZ → RGB).
 pub fn xy_to_rgb(x: f64, y: f64) -> DVec3 {
-    RGB_TO_XYZ.inverse() * DVec3::new(x / y, 1.0, (1.0 - x - y) / y)
+    XYZ_TO_RGB * DVec3::new(x / y, 1.0, (1.0 - x - y) / y)
 }
 
 /// How far a chromaticity may lie from the Planckian locus (Δuv in CIE 1960 uv) and still
@@ -311,12 +319,18 @@ mod tests {
             let s = CAT02.row(i).element_sum();
             assert!((s - 1.0).abs() < 1e-9, "row {i}: {s}");
         }
-        // cct_to_rgb's XYZ → RGB is this matrix's inverse, to its 7 digits.
+        // The published XYZ → RGB (which cct_to_rgb uses) is this matrix's inverse, to its
+        // 7 digits, in every entry.
         let back = RGB_TO_XYZ.inverse();
         assert!(
             (back.row(0) - DVec3::new(3.240_454_2, -1.537_138_5, -0.498_531_4)).abs().max_element()
                 < 1e-5
         );
+        let product = XYZ_TO_RGB * RGB_TO_XYZ;
+        for (i, j) in (0..3).flat_map(|i| (0..3).map(move |j| (i, j))) {
+            let want = f64::from(u8::from(i == j));
+            assert!((product.col(j)[i] - want).abs() < 1e-6, "({i}, {j}): {}", product.col(j)[i]);
+        }
     }
 
     #[test]
