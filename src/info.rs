@@ -243,7 +243,7 @@ fn describe_map(path: &Path) -> Result<FileInfo, InfoError> {
         illuminance_rgb: e.to_array(),
         integral: crate::color::luminance(map.integral()),
         peak_radiance: peak,
-        capture_width_deg: map.meta.capture_width_rad.map(crate::envmap::io::capture_width_deg),
+        capture_width_deg: map.meta.capture_width_rad.map(crate::units::degrees),
     })
 }
 

@@ -3,6 +3,14 @@
 //! read converts: scene files, `--json` output and `BOARD.json` stay SI, and limits set in
 //! lux (CIE 157's 50 and 200 lx) are said in both.
 
+/// An angle kept in radians, in degrees as given: 3° stays 3, not the 3.0000000000000004
+/// the round trip through radians leaves (rounded to 1e-12°, far below any angle's meaning
+/// here and above the round trip's error). Map headers' capture widths and LIGHTS.json's
+/// merge angle are written through it.
+pub fn degrees(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e12).round() / 1e12
+}
+
 /// A count with its noun: "1 light", "3 lights" (`one` for one, `many` otherwise).
 pub fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })

@@ -122,6 +122,9 @@ fn info_describes_maps_scenes_and_lights() {
     assert_eq!(v["lights"].as_u64(), Some(file["lights"].as_array().unwrap().len() as u64));
     assert_eq!(v["map_illuminance_lux"], file["map_illuminance_lux"]);
     assert_eq!(v["lights_illuminance_lux"], file["lights_illuminance_lux"]);
+    // Merged at the map's 3° capture width, written as given in the file and by `info`.
+    assert_eq!(file["min_angle_deg"], 3.0, "not 3.0000000000000004");
+    assert_eq!(v["min_angle_deg"], 3.0);
     assert!(info_text(&lights).starts_with("LIGHTS.json of `vitrine sample`"));
     // Every bundled scene: its works, fixtures and presets as the file lists them.
     for entry in std::fs::read_dir(scenes_dir()).unwrap() {

@@ -246,7 +246,7 @@ pub fn hdr_bytes(map: &LatLong) -> Vec<u8> {
         );
     }
     if let Some(w) = map.meta.capture_width_rad {
-        let deg = capture_width_deg(w);
+        let deg = crate::units::degrees(w);
         out.extend_from_slice(format!("VITRINE_CAPTURE_WIDTH_DEG={deg}\n").as_bytes());
     }
     out.extend_from_slice(format!("\n-Y {} +X {}\n", map.height(), map.width()).as_bytes());
@@ -254,13 +254,6 @@ pub fn hdr_bytes(map: &LatLong) -> Vec<u8> {
         out.extend_from_slice(&to_rgbe(*t));
     }
     out
-}
-
-/// A capture width kept in radians, in degrees as given: 3° stays 3, not the
-/// 3.0000000000000004 the round trip through radians leaves (rounded to 1e-12°, far below
-/// any width's meaning and above the round trip's error).
-pub fn capture_width_deg(rad: f64) -> f64 {
-    (rad.to_degrees() * 1e12).round() / 1e12
 }
 
 /// Ward's RGBE: a shared exponent for the largest channel, 8-bit mantissas.

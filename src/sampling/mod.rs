@@ -408,7 +408,7 @@ pub fn sample(
     LightSet {
         method,
         count_requested: count,
-        min_angle_deg: min_angle_rad.to_degrees(),
+        min_angle_deg: crate::units::degrees(min_angle_rad),
         normal: n,
         map_integral_rgb: map.integral(),
         map_illuminance_rgb: map_e,
